@@ -1,0 +1,77 @@
+<mujoco model="fleming">
+  <!-- The Fleming building space of the value-of-information search study. Units: metres.
+       World frame: x east, y north, z up; the origin lies in the hallway.
+       This file is the one source of truth for the map: rooms are the room_* sites,
+       landmarks the landmark_* geoms, walls the wall_* and outer_wall_* geoms. -->
+  <compiler angle="degree"/>
+  <option timestep="0.01" integrator="implicitfast"/>
+  <visual>
+    <quality shadowsize="0" offsamples="0"/>
+    <global offwidth="1280" offheight="720"/>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
+  </visual>
+
+  <include file="include/materials.xml"/>
+
+  <worldbody>
+    <light name="ceiling_west" pos="-6 0 4" dir="0.3 0.2 -1" directional="true" castshadow="false" diffuse="0.3 0.3 0.3" specular="0 0 0"/>
+    <light name="ceiling_east" pos="1 0 4" dir="0.2 0.1 -1" directional="true" castshadow="false" diffuse="0.2 0.2 0.2" specular="0 0 0"/>
+    <geom name="floor" type="plane" pos="-2.75 0.175 0" size="7.2 3.8 0.1" material="floor" contype="0" conaffinity="0"/>
+
+    <!-- Interior walls: 18 segments of 1.15 m, 0.1524 m thick, 1 m high. -->
+    <geom name="wall_00" class="wall" pos="-7.0000 -2.7000 0.5" size="0.0762 0.5750 0.5"/>
+    <geom name="wall_01" class="wall" pos="-7.0000 -1.5500 0.5" size="0.0762 0.5750 0.5"/>
+    <geom name="wall_02" class="wall" pos="-6.3490 -1.0000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_03" class="wall" pos="-5.1990 -1.0000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_04" class="wall" pos="-4.0490 -1.0000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_05" class="wall" pos="-2.0000 -1.5500 0.5" size="0.0762 0.5750 0.5"/>
+    <geom name="wall_06" class="wall" pos="-1.3490 -1.0000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_07" class="wall" pos="-0.1990 -1.0000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_08" class="wall" pos="0.9510 -1.0000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_09" class="wall" pos="-6.7990 1.4000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_10" class="wall" pos="-5.6490 1.4000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_11" class="wall" pos="-4.4990 1.4000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_12" class="wall" pos="-3.3490 1.4000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_13" class="wall" pos="-2.1990 1.4000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_14" class="wall" pos="0.6510 1.4000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_15" class="wall" pos="1.8010 1.4000 0.5" size="0.5750 0.0762 0.5"/>
+    <geom name="wall_16" class="wall" pos="0.0000 1.9750 0.5" size="0.0762 0.5750 0.5"/>
+    <geom name="wall_17" class="wall" pos="0.0000 3.1250 0.5" size="0.0762 0.5750 0.5"/>
+    <!-- Outer walls: inner faces on the map bounds. -->
+    <geom name="outer_wall_north" class="wall" pos="-2.7500 3.7562 0.5" size="6.9024 0.0762 0.5"/>
+    <geom name="outer_wall_south" class="wall" pos="-2.7500 -3.4062 0.5" size="6.9024 0.0762 0.5"/>
+    <geom name="outer_wall_west" class="wall" pos="-9.5762 0.1750 0.5" size="0.0762 3.5050 0.5"/>
+    <geom name="outer_wall_east" class="wall" pos="4.0762 0.1750 0.5" size="0.0762 3.5050 0.5"/>
+    <!-- Map bounds and rooms (axis-aligned rectangles). -->
+    <site name="map_bounds" class="region" pos="-2.7500 0.1750 0.001" size="6.7500 3.5050 0.001"/>
+    <site name="room_study" class="region" pos="-4.5000 -2.1650 0.001" size="2.5000 1.1650 0.001"/>
+    <site name="room_library" class="region" pos="1.0000 -2.1650 0.001" size="3.0000 1.1650 0.001"/>
+    <site name="room_kitchen" class="region" pos="-4.7500 2.5400 0.001" size="4.7500 1.1400 0.001"/>
+    <site name="room_billiard_room" class="region" pos="2.0000 2.5400 0.001" size="2.0000 1.1400 0.001"/>
+    <site name="room_hallway" class="region" pos="-2.7500 0.2000 0.001" size="6.7500 1.2000 0.001"/>
+    <site name="room_dining_room" class="region" pos="-8.2500 -2.1650 0.001" size="1.2500 1.1650 0.001"/>
+    <!-- Landmarks: footprint boxes, rotation counter-clockwise about the centre. -->
+    <geom name="landmark_bookcase" class="landmark" material="wood_dark" pos="0.0 -1.2 0.900" size="0.090 0.190 0.900" euler="0 0 270"/>
+    <geom name="landmark_desk" class="landmark" material="wood" pos="-5.5 -2.0 0.375" size="0.305 0.495 0.375" euler="0 0 0"/>
+    <geom name="landmark_chair" class="landmark" material="wood_dark" pos="3.0 -2.0 0.450" size="0.230 0.205 0.450" euler="0 0 270"/>
+    <geom name="landmark_filing_cabinet" class="landmark" material="metal" pos="-4.0 -1.32 0.500" size="0.250 0.185 0.500" euler="0 0 270"/>
+    <geom name="landmark_dining_table" class="landmark" material="wood" pos="-8.24 -2.15 0.375" size="0.585 0.345 0.375" euler="0 0 270"/>
+    <geom name="landmark_mars_poster" class="landmark" material="poster_mars" pos="-4.38 3.67 0.600" size="0.025 0.420 0.300" euler="0 0 270"/>
+    <geom name="landmark_cassini_poster" class="landmark" material="poster_cassini" pos="1.38 3.67 0.600" size="0.025 0.280 0.300" euler="0 0 270"/>
+    <geom name="landmark_fridge" class="landmark" material="appliance" pos="-9.1 3.3 0.900" size="0.230 0.230 0.900" euler="0 0 315"/>
+    <geom name="landmark_checkers_table" class="landmark" material="felt" pos="2.04 2.66 0.375" size="0.250 0.250 0.375" euler="0 0 270"/>
+    <geom name="landmark_fern" class="landmark" material="plant" pos="-2.475 1.06 0.500" size="0.250 0.250 0.500" euler="0 0 270"/>
+    <!-- One security camera per room, high in a corner; one orthographic overhead camera. -->
+    <camera name="security_study" pos="-6.8 -1.2 2.4" xyaxes="-0.3869 -0.9221 0.0000 0.6394 -0.2683 0.7206" fovy="75"/>
+    <camera name="security_library" pos="3.8 -1.2 2.4" xyaxes="-0.3258 0.9454 0.0000 -0.5952 -0.2051 0.7769" fovy="75"/>
+    <camera name="security_kitchen" pos="-0.2 3.5 2.4" xyaxes="-0.2064 0.9785 0.0000 -0.4487 -0.0947 0.8886" fovy="75"/>
+    <camera name="security_billiard_room" pos="3.8 3.5 2.4" xyaxes="-0.4706 0.8824 0.0000 -0.6723 -0.3586 0.6476" fovy="75"/>
+    <camera name="security_hallway" pos="3.8 0.2 2.4" xyaxes="-0.0000 1.0000 0.0000 -0.3440 -0.0000 0.9390" fovy="75"/>
+    <camera name="security_dining_room" pos="-9.3 -1.2 2.4" xyaxes="-0.6767 -0.7363 0.0000 0.6330 -0.5817 0.5108" fovy="75"/>
+    <camera name="overhead" pos="-2.7500 0.1750 12" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="7.4"/>
+
+    <include file="include/robots.xml"/>
+  </worldbody>
+
+  <include file="include/actuators.xml"/>
+</mujoco>

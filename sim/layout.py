@@ -1,0 +1,125 @@
+"""Pure-data description of a scene's map, read from the compiled MJCF (see sim.scenes)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """A rotated rectangle on the floor plane: centre (x, y), half sizes, yaw (rad, CCW)."""
+
+    center: tuple[float, float]
+    half_size: tuple[float, float]
+    yaw: float = 0.0
+
+    def corners(self) -> np.ndarray:
+        """The four corners, shape (4, 2), counter-clockwise."""
+        hx, hy = self.half_size
+        local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        rot = np.array([[c, -s], [s, c]])
+        return local @ rot.T + np.asarray(self.center)
+
+    def faces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Outward unit normals (4, 2) and offsets (4,) so that inside means normals @ x <= offsets."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        ex, ey = np.array([c, s]), np.array([-s, c])
+        normals = np.stack([ex, ey, -ex, -ey])
+        hx, hy = self.half_size
+        offsets = normals @ np.asarray(self.center) + np.array([hx, hy, hx, hy])
+        return normals, offsets
+
+    def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Boolean mask of points (..., 2) inside the footprint grown by `margin` on every side.
+
+        The growth is a Minkowski sum with a disc: corners are rounded.
+        """
+        p = np.asarray(points, dtype=float) - np.asarray(self.center)
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        lx = np.abs(p[..., 0] * c + p[..., 1] * s)
+        ly = np.abs(-p[..., 0] * s + p[..., 1] * c)
+        dx = np.maximum(lx - self.half_size[0], 0.0)
+        dy = np.maximum(ly - self.half_size[1], 0.0)
+        return dx * dx + dy * dy <= margin * margin + 1e-12
+
+
+@dataclass(frozen=True)
+class Room:
+    """An axis-aligned room; `name` is its display name ("Billiard Room"), `key` its MJCF slug."""
+
+    name: str
+    key: str
+    footprint: Footprint
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax)."""
+        (cx, cy), (hx, hy) = self.footprint.center, self.footprint.half_size
+        return cx - hx, cx + hx, cy - hy, cy + hy
+
+
+@dataclass(frozen=True)
+class Landmark:
+    """A named piece of furniture or a poster; `room` is the display name of the room it stands in."""
+
+    name: str
+    key: str
+    footprint: Footprint
+    height: float
+    room: str
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A wall segment (interior or outer) as a floor footprint."""
+
+    name: str
+    footprint: Footprint
+    height: float
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """A fixed camera of the scene (security or overhead); the cop's camera rides on the cop."""
+
+    name: str
+    position: tuple[float, float, float]
+    fovy_deg: float
+    orthographic: bool
+    room: str | None
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Everything about a scene's map that estimation and planning need, as plain data."""
+
+    scene: str
+    bounds: tuple[float, float, float, float]  # xmin, xmax, ymin, ymax
+    rooms: tuple[Room, ...]
+    landmarks: tuple[Landmark, ...]
+    walls: tuple[Wall, ...]
+    cameras: tuple[CameraSpec, ...]
+    robot_radius: float
+
+    def room(self, name: str) -> Room:
+        for room in self.rooms:
+            if room.name == name:
+                return room
+        raise KeyError(f"no room named {name!r}; rooms: {', '.join(r.name for r in self.rooms)}")
+
+    def landmark(self, name: str) -> Landmark:
+        for landmark in self.landmarks:
+            if landmark.name == name:
+                return landmark
+        known = ", ".join(lm.name for lm in self.landmarks)
+        raise KeyError(f"no landmark named {name!r}; landmarks: {known}")
+
+    def room_of(self, point: tuple[float, float]) -> str | None:
+        """Display name of the room containing `point`, or None outside every room."""
+        for room in self.rooms:
+            if room.footprint.contains(np.asarray(point)):
+                return room.name
+        return None

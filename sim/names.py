@@ -1,0 +1,15 @@
+"""Names of the MJCF elements the code relies on; ids are looked up once, at load."""
+
+COP_BODY = "cop"
+ROBBER_BODY = "robber"
+COP_BASE_GEOM = "cop_base"
+ROBBER_BASE_GEOM = "robber_base"
+COP_CAMERA = "cop_camera"
+OVERHEAD_CAMERA = "overhead"
+
+BOUNDS_SITE = "map_bounds"
+ROOM_SITE_PREFIX = "room_"
+LANDMARK_GEOM_PREFIX = "landmark_"
+WALL_GEOM_PREFIX = "wall_"
+OUTER_WALL_GEOM_PREFIX = "outer_wall_"
+SECURITY_CAMERA_PREFIX = "security_"
