@@ -1,0 +1,147 @@
+"""Question schedulers: which question to ask on a belief, or none; and the registry of them by name."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from estimation.queries import Query, QuerySet
+from planning.voi import ExactVOI, Predict, VOIResult
+
+
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """The question to ask: the query, its index in the set and its VOI in nats (NaN if not computed).
+
+    `sequence` is the planned open-loop question sequence that starts with it (just `(index,)` at
+    depth 1); `scores` holds the VOI of every question where the scheduler computed them.
+    """
+
+    query: Query
+    index: int
+    voi: float = math.nan
+    sequence: tuple[int, ...] = ()
+    scores: np.ndarray | None = field(default=None, repr=False)
+
+
+@runtime_checkable
+class Scheduler(Protocol):
+    """Chooses the next question on a belief (rows, cols); None means 'not worth asking'."""
+
+    def select(self, belief: np.ndarray) -> Decision | None: ...
+
+
+@dataclass(frozen=True, eq=False)
+class ExactVOIScheduler:
+    """Asks the question whose best open-loop sequence of `depth` questions has the highest net value.
+
+    The net value of a sequence is its VOI minus the costs of its questions; nothing is asked when no
+    sequence has a positive net value (with zero costs: when every VOI is zero). `cost` is one value for
+    every question or one per question, in nats.
+    """
+
+    queries: QuerySet
+    predict: Predict | None = None
+    depth: int = 1
+    cost: float | Sequence[float] = 0.0
+    max_chunk_mb: float = 256.0
+    costs: np.ndarray = field(init=False, repr=False)
+    voi: ExactVOI = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        costs = np.broadcast_to(np.asarray(self.cost, dtype=np.float64), (len(self.queries),)).copy()
+        if not np.all(np.isfinite(costs)) or costs.min() < 0.0:
+            raise ValueError("question costs must be finite and non-negative")
+        costs.flags.writeable = False
+        object.__setattr__(self, "costs", costs)
+        object.__setattr__(
+            self, "voi", ExactVOI(self.queries, self.predict, self.depth, max_chunk_mb=self.max_chunk_mb)
+        )
+
+    def evaluate(self, belief: np.ndarray) -> VOIResult:
+        """The exact VOI of every question and question sequence on this belief."""
+        return self.voi(belief)
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        result = self.voi(belief)
+        net = result.sequences.copy()
+        for axis in range(net.ndim):
+            net -= self.costs.reshape((-1,) + (1,) * (net.ndim - axis - 1))
+        best = np.unravel_index(int(np.argmax(net)), net.shape)
+        if not net[best] > 0.0:
+            return None
+        index = int(best[0])
+        return Decision(
+            query=self.queries[index],
+            index=index,
+            voi=float(result.sequences[best]),
+            sequence=tuple(int(i) for i in best),
+            scores=result.per_question,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class RandomScheduler:
+    """Asks a uniformly random question every time, drawn from the generator it is given."""
+
+    queries: QuerySet
+    rng: np.random.Generator
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        index = int(self.rng.integers(len(self.queries)))
+        return Decision(query=self.queries[index], index=index, sequence=(index,))
+
+
+@dataclass(frozen=True)
+class NoneScheduler:
+    """Never asks: the camera-only baseline."""
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        return None
+
+
+@dataclass(frozen=True, eq=False)
+class SchedulerInputs:
+    """What a scheduler factory may use; learned schedulers add their own fields (with defaults)."""
+
+    queries: QuerySet
+    predict: Predict | None = None
+    rng: np.random.Generator | None = None
+    depth: int = 1
+    cost: float | tuple[float, ...] = 0.0
+
+
+def _exact(inputs: SchedulerInputs) -> Scheduler:
+    return ExactVOIScheduler(inputs.queries, inputs.predict, inputs.depth, inputs.cost)
+
+
+def _random(inputs: SchedulerInputs) -> Scheduler:
+    if inputs.rng is None:
+        raise ValueError("the random scheduler needs a generator (SchedulerInputs.rng)")
+    return RandomScheduler(inputs.queries, inputs.rng)
+
+
+def _none(inputs: SchedulerInputs) -> Scheduler:
+    return NoneScheduler()
+
+
+SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
+
+SCHEDULERS: dict[str, SchedulerFactory] = {
+    "exact": _exact,
+    "random": _random,
+    "none": _none,
+}
+
+
+def make_scheduler(name: str, inputs: SchedulerInputs) -> Scheduler:
+    """The scheduler registered under `name`, built from `inputs`."""
+    try:
+        factory = SCHEDULERS[name]
+    except KeyError:
+        raise ValueError(f"unknown scheduler {name!r}; known: {', '.join(sorted(SCHEDULERS))}") from None
+    return factory(inputs)
