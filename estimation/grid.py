@@ -61,7 +61,12 @@ class Grid:
         for obstacle in (*layout.walls, *layout.landmarks):
             free &= ~obstacle.footprint.contains(centres, margin=radius)
         return cls(
-            origin=(xmin, ymin), resolution=resolution, shape=shape, feasible=free, layout=layout, inflation=radius
+            origin=(xmin, ymin),
+            resolution=resolution,
+            shape=shape,
+            feasible=free,
+            layout=layout,
+            inflation=radius,
         )
 
     @classmethod

@@ -152,7 +152,11 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
             fovy_deg=float(model.cam_fovy[i]),
             orthographic=bool(model.cam_projection[i]),
             room=next(
-                (r.name for r in rooms if r.key == names.ROOM_SITE_PREFIX + n[len(names.SECURITY_CAMERA_PREFIX) :]),
+                (
+                    r.name
+                    for r in rooms
+                    if r.key == names.ROOM_SITE_PREFIX + n[len(names.SECURITY_CAMERA_PREFIX) :]
+                ),
                 None,
             ),
         )

@@ -1,0 +1,92 @@
+"""PNG figures of a run: entropy and MAP error over time, and belief snapshots over the map."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; no display on this machine
+import matplotlib.pyplot as plt
+import numpy as np
+
+from sim.layout import Layout
+
+
+@dataclass(frozen=True, eq=False)
+class Snapshot:
+    """The belief at one step with the two robots' true positions."""
+
+    step: int
+    belief: np.ndarray
+    cop_xy: tuple[float, float]
+    robber_xy: tuple[float, float]
+
+
+def _mark_events(ax: plt.Axes, question_steps: Sequence[int], capture_step: int | None) -> None:
+    for i, step in enumerate(question_steps):
+        ax.axvline(step, color="0.8", lw=0.6, zorder=0, label="question" if i == 0 else None)
+    if capture_step is not None:
+        ax.axvline(capture_step, color="tab:green", lw=1.5, label=f"capture (step {capture_step})")
+
+
+def save_series(
+    path: Path,
+    values: Sequence[float],
+    ylabel: str,
+    title: str,
+    question_steps: Sequence[int] = (),
+    capture_step: int | None = None,
+) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 3.2), dpi=110)
+    ax.plot(np.arange(len(values)), values, color="tab:blue", lw=1.4)
+    _mark_events(ax, question_steps, capture_step)
+    ax.set_xlabel("decision step")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    if question_steps or capture_step is not None:
+        ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def draw_layout(ax: plt.Axes, layout: Layout) -> None:
+    """Walls and landmarks as outlines on map axes."""
+    for wall in layout.walls:
+        ax.fill(*wall.footprint.corners().T, color="0.25", lw=0)
+    for landmark in layout.landmarks:
+        ax.fill(*landmark.footprint.corners().T, facecolor="none", edgecolor="tab:cyan", lw=0.8)
+
+
+def save_snapshots(path: Path, snapshots: Sequence[Snapshot], layout: Layout, resolution: float) -> Path:
+    """A row of belief maps (log scale) with the cop (blue) and the robber (magenta)."""
+    count = max(1, len(snapshots))
+    cols = min(count, 3)
+    rows = int(np.ceil(count / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 3.0 * rows), dpi=110, squeeze=False)
+    xmin, _, ymin, _ = layout.bounds
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for ax, snap in zip(axes.ravel(), snapshots, strict=False):
+        b = np.asarray(snap.belief, dtype=float)
+        extent = (xmin, xmin + b.shape[1] * resolution, ymin, ymin + b.shape[0] * resolution)
+        shown = np.log10(np.maximum(b, 1e-8))
+        ax.imshow(shown, origin="lower", extent=extent, cmap="inferno", vmin=-6, vmax=max(-1.0, shown.max()))
+        draw_layout(ax, layout)
+        ax.plot(*snap.cop_xy, "o", color="tab:blue", ms=7, mec="white", label="cop")
+        ax.plot(*snap.robber_xy, "o", color="magenta", ms=7, mec="white", label="robber")
+        ax.set_title(f"step {snap.step}", fontsize=10)
+        ax.set_axis_on()
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=7)
+    axes.ravel()[0].legend(loc="lower left", fontsize=7)
+    fig.suptitle("belief over the robber's position (log10 probability)", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
