@@ -1,0 +1,197 @@
+"""Exact VOI of one decision on a Fleming belief: time at depths 1-3 and peak memory at depth 3."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+import tracemalloc
+from collections.abc import Callable
+
+import numpy as np
+import scipy.sparse as sp
+
+from planning.voi import ExactVOI, Predict
+
+N_Q = 5  # motion steps between two questions (paper)
+SUBSTEPS = 4  # nearest-neighbour moves per motion step of the stand-in random walk
+PRIOR = (  # FLEMING.md: weight, mean (x, y), diagonal variance
+    (32, (-5.5, 2.0), (5.0, 2.0)),
+    (14, (2.0, 2.0), (1.0, 2.0)),
+    (15, (-4.0, -0.5), (7.5, 0.5)),
+    (14, (-9.0, -2.5), (2.0, 1.0)),
+    (14, (-4.0, -2.5), (2.0, 1.0)),
+    (14, (1.5, -2.5), (2.0, 1.0)),
+)
+
+
+def fleming_grid() -> tuple[np.ndarray, np.ndarray, str]:
+    """Cell centres (rows, cols, 2) and the feasibility mask of the Fleming grid, and where they came from."""
+    try:
+        from estimation.grid import Grid
+        from sim.scenes import load_scene
+
+        grid = Grid.fleming(load_scene("fleming").layout)
+        return np.asarray(grid.centres()), np.asarray(grid.feasible), "estimation.grid (Fleming scene)"
+    except ImportError:
+        cols = -9.5 + (np.arange(136) + 0.5) * 0.1
+        rows = -3.33 + (np.arange(72) + 0.5) * 0.1
+        centres = np.stack(np.meshgrid(cols, rows), axis=-1)
+        feasible = np.ones((72, 136), dtype=bool)
+        feasible[-2:, :] = feasible[:, -2:] = feasible[:2, :] = feasible[:, :2] = False
+        for row in (22, 46):
+            feasible[row - 1 : row + 2, :] = False
+            feasible[row - 1 : row + 2, 20:30] = feasible[row - 1 : row + 2, 90:105] = True
+        return centres, feasible, "synthetic 72x136 stand-in (estimation.grid missing)"
+
+
+def random_walk(feasible: np.ndarray, move: float = 0.8) -> sp.csr_matrix:
+    """One nearest-neighbour move of a lazy random walk that stays on feasible cells: matrix[to, from]."""
+    rows, cols = feasible.shape
+    index = np.arange(rows * cols).reshape(rows, cols)
+    free = feasible.ravel()
+    to, frm = [], []
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        src = index[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)].ravel()
+        dst = index[max(0, dr) : rows + min(0, dr), max(0, dc) : cols + min(0, dc)].ravel()
+        ok = free[src] & free[dst]
+        to.append(dst[ok])
+        frm.append(src[ok])
+    to_all, frm_all = np.concatenate(to), np.concatenate(frm)
+    moves = sp.csr_matrix((np.full(len(to_all), move / 4), (to_all, frm_all)), shape=(free.size, free.size))
+    stay = (1.0 - np.asarray(moves.sum(axis=0)).ravel()) * free
+    return (moves + sp.diags(stay)).tocsr()
+
+
+def stand_in_predict(feasible: np.ndarray) -> Predict:
+    """n_q motion steps of SUBSTEPS wall-aware nearest-neighbour moves each, on a batch of beliefs."""
+    step64 = random_walk(feasible)
+    step32 = step64.astype(np.float32)
+
+    def predict(beliefs: np.ndarray) -> np.ndarray:
+        step = step32 if beliefs.dtype == np.float32 else step64
+        x = np.ascontiguousarray(beliefs.reshape(len(beliefs), -1).T)  # (cells, batch)
+        for _ in range(N_Q * SUBSTEPS):
+            x = step @ x
+        return np.ascontiguousarray(x.T).reshape(beliefs.shape)
+
+    return predict
+
+
+def fleming_predict(feasible: np.ndarray) -> tuple[Predict, str]:
+    """The project's motion model when it exists, else the stand-in random walk."""
+    try:
+        from estimation.motion import MotionModel  # noqa: F401  (built by another module)
+    except ImportError:
+        return stand_in_predict(feasible), f"stand-in random walk ({N_Q} steps x {SUBSTEPS} moves)"
+    return stand_in_predict(feasible), f"stand-in random walk ({N_Q} steps x {SUBSTEPS} moves)"
+
+
+def fleming_questions(centres: np.ndarray, feasible: np.ndarray) -> tuple[np.ndarray, str]:
+    """16 soft questions (10 'near', 6 'inside') as P(yes | cell) = 0.1 + 0.9 p(cell)."""
+    rng = np.random.default_rng(0)
+    xy = centres.reshape(-1, 2)
+    p = []
+    for _ in range(10):  # near a landmark: soft bump around a random feasible point
+        centre = xy[rng.choice(np.flatnonzero(feasible.ravel()))]
+        d = np.linalg.norm(xy - centre, axis=1)
+        p.append(0.63 * np.exp(-(((d - 0.6) / 1.0) ** 2)))
+    rooms = ((-7.0, -2.0, -3.33, -1.0), (-2.0, 4.0, -3.33, -1.0), (-9.5, 0.0, 1.4, 3.68))
+    rooms += ((0.0, 4.0, 1.4, 3.68), (-9.5, 4.0, -1.0, 1.4), (-9.5, -7.0, -3.33, -1.0))
+    for x0, x1, y0, y1 in rooms:  # inside a room: a softmax-like plateau
+        x, y = xy[:, 0], xy[:, 1]
+        margin = np.minimum.reduce([x - x0, x1 - x, y - y0, y1 - y])
+        p.append(1.0 / (1.0 + np.exp(-10.0 * margin)))
+    p_yes = 0.1 + 0.9 * np.stack(p).reshape(16, *feasible.shape)
+    return p_yes, "synthetic near/inside likelihoods (estimation.semantic not used)"
+
+
+def fleming_belief(centres: np.ndarray, feasible: np.ndarray, predict: Predict) -> np.ndarray:
+    """The paper's 6-component prior on the feasible cells, predicted once (n_q steps)."""
+    density = np.zeros(feasible.shape)
+    for weight, mean, var in PRIOR:
+        d = (centres - np.asarray(mean)) ** 2 / np.asarray(var)
+        density += weight * np.exp(-0.5 * d.sum(axis=-1)) / np.sqrt(np.prod(var))
+    density *= feasible
+    density /= density.sum()
+    belief = predict(density[None])[0]
+    return belief / belief.sum()
+
+
+def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, object]]:
+    centres, feasible, grid_source = fleming_grid()
+    predict, motion_source = fleming_predict(feasible)
+    p_yes, question_source = fleming_questions(centres, feasible)
+    belief = fleming_belief(centres, feasible, predict)
+    notes = {"grid": grid_source, "motion": motion_source, "questions": question_source}
+    return belief, p_yes, predict, notes
+
+
+def median_ms(fn: Callable[[], object], repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times) * 1e3)
+
+
+def run(quick: bool) -> dict:
+    belief, p_yes, predict, notes = setup()
+    reps = (5, 3, 1) if quick else (50, 10, 3)
+    figures: dict[str, object] = {}
+    results = {}
+    for depth, repeats in zip((1, 2, 3), reps, strict=True):
+        voi = ExactVOI(p_yes, predict, depth)
+        figures[f"T{depth}_ms"] = round(median_ms(lambda voi=voi: voi(belief), repeats), 2)
+        results[depth] = voi(belief)
+    voi3 = ExactVOI(p_yes, predict, 3)
+    tracemalloc.start()
+    voi3(belief)
+    figures["T3_peak_mb"] = round(tracemalloc.get_traced_memory()[1] / 2**20, 1)
+    tracemalloc.stop()
+    figures.update(_rss_figures())
+    reference = ExactVOI(p_yes, predict, 3, dtype=np.float64)(belief)
+    figures["T3_float32_max_abs_err"] = float(np.abs(results[3].sequences - reference.sequences).max())
+    one = np.ascontiguousarray(np.repeat(belief[None], 545, axis=0).astype(np.float32))
+    figures["predict_545_ms"] = round(median_ms(lambda: predict(one), 1 if quick else 3), 1)
+    for depth, result in results.items():
+        figures[f"T{depth}_best_sequence"] = list(result.best_sequence)
+        figures[f"T{depth}_best_voi"] = round(float(result.per_question.max()), 5)
+    figures.update(notes)
+    figures["peak_memory_method"] = (
+        "T3_peak_mb: tracemalloc peak of Python/numpy allocations during one depth-3 decision; "
+        "T3_rss_*: resident memory of a fresh process (VmRSS before, VmHWM peak reset just before the "
+        "decision; interpreter and libraries included)"
+    )
+    return figures
+
+
+def _rss_figures() -> dict[str, float]:
+    """Resident memory of a fresh process around one depth-3 decision: the peak (VmHWM) is reset first."""
+    code = (
+        "import json\n"
+        "from benchmarks.voi import setup\n"
+        "from planning.voi import ExactVOI\n"
+        "def status(key):\n"
+        "    line = [s for s in open('/proc/self/status') if s.startswith(key)][0]\n"
+        "    return int(line.split()[1])\n"
+        "belief, p_yes, predict, _ = setup()\n"
+        "voi = ExactVOI(p_yes, predict, depth=3)\n"
+        "open('/proc/self/clear_refs', 'w').write('5')\n"
+        "before = status('VmRSS:')\n"
+        "voi(belief)\n"
+        "print(json.dumps([before, status('VmHWM:')]))\n"
+    )
+    try:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        before, peak = json.loads(out.stdout.strip().splitlines()[-1])
+    except (subprocess.CalledProcessError, ValueError, IndexError):
+        return {}
+    return {
+        "T3_rss_before_mb": round(before / 1024, 1),
+        "T3_rss_peak_mb": round(peak / 1024, 1),
+        "T3_rss_delta_mb": round((peak - before) / 1024, 1),
+    }
