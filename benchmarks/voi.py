@@ -8,6 +8,7 @@ import sys
 import time
 import tracemalloc
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import scipy.sparse as sp
@@ -23,6 +24,14 @@ PRIOR = (  # FLEMING.md: weight, mean (x, y), diagonal variance
     (14, (-9.0, -2.5), (2.0, 1.0)),
     (14, (-4.0, -2.5), (2.0, 1.0)),
     (14, (1.5, -2.5), (2.0, 1.0)),
+)
+ROOMS = (  # FLEMING.md: x range, y range of Study, Library, Kitchen, Billiard Room, Hallway, Dining Room
+    (-7.0, -2.0, -3.33, -1.0),
+    (-2.0, 4.0, -3.33, -1.0),
+    (-9.5, 0.0, 1.4, 3.68),
+    (0.0, 4.0, 1.4, 3.68),
+    (-9.5, 4.0, -1.0, 1.4),
+    (-9.5, -7.0, -3.33, -1.0),
 )
 
 
@@ -97,9 +106,7 @@ def fleming_questions(centres: np.ndarray, feasible: np.ndarray) -> tuple[np.nda
         centre = xy[rng.choice(np.flatnonzero(feasible.ravel()))]
         d = np.linalg.norm(xy - centre, axis=1)
         p.append(0.63 * np.exp(-(((d - 0.6) / 1.0) ** 2)))
-    rooms = ((-7.0, -2.0, -3.33, -1.0), (-2.0, 4.0, -3.33, -1.0), (-9.5, 0.0, 1.4, 3.68))
-    rooms += ((0.0, 4.0, 1.4, 3.68), (-9.5, 4.0, -1.0, 1.4), (-9.5, -7.0, -3.33, -1.0))
-    for x0, x1, y0, y1 in rooms:  # inside a room: a softmax-like plateau
+    for x0, x1, y0, y1 in ROOMS:  # inside a room: a softmax-like plateau
         x, y = xy[:, 0], xy[:, 1]
         margin = np.minimum.reduce([x - x0, x1 - x, y - y0, y1 - y])
         p.append(1.0 / (1.0 + np.exp(-10.0 * margin)))
@@ -119,7 +126,7 @@ def fleming_belief(centres: np.ndarray, feasible: np.ndarray, predict: Predict) 
     return belief / belief.sum()
 
 
-def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, object]]:
+def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
     centres, feasible, grid_source = fleming_grid()
     predict, motion_source = fleming_predict(feasible)
     p_yes, question_source = fleming_questions(centres, feasible)
@@ -145,7 +152,7 @@ def run(quick: bool) -> dict:
     results = {}
     for depth, repeats in zip((1, 2, 3), reps, strict=True):
         voi = ExactVOI(p_yes, predict, depth)
-        figures[f"T{depth}_ms"] = round(median_ms(lambda voi=voi: voi(belief), repeats), 2)
+        figures[f"T{depth}_ms"] = round(median_ms(partial(voi, belief), repeats), 2)
         results[depth] = voi(belief)
     voi3 = ExactVOI(p_yes, predict, 3)
     tracemalloc.start()
@@ -155,8 +162,9 @@ def run(quick: bool) -> dict:
     figures.update(_rss_figures())
     reference = ExactVOI(p_yes, predict, 3, dtype=np.float64)(belief)
     figures["T3_float32_max_abs_err"] = float(np.abs(results[3].sequences - reference.sequences).max())
-    one = np.ascontiguousarray(np.repeat(belief[None], 545, axis=0).astype(np.float32))
-    figures["predict_545_ms"] = round(median_ms(lambda: predict(one), 1 if quick else 3), 1)
+    # depth 3 predicts 32 second-level nodes x (16 'yes' children + the node itself)
+    one = np.ascontiguousarray(np.repeat(belief[None], 32 * 17, axis=0).astype(np.float32))
+    figures["predict_544_rows_ms"] = round(median_ms(partial(predict, one), 1 if quick else 3), 1)
     for depth, result in results.items():
         figures[f"T{depth}_best_sequence"] = list(result.best_sequence)
         figures[f"T{depth}_best_voi"] = round(float(result.per_question.max()), 5)
