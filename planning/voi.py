@@ -140,8 +140,8 @@ class ExactVOI:
     def _last_level(self, v: np.ndarray) -> np.ndarray:
         """-sum over both answers of s_a H(posterior_a) for each row of `v` and each question: (B, n)."""
         n = self.n_queries
+        vlogv = _xlogx(v).astype(np.float64, copy=False)  # elementwise in v's dtype, sums in float64
         v = v.astype(np.float64, copy=False)
-        vlogv = xlogy(v, v)
         a = vlogv @ self._p_t  # sum_x v log v p
         m = v @ self._last
         s_yes = np.clip(m[:, :n], 0.0, None)
@@ -156,14 +156,24 @@ class ExactVOI:
         assert self.predict is not None
         mass = rows.sum(axis=1, dtype=np.float64)
         live = mass > 0.0
-        out = np.zeros(rows.shape, dtype=np.result_type(rows.dtype, self.dtype))
-        if not live.any():
-            return out
-        scale = mass[live].astype(out.dtype)[:, None]
-        unit = rows[live] / scale if not live.all() else rows / scale
-        predicted = np.asarray(self.predict(unit.reshape(-1, *self.grid_shape)))
-        out[live] = predicted.reshape(len(unit), -1) * scale
+        dtype = np.result_type(rows.dtype, self.dtype)
+        if live.all():
+            scale = mass.astype(dtype)[:, None]
+            predicted = np.asarray(self.predict((rows / scale).reshape(-1, *self.grid_shape)))
+            return np.multiply(predicted.reshape(len(rows), -1), scale, dtype=dtype)
+        out = np.zeros(rows.shape, dtype=dtype)
+        if live.any():
+            scale = mass[live].astype(dtype)[:, None]
+            predicted = np.asarray(self.predict((rows[live] / scale).reshape(-1, *self.grid_shape)))
+            out[live] = predicted.reshape(len(scale), -1) * scale
         return out
+
+
+def _xlogx(v: np.ndarray) -> np.ndarray:
+    """v log v elementwise with 0 log 0 = 0, in v's dtype (faster than scipy's xlogy)."""
+    out = np.log(v, where=v > 0.0, out=np.zeros_like(v))
+    out *= v
+    return out
 
 
 def exact_voi(
