@@ -14,7 +14,7 @@ Predict = Callable[[np.ndarray], np.ndarray]
 """Motion prediction between two questions: (B, rows, cols) -> (B, rows, cols), linear, mass-preserving."""
 
 
-def entropy(belief: np.ndarray) -> float:
+def _entropy(belief: np.ndarray) -> float:
     """Shannon entropy in nats of a belief array (any shape, summing to 1); 0 log 0 = 0."""
     p = np.asarray(belief, dtype=np.float64).ravel()
     return float(-xlogy(p, p).sum())
@@ -105,7 +105,7 @@ class ExactVOI:
         prior = b
         for _ in range(self.depth - 1):
             prior = self._predict_rows(prior)
-        prior_entropy = entropy(prior)
+        prior_entropy = _entropy(prior)
         joint = self._expand(b, self.depth)[0]  # (n, 2, n, 2, ..., n): -sum_x f(u) terms per path
         answer_axes = tuple(range(1, 2 * self.depth - 1, 2))
         sequences = np.maximum(prior_entropy + joint.sum(axis=answer_axes), 0.0)

@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from estimation.queries import Query, QuerySet
-from planning.voi import ExactVOI, Predict, entropy, exact_voi
+from planning.voi import ExactVOI, Predict, exact_voi
+
+
+def entropy(belief: np.ndarray) -> float:
+    """Entropy in nats by a plain loop over the cells, 0 log 0 = 0."""
+    return -sum(float(p) * math.log(p) for p in np.ravel(belief) if p > 0.0)
 
 
 def lazy_walk(feasible: np.ndarray, move: float = 0.6, steps: int = 2) -> Predict:
@@ -79,11 +84,6 @@ def oracle(belief: np.ndarray, p_yes: np.ndarray, predict: Predict, depth: int) 
     return values
 
 
-def test_entropy_handles_zeros() -> None:
-    assert entropy(np.array([[0.5, 0.5, 0.0]])) == pytest.approx(math.log(2))
-    assert entropy(np.array([1.0, 0.0])) == 0.0
-
-
 def test_two_cell_example_by_hand() -> None:
     # belief (0.5, 0.5); P(yes | cell) = (0.9, 0.2)
     # P(yes) = 0.5*0.9 + 0.5*0.2 = 0.55, posterior yes = (0.45, 0.10) / 0.55 = (9/11, 2/11)
@@ -99,6 +99,7 @@ def test_two_cell_example_by_hand() -> None:
     belief = np.array([[0.5, 0.5]])
     p_yes = np.array([[[0.9, 0.2]], [[0.5, 0.5]]])  # the second question says nothing
     result = exact_voi(belief, p_yes)
+    assert result.prior_entropy == pytest.approx(math.log(2))
     np.testing.assert_allclose(result.per_question, [expected, 0.0], atol=1e-12)
     assert result.best == 0 and result.best_sequence == (0,)
 
