@@ -13,7 +13,9 @@ from functools import partial
 import numpy as np
 import scipy.sparse as sp
 
+from estimation.grid import Grid
 from planning.voi import ExactVOI, Predict
+from sim.scenes import load_scene
 
 N_Q = 5  # motion steps between two questions (paper)
 SUBSTEPS = 4  # nearest-neighbour moves per motion step of the stand-in random walk
@@ -33,26 +35,6 @@ ROOMS = (  # FLEMING.md: x range, y range of Study, Library, Kitchen, Billiard R
     (-9.5, 4.0, -1.0, 1.4),
     (-9.5, -7.0, -3.33, -1.0),
 )
-
-
-def fleming_grid() -> tuple[np.ndarray, np.ndarray, str]:
-    """Cell centres (rows, cols, 2) and the feasibility mask of the Fleming grid, and where they came from."""
-    try:
-        from estimation.grid import Grid
-        from sim.scenes import load_scene
-
-        grid = Grid.fleming(load_scene("fleming").layout)
-        return np.asarray(grid.centres()), np.asarray(grid.feasible), "estimation.grid (Fleming scene)"
-    except ImportError:
-        cols = -9.5 + (np.arange(136) + 0.5) * 0.1
-        rows = -3.33 + (np.arange(72) + 0.5) * 0.1
-        centres = np.stack(np.meshgrid(cols, rows), axis=-1)
-        feasible = np.ones((72, 136), dtype=bool)
-        feasible[-2:, :] = feasible[:, -2:] = feasible[:2, :] = feasible[:, :2] = False
-        for row in (22, 46):
-            feasible[row - 1 : row + 2, :] = False
-            feasible[row - 1 : row + 2, 20:30] = feasible[row - 1 : row + 2, 90:105] = True
-        return centres, feasible, "synthetic 72x136 stand-in (estimation.grid missing)"
 
 
 def random_walk(feasible: np.ndarray, move: float = 0.8) -> sp.csr_matrix:
@@ -88,13 +70,19 @@ def stand_in_predict(feasible: np.ndarray) -> Predict:
     return predict
 
 
-def fleming_predict(feasible: np.ndarray) -> tuple[Predict, str]:
-    """The project's motion model when it exists, else the stand-in random walk."""
+def fleming_predict(grid: Grid) -> tuple[Predict, str]:
+    """n_q steps of the project's motion model when it exists, else of the stand-in random walk."""
     try:
-        from estimation.motion import MotionModel  # noqa: F401  (built by another module)
+        from estimation.motion import motion_model
     except ImportError:
-        return stand_in_predict(feasible), f"stand-in random walk ({N_Q} steps x {SUBSTEPS} moves)"
-    return stand_in_predict(feasible), f"stand-in random walk ({N_Q} steps x {SUBSTEPS} moves)"
+        return stand_in_predict(grid.feasible), f"stand-in random walk ({N_Q} steps x {SUBSTEPS} moves)"
+    model = motion_model(grid)
+    nnz = model.transition.nnz
+
+    def predict(beliefs: np.ndarray) -> np.ndarray:
+        return model.predict(beliefs, N_Q)
+
+    return predict, f"estimation.motion.MotionModel ({N_Q} steps, {nnz} transitions)"
 
 
 def fleming_questions(centres: np.ndarray, feasible: np.ndarray) -> tuple[np.ndarray, str]:
@@ -127,11 +115,16 @@ def fleming_belief(centres: np.ndarray, feasible: np.ndarray, predict: Predict) 
 
 
 def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
-    centres, feasible, grid_source = fleming_grid()
-    predict, motion_source = fleming_predict(feasible)
+    grid = Grid.fleming(load_scene("fleming").layout)
+    centres, feasible = np.asarray(grid.centres()), np.asarray(grid.feasible)
+    predict, motion_source = fleming_predict(grid)
     p_yes, question_source = fleming_questions(centres, feasible)
     belief = fleming_belief(centres, feasible, predict)
-    notes = {"grid": grid_source, "motion": motion_source, "questions": question_source}
+    notes = {
+        "grid": f"Fleming scene, {grid.shape[0]}x{grid.shape[1]}",
+        "motion": motion_source,
+        "questions": question_source,
+    }
     return belief, p_yes, predict, notes
 
 
