@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from estimation.grid import Grid
 from estimation.queries import Query, QuerySet
 from planning.voi import ExactVOI, Predict, exact_voi
 
@@ -221,3 +222,17 @@ def test_bad_inputs_are_refused() -> None:
         ExactVOI(p_yes)(belief[:, :3])
     with pytest.raises(ValueError, match="mass"):
         ExactVOI(p_yes)(np.zeros_like(belief))
+
+
+def test_matches_oracle_with_the_project_motion_model() -> None:
+    motion = pytest.importorskip("estimation.motion")
+    feasible, belief, p_yes = small_world(9, rows=5, cols=6)
+    grid = Grid(origin=(0.0, 0.0), resolution=0.1, shape=(5, 6), feasible=feasible)
+    model = motion.motion_model(grid, motion.RandomWalk(speed=0.15))
+
+    def predict(beliefs: np.ndarray) -> np.ndarray:
+        return model.predict(beliefs, 2)
+
+    for depth in (2, 3):
+        result = ExactVOI(p_yes, predict, depth)(belief)
+        np.testing.assert_allclose(result.sequences, oracle(belief, p_yes, predict, depth), atol=1e-5)
