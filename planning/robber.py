@@ -1,0 +1,118 @@
+"""The robber's behaviour: random feasible goals, planned paths, pure pursuit at up to 0.3 m/s."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from estimation.grid import Grid
+from planning.paths import PathPlanner, Polyline
+
+Pose = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class RobberSettings:
+    """The robber's driving: the testbed's robber moved up to 0.3 m and 30 deg per 1 s frame;
+    turns here may be faster (up to 1 rad/s) so that it keeps to its path round corners."""
+
+    speed: float = 0.3  # m/s
+    max_turn: float = 1.0  # rad/s
+    lookahead: float = 0.35  # m, pure pursuit
+    turn_in_place: float = 1.0  # rad: turn on the spot when the carrot is this far off the heading
+    goal_tolerance: float = 0.15  # m
+    min_goal_distance: float = 1.0  # m: goals nearer than this are redrawn
+    goal_clearance: float = 0.2  # m beyond the robot radius: goals are feasible cells this far from walls
+    stall_time: float = 5.0  # s with no progress along the path: a new goal
+    off_path: float = 0.3  # m: replan to the same goal
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+class RandomGoalRobber:
+    """Implements sim.world.RobberDriver: picks a uniformly random feasible cell (with some room
+    around it) as its goal, from its own generator; plans a path to it, drives there by pure
+    pursuit, and repeats."""
+
+    def __init__(
+        self,
+        grid: Grid,
+        rng: np.random.Generator,
+        settings: RobberSettings | None = None,
+        planner: PathPlanner | None = None,
+    ) -> None:
+        self.grid = grid
+        self.rng = rng
+        self.settings = settings or RobberSettings()
+        self.planner = planner or PathPlanner(grid)
+        self._cells = np.argwhere(self.planner.clearance >= self.settings.goal_clearance - 1e-9)
+        self.goal: tuple[float, float] | None = None
+        self.path: Polyline | None = None
+        self.goals_reached = 0
+        self._progress = 0.0
+        self._last_time = 0.0
+        self._stall_mark = (0.0, 0.0)  # (time, progress) of the last progress
+
+    def reset(self, start: Pose) -> None:
+        self.goal, self.path = None, None
+        self.goals_reached = 0
+        self._new_goal(start, 0.0)
+
+    def _new_goal(self, pose: Pose, time: float) -> None:
+        for _ in range(100):
+            row, col = self._cells[self.rng.integers(len(self._cells))]
+            goal = self.grid.centre_of(int(row), int(col))
+            if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) < self.settings.min_goal_distance:
+                continue
+            points = self.planner.plan((pose[0], pose[1]), goal)
+            if points is not None:
+                self.goal, self.path = goal, Polyline(points)
+                break
+        self._progress = 0.0
+        self._stall_mark = (time, 0.0)
+
+    def _replan(self, pose: Pose, time: float) -> None:
+        assert self.goal is not None
+        points = self.planner.plan((pose[0], pose[1]), self.goal)
+        if points is None:
+            self._new_goal(pose, time)
+            return
+        self.path = Polyline(points)
+        self._progress = 0.0
+        self._stall_mark = (time, 0.0)
+
+    def command(self, pose: Pose, time: float) -> tuple[float, float]:
+        cfg = self.settings
+        if self.path is None:
+            self._new_goal(pose, time)
+            if self.path is None:
+                return 0.0, 0.0
+        position = np.array(pose[:2])
+        if np.linalg.norm(self.path.end - position) <= cfg.goal_tolerance:
+            self.goals_reached += 1
+            self._new_goal(pose, time)
+        s, distance = self.path.project(position, self._progress - 0.05, self._progress + 0.5)
+        if distance > cfg.off_path:
+            self._replan(pose, time)
+            s, distance = self.path.project(position, 0.0, 0.5)
+        self._progress = max(self._progress, s)
+        if self._progress - self._stall_mark[1] >= 0.05:
+            self._stall_mark = (time, self._progress)
+        elif time - self._stall_mark[0] > cfg.stall_time:
+            self._new_goal(pose, time)  # blocked (by the cop): go somewhere else
+        carrot = self.path.point_at(min(self._progress + cfg.lookahead, self.path.length))
+        delta = carrot - position
+        dist = float(np.linalg.norm(delta))
+        if dist < 1e-6:
+            return 0.0, 0.0
+        alpha = _wrap(math.atan2(delta[1], delta[0]) - pose[2])
+        if abs(alpha) > cfg.turn_in_place:
+            return 0.0, math.copysign(cfg.max_turn, alpha)
+        curvature = 2.0 * math.sin(alpha) / max(dist, 1e-3)
+        v = cfg.speed if abs(curvature) < 1e-9 else min(cfg.speed, cfg.max_turn / abs(curvature))
+        v = min(v, dist * 2.0 + 0.05) if dist < cfg.lookahead * 0.99 else v  # slow down at the goal
+        return v, float(np.clip(v * curvature, -cfg.max_turn, cfg.max_turn))
