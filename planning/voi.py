@@ -142,8 +142,8 @@ class ExactVOI:
         n = self.n_queries
         vlogv = _xlogx(v).astype(np.float64, copy=False)  # elementwise in v's dtype, sums in float64
         v = v.astype(np.float64, copy=False)
-        a = vlogv @ self._p_t  # sum_x v log v p
-        m = v @ self._last
+        a = _matmul(vlogv, self._p_t)  # sum_x v log v p
+        m = _matmul(v, self._last)
         s_yes = np.clip(m[:, :n], 0.0, None)
         s_no = np.clip(v.sum(axis=1)[:, None] - m[:, :n], 0.0, None)
         f_yes = a + m[:, n : 2 * n]
@@ -167,6 +167,20 @@ class ExactVOI:
             predicted = np.asarray(self.predict((rows[live] / scale).reshape(-1, *self.grid_shape)))
             out[live] = predicted.reshape(len(scale), -1) * scale
         return out
+
+
+_BLAS_MIN_ROWS = 128
+
+
+def _matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b; a few rows go through numpy's own single-threaded loop instead of BLAS.
+
+    A multi-threaded BLAS waits for its threads on every call: on a CPU that other processes keep
+    busy, that made a depth-2 decision ten times slower. Large batches keep BLAS, where it pays.
+    """
+    if len(a) >= _BLAS_MIN_ROWS:
+        return a @ b
+    return np.einsum("bn,nk->bk", a, b, optimize=False)
 
 
 def _xlogx(v: np.ndarray) -> np.ndarray:
