@@ -86,7 +86,7 @@ def fleming_predict(grid: Grid) -> tuple[Predict, str]:
 
 
 def fleming_questions(centres: np.ndarray, feasible: np.ndarray) -> tuple[np.ndarray, str]:
-    """16 soft questions (10 'near', 6 'inside') as P(yes | cell) = 0.1 + 0.9 p(cell)."""
+    """A stand-in for the 16 questions (10 'near', 6 'inside'): P(yes | cell) = 0.1 + 0.9 p(cell)."""
     rng = np.random.default_rng(0)
     xy = centres.reshape(-1, 2)
     p = []
@@ -115,10 +115,16 @@ def fleming_belief(centres: np.ndarray, feasible: np.ndarray, predict: Predict) 
 
 
 def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
-    grid = Grid.fleming(load_scene("fleming").layout)
+    layout = load_scene("fleming").layout
+    grid = Grid.fleming(layout)
     centres, feasible = np.asarray(grid.centres()), np.asarray(grid.feasible)
     predict, motion_source = fleming_predict(grid)
-    p_yes, question_source = fleming_questions(centres, feasible)
+    try:
+        from estimation.semantic import Dictionary
+
+        p_yes, question_source = Dictionary(layout, grid).query_set().p_yes, "estimation.semantic.Dictionary"
+    except ImportError:
+        p_yes, question_source = fleming_questions(centres, feasible)
     belief = fleming_belief(centres, feasible, predict)
     notes = {
         "grid": f"Fleming scene, {grid.shape[0]}x{grid.shape[1]}",
