@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from sim import names
+from sim.scenes import SceneError
 
 Pose = tuple[float, float, float]  # x (m), y (m), yaw (rad, in (-pi, pi])
 
@@ -29,7 +30,7 @@ def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
     index = mujoco.mj_name2id(model, obj, name)
     if index < 0:
         kind = obj.name.removeprefix("mjOBJ_").lower()
-        raise KeyError(f"the scene has no {kind} named {name!r}")
+        raise SceneError(f"the scene has no {kind} named {name!r}")
     return index
 
 
