@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -71,7 +72,7 @@ class MPC:
         x0 = ca.SX.sym("x0", 3)
         ref = ca.SX.sym("ref", 3, n + 1)
         u_last = ca.SX.sym("u_last", 2)
-        cost = 0
+        cost = ca.SX(0)
         g = [X[:, 0] - x0]
         for k in range(n):
             xk, uk = X[:, k], U[:, k]
@@ -96,37 +97,29 @@ class MPC:
         lbx[self._n_x :: 2], ubx[self._n_x :: 2] = s.v_min, s.v_max
         lbx[self._n_x + 1 :: 2], ubx[self._n_x + 1 :: 2] = -s.w_max, s.w_max
         self._bounds = {"lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
-        quiet = {"print_time": False, "error_on_fail": False}
-        self._sqp = ca.nlpsol(
-            "mpc_sqp",
-            "sqpmethod",
-            nlp,
-            {
-                **quiet,
-                "qpsol": "qrqp",
-                "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
-                "print_header": False,
-                "print_iteration": False,
-                "print_status": False,
-                "max_iter": s.sqp_max_iter,
-                "convexify_strategy": "regularize",
-                "tol_du": s.sqp_tol_du,
+        quiet: dict[str, Any] = {"print_time": False, "error_on_fail": False}
+        sqp_options: dict[str, Any] = {
+            **quiet,
+            "qpsol": "qrqp",
+            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "max_iter": s.sqp_max_iter,
+            "convexify_strategy": "regularize",
+            "tol_du": s.sqp_tol_du,
+        }
+        ipopt_options: dict[str, Any] = {
+            **quiet,
+            "ipopt": {
+                "print_level": 0,
+                "sb": "yes",
+                "max_iter": s.ipopt_max_iter,
+                "warm_start_init_point": "yes",
             },
-        )
-        self._ipopt = ca.nlpsol(
-            "mpc_ipopt",
-            "ipopt",
-            nlp,
-            {
-                **quiet,
-                "ipopt": {
-                    "print_level": 0,
-                    "sb": "yes",
-                    "max_iter": s.ipopt_max_iter,
-                    "warm_start_init_point": "yes",
-                },
-            },
-        )
+        }
+        self._sqp = ca.nlpsol("mpc_sqp", "sqpmethod", nlp, sqp_options)
+        self._ipopt = ca.nlpsol("mpc_ipopt", "ipopt", nlp, ipopt_options)
         self.reset()
 
     def reset(self) -> None:
@@ -175,7 +168,7 @@ class MPC:
             self._u_last = np.asarray(last_command, dtype=float)
         p = np.concatenate([x0, ref.reshape(-1), self._u_last])
         for name, solver in (("sqpmethod", self._sqp), ("ipopt", self._ipopt)):
-            args = {"x0": guess, "p": p, **self._bounds}
+            args: dict[str, Any] = {"x0": guess, "p": p, **self._bounds}
             if self._lam_x is not None:
                 args["lam_x0"], args["lam_g0"] = self._lam_x, self._lam_g
             try:

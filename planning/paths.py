@@ -150,6 +150,13 @@ class PathPlanner:
             i = j
         return path[kept]
 
+    def distances_from(self, point: Point) -> np.ndarray:
+        """Cost-weighted path length (m, the planner's metric) from `point` to every cell,
+        (rows, cols); inf where unreachable or infeasible."""
+        row, col = self.nearest_feasible_cell(point)
+        dist = dijkstra(self._graph, indices=row * self.grid.cols + col)
+        return np.where(self.grid.feasible.ravel(), dist, np.inf).reshape(self.grid.shape)
+
 
 class Polyline:
     """A path (K, 2) parametrised by arc length: projection, points and headings along it."""
@@ -174,7 +181,9 @@ class Polyline:
     def end(self) -> np.ndarray:
         return self.points[-1]
 
-    def project(self, point: Point, s_min: float = 0.0, s_max: float = math.inf) -> tuple[float, float]:
+    def project(
+        self, point: Point | np.ndarray, s_min: float = 0.0, s_max: float = math.inf
+    ) -> tuple[float, float]:
         """(arc length, distance) of the point of the path nearest to `point`, within [s_min, s_max]."""
         p = np.asarray(point, dtype=float)[:2]
         t = np.einsum("ij,ij->i", p - self.points[:-1], self._seg) / self._seg_len**2
@@ -190,15 +199,15 @@ class Polyline:
 
     def point_at(self, s: np.ndarray | float) -> np.ndarray:
         """Points (..., 2) at arc lengths s (clamped to the path)."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        i = self._segment(s)
-        t = ((s - self._s[i]) / self._seg_len[i])[..., None]
+        arc = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        i = self._segment(arc)
+        t = ((arc - self._s[i]) / self._seg_len[i])[..., None]
         return self.points[i] + t * self._seg[i]
 
     def heading_at(self, s: np.ndarray | float) -> np.ndarray:
         """Direction (rad) of the path at arc lengths s."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        return self._heading[self._segment(s)]
+        arc = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        return self._heading[self._segment(arc)]
 
     def turn_angles(self) -> tuple[np.ndarray, np.ndarray]:
         """Arc lengths of the interior vertices and the absolute turn (rad) at each."""

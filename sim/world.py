@@ -135,9 +135,8 @@ class World:
         if not (xmin + margin <= x <= xmax - margin and ymin + margin <= y <= ymax - margin):
             return False
         p = np.array([x, y])
-        return not any(
-            o.footprint.contains(p, margin=margin) for o in (*self.layout.walls, *self.layout.landmarks)
-        )
+        footprints = [w.footprint for w in self.layout.walls] + [lm.footprint for lm in self.layout.landmarks]
+        return not any(f.contains(p, margin=margin) for f in footprints)
 
     def random_pose(self, avoid: tuple[float, float] | None = None) -> Pose:
         """A uniformly random feasible pose (clear of obstacles by the robot radius plus the start
