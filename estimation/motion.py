@@ -1,0 +1,134 @@
+"""The robber's motion model: a sparse, wall-aware random walk on the belief grid."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+from estimation.grid import Grid
+
+
+@dataclass(frozen=True)
+class RandomWalk:
+    """Settings of the random walk: the robber moves at most `speed * dt` metres per step.
+
+    FLEMING.md: the testbed's robber moves up to 0.3 m per 1 s frame. With its heading and speed
+    unknown to the filter, each step spreads a cell's mass uniformly over every cell whose centre
+    lies within that distance and is reachable in a straight line through feasible cells only, so
+    probability mass never crosses a wall or a piece of furniture.
+    """
+
+    speed: float = 0.3  # m/s, the testbed robber's top speed per frame
+    dt: float = 1.0  # s, one decision step
+
+    @property
+    def reach(self) -> float:
+        return self.speed * self.dt
+
+
+def _offsets(reach_cells: float) -> np.ndarray:
+    """Integer (drow, dcol) offsets within `reach_cells` of the origin, origin included."""
+    r = int(np.floor(reach_cells + 1e-9))
+    dr, dc = np.mgrid[-r : r + 1, -r : r + 1]
+    keep = dr**2 + dc**2 <= reach_cells**2 + 1e-9
+    return np.stack([dr[keep], dc[keep]], axis=-1)
+
+
+def _segment_clear(feasible: np.ndarray, src: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """For source cells (n, 2) and one offset, True where every cell the straight segment between
+    the two centres passes through (sampled at a quarter cell) is feasible."""
+    rows, cols = feasible.shape
+    length = float(np.hypot(*offset))
+    n_samples = max(2, int(np.ceil(length * 4)) + 1)
+    ok = np.ones(len(src), dtype=bool)
+    for t in np.linspace(0.0, 1.0, n_samples):
+        rr = np.floor(src[:, 0] + 0.5 + t * offset[0]).astype(int)
+        cc = np.floor(src[:, 1] + 0.5 + t * offset[1]).astype(int)
+        inside = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+        ok &= inside
+        ok[inside] &= feasible[rr[inside], cc[inside]]
+    return ok
+
+
+def build_transition(feasible: np.ndarray, reach_cells: float) -> sp.csr_matrix:
+    """The column-stochastic transition matrix T (cells x cells, row-major cell index):
+    T[to, from] = P(robber in `to` after one step | robber in `from`).
+
+    Columns of feasible cells sum to one over the feasible cells reachable from them; columns of
+    infeasible cells are zero (a belief never holds mass there).
+    """
+    feasible = np.asarray(feasible, dtype=bool)
+    rows, cols = feasible.shape
+    src = np.argwhere(feasible)
+    src_idx = src[:, 0] * cols + src[:, 1]
+    to_list, from_list = [], []
+    for offset in _offsets(reach_cells):
+        ok = _segment_clear(feasible, src, offset)
+        dst = src[ok] + offset
+        to_list.append(dst[:, 0] * cols + dst[:, 1])
+        from_list.append(src_idx[ok])
+    to_idx = np.concatenate(to_list)
+    from_idx = np.concatenate(from_list)
+    counts = np.bincount(from_idx, minlength=rows * cols)
+    weights = 1.0 / counts[from_idx]
+    n = rows * cols
+    return sp.csr_matrix((weights, (to_idx, from_idx)), shape=(n, n))
+
+
+@dataclass(frozen=True, eq=False)
+class MotionModel:
+    """A transition operator on one grid; `predict` works on (rows, cols) or (B, rows, cols) beliefs."""
+
+    grid: Grid
+    walk: RandomWalk
+    transition: sp.csr_matrix  # T[to, from], column-stochastic on feasible cells
+
+    @cached_property
+    def _transition32(self) -> sp.csr_matrix:
+        return self.transition.astype(np.float32)
+
+    def predict(self, belief: np.ndarray, steps: int = 1) -> np.ndarray:
+        """The belief(s) after `steps` steps of the walk; float32 input stays float32.
+
+        Mass on feasible cells is preserved; any mass on infeasible cells is dropped."""
+        if steps < 0:
+            raise ValueError(f"steps must be >= 0, got {steps}")
+        b = np.asarray(belief)
+        shape = tuple(self.grid.shape)
+        if b.shape[-2:] != shape or b.ndim not in (2, 3):
+            raise ValueError(f"belief must have shape {shape} or (B, *{shape}), got {b.shape}")
+        dtype = np.float32 if b.dtype == np.float32 else np.float64
+        t = self._transition32 if dtype == np.float32 else self.transition
+        # Cells along axis 0: one sparse product per step for the whole batch.
+        cells = b.reshape(-1, self.grid.size).T.astype(dtype, copy=False)
+        if steps == 0:
+            cells = cells.copy()
+        for _ in range(steps):
+            cells = t @ cells
+        return np.ascontiguousarray(cells.T).reshape(b.shape)
+
+
+_CACHE: dict[tuple, MotionModel] = {}
+
+
+def _grid_key(grid: Grid, walk: RandomWalk) -> tuple:
+    digest = hashlib.sha1(np.packbits(grid.feasible).tobytes()).hexdigest()
+    return (tuple(grid.shape), tuple(grid.origin), grid.resolution, digest, walk)
+
+
+def motion_model(grid: Grid, walk: RandomWalk | None = None) -> MotionModel:
+    """The motion model of a grid, built once per (grid contents, walk) and cached in memory.
+
+    Building the Fleming model takes a few tens of milliseconds, so an in-memory cache is enough."""
+    walk = walk or RandomWalk()
+    key = _grid_key(grid, walk)
+    model = _CACHE.get(key)
+    if model is None:
+        transition = build_transition(grid.feasible, walk.reach / grid.resolution)
+        model = MotionModel(grid=grid, walk=walk, transition=transition)
+        _CACHE[key] = model
+    return model
