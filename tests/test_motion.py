@@ -1,0 +1,122 @@
+"""The wall-aware random walk: against a plain loop, mass preservation, walls and batches."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from estimation.grid import Grid
+from estimation.motion import RandomWalk, build_transition, motion_model
+from sim.scenes import load_scene
+
+
+def small_grid() -> Grid:
+    feasible = np.ones((7, 9), dtype=bool)
+    feasible[:, 4] = False  # a wall down the middle with a one-cell doorway
+    feasible[3, 4] = True
+    feasible[0, 0] = False
+    return Grid(origin=(0.0, 0.0), resolution=0.1, shape=(7, 9), feasible=feasible)
+
+
+def loop_predict(belief: np.ndarray, feasible: np.ndarray, reach: float) -> np.ndarray:
+    """One step by explicit loops: every feasible cell spreads evenly over the feasible cells within
+    `reach` cells whose straight segment (sampled finely) stays on feasible cells."""
+    rows, cols = feasible.shape
+    out = np.zeros_like(belief)
+    for r, c in itertools.product(range(rows), range(cols)):
+        if not feasible[r, c]:
+            continue
+        targets = []
+        for rr, cc in itertools.product(range(rows), range(cols)):
+            if (rr - r) ** 2 + (cc - c) ** 2 > reach**2 + 1e-9 or not feasible[rr, cc]:
+                continue
+            n = max(2, int(np.ceil(np.hypot(rr - r, cc - c) * 4)) + 1)
+            path = [
+                (int(np.floor(r + 0.5 + t * (rr - r))), int(np.floor(c + 0.5 + t * (cc - c))))
+                for t in np.linspace(0, 1, n)
+            ]
+            if all(feasible[p] for p in path):
+                targets.append((rr, cc))
+        for target in targets:
+            out[target] += belief[r, c] / len(targets)
+    return out
+
+
+def test_predict_matches_a_plain_loop() -> None:
+    grid = small_grid()
+    model = motion_model(grid, RandomWalk(speed=0.3))
+    rng = np.random.default_rng(1)
+    belief = rng.random(grid.shape) * grid.feasible
+    belief /= belief.sum()
+    expected = loop_predict(belief, grid.feasible, 3.0)
+    assert np.allclose(model.predict(belief), expected, atol=1e-14)
+    assert np.allclose(model.predict(belief, 2), loop_predict(expected, grid.feasible, 3.0), atol=1e-14)
+
+
+def test_mass_only_crosses_the_wall_through_the_doorway() -> None:
+    grid = small_grid()
+    model = motion_model(grid)
+    belief = np.zeros(grid.shape)
+    belief[0, 3] = 1.0  # next to the wall, far from the doorway
+    after = model.predict(belief)
+    assert after[:, 5:].sum() == 0.0
+    belief = np.zeros(grid.shape)
+    belief[3, 3] = 1.0  # at the doorway
+    assert model.predict(belief, 2)[:, 5:].sum() > 0.0
+
+
+@pytest.fixture(scope="module")
+def fleming() -> Grid:
+    return Grid.fleming(load_scene("fleming").layout)
+
+
+def test_fleming_transition_is_stochastic_and_cached(fleming: Grid) -> None:
+    model = motion_model(fleming)
+    assert motion_model(Grid.fleming(fleming.layout)) is model  # same contents, same cached model
+    sums = np.asarray(model.transition.sum(axis=0)).ravel().reshape(fleming.shape)
+    assert np.allclose(sums[fleming.feasible], 1.0)
+    assert np.all(sums[~fleming.feasible] == 0.0)
+    rows = np.asarray(model.transition.sum(axis=1)).ravel().reshape(fleming.shape)
+    assert np.all(rows[~fleming.feasible] == 0.0)  # nothing ever lands on an infeasible cell
+    # Nothing moves farther than the reach: 0.3 m is 3 cells.
+    to, frm = model.transition.nonzero()
+    cols = fleming.cols
+    assert np.max(np.hypot(to // cols - frm // cols, to % cols - frm % cols)) <= 3.0 + 1e-9
+
+
+def test_walls_stop_mass_on_fleming(fleming: Grid) -> None:
+    model = motion_model(fleming)
+    belief = np.zeros(fleming.shape)
+    row, col = fleming.cell_of((-4.0, 1.7))  # kitchen, just north of the kitchen / hallway wall
+    belief[row, col] = 1.0
+    after = model.predict(belief, 7)  # 2.1 m: not far enough to reach a doorway (2.4 m away)
+    assert np.count_nonzero(after) > 100
+    hallway = fleming.room_mask("Hallway")
+    assert after[hallway].sum() == 0.0
+    assert after.sum() == pytest.approx(1.0)
+
+
+def test_batch_and_float32(fleming: Grid) -> None:
+    model = motion_model(fleming)
+    rng = np.random.default_rng(2)
+    beliefs = rng.random((3, *fleming.shape)) * fleming.feasible
+    beliefs /= beliefs.sum(axis=(1, 2), keepdims=True)
+    batch = model.predict(beliefs, 3)
+    for b, out in zip(beliefs, batch, strict=True):
+        assert np.allclose(model.predict(b, 3), out)
+    assert np.allclose(batch.sum(axis=(1, 2)), 1.0)
+    single32 = model.predict(beliefs[0].astype(np.float32), 3)
+    assert single32.dtype == np.float32
+    assert np.allclose(single32, batch[0], atol=1e-6)
+    assert np.array_equal(model.predict(beliefs, 0), beliefs)
+    with pytest.raises(ValueError):
+        model.predict(np.ones((5, 5)))
+
+
+def test_build_transition_without_a_grid() -> None:
+    feasible = np.ones((3, 3), dtype=bool)
+    t = build_transition(feasible, 1.0)
+    assert np.allclose(np.asarray(t.sum(axis=0)).ravel(), 1.0)
+    assert t[4, 4] == pytest.approx(1 / 5)  # the centre reaches itself and its 4 neighbours
