@@ -1,0 +1,214 @@
+"""Soft sensing: softmax 'near'/'inside' models, the human error model, the 16 questions, the parser."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from estimation.grid import Grid
+from estimation.queries import Query, QuerySet
+from sim.layout import Footprint, Layout
+
+
+@dataclass(frozen=True)
+class Softmax:
+    """The testbed's softmax footprint model (FLEMING.md, after Ahmed et al. T-RO 2013).
+
+    Per face i (outward normal n_i, offset d_i, distance t_i = n_i . x - d_i): class 'inside' has
+    logit 0, a 'near' subclass s_n t_i, an 'outside' subclass s_o t_i - b. The near/outside
+    boundary lies b / (s_o - s_n) = 1 m from the footprint."""
+
+    s_near: float = 10.0
+    s_outside: float = 11.0
+    bias: float = 1.0
+
+
+def class_probabilities(
+    footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """P(inside), P(near), P(outside) at points (..., 2), summed over the subclasses of each class."""
+    normals, offsets = footprint.faces()
+    t = np.asarray(points, dtype=float) @ normals.T - offsets  # (..., 4)
+    logits = np.concatenate(
+        [np.zeros((*t.shape[:-1], 1)), softmax.s_near * t, softmax.s_outside * t - softmax.bias], axis=-1
+    )
+    logits -= logits.max(axis=-1, keepdims=True)
+    weights = np.exp(logits)
+    weights /= weights.sum(axis=-1, keepdims=True)
+    return weights[..., 0], weights[..., 1:5].sum(axis=-1), weights[..., 5:9].sum(axis=-1)
+
+
+def near_probability(footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()) -> np.ndarray:
+    """P(a point is 'near' a landmark). 'Inside' counts as near: a robot touching the furniture is
+    near it, which keeps P(near) from dipping at the footprint's edge (the robot's centre never gets
+    inside a landmark's footprint anyway: those cells are infeasible)."""
+    inside, near, _ = class_probabilities(footprint, points, softmax)
+    return inside + near
+
+
+def inside_probability(footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()) -> np.ndarray:
+    """P(a point is 'inside' a room): the softmax's inside class."""
+    return class_probabilities(footprint, points, softmax)[0]
+
+
+@dataclass(frozen=True)
+class HumanErrorModel:
+    """How a person's answer depends on the truth: P(yes | x) = f + (h - f) p(x), where p(x) is the
+    semantic probability that the statement holds at x, h the probability of "yes" when it holds
+    and f the probability of "yes" when it does not.
+
+    Defaults: f = 0.1 as in the testbed's VOI (P(yes | x) = 0.1 + 0.9 p(x)); h = 0.95 rather than
+    the testbed's 1.0, so a wrong "no" is possible too and neither answer has a zero likelihood
+    anywhere. The same model drives the simulated human and the filter unless a mismatch is asked for.
+    """
+
+    hit_rate: float = 0.95
+    false_alarm_rate: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("hit_rate", "false_alarm_rate"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ValueError(f"{name} must lie in [0, 1], got {value}")
+
+    def p_yes(self, p_true: np.ndarray) -> np.ndarray:
+        f, h = self.false_alarm_rate, self.hit_rate
+        return f + (h - f) * np.asarray(p_true, dtype=float)
+
+
+RELATIONS = ("near", "inside")
+
+
+@dataclass(frozen=True)
+class Statement:
+    """A sentence of the dictionary: 'The robber is [not] <relation> the <subject>'."""
+
+    relation: str
+    subject: str  # display name of the landmark or room
+    positive: bool = True
+
+    @property
+    def text(self) -> str:
+        negation = "" if self.positive else "not "
+        return f"The robber is {negation}{self.relation} the {self.subject.lower()}"
+
+
+class UnknownStatement(ValueError):
+    """A sentence outside the dictionary."""
+
+
+_STATEMENT = re.compile(
+    r"^\s*the\s+robber\s+is\s+(not\s+)?(near|inside)\s+(?:the\s+)?(.+?)\s*[.!]?\s*$", re.IGNORECASE
+)
+_QUESTION = re.compile(r"^\s*is\s+the\s+robber\s+(near|inside)\s+(?:the\s+)?(.+?)\s*\??\s*$", re.IGNORECASE)
+
+
+def question_text(relation: str, subject: str) -> str:
+    return f"Is the robber {relation} the {subject.lower()}?"
+
+
+@dataclass(frozen=True, eq=False)
+class Dictionary:
+    """The Fleming dictionary: one 'near' statement per landmark and one 'inside' per room, with
+    their semantic probabilities on a grid (before any human error)."""
+
+    layout: Layout
+    grid: Grid
+    softmax: Softmax = Softmax()
+
+    @property
+    def subjects(self) -> tuple[tuple[str, str], ...]:
+        """(relation, subject) pairs in question order: landmarks first, then rooms."""
+        return tuple(("near", lm.name) for lm in self.layout.landmarks) + tuple(
+            ("inside", room.name) for room in self.layout.rooms
+        )
+
+    def footprint(self, relation: str, subject: str) -> Footprint:
+        if relation == "near":
+            return self.layout.landmark(subject).footprint
+        if relation == "inside":
+            return self.layout.room(subject).footprint
+        raise UnknownStatement(f"unknown relation {relation!r}; known: {', '.join(RELATIONS)}")
+
+    def truth(self, relation: str, subject: str, points: np.ndarray) -> np.ndarray:
+        """The semantic probability p(x) that '<relation> <subject>' holds at points (..., 2)."""
+        model = near_probability if relation == "near" else inside_probability
+        return model(self.footprint(relation, subject), points, self.softmax)
+
+    def query(self, relation: str, subject: str, human: HumanErrorModel = HumanErrorModel()) -> Query:
+        p_true = self.truth(relation, subject, self.grid.centres())
+        text = question_text(relation, subject)
+        return Query(text, human.p_yes(p_true), relation=relation, subject=subject)
+
+    def query_set(self, human: HumanErrorModel = HumanErrorModel()) -> QuerySet:
+        """The 16 questions of FLEMING.md (10 'near' landmarks, 6 'inside' rooms) as a QuerySet."""
+        return QuerySet.of([self.query(rel, subj, human) for rel, subj in self.subjects])
+
+    def _subject(self, relation: str, phrase: str, sentence: str) -> str:
+        for rel, subj in self.subjects:
+            if rel == relation.lower() and subj.lower() == " ".join(phrase.lower().split()):
+                return subj
+        known = "; ".join(f"{rel} the {subj.lower()}" for rel, subj in self.subjects)
+        raise UnknownStatement(f"{sentence!r} is not in the dictionary; it knows: {known}")
+
+    def parse(self, sentence: str) -> Statement:
+        """'The robber is near the dining table' / 'The robber is not inside the kitchen' -> Statement;
+        UnknownStatement for anything else."""
+        match = _STATEMENT.match(sentence)
+        if match is None:
+            raise UnknownStatement(
+                f"cannot read {sentence!r}: expected 'The robber is [not] near|inside the <landmark or room>'"
+            )
+        negation, relation, phrase = match.groups()
+        return Statement(relation.lower(), self._subject(relation, phrase, sentence), negation is None)
+
+    def parse_question(self, text: str) -> tuple[str, str]:
+        """'Is the robber near the dining table?' -> ('near', 'Dining Table')."""
+        match = _QUESTION.match(text)
+        if match is None:
+            expected = "expected 'Is the robber near|inside the ...?'"
+            raise UnknownStatement(f"cannot read question {text!r}: {expected}")
+        relation, phrase = match.groups()
+        return relation.lower(), self._subject(relation, phrase, text)
+
+    def likelihood(self, sentence: str, human: HumanErrorModel = HumanErrorModel()) -> np.ndarray:
+        """P(this statement is made | cell): a statement is the human's yes (or, negated, no) answer."""
+        statement = self.parse(sentence)
+        return self.query(statement.relation, statement.subject, human).likelihood(statement.positive)
+
+
+def statement_of(query: Query, answer: bool) -> Statement:
+    """The statement a yes/no answer to a query makes: yes -> 'The robber is near ...'."""
+    return Statement(query.relation, query.subject, answer)
+
+
+class Human(Protocol):
+    """Anyone who answers the cop's questions; a real person may ignore `robber_xy`."""
+
+    def answer(self, query: Query, robber_xy: tuple[float, float]) -> bool: ...
+
+
+class SimulatedHuman:
+    """A human who sees the robber's true position and answers through their own error model,
+    with their own seeded generator: P(yes) = error.p_yes(p(robber_xy)), p from the dictionary's
+    softmax at the exact position (not the grid cell)."""
+
+    def __init__(
+        self, dictionary: Dictionary, rng: np.random.Generator, error: HumanErrorModel = HumanErrorModel()
+    ) -> None:
+        self.dictionary = dictionary
+        self.error = error
+        self._rng = rng
+
+    def probability_yes(self, query: Query, robber_xy: tuple[float, float]) -> float:
+        relation, subject = query.relation, query.subject
+        if not relation or not subject:
+            relation, subject = self.dictionary.parse_question(query.text)
+        p_true = self.dictionary.truth(relation, subject, np.asarray(robber_xy, dtype=float)[:2])
+        return float(self.error.p_yes(p_true))
+
+    def answer(self, query: Query, robber_xy: tuple[float, float]) -> bool:
+        return bool(self._rng.random() < self.probability_yes(query, robber_xy))
