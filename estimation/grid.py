@@ -74,6 +74,13 @@ class Grid:
         """The paper's 72 x 136 grid at 0.1 m."""
         return cls.from_layout(layout, resolution=0.1, shape=FLEMING_SHAPE)
 
+    @classmethod
+    def for_layout(cls, layout: Layout) -> Grid:
+        """The belief grid the scene names (MJCF numeric 'belief_grid'), else 0.1 m cells over the bounds."""
+        if layout.grid_shape is not None and layout.grid_resolution is not None:
+            return cls.from_layout(layout, resolution=layout.grid_resolution, shape=layout.grid_shape)
+        return cls.from_layout(layout)
+
     @property
     def rows(self) -> int:
         return self.shape[0]

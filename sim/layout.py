@@ -103,6 +103,8 @@ class Layout:
     walls: tuple[Wall, ...]
     cameras: tuple[CameraSpec, ...]
     robot_radius: float
+    grid_shape: tuple[int, int] | None = None  # the scene's belief grid (rows, cols), if it names one
+    grid_resolution: float | None = None  # ... and its cell size (m)
 
     def room(self, name: str) -> Room:
         for room in self.rooms:

@@ -166,6 +166,16 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
     base = require("geom", names.COP_BASE_GEOM, geom_names)
     require("geom", names.ROBBER_BASE_GEOM, geom_names)
     require("camera", names.COP_CAMERA, cam_names)
+    grid_shape, grid_resolution = None, None
+    numeric = _names_of(model, mujoco.mjtObj.mjOBJ_NUMERIC, model.nnumeric)
+    if names.BELIEF_GRID_NUMERIC in numeric:
+        i = numeric.index(names.BELIEF_GRID_NUMERIC)
+        data = model.numeric_data[model.numeric_adr[i] : model.numeric_adr[i] + model.numeric_size[i]]
+        if len(data) != 3 or min(data) <= 0:
+            raise SceneError(
+                f"scene file {source}: {names.BELIEF_GRID_NUMERIC} must be 'rows cols cell_size'"
+            )
+        grid_shape, grid_resolution = (int(data[0]), int(data[1])), float(data[2])
     return Layout(
         scene=scene,
         bounds=bounds,
@@ -174,4 +184,6 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
         walls=walls,
         cameras=cameras,
         robot_radius=float(model.geom_size[base, 0]),
+        grid_shape=grid_shape,
+        grid_resolution=grid_resolution,
     )

@@ -13,6 +13,12 @@
 
   <include file="include/materials.xml"/>
 
+  <custom>
+    <!-- The belief grid of the paper over this map: rows, columns, cell size (m), cells from the
+         south-west corner of map_bounds. -->
+    <numeric name="belief_grid" data="72 136 0.1"/>
+  </custom>
+
   <worldbody>
     <light name="ceiling_west" pos="-6 0 4" dir="0.3 0.2 -1" directional="true" castshadow="false" diffuse="0.3 0.3 0.3" specular="0 0 0"/>
     <light name="ceiling_east" pos="1 0 4" dir="0.2 0.1 -1" directional="true" castshadow="false" diffuse="0.2 0.2 0.2" specular="0 0 0"/>

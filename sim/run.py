@@ -1,0 +1,250 @@
+"""`python -m sim.run --scene fleming`: run one search episode; summary, metrics, video and plots."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+from planning.schedulers import SCHEDULERS
+from sim.episode import PRIORS, Episode, EpisodeResult, EpisodeSettings, StepRecord
+from sim.scenes import SceneError, load_scene, load_scene_file, scene_names
+
+DEFAULT_SCHEDULER = "exact"  # the best shipped scheduler
+
+
+class UsageError(Exception):
+    """Bad input from the command line: reported in one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"expected a seed between 0 and 2**63 - 1, got {value}")
+    return value
+
+
+def _cost(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"expected a non-negative number of nats, got {text}")
+    return value
+
+
+def _fps(text: str) -> float:
+    value = _cost(text)
+    if not 0.5 <= value <= 60:
+        raise argparse.ArgumentTypeError(f"expected frames per second between 0.5 and 60, got {text}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="python -m sim.run",
+        description="A cop robot searches the scene for a robber robot, asking a simulated human the "
+        "question of highest value of information every few steps.",
+    )
+    p.add_argument(
+        "--scene",
+        default="fleming",
+        help=f"scene name (known: {', '.join(scene_names())}) or the path of an MJCF file that follows "
+        "the scene conventions (default fleming)",
+    )
+    p.add_argument("--steps", type=_positive_int, default=400, help="decision steps at most (default 400)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the whole run (default 0)")
+    p.add_argument(
+        "--scheduler",
+        default=DEFAULT_SCHEDULER,
+        help=f"who picks the questions: {', '.join(sorted(SCHEDULERS))} (default {DEFAULT_SCHEDULER})",
+    )
+    p.add_argument(
+        "--horizon", type=_positive_int, default=1, help="look-ahead depth T of exact VOI, 1-3 (default 1)"
+    )
+    p.add_argument("--question-period", type=_positive_int, default=5, help="ask every n_q steps (default 5)")
+    p.add_argument("--question-cost", type=_cost, default=0.0, help="cost of a question in nats (default 0)")
+    p.add_argument("--prior", choices=PRIORS, default="mixture", help="initial belief (default mixture)")
+    p.add_argument("--video", type=Path, help="write an H.264 MP4 of the run here")
+    p.add_argument("--fps", type=_fps, default=4.0, help="video frames per second (default 4)")
+    p.add_argument("--metrics", type=Path, help="write the metrics JSON here")
+    p.add_argument("--plots", type=Path, help="write PNG plots into this folder")
+    p.add_argument("--continue-after-capture", action="store_true", help="keep searching after the capture")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    return p
+
+
+def _check_output_file(path: Path | None, what: str, suffix: str) -> None:
+    if path is None:
+        return
+    if path.suffix.lower() != suffix:
+        raise UsageError(f"{what} {path} must end in {suffix}")
+    if path.is_dir():
+        raise UsageError(f"{what} {path} is a folder")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise UsageError(f"{what} {path}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"{what} {path}: folder {parent} is not writable")
+
+
+def settings_from(args: argparse.Namespace) -> EpisodeSettings:
+    if args.scene not in scene_names() and not args.scene.lower().endswith(".xml"):
+        raise UsageError(f"unknown scene {args.scene!r}; known scenes: {', '.join(scene_names())}")
+    if args.scheduler not in SCHEDULERS:
+        raise UsageError(f"unknown scheduler {args.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
+    if args.horizon > 3:
+        raise UsageError(f"--horizon must be 1, 2 or 3, got {args.horizon}")
+    _check_output_file(args.video, "--video", ".mp4")
+    _check_output_file(args.metrics, "--metrics", ".json")
+    if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
+        raise UsageError(f"--plots {args.plots} exists and is not a folder")
+    try:
+        return EpisodeSettings(
+            scene=args.scene if args.scene in scene_names() else Path(args.scene).stem,
+            seed=args.seed,
+            steps=args.steps,
+            scheduler=args.scheduler,
+            horizon=args.horizon,
+            question_period=args.question_period,
+            question_cost=args.question_cost,
+            prior=args.prior,
+            continue_after_capture=args.continue_after_capture,
+        )
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+
+
+def write_json_atomic(path: Path, payload: dict) -> None:
+    """Write JSON through a temporary file in the same folder, so `path` is never half-written."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent if str(path.parent) else ".")
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)  # the permissions an ordinary new file would get
+        with os.fdopen(fd, "w") as f:
+            json.dump(payload, f)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def summary(result: EpisodeResult) -> str:
+    n = max(1, len(result.entropy))
+    caught = f"captured at step {result.capture_step}" if result.captured else "not captured"
+    return (
+        f"{result.settings.scene} seed {result.settings.seed} scheduler {result.settings.scheduler}"
+        f" (T={result.settings.horizon}): {caught}; {result.steps} steps, {len(result.questions)} questions,"
+        f" mean entropy {sum(result.entropy) / n:.3f} nats, mean MAP error {sum(result.map_error_m) / n:.2f} m,"
+        f" {result.steps_per_s:.1f} steps/s"
+    )
+
+
+class _StopOnInterrupt:
+    """While active, the first Ctrl-C (SIGINT) asks the episode to stop after the current step, so
+    the video and metrics are finished cleanly; a second one interrupts at once."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: object = None
+
+    def __call__(self) -> bool:
+        return self.requested
+
+    def _handle(self, signum: int, frame: object) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> _StopOnInterrupt:
+        self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        signal.signal(signal.SIGINT, self._previous)  # type: ignore[arg-type]
+
+
+def run(args: argparse.Namespace) -> int:
+    settings = settings_from(args)
+    try:
+        scene = load_scene(args.scene) if args.scene in scene_names() else load_scene_file(args.scene)
+        episode = Episode(settings, scene)
+    except SceneError as err:
+        raise UsageError(str(err)) from None
+    from tqdm import tqdm
+
+    from sim.recording import Recorder
+
+    show_progress = not args.quiet and sys.stderr.isatty()
+    bar = tqdm(total=settings.steps, unit="step", disable=not show_progress, dynamic_ncols=True)
+    recorder = Recorder(episode, video=args.video, fps=args.fps, plots=args.plots)
+
+    def on_step(record: StepRecord) -> None:
+        recorder.add(record)
+        bar.update(1)
+        if record.question is not None:
+            bar.set_postfix_str(
+                f"asked: {record.question.question} -> {'yes' if record.question.answer else 'no'}"
+            )
+
+    stop = _StopOnInterrupt()
+    try:
+        try:
+            with stop:
+                result = episode.run(on_step, stop=stop)
+        except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
+            result = episode.result()
+        finally:
+            bar.close()
+            recorder.close()
+        interrupted = stop.requested
+        recorder.finish(result)
+        if args.metrics is not None:
+            write_json_atomic(args.metrics, result.metrics())
+    finally:
+        episode.close()
+    if not args.quiet:
+        print(summary(result) + (" (interrupted)" if interrupted else ""))
+    return 130 if interrupted else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return run(args)
+    except UsageError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,134 @@
+"""The command line: bad input exits 2 with one clear line; metrics, video and plots as promised."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sim.video import read_video_info
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "sim.run", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+BAD_INPUTS = {
+    "unknown-scene": (["--scene", "atlantis"], "unknown scene 'atlantis'; known scenes: fleming"),
+    "missing-mjcf": (["--scene", "no/such/scene.xml"], "does not exist"),
+    "malformed-mjcf": (["--scene", "tests/data/malformed.xml"], "malformed.xml"),
+    "zero-steps": (["--steps", "0"], "--steps"),
+    "word-steps": (["--steps", "many"], "--steps"),
+    "negative-seed": (["--seed", "-3"], "--seed"),
+    "unknown-scheduler": (["--scheduler", "oracle"], "unknown scheduler 'oracle'"),
+    "deep-horizon": (["--horizon", "9"], "--horizon"),
+    "negative-cost": (["--question-cost", "-1"], "--question-cost"),
+    "nan-cost": (["--question-cost", "nan"], "--question-cost"),
+    "video-suffix": (["--video", "out.avi"], "must end in .mp4"),
+    "video-folder-missing": (["--video", "no/such/folder/out.mp4"], "does not exist"),
+    "metrics-suffix": (["--metrics", "out.txt"], "must end in .json"),
+    "unknown-option": (["--speed", "3"], "unrecognized arguments"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INPUTS), ids=str)
+def test_bad_input_exits_2_with_one_line(case: str) -> None:
+    args, expected = BAD_INPUTS[case]
+    result = run_cli(*args, timeout=60)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("python -m sim.run: error: ")
+    assert expected in lines[0]
+    assert "Traceback" not in result.stderr
+    assert result.stdout == ""
+
+
+def test_bad_input_leaves_existing_output_untouched(tmp_path: Path) -> None:
+    metrics = tmp_path / "metrics.json"
+    metrics.write_text('{"kept": true}\n')
+    result = run_cli("--steps", "-5", "--metrics", str(metrics), timeout=60)
+    assert result.returncode == 2
+    assert metrics.read_text() == '{"kept": true}\n'
+
+
+def test_help_documents_every_option() -> None:
+    result = run_cli("--help", timeout=60)
+    assert result.returncode == 0
+    for option in (
+        "--scene", "--steps", "--seed", "--scheduler", "--horizon", "--video", "--metrics", "--plots",
+        "--continue-after-capture", "--question-period", "--question-cost",
+    ):  # fmt: skip
+        assert option in result.stdout
+
+
+def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
+    video, metrics, plots = tmp_path / "run.mp4", tmp_path / "run.json", tmp_path / "plots"
+    steps = 12
+    result = run_cli(
+        "--scene", "fleming", "--seed", "3", "--steps", str(steps), "--continue-after-capture",
+        "--video", str(video), "--metrics", str(metrics), "--plots", str(plots),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "fleming seed 3 scheduler exact" in result.stdout
+    data = json.loads(metrics.read_text())
+    for key in (
+        "scene", "seed", "scheduler", "horizon", "steps", "dt_s", "captured", "capture_step",
+        "entropy", "map_error_m", "questions", "timing",
+    ):  # fmt: skip
+        assert key in data
+    assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "exact"
+    assert data["steps"] == steps and len(data["entropy"]) == steps and len(data["map_error_m"]) == steps
+    assert [q["step"] for q in data["questions"]] == [0, 5, 10]
+    assert all(q["voi"] >= 0.0 for q in data["questions"])
+    assert set(data["timing"]) == {"wall_s", "steps_per_s"}
+    frames, width, height, codec = read_video_info(video)
+    assert frames == steps
+    assert codec == "h264"
+    assert width % 2 == 0 and height % 2 == 0
+    assert not (tmp_path / "run.mp4.part").exists()
+    for name in ("entropy.png", "map_error.png", "belief_snapshots.png"):
+        assert (plots / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_ctrl_c_leaves_a_playable_video(tmp_path: Path) -> None:
+    video, metrics = tmp_path / "cut.mp4", tmp_path / "cut.json"
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "sim.run", "--scheduler", "none", "--steps", "400",
+            "--continue-after-capture", "--video", str(video), "--metrics", str(metrics),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    part = tmp_path / "cut.mp4.part"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (part.exists() and part.stat().st_size > 20_000):
+        time.sleep(0.2)
+    assert part.exists(), "the run never started writing its video"
+    os.killpg(proc.pid, signal.SIGINT)  # what a Ctrl-C in the terminal sends to the whole group
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    frames, _, _, codec = read_video_info(video)
+    data = json.loads(metrics.read_text())
+    assert codec == "h264"
+    assert frames == data["steps"] >= 1
+    assert "(interrupted)" in out

@@ -1,0 +1,67 @@
+"""Belief-driven goals: travel distances, goal scores, pursuit stand-off and looks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from estimation.grid import Grid
+from planning.paths import PathPlanner
+from planning.search import GoalChooser, SearchSettings
+from sim.scenes import load_scene
+
+
+@pytest.fixture(scope="module")
+def grid() -> Grid:
+    return Grid.for_layout(load_scene("fleming").layout)
+
+
+@pytest.fixture(scope="module")
+def chooser(grid: Grid) -> GoalChooser:
+    return GoalChooser(grid, PathPlanner(grid))
+
+
+def blob(grid: Grid, centre: tuple[float, float], sigma: float = 0.3) -> np.ndarray:
+    d = grid.centres() - np.asarray(centre)
+    b = np.exp(-0.5 * (d**2).sum(-1) / sigma**2) * grid.feasible
+    return b / b.sum()
+
+
+def test_travel_distance_goes_round_walls(chooser: GoalChooser, grid: Grid) -> None:
+    hall, kitchen = (-4.5, 0.5), (-4.5, 2.3)  # 1.8 m apart across the kitchen wall (y = 1.4)
+    d = chooser.planner.distances_from(hall)
+    row, col = grid.cell_of(kitchen)
+    assert d[grid.cell_of(hall)] == 0.0
+    assert d[row, col] > 5.0  # through a doorway, not through the wall
+    back = chooser.planner.distances_from(kitchen)[grid.cell_of(hall)]
+    assert back == pytest.approx(d[row, col])
+    assert np.all(np.isinf(d[~grid.feasible]))
+
+
+def test_goal_goes_where_the_mass_is(chooser: GoalChooser, grid: Grid) -> None:
+    goal = chooser.choose(blob(grid, (2.0, -2.3)), cop_xy=(-5.0, 0.0))
+    assert math.dist(goal.point, (2.0, -2.3)) < 0.3
+    assert grid.is_feasible(goal.point)
+
+
+def test_equal_mass_nearer_goal_wins(chooser: GoalChooser, grid: Grid) -> None:
+    belief = 0.5 * blob(grid, (-8.0, 0.0)) + 0.5 * blob(grid, (2.0, 0.0))
+    goal = chooser.choose(belief, cop_xy=(1.0, 0.0))
+    assert math.dist(goal.point, (2.0, 0.0)) < 0.3
+
+
+def test_pursuit_stops_short_of_the_robber(chooser: GoalChooser) -> None:
+    goal = chooser.pursuit((0.0, 0.0), (2.0, 0.0))
+    assert goal.pursuit
+    assert goal.point == pytest.approx((2.0 - SearchSettings().standoff, 0.0))
+
+
+@pytest.mark.parametrize("heading", [0.0, math.pi / 2, -2.5])
+def test_look_turns_toward_the_mass(chooser: GoalChooser, grid: Grid, heading: float) -> None:
+    cop = (-3.0, 0.2)
+    target = (cop[0] + 1.5 * math.cos(heading), cop[1] + 0.9 * math.sin(heading))
+    look = chooser.look_heading(blob(grid, target, sigma=0.2), cop)
+    expected = math.atan2(target[1] - cop[1], target[0] - cop[0])
+    assert abs(math.remainder(look - expected, 2 * math.pi)) <= math.radians(57.0) / 2
