@@ -1,0 +1,233 @@
+"""Estimation figures: filter timings and the detector's recall / false alarms on rendered frames."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from estimation.belief import gaussian_mixture_prior, update
+from estimation.camera import CameraGeometry, CameraSensor
+from estimation.detector import NO_DETECTION, Detection, detect
+from estimation.grid import Grid
+from estimation.motion import motion_model
+from estimation.semantic import Dictionary
+from sim import names
+from sim.scenes import Scene, load_scene, mujoco  # through sim, which picks the headless GL first
+from sim.world import World
+
+WIDTH, HEIGHT = 320, 240
+MAX_RANGE = 3.0  # the ground truth's range, the detector's useful range
+TOWER_CENTRE_Z = 0.31  # ground truth aims at the tower's middle
+
+
+def _best_ms(fn: Callable[[], object], repeats: int) -> float:
+    """Median wall time of one call in milliseconds."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return 1000.0 * float(np.median(times))
+
+
+class Frames:
+    """Cop-camera frames of a scene from sim.world.World, robots placed at reset."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.world = World(scene, seed=0)
+        self.model = self.world.physics.model
+        self.data = self.world.physics.data
+        self.cop_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, names.COP_BODY)
+        self.robber_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, names.ROBBER_BODY)
+        self.camera = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, names.COP_CAMERA)
+
+    def place(self, cop: tuple[float, float, float], robber: tuple[float, float, float]) -> None:
+        self.world.reset(cop_pose=cop, robber_pose=robber)
+
+    def render(self) -> np.ndarray:
+        return self.world.render(names.COP_CAMERA, WIDTH, HEIGHT)
+
+    def robber_visible(self, hfov: float) -> bool:
+        """Ground truth from MuJoCo: the robber's centre in the horizontal field of view, within
+        MAX_RANGE of the camera, and the first thing a ray from the camera to it hits is the robber."""
+        cam = self.data.cam_xpos[self.camera].copy()
+        target = self.data.xpos[self.robber_body].copy()
+        target[2] = TOWER_CENTRE_Z
+        cop_yaw = self.world.cop_pose()[2]
+        dx, dy = target[0] - cam[0], target[1] - cam[1]
+        bearing = np.angle(np.exp(1j * (np.arctan2(dy, dx) - cop_yaw)))
+        if abs(bearing) > hfov / 2.0 or np.hypot(dx, dy) > MAX_RANGE:
+            return False
+        return self.line_of_sight()
+
+    def line_of_sight(self) -> bool:
+        """The first geom on the ray from the camera to the robber's tower centre is the robber's."""
+        cam = self.data.cam_xpos[self.camera].copy()
+        target = self.data.xpos[self.robber_body].copy()
+        target[2] = TOWER_CENTRE_Z
+        geom = np.array([-1], dtype=np.int32)
+        mujoco.mj_ray(self.model, self.data, cam, target - cam, None, 1, self.cop_body, geom)
+        return geom[0] >= 0 and self.model.geom_bodyid[geom[0]] == self.robber_body
+
+    def close(self) -> None:
+        self.world.close()
+
+
+@dataclass(frozen=True)
+class Placement:
+    cop: tuple[float, float, float]
+    robber: tuple[float, float, float]
+
+
+def sample_placements(
+    grid: Grid, n: int, rng: np.random.Generator, hfov: float, clear: Callable[[Placement], bool]
+) -> list[Placement]:
+    """Seeded random placements on feasible cells; half of them put the robber in the cop's view
+    cone (range 0.4-3.3 m, bearing up to 3 deg beyond the edges) with a clear line of sight
+    (retried up to 20 times, then taken as drawn), the rest anywhere."""
+    cells = np.argwhere(grid.feasible)
+    geometry = CameraGeometry()
+    out: list[Placement] = []
+
+    def random_point() -> np.ndarray:
+        row, col = cells[rng.integers(len(cells))]
+        return np.array(grid.centre_of(row, col)) + rng.uniform(-0.05, 0.05, 2)
+
+    tries = 0
+    while len(out) < n:
+        cop = random_point()
+        cop_yaw = float(rng.uniform(-np.pi, np.pi))
+        if len(out) % 2 == 0:
+            cam = np.array(geometry.position((cop[0], cop[1], cop_yaw)))
+            rho = rng.uniform(0.4, MAX_RANGE + 0.3)
+            beta = cop_yaw + rng.uniform(-1.0, 1.0) * (hfov / 2.0 + np.radians(3.0))
+            robber = cam + rho * np.array([np.cos(beta), np.sin(beta)])
+        else:
+            robber = random_point()
+        if not grid.is_feasible(robber) or np.hypot(*(robber - cop)) < 0.36:
+            continue
+        placement = Placement(
+            (*map(float, cop), cop_yaw), (*map(float, robber), float(rng.uniform(-np.pi, np.pi)))
+        )
+        tries += 1
+        if len(out) % 2 == 0 and tries < 20 and not clear(placement):
+            continue
+        out.append(placement)
+        tries = 0
+    return out
+
+
+def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> dict:
+    """Recall and false-positive rate of the detector against MuJoCo's ground truth, plus the
+    bearing and range errors of its true detections (from the camera, as the likelihood uses them)."""
+    geometry = CameraGeometry()
+    hfov = geometry.hfov
+    frames = Frames(scene)
+    rng = np.random.default_rng(seed)
+    tp = fn = fp = tn = 0
+    bearing_err, range_err, ranges, clipped = [], [], [], []
+    missed_ranges: list[float] = []
+    detect_ms = []
+    try:
+
+        def clear(p: Placement) -> bool:
+            frames.place(p.cop, p.robber)
+            return frames.line_of_sight()
+
+        for placement in sample_placements(grid, n_frames, rng, hfov, clear):
+            frames.place(placement.cop, placement.robber)
+            truth = frames.robber_visible(hfov)
+            rgb = frames.render()
+            start = time.perf_counter()
+            detection: Detection = detect(rgb)
+            detect_ms.append(1000.0 * (time.perf_counter() - start))
+            yaw = placement.cop[2]
+            cam = np.array(geometry.position(placement.cop))
+            d = np.array(placement.robber[:2]) - cam
+            true_range = float(np.hypot(*d))
+            if truth and detection.detected:
+                tp += 1
+                assert detection.point is not None
+                px, py = detection.point
+                mx, my = px - geometry.forward, py
+                true_bearing = np.arctan2(d[1], d[0]) - yaw
+                bearing_err.append(float(np.angle(np.exp(1j * (np.arctan2(my, mx) - true_bearing)))))
+                range_err.append(float(np.hypot(mx, my)) - true_range)
+                ranges.append(true_range)
+                clipped.append(detection.clipped)
+            elif truth:
+                fn += 1
+                missed_ranges.append(round(true_range, 2))
+            elif detection.detected:
+                fp += 1
+            else:
+                tn += 1
+    finally:
+        frames.close()
+    b, r, rho, cut = (
+        np.abs(bearing_err),
+        np.abs(range_err),
+        np.asarray(ranges),
+        np.asarray(clipped, dtype=bool),
+    )
+
+    def errors(sel: np.ndarray) -> dict:
+        if not sel.any():
+            return {"detections": 0}
+        return {
+            "detections": int(sel.sum()),
+            "bearing_deg_median": float(np.degrees(np.median(b[sel]))),
+            "bearing_deg_p95": float(np.degrees(np.percentile(b[sel], 95))),
+            "range_m_median": float(np.median(r[sel])),
+            "range_m_p95": float(np.percentile(r[sel], 95)),
+            "range_rel_p95": float(np.percentile(r[sel] / rho[sel], 95)),
+        }
+
+    return {
+        "frames": n_frames,
+        "width": WIDTH,
+        "height": HEIGHT,
+        "positives": tp + fn,
+        "negatives": fp + tn,
+        "recall": tp / max(1, tp + fn),
+        "false_positive_rate": fp / max(1, fp + tn),
+        "missed_at_range_m": sorted(missed_ranges),
+        "errors_whole_robber": errors(~cut),
+        "errors_clipped": errors(cut),
+        "detect_ms": float(np.median(detect_ms)),
+    }
+
+
+def run(quick: bool = False) -> dict:
+    scene = load_scene("fleming")
+    grid = Grid.fleming(scene.layout)
+    repeats = 20 if quick else 200
+    start = time.perf_counter()
+    motion = motion_model(grid)
+    build_ms = 1000.0 * (time.perf_counter() - start)
+    belief = gaussian_mixture_prior(grid)
+    batch = np.repeat(belief[None], 16, axis=0).astype(np.float32)
+    queries = Dictionary(scene.layout, grid).query_set()
+    likelihood = queries[0].likelihood(True)
+    sensor = CameraSensor.of(grid)
+    cop = (-4.0, 0.0, 0.3)
+    seen = Detection(
+        True, point=(1.5, 0.2), bearing=float(np.arctan2(0.2, 1.5)), range=float(np.hypot(1.5, 0.2))
+    )
+    figures = {
+        "grid": list(grid.shape),
+        "transitions": int(motion.transition.nnz),
+        "motion_build_ms": build_ms,
+        "predict_ms": _best_ms(lambda: motion.predict(belief), repeats),
+        "predict_batch16_5steps_ms": _best_ms(lambda: motion.predict(batch, 5), max(5, repeats // 10)),
+        "update_ms": _best_ms(lambda: update(belief, likelihood), repeats),
+        "camera_likelihood_ms": _best_ms(lambda: sensor.likelihood(cop, seen), repeats),
+        "camera_likelihood_no_detection_ms": _best_ms(lambda: sensor.likelihood(cop, NO_DETECTION), repeats),
+        "query_set_build_ms": _best_ms(lambda: Dictionary(scene.layout, grid).query_set(), 5),
+    }
+    figures["detector"] = detector_figures(scene, grid, n_frames=200 if quick else 1000)
+    return figures

@@ -1,0 +1,167 @@
+"""The cop camera as a hard sensor: its geometry, visibility on the grid and the detection likelihood."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from estimation.grid import Grid
+from sim.layout import Layout
+
+if TYPE_CHECKING:
+    from estimation.detector import Detection
+
+
+@dataclass(frozen=True)
+class CameraGeometry:
+    """The cop's onboard camera as mounted in assets/scenes/include/robots.xml ("cop_camera"):
+    `forward` m ahead of the cop centre at `height` m, pitched `tilt_deg` down, vertical field of
+    view `fovy_deg`, square pixels (MuJoCo's pinhole). tests/test_camera.py checks these against
+    the compiled model."""
+
+    forward: float = 0.12
+    height: float = 0.36
+    tilt_deg: float = 8.0
+    fovy_deg: float = 44.3
+    aspect: float = 4.0 / 3.0  # width / height of the frames the cop renders
+
+    @property
+    def hfov(self) -> float:
+        """Horizontal field of view in radians (57 deg at 4:3)."""
+        return 2.0 * float(np.arctan(self.aspect * np.tan(np.radians(self.fovy_deg) / 2.0)))
+
+    def position(self, cop_pose: tuple[float, float, float]) -> tuple[float, float]:
+        """World (x, y) of the camera for a cop pose (x, y, yaw)."""
+        x, y, yaw = cop_pose
+        return x + self.forward * np.cos(yaw), y + self.forward * np.sin(yaw)
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """The camera's sensor model on the grid.
+
+    A robber whose centre lies in the horizontal field of view, within `max_range` of the camera
+    and with a clear line of sight (ray cast over the occupancy of walls and landmarks, all taller
+    than the camera) is visible. Then the detector reports it with probability `p_detect`;
+    otherwise it reports a (false) detection with probability `p_false_alarm`. A detection's
+    bearing and range from the camera are Gaussian about the truth (sigma `bearing_sigma` rad and
+    `range_sigma + range_sigma_rel * range` m; the `clipped_*` sigmas when the image's side cuts
+    the robber), widened by the spread of the robber's position inside a cell (resolution / sqrt(12)
+    per axis); a false alarm's are uniform over the view.
+
+    Rates and noise: measured with `python -m benchmarks estimation` on 1,000 rendered 320x240
+    frames (recall 0.99, false-positive rate 0.007; 95th-percentile errors 0.6 deg and 0.03 m for a
+    whole robber, 3.5 deg and 0.13 m when clipped). The rates are made more cautious here
+    (p_detect 0.95, p_false_alarm floored at 0.01) and the sigmas are about half those 95th
+    percentiles, so one odd frame cannot wipe out the truth.
+    """
+
+    geometry: CameraGeometry = field(default_factory=CameraGeometry)
+    max_range: float = 3.0
+    p_detect: float = 0.95
+    p_false_alarm: float = 0.01
+    bearing_sigma: float = 0.01
+    range_sigma: float = 0.02
+    range_sigma_rel: float = 0.01
+    clipped_bearing_sigma: float = 0.04
+    clipped_range_sigma: float = 0.08
+    detect_margin: float = 0.3  # m past the range (and the sides) a detection may still come from
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.p_false_alarm < self.p_detect <= 1.0:
+            raise ValueError("need 0 < p_false_alarm < p_detect <= 1")
+
+
+def occupancy(grid: Grid, layout: Layout, margin: float = 0.03) -> np.ndarray:
+    """Cells covered by a wall or landmark footprint grown by `margin`: what blocks the camera.
+    The margin makes every wall at least one cell thick so no ray slips through it."""
+    occ = np.zeros(grid.shape, dtype=bool)
+    for obstacle in (*layout.walls, *layout.landmarks):
+        occ |= grid.footprint_mask(obstacle.footprint, margin=margin)
+    return occ
+
+
+@dataclass(frozen=True, eq=False)
+class CameraSensor:
+    """Visibility and likelihoods of the cop camera on one grid (occupancy built once)."""
+
+    grid: Grid
+    blocked: np.ndarray
+    model: CameraModel = field(default_factory=CameraModel)
+
+    @classmethod
+    def of(cls, grid: Grid, layout: Layout | None = None, model: CameraModel | None = None) -> CameraSensor:
+        layout = layout or grid.layout
+        if layout is None:
+            raise ValueError("a camera sensor needs the layout's walls and landmarks")
+        return cls(grid=grid, blocked=occupancy(grid, layout), model=model or CameraModel())
+
+    @cached_property
+    def _flat_centres(self) -> np.ndarray:
+        return self.grid.centres().reshape(-1, 2)
+
+    def polar(self, cop_pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Range (m) and bearing (rad, left positive) of every cell centre from the camera."""
+        cx, cy = self.model.geometry.position(cop_pose)
+        d = self.grid.centres() - np.array([cx, cy])
+        rng = np.hypot(d[..., 0], d[..., 1])
+        bearing = np.angle(np.exp(1j * (np.arctan2(d[..., 1], d[..., 0]) - cop_pose[2])))
+        return rng, bearing
+
+    def visibility(self, cop_pose: tuple[float, float, float], margin: float = 0.0) -> np.ndarray:
+        """Boolean (rows, cols): cell centres in view, in range and unoccluded; `margin` m widens
+        the range and (at the range) the sides of the view."""
+        rng, bearing = self.polar(cop_pose)
+        half = self.model.geometry.hfov / 2.0 + np.arctan2(margin, np.maximum(rng, 1e-6))
+        candidate = (rng <= self.model.max_range + margin) & (np.abs(bearing) <= half) & (rng > 0.0)
+        idx = np.flatnonzero(candidate)
+        visible = np.zeros(self.grid.size, dtype=bool)
+        if idx.size == 0:
+            return visible.reshape(self.grid.shape)
+        cam = np.array(self.model.geometry.position(cop_pose))
+        ends = self._flat_centres[idx]
+        # Samples every half cell along each ray, endpoint included (an occupied target is hidden).
+        n = int(np.ceil((self.model.max_range + margin) / (0.5 * self.grid.resolution))) + 1
+        t = np.linspace(0.0, 1.0, n)[1:]
+        pts = cam + (ends - cam)[:, None, :] * t[None, :, None]
+        col = np.floor((pts[..., 0] - self.grid.origin[0]) / self.grid.resolution).astype(int)
+        row = np.floor((pts[..., 1] - self.grid.origin[1]) / self.grid.resolution).astype(int)
+        inside = (row >= 0) & (row < self.grid.rows) & (col >= 0) & (col < self.grid.cols)
+        hit = np.ones(row.shape, dtype=bool)  # off the grid counts as blocked (outside the walls)
+        hit[inside] = self.blocked[row[inside], col[inside]]
+        visible[idx] = ~hit.any(axis=1)
+        return visible.reshape(self.grid.shape)
+
+    def likelihood(self, cop_pose: tuple[float, float, float], detection: Detection) -> np.ndarray:
+        """P(this detector outcome | robber in cell) on the grid; never zero anywhere."""
+        m = self.model
+        if not detection.detected:
+            visible = self.visibility(cop_pose)
+            return np.where(visible, 1.0 - m.p_detect, 1.0 - m.p_false_alarm)
+        measured_range, measured_bearing = self.measured_polar(detection)
+        rng, bearing = self.polar(cop_pose)
+        if detection.clipped:
+            sigma_b, sigma_r = m.clipped_bearing_sigma, m.clipped_range_sigma
+        else:
+            sigma_b, sigma_r = m.bearing_sigma, m.range_sigma + m.range_sigma_rel * measured_range
+        cell_var = self.grid.resolution**2 / 12.0  # the robber is anywhere in its cell
+        var_r = sigma_r**2 + cell_var
+        var_b = sigma_b**2 + cell_var / np.maximum(rng, 0.1) ** 2
+        db = np.angle(np.exp(1j * (bearing - measured_bearing)))
+        density = np.exp(-0.5 * (db**2 / var_b + (rng - measured_range) ** 2 / var_r)) / (
+            2.0 * np.pi * np.sqrt(var_b * var_r)
+        )
+        uniform = 1.0 / (m.geometry.hfov * m.max_range)
+        seen = self.visibility(cop_pose, margin=m.detect_margin)
+        return np.where(seen, m.p_detect * density, 0.0) + m.p_false_alarm * uniform
+
+    def measured_polar(self, detection: Detection) -> tuple[float, float]:
+        """A detection's (range, bearing) as seen from the camera (it reports them from the cop centre)."""
+        if detection.point is None:
+            raise ValueError("a detection without a position")
+        x, y = detection.point
+        x -= self.model.geometry.forward
+        return float(np.hypot(x, y)), float(np.arctan2(y, x))

@@ -1,0 +1,189 @@
+"""The OpenCV robber detector: magenta segmentation in HSV, contour filtering, position from geometry."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from estimation.camera import CameraGeometry
+
+
+@dataclass(frozen=True)
+class RobberShape:
+    """The robber as built in assets/scenes/include/robots.xml: a base cylinder and a tower."""
+
+    base_radius: float = 0.17
+    base_bottom: float = 0.03
+    base_top: float = 0.13
+    tower_radius: float = 0.12
+    top: float = 0.49
+
+
+@dataclass(frozen=True)
+class DetectorSettings:
+    """Colour thresholds (OpenCV HSV: hue 0-180) and the rules that turn a blob into a detection.
+
+    The robber's magenta renders at hue 153-154 with saturation above 230; nothing else in the
+    scene is within 30 hue steps of it. `max_range` is the camera's useful range: a robber
+    farther than that is not reported. `min_visible_fraction`: a blob narrower than this share of
+    the robber's expected width at its range (and not cut by the image border) is a robber mostly
+    behind an obstacle's edge, whose centre is out of sight, and is not reported."""
+
+    hue_low: int = 138
+    hue_high: int = 168
+    min_saturation: int = 120
+    min_value: int = 40
+    min_pixels: int = 12
+    max_range: float = 3.0
+    min_visible_fraction: float = 0.5
+    geometry: CameraGeometry = field(default_factory=CameraGeometry)
+    shape: RobberShape = field(default_factory=RobberShape)
+
+
+@dataclass(frozen=True)
+class Detection:
+    """What the detector made of one frame. `box` is (x0, y0, x1, y1) in pixels, inclusive;
+    `point` the robber centre (x forward, y left) in the cop frame, `bearing` (rad, left positive)
+    and `range` (m) of that point from the cop centre."""
+
+    detected: bool
+    box: tuple[int, int, int, int] | None = None
+    point: tuple[float, float] | None = None
+    bearing: float | None = None
+    range: float | None = None
+    pixels: int = 0
+    clipped: bool = False  # the image's side cuts the robber: bearing (and maybe range) less sure
+
+    def within(self, distance: float) -> bool:
+        """Seen, and at most `distance` m from the cop centre (capture uses 1.0 m)."""
+        return self.detected and self.range is not None and self.range <= distance
+
+
+NO_DETECTION = Detection(detected=False)
+
+# Camera-to-centre range assumed when nothing in the frame tells it: the tower is cut at the top,
+# the bottom and a side, which happens from about 0.4 m to 0.7 m (closer, the robots nearly touch).
+FALLBACK_RANGE = 0.55
+
+
+def robber_mask(rgb: np.ndarray, settings: DetectorSettings = DetectorSettings()) -> np.ndarray:
+    """uint8 mask (255 where the pixel has the robber's colour), small specks removed."""
+    hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
+    low = np.array([settings.hue_low, settings.min_saturation, settings.min_value], dtype=np.uint8)
+    high = np.array([settings.hue_high, 255, 255], dtype=np.uint8)
+    return cv2.inRange(hsv, low, high)
+
+
+class _Pinhole:
+    """Pixel rays of the cop camera in the cop frame (x forward, y left, z up)."""
+
+    def __init__(self, geometry: CameraGeometry, width: int, height: int) -> None:
+        tau = np.radians(geometry.tilt_deg)
+        self.forward = np.array([np.cos(tau), 0.0, -np.sin(tau)])
+        self.right = np.array([0.0, -1.0, 0.0])
+        self.up = np.array([np.sin(tau), 0.0, np.cos(tau)])
+        self.focal = (height / 2.0) / np.tan(np.radians(geometry.fovy_deg) / 2.0)
+        self.cx, self.cy = width / 2.0, height / 2.0
+        self.origin = np.array([geometry.forward, 0.0, geometry.height])
+
+    def ray(self, u: float, v: float) -> np.ndarray:
+        """Direction through image point (u, v) (continuous pixel coordinates, v down)."""
+        return self.forward + (u - self.cx) / self.focal * self.right - (v - self.cy) / self.focal * self.up
+
+    def on_plane(self, u: float, v: float, z: float) -> np.ndarray | None:
+        """Where the ray through (u, v) meets the horizontal plane at height z (None if it does not)."""
+        d = self.ray(u, v)
+        s = (z - self.origin[2]) / d[2] if abs(d[2]) > 1e-9 else -1.0
+        return self.origin + s * d if s > 0 else None
+
+    def bearing(self, u: float, v: float) -> float:
+        d = self.ray(u, v)
+        return float(np.arctan2(d[1], d[0]))
+
+
+def _centre_from_rim(rim: np.ndarray, origin: np.ndarray, radius: float) -> np.ndarray:
+    """The robber's centre (x, y) behind the rim point nearest the camera."""
+    d = rim[:2] - origin[:2]
+    return rim[:2] + radius * d / max(float(np.hypot(*d)), 1e-9)
+
+
+def detect(rgb: np.ndarray, settings: DetectorSettings = DetectorSettings()) -> Detection:
+    """Find the robber in an RGB frame (H, W, 3) uint8 from the cop camera.
+
+    Bearing: from the tower's silhouette (the upper 40 % of the blob, always tower), its middle or,
+    when the image's side cuts it, its inner edge plus the tower's angular half width. Range: where
+    the robber's bottom rim (z = 0.03 m) and top rim (z = 0.49 m) fall in the image, each ray
+    intersected with its plane (the mean of the two that are not cut off); when both are cut off
+    (closer than about 0.65 m), from the tower's apparent width (0.24 m), or, if a side is cut too,
+    the middle of the possible ranges (FALLBACK_RANGE), reported as `clipped`."""
+    height, width = rgb.shape[:2]
+    mask = robber_mask(rgb, settings)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    keep = [c for c in contours if cv2.contourArea(c) + len(c) / 2.0 >= settings.min_pixels]
+    if not keep:
+        return NO_DETECTION
+    x0, y0, bw, bh = cv2.boundingRect(np.concatenate(keep))
+    x1, y1 = x0 + bw - 1, y0 + bh - 1
+    blob = np.zeros_like(mask)
+    cv2.drawContours(blob, keep, -1, 255, thickness=cv2.FILLED)
+    blob &= mask
+    pixels = int(np.count_nonzero(blob))
+    if pixels < settings.min_pixels:
+        return NO_DETECTION
+
+    cam = _Pinhole(settings.geometry, width, height)
+    shape = settings.shape
+    tower = blob[y0 : y0 + max(1, int(np.ceil(0.4 * bh)))] > 0
+    cols = np.flatnonzero(tower.any(axis=0))
+    left, right = float(cols[0]), float(cols[-1] + 1)  # continuous pixel edges of the tower
+    cut_left, cut_right = left == 0, right == width
+    cut_top, cut_bottom = y0 == 0, y1 == height - 1
+    v_mid = y0 + 0.2 * bh
+    u_mid = (left + right) / 2.0
+
+    centres = []
+    if not cut_bottom:
+        rim = cam.on_plane(u_mid, y1 + 1.0, shape.base_bottom)
+        if rim is not None:
+            centres.append(_centre_from_rim(rim, cam.origin, shape.base_radius))
+    if not cut_top:
+        rim = cam.on_plane(u_mid, float(y0), shape.top)
+        if rim is not None:
+            centres.append(_centre_from_rim(rim, cam.origin, shape.tower_radius))
+    tower_angle = cam.bearing(left, v_mid) - cam.bearing(right, v_mid)
+    clipped = False
+    if centres:
+        dist = float(np.hypot(*(np.mean(centres, axis=0) - cam.origin[:2])))
+    elif not (cut_left or cut_right):
+        dist = shape.tower_radius / float(np.sin(max(tower_angle, 1e-6) / 2.0))
+    else:
+        dist, clipped = FALLBACK_RANGE, True
+    half_angle = float(np.arcsin(min(1.0, shape.tower_radius / max(dist, shape.tower_radius))))
+
+    if cut_left and cut_right:
+        bearing = cam.bearing(u_mid, v_mid)
+    elif cut_left:
+        bearing = cam.bearing(right, v_mid) + half_angle
+    elif cut_right:
+        bearing = cam.bearing(left, v_mid) - half_angle
+    else:
+        bearing = cam.bearing(u_mid, v_mid)
+        if tower_angle < settings.min_visible_fraction * 2.0 * half_angle:
+            return NO_DETECTION
+    clipped = clipped or cut_left or cut_right
+    if abs(bearing) > np.arctan(cam.cx / cam.focal) or dist > settings.max_range:
+        return NO_DETECTION
+
+    px = cam.origin[0] + dist * np.cos(bearing)
+    py = cam.origin[1] + dist * np.sin(bearing)
+    return Detection(
+        detected=True,
+        box=(int(x0), int(y0), int(x1), int(y1)),
+        point=(float(px), float(py)),
+        bearing=float(np.arctan2(py, px)),
+        range=float(np.hypot(px, py)),
+        pixels=pixels,
+        clipped=clipped,
+    )
