@@ -92,14 +92,16 @@ class PathPlanner:
         col = min(max(col, 0), self.grid.cols - 1)
         return int(self._nearest[0, row, col]), int(self._nearest[1, row, col])
 
-    def line_of_sight(self, a: Point, b: Point, min_clearance: float) -> bool:
+    def line_of_sight(self, a: Point, b: Point, min_clearance: float, leave: float = 0.0) -> bool:
         """True where every sample of the segment a-b lies in a feasible cell with at least
-        `min_clearance` (and always > 0)."""
+        `min_clearance` (and always > 0); samples within `leave` of `a` only need to be feasible."""
         a_, b_ = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        n = max(2, math.ceil(float(np.linalg.norm(b_ - a_)) / self.settings.sample_step) + 1)
-        samples = a_ + np.linspace(0.0, 1.0, n)[:, None] * (b_ - a_)
-        clear = self.clearance_at(samples)
-        return bool(np.all(clear >= max(min_clearance, 1e-9)))
+        length = float(np.linalg.norm(b_ - a_))
+        n = max(2, math.ceil(length / self.settings.sample_step) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        clear = self.clearance_at(a_ + t[:, None] * (b_ - a_))
+        need = np.where(t * length < leave, 1e-9, max(min_clearance, 1e-9))
+        return bool(np.all(clear >= need))
 
     def plan(self, start: Point, goal: Point) -> np.ndarray | None:
         """Waypoints (K, 2) from `start` to `goal` (both included; a goal in an infeasible cell is
@@ -130,7 +132,8 @@ class PathPlanner:
     def shortcut(self, path: np.ndarray) -> np.ndarray:
         """Greedy line-of-sight shortcutting: from each kept point, jump to the farthest later point
         in sight (scanning forward); a jump keeps `shortcut_clearance`, or as much as the
-        original stretch had where that was less."""
+        original stretch had where that was less (the point it leaves from does not count: a
+        jump from a tight spot must leave it within one cell and a half)."""
         path = np.asarray(path, dtype=float)
         if len(path) <= 2:
             return path
@@ -140,10 +143,11 @@ class PathPlanner:
         i = 0
         while i < len(path) - 1:
             j = i + 1
-            need = min(target, clear[i : j + 1].min())
+            need = min(target, clear[j])
+            leave = 1.5 * self.grid.resolution if clear[i] < target else 0.0
             while j + 1 < len(path):
                 need_next = min(need, clear[j + 1])
-                if not self.line_of_sight(path[i], path[j + 1], need_next):
+                if not self.line_of_sight(path[i], path[j + 1], need_next, leave):
                     break
                 j, need = j + 1, need_next
             kept.append(j)

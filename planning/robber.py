@@ -22,11 +22,12 @@ class RobberSettings:
     max_turn: float = 1.0  # rad/s
     lookahead: float = 0.35  # m, pure pursuit
     turn_in_place: float = 1.0  # rad: turn on the spot when the carrot is this far off the heading
-    goal_tolerance: float = 0.15  # m
+    goal_tolerance: float = 0.05  # m: tight, so that the next path starts with room around it
     min_goal_distance: float = 1.0  # m: goals nearer than this are redrawn
     goal_clearance: float = 0.2  # m beyond the robot radius: goals are feasible cells this far from walls
     stall_time: float = 5.0  # s with no progress along the path: a new goal
     off_path: float = 0.3  # m: replan to the same goal
+    sharp_turn: float = 0.5  # rad: at a path vertex turning more, stop at the vertex and turn there
 
 
 def _wrap(angle: float) -> float:
@@ -104,7 +105,11 @@ class RandomGoalRobber:
             self._stall_mark = (time, self._progress)
         elif time - self._stall_mark[0] > cfg.stall_time:
             self._new_goal(pose, time)  # blocked (by the cop): go somewhere else
-        carrot = self.path.point_at(min(self._progress + cfg.lookahead, self.path.length))
+        # The carrot waits at the next sharp vertex until the robber gets there: no corner cutting.
+        vertices, turns = self.path.turn_angles()
+        ahead = vertices[(turns > cfg.sharp_turn) & (vertices > self._progress + 0.03)]
+        limit = float(ahead[0]) if len(ahead) else self.path.length
+        carrot = self.path.point_at(min(self._progress + cfg.lookahead, limit))
         delta = carrot - position
         dist = float(np.linalg.norm(delta))
         if dist < 1e-6:
@@ -114,5 +119,5 @@ class RandomGoalRobber:
             return 0.0, math.copysign(cfg.max_turn, alpha)
         curvature = 2.0 * math.sin(alpha) / max(dist, 1e-3)
         v = cfg.speed if abs(curvature) < 1e-9 else min(cfg.speed, cfg.max_turn / abs(curvature))
-        v = min(v, dist * 2.0 + 0.05) if dist < cfg.lookahead * 0.99 else v  # slow down at the goal
+        v = min(v, dist * 2.0 + 0.05) if dist < cfg.lookahead * 0.99 else v  # slow down at a stop
         return v, float(np.clip(v * curvature, -cfg.max_turn, cfg.max_turn))
