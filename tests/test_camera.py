@@ -1,0 +1,122 @@
+"""The camera likelihood on the grid: geometry, visibility, rates, and the two scenarios."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from estimation.belief import Belief, uniform_prior, update
+from estimation.camera import CameraGeometry, CameraModel, CameraSensor
+from estimation.detector import NO_DETECTION, Detection, detect
+from estimation.grid import Grid
+from estimation.motion import motion_model
+from sim.world import World
+
+
+@pytest.fixture(scope="module")
+def world() -> Iterator[World]:
+    with World("fleming", seed=0) as w:
+        yield w
+
+
+@pytest.fixture(scope="module")
+def sensor(world: World) -> CameraSensor:
+    return CameraSensor.of(Grid.fleming(world.layout))
+
+
+def test_geometry_matches_the_scene(world: World) -> None:
+    camera = world.scene.model.camera("cop_camera")
+    geometry = CameraGeometry()
+    assert (geometry.forward, 0.0, geometry.height) == pytest.approx(tuple(camera.pos))
+    assert geometry.fovy_deg == pytest.approx(float(camera.fovy[0]))
+    # The camera looks along -z of its frame: forward and tilt_deg below the horizon.
+    w, x, y, z = camera.quat
+    look = -np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    assert np.degrees(np.arcsin(-look[2])) == pytest.approx(geometry.tilt_deg, abs=0.05)
+    assert np.degrees(geometry.hfov) == pytest.approx(57.0, abs=0.2)
+
+
+def test_visibility_is_the_view_cone_cut_by_walls(sensor: CameraSensor) -> None:
+    grid = sensor.grid
+    cop = (-4.0, 0.0, np.pi / 2)  # hallway, facing the kitchen wall at y = 1.4
+    visible = sensor.visibility(cop)
+    assert visible[grid.cell_of((-4.0, 1.0))]
+    assert not visible[grid.cell_of((-4.0, 2.0))]  # behind the wall
+    assert not visible[grid.cell_of((-4.0, -0.6))]  # behind the cop
+    assert not visible[grid.cell_of((-3.0, 0.6))]  # outside the 57 deg view
+    rng, bearing = sensor.polar(cop)
+    assert np.all(rng[visible] <= 3.0)
+    assert np.all(np.abs(bearing[visible]) <= np.radians(28.6))
+
+
+def test_visibility_against_a_plain_loop(sensor: CameraSensor) -> None:
+    """Same rule by explicit loops: sample each ray as often as the vectorised code (half a cell
+    over the longest ray), endpoint included; and nearly the same answer with 300 samples a ray."""
+    grid = sensor.grid
+    cop = (-1.0, 0.3, -2.4)
+    cam = np.array(sensor.model.geometry.position(cop))
+    visible = sensor.visibility(cop)
+    rng, bearing = sensor.polar(cop)
+    in_cone = (rng <= 3.0) & (np.abs(bearing) <= sensor.model.geometry.hfov / 2)
+    n_samples = int(np.ceil(3.0 / (0.5 * grid.resolution))) + 1
+    fine_disagree = 0
+    for row, col in zip(*np.nonzero(in_cone), strict=True):
+        end = np.array(grid.centre_of(row, col))
+        results = []
+        for n in (n_samples, 300):
+            clear = True
+            for t in np.linspace(0.0, 1.0, n)[1:]:
+                r, c = grid.cell_of(cam + t * (end - cam))
+                clear = clear and grid.contains_cell(r, c) and not sensor.blocked[r, c]
+            results.append(clear)
+        assert visible[row, col] == results[0]
+        fine_disagree += results[0] != results[1]
+    assert not visible[~in_cone].any()
+    assert fine_disagree <= 0.02 * in_cone.sum()
+
+
+def test_likelihood_values(sensor: CameraSensor) -> None:
+    m = sensor.model
+    cop = (0.0, 0.0, 0.0)
+    visible = sensor.visibility(cop)
+    none = sensor.likelihood(cop, NO_DETECTION)
+    assert np.allclose(none[visible], 1.0 - m.p_detect)
+    assert np.allclose(none[~visible], 1.0 - m.p_false_alarm)
+    seen = sensor.likelihood(cop, Detection(True, point=(1.6, 0.0), bearing=0.0, range=1.6))
+    assert seen.min() > 0.0
+    assert sensor.grid.centre_of(*np.unravel_index(np.argmax(seen), seen.shape)) == pytest.approx(
+        (1.65, 0.02)
+    )
+    with pytest.raises(ValueError):
+        CameraModel(p_detect=0.01, p_false_alarm=0.1)
+
+
+def test_robber_in_front_of_the_camera_puts_the_map_on_it(world: World, sensor: CameraSensor) -> None:
+    cop, robber = (-5.0, 0.1, 0.2), (-3.4, 0.4, 1.0)
+    world.reset(cop_pose=cop, robber_pose=robber)
+    detection = detect(world.render("cop_camera", 320, 240))
+    assert detection.detected
+    belief = Belief.start(sensor.grid, motion_model(sensor.grid)).update(sensor.likelihood(cop, detection))
+    assert np.hypot(*np.subtract(belief.map_point(), robber[:2])) < 0.5
+    # A detection may be a false alarm (p_false_alarm 0.01): with most of the map out of view, about
+    # a sixth of the mass stays spread over the rest of the map.
+    assert belief.p[sensor.visibility(cop, margin=0.3)].sum() > 0.8
+
+
+def test_robber_behind_a_wall_keeps_the_occluded_mass(world: World, sensor: CameraSensor) -> None:
+    cop, robber = (-4.0, 0.5, np.pi / 2), (-4.0, 2.4, 0.0)  # hallway facing the kitchen wall
+    world.reset(cop_pose=cop, robber_pose=robber)
+    detection = detect(world.render("cop_camera", 320, 240))
+    assert not detection.detected
+    grid = sensor.grid
+    prior = uniform_prior(grid)
+    posterior = update(prior, sensor.likelihood(cop, detection))
+    visible = sensor.visibility(cop)
+    rng, bearing = sensor.polar(cop)
+    occluded = grid.feasible & ~visible & (rng <= 3.0) & (np.abs(bearing) < sensor.model.geometry.hfov / 2)
+    assert occluded[grid.cell_of(robber[:2])]
+    assert np.all(posterior[occluded] >= prior[occluded])  # nothing taken from behind the wall
+    assert np.all(posterior[visible & grid.feasible] < 0.1 * prior[visible & grid.feasible])
+    assert posterior.sum() == pytest.approx(1.0)
