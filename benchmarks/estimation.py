@@ -110,8 +110,9 @@ def sample_placements(
             robber = random_point()
         if not grid.is_feasible(robber) or np.hypot(*(robber - cop)) < 0.36:
             continue
+        robber_yaw = float(rng.uniform(-np.pi, np.pi))
         placement = Placement(
-            (*map(float, cop), cop_yaw), (*map(float, robber), float(rng.uniform(-np.pi, np.pi)))
+            (float(cop[0]), float(cop[1]), cop_yaw), (float(robber[0]), float(robber[1]), robber_yaw)
         )
         tries += 1
         if len(out) % 2 == 0 and tries < 20 and not clear(placement):

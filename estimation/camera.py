@@ -79,8 +79,9 @@ def occupancy(grid: Grid, layout: Layout, margin: float = 0.03) -> np.ndarray:
     """Cells covered by a wall or landmark footprint grown by `margin`: what blocks the camera.
     The margin makes every wall at least one cell thick so no ray slips through it."""
     occ = np.zeros(grid.shape, dtype=bool)
-    for obstacle in (*layout.walls, *layout.landmarks):
-        occ |= grid.footprint_mask(obstacle.footprint, margin=margin)
+    footprints = [wall.footprint for wall in layout.walls] + [lm.footprint for lm in layout.landmarks]
+    for footprint in footprints:
+        occ |= grid.footprint_mask(footprint, margin=margin)
     return occ
 
 
