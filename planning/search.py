@@ -3,29 +3,29 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from estimation.grid import Grid
 from planning.paths import PathPlanner
 
 Point = tuple[float, float]
+Pose = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
 class SearchSettings:
-    """How goals are scored. A cell's score is the belief mass around it (a Gaussian blur of width
-    `view_sigma`, roughly what the camera takes in from there) times exp(-travel / travel_scale),
-    travel being the length of the shortest feasible path from the cop."""
+    """How goals are scored. A cell's score is the belief mass around it, spread by `spread` (a
+    wall-aware operator such as a few steps of the motion model: mass behind a wall does not count
+    for a cell that cannot see it) times exp(-travel / travel_scale), travel being the length of
+    the shortest feasible path from the cop. Goals keep `goal_clearance` from obstacles."""
 
-    view_sigma: float = 0.8  # m
     travel_scale: float = 5.0  # m
+    goal_clearance: float = 0.15  # m beyond the robot radius
     switch_ratio: float = 1.3  # a new goal must score this many times the current one's score
-    look_range: float = 3.0  # m: how far a look-around weighs the belief
-    look_bins: int = 24  # headings considered by a look-around
-    look_width: float = math.radians(57.0)  # the camera's horizontal field of view
+    look_headings: int = 12  # headings a look-around compares
     standoff: float = 0.6  # m short of a pursued detection
 
 
@@ -38,23 +38,36 @@ class Goal:
     pursuit: bool = False
 
 
+Spread = Callable[[np.ndarray], np.ndarray]  # (rows, cols) belief -> mass worth seeing near each cell
+Visibility = Callable[[Pose], np.ndarray]  # cop pose -> (rows, cols) bool: cells its camera sees
+
+
 class GoalChooser:
     """Scores every feasible cell for the cop's next goal on the current belief."""
 
-    def __init__(self, grid: Grid, planner: PathPlanner, settings: SearchSettings | None = None) -> None:
+    def __init__(
+        self,
+        grid: Grid,
+        planner: PathPlanner,
+        spread: Spread,
+        visibility: Visibility,
+        settings: SearchSettings | None = None,
+    ) -> None:
         self.grid = grid
         self.planner = planner
-        self.settings = settings or SearchSettings()
+        self.spread = spread
+        self.visibility = visibility
+        self.settings = s = settings or SearchSettings()
+        self.goal_cells = planner.clearance >= s.goal_clearance
+        if not self.goal_cells.any():
+            self.goal_cells = grid.feasible
 
     def scores(self, belief: np.ndarray, cop_xy: Point) -> np.ndarray:
-        """(rows, cols) goal scores; zero on infeasible or unreachable cells."""
-        s = self.settings
-        seen = ndimage.gaussian_filter(
-            np.asarray(belief, dtype=np.float64), s.view_sigma / self.grid.resolution, mode="constant"
-        )
+        """(rows, cols) goal scores; zero off the goal cells or where unreachable."""
+        seen = np.asarray(self.spread(np.asarray(belief, dtype=np.float64)), dtype=np.float64)
         travel = self.planner.distances_from(cop_xy)
-        score = seen * np.exp(-np.where(np.isfinite(travel), travel, np.inf) / s.travel_scale)
-        return np.where(self.grid.feasible, score, 0.0)
+        score = seen * np.exp(-travel / self.settings.travel_scale)  # exp(-inf) = 0 where unreachable
+        return np.where(self.goal_cells, score, 0.0)
 
     def choose(self, belief: np.ndarray, cop_xy: Point) -> Goal:
         """The best-scoring cell on this belief."""
@@ -78,16 +91,10 @@ class GoalChooser:
         point = np.asarray(cop_xy) + d * (1.0 - self.settings.standoff / dist)
         return Goal((float(point[0]), float(point[1])), math.inf, pursuit=True)
 
-    def look_heading(self, belief: np.ndarray, cop_xy: Point) -> float:
-        """The heading (rad) whose camera-wide sector holds the most belief mass within look_range."""
-        s = self.settings
-        d = self.grid.centres() - np.asarray(cop_xy, dtype=float)
-        dist = np.hypot(d[..., 0], d[..., 1])
-        near = (dist <= s.look_range) & (dist > 0.05) & (belief > 0)
-        if not near.any():
-            return 0.0
-        angles = np.arctan2(d[..., 1][near], d[..., 0][near])
-        centres = np.linspace(-math.pi, math.pi, s.look_bins, endpoint=False)
-        off = np.abs(np.angle(np.exp(1j * (angles[None, :] - centres[:, None]))))
-        mass = (np.asarray(belief)[near][None, :] * (off <= s.look_width / 2)).sum(axis=1)
-        return float(centres[int(np.argmax(mass))])
+    def look_heading(self, belief: np.ndarray, cop_pose: Pose) -> float:
+        """The heading (rad) at which the camera, from where the cop stands, sees the most mass."""
+        x, y, yaw = cop_pose
+        headings = yaw + np.linspace(0.0, 2 * math.pi, self.settings.look_headings, endpoint=False)
+        b = np.asarray(belief)
+        mass = [float(b[self.visibility((x, y, float(h)))].sum()) for h in headings]
+        return float(math.remainder(headings[int(np.argmax(mass))], 2 * math.pi))

@@ -27,6 +27,7 @@ from sim.scenes import Scene, load_scene
 from sim.world import World, WorldSettings
 
 PRIORS = ("mixture", "uniform")
+SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
 
 
 @dataclass(frozen=True)
@@ -176,7 +177,13 @@ class Episode:
             ),
         )
         self.navigator = Navigator(grid, MPC(), planner=self.planner)
-        self.chooser = GoalChooser(grid, self.planner, SearchSettings())
+        self.chooser = GoalChooser(
+            grid,
+            self.planner,
+            spread=lambda b: self.motion.predict(b, SPREAD_STEPS),
+            visibility=self.camera.visibility,
+            settings=SearchSettings(),
+        )
         prior = gaussian_mixture_prior(grid) if s.prior == "mixture" else None
         self.belief = Belief.start(grid, self.motion, prior)
         self.step_index = 0
@@ -227,7 +234,7 @@ class Episode:
                 return
             self._look_heading = None
         elif self.goal is not None and self.navigator.reached and self.settings.look_steps > 0:
-            self._look_heading = self.chooser.look_heading(p, xy)
+            self._look_heading = self.chooser.look_heading(p, pose)
             self._look_left = self.settings.look_steps
             self.goal = None
             return

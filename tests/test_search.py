@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from estimation.camera import CameraSensor
 from estimation.grid import Grid
+from estimation.motion import motion_model
 from planning.paths import PathPlanner
 from planning.search import GoalChooser, SearchSettings
 from sim.scenes import load_scene
@@ -20,7 +22,9 @@ def grid() -> Grid:
 
 @pytest.fixture(scope="module")
 def chooser(grid: Grid) -> GoalChooser:
-    return GoalChooser(grid, PathPlanner(grid))
+    motion = motion_model(grid)
+    camera = CameraSensor.of(grid)
+    return GoalChooser(grid, PathPlanner(grid), lambda b: motion.predict(b, 3), camera.visibility)
 
 
 def blob(grid: Grid, centre: tuple[float, float], sigma: float = 0.3) -> np.ndarray:
@@ -52,6 +56,20 @@ def test_equal_mass_nearer_goal_wins(chooser: GoalChooser, grid: Grid) -> None:
     assert math.dist(goal.point, (2.0, 0.0)) < 0.3
 
 
+def test_mass_behind_a_wall_draws_the_cop_round_to_it(chooser: GoalChooser, grid: Grid) -> None:
+    # Mass in the dining room against its closed wall with the study (x = -7); the cop in the study.
+    belief = blob(grid, (-7.5, -2.2))
+    goal = chooser.choose(belief, cop_xy=(-6.0, -2.2))
+    assert grid.layout is not None
+    assert grid.layout.room_of(goal.point) == "Dining Room"
+
+
+def test_goals_keep_clear_of_walls(chooser: GoalChooser, grid: Grid) -> None:
+    belief = blob(grid, (-6.8, -1.25), sigma=0.1)  # a corner of the study
+    goal = chooser.choose(belief, cop_xy=(-4.0, -2.5))
+    assert chooser.planner.clearance_at(np.asarray(goal.point)) >= SearchSettings().goal_clearance - 1e-9
+
+
 def test_pursuit_stops_short_of_the_robber(chooser: GoalChooser) -> None:
     goal = chooser.pursuit((0.0, 0.0), (2.0, 0.0))
     assert goal.pursuit
@@ -60,8 +78,16 @@ def test_pursuit_stops_short_of_the_robber(chooser: GoalChooser) -> None:
 
 @pytest.mark.parametrize("heading", [0.0, math.pi / 2, -2.5])
 def test_look_turns_toward_the_mass(chooser: GoalChooser, grid: Grid, heading: float) -> None:
-    cop = (-3.0, 0.2)
+    cop = (-3.0, 0.2, 1.0)
     target = (cop[0] + 1.5 * math.cos(heading), cop[1] + 0.9 * math.sin(heading))
     look = chooser.look_heading(blob(grid, target, sigma=0.2), cop)
     expected = math.atan2(target[1] - cop[1], target[0] - cop[0])
     assert abs(math.remainder(look - expected, 2 * math.pi)) <= math.radians(57.0) / 2
+
+
+def test_look_ignores_mass_it_cannot_see(chooser: GoalChooser, grid: Grid) -> None:
+    # From the hallway: most mass right behind the kitchen wall (north), less in view to the west.
+    cop = (-4.5, 0.6, 0.0)
+    belief = 0.7 * blob(grid, (-4.5, 2.0), sigma=0.2) + 0.3 * blob(grid, (-6.5, 0.6), sigma=0.2)
+    look = chooser.look_heading(belief, cop)
+    assert abs(math.remainder(look - math.pi, 2 * math.pi)) <= math.radians(57.0) / 2

@@ -8,6 +8,9 @@
   <visual>
     <quality shadowsize="0" offsamples="0"/>
     <global offwidth="1280" offheight="720"/>
+    <!-- Clip planes are relative to the model extent (about 21 m here): keep the near plane at
+         about 4 cm, so a robber right in front of the cop camera is still drawn. -->
+    <map znear="0.002" zfar="5"/>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
   </visual>
 
