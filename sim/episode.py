@@ -42,7 +42,7 @@ class EpisodeSettings:
     question_period: int = 5  # n_q: one question every this many steps (the first at step 0)
     question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
     prior: str = "mixture"
-    camera_size: tuple[int, int] = (160, 120)  # width, height of the cop camera frames
+    camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
     capture_range: float = 1.0  # m: a detection this close is a capture
     continue_after_capture: bool = False
     human: HumanErrorModel = field(default_factory=HumanErrorModel)  # how the simulated person errs

@@ -87,7 +87,8 @@ class Recorder:
         )
         status = f"CAPTURED at step {episode.capture_step}" if record.captured else seen
         lines = [
-            f"step {record.step} / {s.steps}   t = {record.time:.0f} s   scheduler {s.scheduler} (T={s.horizon})",
+            f"step {record.step} / {s.steps}   t = {record.time:.0f} s   "
+            f"scheduler {s.scheduler} (T={s.horizon})",
             self.last_question,
             f"entropy {record.entropy:.2f} nats   MAP error {record.map_error:.2f} m",
             status,

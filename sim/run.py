@@ -158,13 +158,15 @@ def write_json_atomic(path: Path, payload: dict) -> None:
 
 
 def summary(result: EpisodeResult) -> str:
+    s = result.settings
     n = max(1, len(result.entropy))
     caught = f"captured at step {result.capture_step}" if result.captured else "not captured"
+    entropy = sum(result.entropy) / n
+    error = sum(result.map_error_m) / n
     return (
-        f"{result.settings.scene} seed {result.settings.seed} scheduler {result.settings.scheduler}"
-        f" (T={result.settings.horizon}): {caught}; {result.steps} steps, {len(result.questions)} questions,"
-        f" mean entropy {sum(result.entropy) / n:.3f} nats, mean MAP error {sum(result.map_error_m) / n:.2f} m,"
-        f" {result.steps_per_s:.1f} steps/s"
+        f"{s.scene} seed {s.seed} scheduler {s.scheduler} (T={s.horizon}): {caught}; "
+        f"{result.steps} steps, {len(result.questions)} questions, mean entropy {entropy:.3f} nats, "
+        f"mean MAP error {error:.2f} m, {result.steps_per_s:.1f} steps/s"
     )
 
 

@@ -62,7 +62,7 @@ def test_none_scheduler_never_asks_and_steps_report_the_world() -> None:
     assert [round(r.time, 6) for r in records] == [1.0, 2.0, 3.0, 4.0]
     for r in records:
         assert abs(r.belief.sum() - 1.0) < 1e-9
-        assert r.camera.shape == (120, 160, 3)
+        assert r.camera.shape == (240, 320, 3)
 
 
 @pytest.mark.parametrize(

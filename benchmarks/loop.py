@@ -1,0 +1,51 @@
+"""Closed-loop speed: 400 decision steps of the Fleming search, with and without video."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from sim.episode import Episode, EpisodeSettings
+from sim.recording import Recorder
+from sim.video import read_video_info
+
+TARGET_VIDEO_WALL_S = 60.0  # 400 steps with video on this 2-core CPU
+
+
+def _timed_run(settings: EpisodeSettings, video: Path | None) -> tuple[float, int]:
+    episode = Episode(settings)
+    recorder = Recorder(episode, video=video)
+    try:
+        start = time.perf_counter()
+        result = episode.run(recorder.add)
+        recorder.close()
+        wall = time.perf_counter() - start
+    finally:
+        episode.close()
+    return wall, result.steps
+
+
+def run(quick: bool = False) -> dict:
+    steps = 60 if quick else 400
+    # The exact scheduler (the default) asks every 5 steps; the run goes on after a capture so that
+    # every step is timed.
+    settings = EpisodeSettings(seed=11, steps=steps, scheduler="exact", continue_after_capture=True)
+    wall_plain, n_plain = _timed_run(settings, None)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "loop.mp4"
+        wall_video, n_video = _timed_run(settings, path)
+        frames, width, height, codec = read_video_info(path)
+        size_mb = path.stat().st_size / 2**20
+    return {
+        "steps": steps,
+        "scheduler": settings.scheduler,
+        "steps_per_s": {
+            "without_video": round(n_plain / wall_plain, 2),
+            "with_video": round(n_video / wall_video, 2),
+        },
+        "wall_s": {"without_video": round(wall_plain, 2), "with_video": round(wall_video, 2)},
+        "video": {"frames": frames, "size": f"{width}x{height}", "codec": codec, "mb": round(size_mb, 2)},
+        "target_video_wall_s": TARGET_VIDEO_WALL_S * steps / 400,
+        "target_met": wall_video <= TARGET_VIDEO_WALL_S * steps / 400,
+    }

@@ -1,0 +1,77 @@
+"""Search quality: seeded Fleming episodes per scheduler; capture rate and time to capture."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from sim.episode import EpisodeSettings, run_episode
+
+SCHEDULERS = ("exact", "random", "none")
+STEPS = 400
+
+
+def _init_worker() -> None:
+    # One BLAS thread per worker: two workers already keep both cores busy.
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    os.environ["OMP_NUM_THREADS"] = "1"
+
+
+def _episode(job: tuple[str, int, int]) -> dict:
+    scheduler, seed, steps = job
+    result = run_episode(EpisodeSettings(seed=seed, steps=steps, scheduler=scheduler))
+    return {
+        "scheduler": scheduler,
+        "seed": seed,
+        "captured": result.captured,
+        "capture_step": result.capture_step,
+        "steps": result.steps,
+        "mean_entropy": float(np.mean(result.entropy)),
+        "mean_map_error_m": float(np.mean(result.map_error_m)),
+        "questions": len(result.questions),
+        "collisions": result.collisions,
+    }
+
+
+def summarise(rows: list[dict], steps: int) -> dict:
+    """Per scheduler: capture rate, mean capture step (captured episodes), mean time to capture with
+    uncaptured episodes counted at the step budget, mean entropy and MAP error over all steps run."""
+    table = {}
+    for name in sorted({r["scheduler"] for r in rows}, key=SCHEDULERS.index):
+        mine = [r for r in rows if r["scheduler"] == name]
+        caught = [r["capture_step"] + 1 for r in mine if r["captured"]]
+        censored = [r["capture_step"] + 1 if r["captured"] else steps for r in mine]
+        table[name] = {
+            "episodes": len(mine),
+            "capture_rate": round(len(caught) / len(mine), 3),
+            "mean_capture_step": round(float(np.mean(caught)), 1) if caught else None,
+            "mean_steps_to_capture_censored": round(float(np.mean(censored)), 1),
+            "mean_entropy": round(float(np.mean([r["mean_entropy"] for r in mine])), 3),
+            "mean_map_error_m": round(float(np.mean([r["mean_map_error_m"] for r in mine])), 3),
+            "questions_per_episode": round(float(np.mean([r["questions"] for r in mine])), 1),
+            "collisions": int(sum(r["collisions"] for r in mine)),
+        }
+    return table
+
+
+def run(quick: bool = False) -> dict:
+    episodes = 4 if quick else 20
+    steps = 100 if quick else STEPS
+    jobs = [(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
+    workers = min(2, os.cpu_count() or 1)
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker) as pool:
+        rows = list(pool.map(_episode, jobs))
+    table = summarise(rows, steps)
+    figures: dict = {"episodes_per_scheduler": episodes, "steps": steps, "table": table}
+    if "exact" in table and "none" in table:
+        exact = table["exact"]["mean_steps_to_capture_censored"]
+        alone = table["none"]["mean_steps_to_capture_censored"]
+        rand = table["random"]["mean_steps_to_capture_censored"]
+        figures["exact_vs_none_reduction"] = round(1.0 - exact / alone, 3) if alone else math.nan
+        figures["exact_vs_random_reduction"] = round(1.0 - exact / rand, 3) if rand else math.nan
+    figures["episodes"] = rows
+    return figures
