@@ -58,8 +58,11 @@ class Grid:
         centres = grid.centres()
         x, y = centres[..., 0], centres[..., 1]
         free = (x >= xmin + radius) & (x <= xmax - radius) & (y >= ymin + radius) & (y <= ymax - radius)
-        for obstacle in (*layout.walls, *layout.landmarks):
-            free &= ~obstacle.footprint.contains(centres, margin=radius)
+        obstacles: list[Footprint] = [w.footprint for w in layout.walls] + [
+            lm.footprint for lm in layout.landmarks
+        ]
+        for footprint in obstacles:
+            free &= ~footprint.contains(centres, margin=radius)
         return cls(
             origin=(xmin, ymin),
             resolution=resolution,

@@ -245,13 +245,9 @@ class Episode:
             or self.navigator.reached
             or self.navigator.unreachable
             or answered
-            or best.score > self.settings_switch_ratio * self.chooser.score_of(p, xy, self.goal.point)
+            or best.score > self.chooser.settings.switch_ratio * self.chooser.score_of(p, xy, self.goal.point)
         ):
             self._set_goal(best)
-
-    @property
-    def settings_switch_ratio(self) -> float:
-        return self.chooser.settings.switch_ratio
 
     # --- one decision step ---------------------------------------------------------------------
     def step(self) -> StepRecord:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Generator
 from pathlib import Path
 from types import TracebackType
 
@@ -26,7 +27,7 @@ class VideoWriter:
         self.quality = float(quality)
         self.frames = 0
         self._size: tuple[int, int] | None = None
-        self._gen = None  # type: ignore[var-annotated]
+        self._gen: Generator[None, np.ndarray, None] | None = None
 
     def __enter__(self) -> VideoWriter:
         return self
@@ -47,7 +48,7 @@ class VideoWriter:
                 raise ValueError(f"H.264 yuv420p needs even frame sizes, got {width}x{height}")
             self._size = (width, height)
             self.part.unlink(missing_ok=True)
-            self._gen = imageio_ffmpeg.write_frames(
+            gen = imageio_ffmpeg.write_frames(
                 str(self.part),
                 (width, height),
                 fps=self.fps,
@@ -57,9 +58,11 @@ class VideoWriter:
                 macro_block_size=2,
                 output_params=["-preset", "veryfast", "-movflags", "+faststart", "-f", "mp4"],
             )
-            self._gen.send(None)
+            gen.send(None)
+            self._gen = gen
         elif (width, height) != self._size:
             raise ValueError(f"frame size {width}x{height} differs from the video's {self._size}")
+        assert self._gen is not None
         self._gen.send(frame)
         self.frames += 1
 

@@ -1,0 +1,30 @@
+"""The README stays true: its two set-up commands are there and its frame-rendering snippet runs."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+
+
+def _blocks(language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", README.read_text(), flags=re.S)
+
+
+def test_setup_commands_install_then_run_main_job_and_tests() -> None:
+    commands = [line for block in _blocks("bash") for line in block.splitlines() if "pip install" in line]
+    assert any("pip install -e ." in c and "python -m sim.run --scene fleming" in c for c in commands)
+    assert any('pip install -e ".[test]"' in c and "python -m pytest" in c for c in commands)
+    ci = (README.parent / ".ci" / "run").read_text()
+    assert 'pip install --quiet -e ".[test]"' in ci and "python -m pytest" in ci
+
+
+def test_render_snippet_writes_a_frame(tmp_path: Path) -> None:
+    (snippet,) = [b for b in _blocks("python") if "world.render" in b]
+    env = {**os.environ, "PYTHONPATH": str(README.parent)}
+    subprocess.run([sys.executable, "-c", snippet], cwd=tmp_path, env=env, check=True, timeout=120)
+    assert (tmp_path / "frame.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
