@@ -21,7 +21,13 @@ class RobberSettings:
     speed: float = 0.3  # m/s
     max_turn: float = 1.0  # rad/s
     lookahead: float = 0.35  # m, pure pursuit
-    turn_in_place: float = 1.0  # rad: turn on the spot when the carrot is this far off the heading
+    # A pure-pursuit arc leaves the path sideways by about lookahead / 2 * tan(alpha / 2) (0.1 m at
+    # alpha = 1 rad: into a wall, from a spot with 0.1 m of room). So the robber turns on the spot
+    # when the carrot is this far off its heading, and also whenever it sets off (a new path, or
+    # on from a sharp vertex), and keeps turning until the carrot is within `aligned`.
+    turn_in_place: float = 0.5  # rad
+    aligned: float = 0.1  # rad: the arc then leaves the path by under 1 cm
+    turn_gain: float = 2.5  # 1/s: on the spot, w = gain * alpha (capped), so as not to overshoot
     goal_tolerance: float = 0.05  # m: tight, so that the next path starts with room around it
     min_goal_distance: float = 1.0  # m: goals nearer than this are redrawn
     goal_clearance: float = 0.2  # m beyond the robot radius: goals are feasible cells this far from walls
@@ -57,6 +63,8 @@ class RandomGoalRobber:
         self._progress = 0.0
         self._last_time = 0.0
         self._stall_mark = (0.0, 0.0)  # (time, progress) of the last progress
+        self._turning = False  # turning on the spot until aligned with the carrot
+        self._hold: float | None = None  # arc length of the sharp vertex the carrot waits at
 
     def reset(self, start: Pose) -> None:
         self.goal, self.path = None, None
@@ -73,8 +81,13 @@ class RandomGoalRobber:
             if points is not None:
                 self.goal, self.path = goal, Polyline(points)
                 break
+        self._set_off(time)
+
+    def _set_off(self, time: float) -> None:
+        """A new path: from its start, after turning to face along it."""
         self._progress = 0.0
         self._stall_mark = (time, 0.0)
+        self._turning, self._hold = True, None
 
     def _replan(self, pose: Pose, time: float) -> None:
         assert self.goal is not None
@@ -83,8 +96,7 @@ class RandomGoalRobber:
             self._new_goal(pose, time)
             return
         self.path = Polyline(points)
-        self._progress = 0.0
-        self._stall_mark = (time, 0.0)
+        self._set_off(time)
 
     def command(self, pose: Pose, time: float) -> tuple[float, float]:
         cfg = self.settings
@@ -108,7 +120,11 @@ class RandomGoalRobber:
         # The carrot waits at the next sharp vertex until the robber gets there: no corner cutting.
         vertices, turns = self.path.turn_angles()
         ahead = vertices[(turns > cfg.sharp_turn) & (vertices > self._progress + 0.03)]
-        limit = float(ahead[0]) if len(ahead) else self.path.length
+        hold = float(ahead[0]) if len(ahead) else None
+        if self._hold is not None and hold != self._hold:
+            self._turning = True  # at the vertex: turn there, then set off along the next leg
+        self._hold = hold
+        limit = self.path.length if hold is None else hold
         carrot = self.path.point_at(min(self._progress + cfg.lookahead, limit))
         delta = carrot - position
         dist = float(np.linalg.norm(delta))
@@ -116,7 +132,11 @@ class RandomGoalRobber:
             return 0.0, 0.0
         alpha = _wrap(math.atan2(delta[1], delta[0]) - pose[2])
         if abs(alpha) > cfg.turn_in_place:
-            return 0.0, math.copysign(cfg.max_turn, alpha)
+            self._turning = True
+        elif abs(alpha) < cfg.aligned:
+            self._turning = False
+        if self._turning:
+            return 0.0, float(np.clip(cfg.turn_gain * alpha, -cfg.max_turn, cfg.max_turn))
         curvature = 2.0 * math.sin(alpha) / max(dist, 1e-3)
         v = cfg.speed if abs(curvature) < 1e-9 else min(cfg.speed, cfg.max_turn / abs(curvature))
         v = min(v, dist * 2.0 + 0.05) if dist < cfg.lookahead * 0.99 else v  # slow down at a stop

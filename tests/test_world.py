@@ -119,9 +119,11 @@ def test_unknown_camera_lists_the_cameras(scene) -> None:  # type: ignore[no-unt
         world.render("roof")
 
 
-def test_robber_stays_feasible_for_2000_seconds(scene, grid) -> None:  # type: ignore[no-untyped-def]
-    robber = RandomGoalRobber(grid, np.random.default_rng(11))
-    world = World(scene, robber, seed=11)
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 5, 11])
+def test_robber_never_touches_a_wall_in_2000_seconds(scene, grid, seed: int) -> None:  # type: ignore[no-untyped-def]
+    # Seeds 1, 3 and 5 grazed walls when the robber set off while still 0.5-1 rad off its path.
+    robber = RandomGoalRobber(grid, np.random.default_rng(seed))
+    world = World(scene, robber, seed=seed)
     world.reset(cop_pose=(3.7, 3.4, 0.0))  # the cop parked in the billiard room's corner
     contacts = 0
     for _ in range(2000):
@@ -130,6 +132,21 @@ def test_robber_stays_feasible_for_2000_seconds(scene, grid) -> None:  # type: i
     assert contacts == 0
     assert world.time == pytest.approx(2000.0)
     assert robber.goals_reached >= 40
+
+
+def test_robber_faces_its_path_before_setting_off(grid) -> None:  # type: ignore[no-untyped-def]
+    robber = RandomGoalRobber(grid, np.random.default_rng(0))
+    x, y = _room_spot(grid, "Hallway")
+    robber.reset((x, y, 0.0))
+    assert robber.path is not None
+    heading = math.atan2(*(robber.path.point_at(0.35) - robber.path.points[0])[::-1])
+    # 0.4 rad off (under turn_in_place): a pure-pursuit arc would swing ~7 cm off the path.
+    for offset, turning in ((0.4, True), (0.2, True), (0.05, False), (0.2, False)):
+        v, w = robber.command((x, y, heading - offset), 0.0)
+        assert (v == 0.0) == turning, (offset, v, w)
+        assert w > 0.0
+    v, w = robber.command((x, y, heading - 0.7), 0.0)  # knocked well off: turns on the spot again
+    assert v == 0.0 and w == pytest.approx(robber.settings.max_turn)
 
 
 def _rollout(scene, grid, seed: int, steps: int = 40) -> np.ndarray:  # type: ignore[no-untyped-def]
