@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from benchmarks._timing import median_ms
 from estimation.belief import gaussian_mixture_prior, update
 from estimation.camera import CameraGeometry, CameraSensor
 from estimation.detector import NO_DETECTION, Detection, detect
@@ -21,17 +22,6 @@ from sim.world import World
 WIDTH, HEIGHT = 320, 240
 MAX_RANGE = 3.0  # the ground truth's range, the detector's useful range
 TOWER_CENTRE_Z = 0.31  # ground truth aims at the tower's middle
-
-
-def _best_ms(fn: Callable[[], object], repeats: int) -> float:
-    """Median wall time of one call in milliseconds."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1000.0 * float(np.median(times))
 
 
 class Frames:
@@ -223,12 +213,12 @@ def run(quick: bool = False) -> dict:
         "grid": list(grid.shape),
         "transitions": int(motion.transition.nnz),
         "motion_build_ms": build_ms,
-        "predict_ms": _best_ms(lambda: motion.predict(belief), repeats),
-        "predict_batch16_5steps_ms": _best_ms(lambda: motion.predict(batch, 5), max(5, repeats // 10)),
-        "update_ms": _best_ms(lambda: update(belief, likelihood), repeats),
-        "camera_likelihood_ms": _best_ms(lambda: sensor.likelihood(cop, seen), repeats),
-        "camera_likelihood_no_detection_ms": _best_ms(lambda: sensor.likelihood(cop, NO_DETECTION), repeats),
-        "query_set_build_ms": _best_ms(lambda: Dictionary(scene.layout, grid).query_set(), 5),
+        "predict_ms": median_ms(lambda: motion.predict(belief), repeats),
+        "predict_batch16_5steps_ms": median_ms(lambda: motion.predict(batch, 5), max(5, repeats // 10)),
+        "update_ms": median_ms(lambda: update(belief, likelihood), repeats),
+        "camera_likelihood_ms": median_ms(lambda: sensor.likelihood(cop, seen), repeats),
+        "camera_likelihood_no_detection_ms": median_ms(lambda: sensor.likelihood(cop, NO_DETECTION), repeats),
+        "query_set_build_ms": median_ms(lambda: Dictionary(scene.layout, grid).query_set(), 5),
     }
     figures["detector"] = detector_figures(scene, grid, n_frames=200 if quick else 1000)
     return figures

@@ -5,14 +5,13 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import time
 import tracemalloc
-from collections.abc import Callable
 from functools import partial
 
 import numpy as np
 import scipy.sparse as sp
 
+from benchmarks._timing import median_ms
 from estimation.grid import Grid
 from planning.voi import ExactVOI, Predict
 from sim.scenes import load_scene
@@ -132,16 +131,6 @@ def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
         "questions": question_source,
     }
     return belief, p_yes, predict, notes
-
-
-def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times) * 1e3)
 
 
 def run(quick: bool) -> dict:

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import time
+from functools import partial
 
 import numpy as np
 
+from benchmarks._timing import median_ms
 from estimation.grid import Grid
 from planning.navigation import Navigator
 from planning.robber import RandomGoalRobber
@@ -14,15 +15,6 @@ from sim.scenes import load_scene
 from sim.world import World
 
 RESOLUTIONS = ((160, 120), (320, 240), (640, 480))
-
-
-def _median_ms(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times) * 1e3)
 
 
 def room_goals(grid: Grid, rng: np.random.Generator, per_room: int) -> list[tuple[str, tuple[float, float]]]:
@@ -51,16 +43,16 @@ def run(quick: bool = False) -> dict:
         for _ in range(world.substeps * world.controls_per_step):
             physics.step()
 
-    physics_step_ms = _median_ms(physics_step, repeats)
+    physics_step_ms = median_ms(physics_step, repeats)
     world.reset()
-    world_step_ms = _median_ms(lambda: world.step(lambda pose: (0.2, 0.3)), repeats)
+    world_step_ms = median_ms(lambda: world.step(lambda pose: (0.2, 0.3)), repeats)
 
     world.reset(cop_pose=(0.0, 0.0, 0.0), robber_pose=(1.0, 0.0, 0.0))  # the robber in the cop's view
     render_ms = {}
     for width, height in RESOLUTIONS:
         world.render(names.COP_CAMERA, width, height)  # first frame builds the renderer
-        render_ms[f"{width}x{height}"] = _median_ms(
-            lambda w=width, h=height: world.render(names.COP_CAMERA, w, h), repeats
+        render_ms[f"{width}x{height}"] = median_ms(
+            partial(world.render, names.COP_CAMERA, width, height), repeats
         )
     world.close()
 

@@ -15,6 +15,9 @@ if TYPE_CHECKING:
     from estimation.detector import Detection
 
 
+USEFUL_RANGE = 3.0  # m: how far the camera and its detector are trusted to see the robber
+
+
 @dataclass(frozen=True)
 class CameraGeometry:
     """The cop's onboard camera as mounted in assets/scenes/include/robots.xml ("cop_camera"):
@@ -60,7 +63,7 @@ class CameraModel:
     """
 
     geometry: CameraGeometry = field(default_factory=CameraGeometry)
-    max_range: float = 3.0
+    max_range: float = USEFUL_RANGE
     p_detect: float = 0.95
     p_false_alarm: float = 0.01
     bearing_sigma: float = 0.01

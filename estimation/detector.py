@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from estimation.camera import CameraGeometry
+from estimation.camera import USEFUL_RANGE, CameraGeometry
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,7 @@ class DetectorSettings:
     min_saturation: int = 120
     min_value: int = 40
     min_pixels: int = 12
-    max_range: float = 3.0
+    max_range: float = USEFUL_RANGE
     min_visible_fraction: float = 0.5
     geometry: CameraGeometry = field(default_factory=CameraGeometry)
     shape: RobberShape = field(default_factory=RobberShape)

@@ -20,12 +20,6 @@ from estimation.belief import (
 )
 from estimation.grid import Grid
 from estimation.motion import motion_model
-from sim.scenes import load_scene
-
-
-@pytest.fixture(scope="module")
-def grid() -> Grid:
-    return Grid.fleming(load_scene("fleming").layout)
 
 
 def loop_update(belief: np.ndarray, likelihood: np.ndarray, outlier: float) -> np.ndarray:

@@ -6,12 +6,6 @@ import numpy as np
 import pytest
 
 from estimation.grid import FLEMING_SHAPE, Grid
-from sim.scenes import load_scene
-
-
-@pytest.fixture(scope="module")
-def grid() -> Grid:
-    return Grid.fleming(load_scene("fleming").layout)
 
 
 def test_shape_and_origin(grid: Grid) -> None:

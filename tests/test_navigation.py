@@ -11,20 +11,9 @@ from estimation.grid import Grid
 from planning.mpc import MPC, MPCSettings
 from planning.navigation import Navigator
 from planning.paths import PathPlanner, Polyline, path_length
-from sim.scenes import load_scene
 from sim.world import World
 
 ROOMS = ("Study", "Library", "Kitchen", "Billiard Room", "Dining Room", "Hallway")
-
-
-@pytest.fixture(scope="module")
-def scene():  # type: ignore[no-untyped-def]
-    return load_scene("fleming")
-
-
-@pytest.fixture(scope="module")
-def grid(scene) -> Grid:  # type: ignore[no-untyped-def]
-    return Grid.fleming(scene.layout)
 
 
 @pytest.fixture(scope="module")

@@ -12,12 +12,6 @@ from estimation.grid import Grid
 from estimation.motion import motion_model
 from planning.paths import PathPlanner
 from planning.search import GoalChooser, SearchSettings
-from sim.scenes import load_scene
-
-
-@pytest.fixture(scope="module")
-def grid() -> Grid:
-    return Grid.for_layout(load_scene("fleming").layout)
 
 
 @pytest.fixture(scope="module")

@@ -29,16 +29,6 @@ class Cruise:
         return self.speed, 0.0
 
 
-@pytest.fixture(scope="module")
-def scene():  # type: ignore[no-untyped-def]
-    return load_scene("fleming")
-
-
-@pytest.fixture(scope="module")
-def grid(scene) -> Grid:  # type: ignore[no-untyped-def]
-    return Grid.fleming(scene.layout)
-
-
 def _room_spot(grid: Grid, room: str) -> tuple[float, float]:
     """The feasible cell centre nearest to the middle of a room, with room to move."""
     assert grid.layout is not None
