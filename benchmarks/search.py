@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
@@ -11,7 +10,13 @@ import numpy as np
 
 from sim.episode import EpisodeSettings, run_episode
 
-SCHEDULERS = ("exact", "random", "none")
+# Table rows: name -> (scheduler, horizon T).
+VARIANTS: dict[str, tuple[str, int]] = {
+    "exact": ("exact", 1),
+    "exact T=2": ("exact", 2),
+    "random": ("random", 1),
+    "none": ("none", 1),
+}
 STEPS = 400
 
 
@@ -22,10 +27,11 @@ def _init_worker() -> None:
 
 
 def _episode(job: tuple[str, int, int]) -> dict:
-    scheduler, seed, steps = job
-    result = run_episode(EpisodeSettings(seed=seed, steps=steps, scheduler=scheduler))
+    variant, seed, steps = job
+    scheduler, horizon = VARIANTS[variant]
+    result = run_episode(EpisodeSettings(seed=seed, steps=steps, scheduler=scheduler, horizon=horizon))
     return {
-        "scheduler": scheduler,
+        "scheduler": variant,
         "seed": seed,
         "captured": result.captured,
         "capture_step": result.capture_step,
@@ -39,9 +45,11 @@ def _episode(job: tuple[str, int, int]) -> dict:
 
 def summarise(rows: list[dict], steps: int) -> dict:
     """Per scheduler: capture rate, mean capture step (captured episodes), mean time to capture with
-    uncaptured episodes counted at the step budget, mean entropy and MAP error over all steps run."""
+    uncaptured episodes counted at the step budget (with its standard error), mean entropy and MAP
+    error over all steps run. Steps are counted from 1: a capture in the first step takes 1 step."""
     table = {}
-    for name in sorted({r["scheduler"] for r in rows}, key=SCHEDULERS.index):
+    order = list(VARIANTS)
+    for name in sorted({r["scheduler"] for r in rows}, key=order.index):
         mine = [r for r in rows if r["scheduler"] == name]
         caught = [r["capture_step"] + 1 for r in mine if r["captured"]]
         censored = [r["capture_step"] + 1 if r["captured"] else steps for r in mine]
@@ -50,6 +58,10 @@ def summarise(rows: list[dict], steps: int) -> dict:
             "capture_rate": round(len(caught) / len(mine), 3),
             "mean_capture_step": round(float(np.mean(caught)), 1) if caught else None,
             "mean_steps_to_capture_censored": round(float(np.mean(censored)), 1),
+            "median_steps_to_capture_censored": round(float(np.median(censored)), 1),
+            "sem_steps_to_capture": round(float(np.std(censored, ddof=1) / np.sqrt(len(mine))), 1)
+            if len(mine) > 1
+            else None,
             "mean_entropy": round(float(np.mean([r["mean_entropy"] for r in mine])), 3),
             "mean_map_error_m": round(float(np.mean([r["mean_map_error_m"] for r in mine])), 3),
             "questions_per_episode": round(float(np.mean([r["questions"] for r in mine])), 1),
@@ -61,17 +73,23 @@ def summarise(rows: list[dict], steps: int) -> dict:
 def run(quick: bool = False) -> dict:
     episodes = 4 if quick else 20
     steps = 100 if quick else STEPS
-    jobs = [(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
+    jobs = [(name, seed, steps) for seed in range(episodes) for name in VARIANTS]
     workers = min(2, os.cpu_count() or 1)
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker) as pool:
         rows = list(pool.map(_episode, jobs))
     table = summarise(rows, steps)
     figures: dict = {"episodes_per_scheduler": episodes, "steps": steps, "table": table}
-    if "exact" in table and "none" in table:
-        exact = table["exact"]["mean_steps_to_capture_censored"]
-        alone = table["none"]["mean_steps_to_capture_censored"]
-        rand = table["random"]["mean_steps_to_capture_censored"]
-        figures["exact_vs_none_reduction"] = round(1.0 - exact / alone, 3) if alone else math.nan
-        figures["exact_vs_random_reduction"] = round(1.0 - exact / rand, 3) if rand else math.nan
+    exact = table["exact"]["mean_steps_to_capture_censored"]
+    figures["exact_vs_none_reduction"] = round(
+        1.0 - exact / table["none"]["mean_steps_to_capture_censored"], 3
+    )
+    figures["exact_vs_random_reduction"] = round(
+        1.0 - exact / table["random"]["mean_steps_to_capture_censored"], 3
+    )
+    # Paired by seed (same robber start and route): how often exact VOI catches it sooner.
+    by = {(r["scheduler"], r["seed"]): r["capture_step"] if r["captured"] else steps for r in rows}
+    for other in ("random", "none"):
+        figures[f"exact_sooner_than_{other}"] = sum(by["exact", k] < by[other, k] for k in range(episodes))
+        figures[f"exact_later_than_{other}"] = sum(by["exact", k] > by[other, k] for k in range(episodes))
     figures["episodes"] = rows
     return figures
