@@ -197,6 +197,7 @@ class Episode:
         self._questions: list[QuestionRecord] = []
         self._detections = 0
         self._collisions = 0
+        self.wall_s = 0.0  # wall-clock time spent in run()
         self._plan_goal()
 
     # --- the cop's behaviour -------------------------------------------------------------------
@@ -332,7 +333,7 @@ class Episode:
             questions=tuple(self._questions),
             detections=self._detections,
             collisions=self._collisions,
-            wall_s=getattr(self, "wall_s", 0.0),
+            wall_s=self.wall_s,
         )
 
     def close(self) -> None:

@@ -8,6 +8,7 @@ import numpy as np
 
 from sim import names
 from sim.episode import Episode, EpisodeResult, StepRecord
+from sim.layout import CameraSpec
 from sim.overlay import (
     COP_COLOUR,
     ROBBER_COLOUR,
@@ -26,7 +27,7 @@ PANEL_HEIGHT = 240
 SNAPSHOTS = 6
 
 
-def _overhead_camera(episode: Episode):
+def _overhead_camera(episode: Episode) -> CameraSpec:
     for camera in episode.scene.layout.cameras:
         if camera.name == names.OVERHEAD_CAMERA:
             return camera
