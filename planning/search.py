@@ -69,18 +69,20 @@ class GoalChooser:
         score = seen * np.exp(-travel / self.settings.travel_scale)  # exp(-inf) = 0 where unreachable
         return np.where(self.goal_cells, score, 0.0)
 
-    def choose(self, belief: np.ndarray, cop_xy: Point) -> Goal:
-        """The best-scoring cell on this belief."""
+    def choose(self, belief: np.ndarray, cop_xy: Point, current: Point | None = None) -> Goal:
+        """The best-scoring cell on this belief; given the `current` goal, that goal (with its new
+        score) unless the best scores more than `switch_ratio` times as much, so the cop does not
+        dither between goals of about equal worth."""
         score = self.scores(belief, cop_xy)
         row, col = np.unravel_index(int(np.argmax(score)), score.shape)
-        return Goal(self.grid.centre_of(int(row), int(col)), float(score[row, col]))
-
-    def score_of(self, belief: np.ndarray, cop_xy: Point, point: Point) -> float:
-        """The current score of a given goal point."""
-        row, col = self.grid.cell_of(np.asarray(point, dtype=float))  # type: ignore[misc]
-        if not self.grid.contains_cell(row, col):
-            return 0.0
-        return float(self.scores(belief, cop_xy)[row, col])
+        best = Goal(self.grid.centre_of(int(row), int(col)), float(score[row, col]))
+        if current is None:
+            return best
+        r, c = self.grid.cell_of(np.asarray(current, dtype=float))  # type: ignore[misc]
+        held = float(score[r, c]) if self.grid.contains_cell(r, c) else 0.0
+        if best.score > self.settings.switch_ratio * held:
+            return best
+        return Goal((float(current[0]), float(current[1])), held)
 
     def pursuit(self, cop_xy: Point, target: Point) -> Goal:
         """A goal `standoff` m short of a detected robber, on the cop's side."""

@@ -239,16 +239,18 @@ class Episode:
             self._look_left = self.settings.look_steps
             self.goal = None
             return
-        best = self.chooser.choose(p, xy)
         if (
             self.goal is None
             or self.goal.pursuit
             or self.navigator.reached
             or self.navigator.unreachable
             or answered
-            or best.score > self.chooser.settings.switch_ratio * self.chooser.score_of(p, xy, self.goal.point)
         ):
-            self._set_goal(best)
+            self._set_goal(self.chooser.choose(p, xy))
+            return
+        goal = self.chooser.choose(p, xy, current=self.goal.point)
+        if goal.point != self.goal.point:
+            self._set_goal(goal)
 
     # --- one decision step ---------------------------------------------------------------------
     def step(self) -> StepRecord:

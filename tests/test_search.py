@@ -64,6 +64,17 @@ def test_goals_keep_clear_of_walls(chooser: GoalChooser, grid: Grid) -> None:
     assert chooser.planner.clearance_at(np.asarray(goal.point)) >= SearchSettings().goal_clearance - 1e-9
 
 
+def test_current_goal_is_kept_unless_much_better_one_appears(chooser: GoalChooser, grid: Grid) -> None:
+    cop = (-3.0, 0.2)
+    near, far = (-1.0, 0.2), (-5.0, 0.2)  # equally far from the cop
+    even = 0.5 * blob(grid, near) + 0.5 * blob(grid, far)
+    held = chooser.choose(even, cop, current=grid.centre_of(*grid.cell_of(far)))
+    assert math.dist(held.point, far) < 0.1  # about equal worth: no switch
+    lopsided = 0.8 * blob(grid, near) + 0.2 * blob(grid, far)
+    switched = chooser.choose(lopsided, cop, current=grid.centre_of(*grid.cell_of(far)))
+    assert math.dist(switched.point, near) < 0.3
+
+
 def test_pursuit_stops_short_of_the_robber(chooser: GoalChooser) -> None:
     goal = chooser.pursuit((0.0, 0.0), (2.0, 0.0))
     assert goal.pursuit
