@@ -55,14 +55,7 @@ class Grid:
             )
         radius = layout.robot_radius if inflation is None else inflation
         grid = cls(origin=(xmin, ymin), resolution=resolution, shape=shape, feasible=np.ones(shape, bool))
-        centres = grid.centres()
-        x, y = centres[..., 0], centres[..., 1]
-        free = (x >= xmin + radius) & (x <= xmax - radius) & (y >= ymin + radius) & (y <= ymax - radius)
-        obstacles: list[Footprint] = [w.footprint for w in layout.walls] + [
-            lm.footprint for lm in layout.landmarks
-        ]
-        for footprint in obstacles:
-            free &= ~footprint.contains(centres, margin=radius)
+        free = layout.is_clear(grid.centres(), margin=radius)
         return cls(
             origin=(xmin, ymin),
             resolution=resolution,

@@ -9,13 +9,9 @@ import numpy as np
 
 from estimation.grid import Grid
 from planning.mpc import MPC, MPCSolution
-from planning.paths import PathPlanner, Point, Polyline
+from planning.paths import PathPlanner, Point, Polyline, wrap_angle
 
 Pose = tuple[float, float, float]
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -114,8 +110,10 @@ class Navigator:
         xy = path.point_at(a)
         heading = path.heading_at(a)
         # Headings near the cop's yaw, continuous along the horizon.
-        heading = pose[2] + np.array([_wrap(h - pose[2]) for h in heading])
-        heading = np.concatenate([[heading[0]], heading[0] + np.cumsum([_wrap(d) for d in np.diff(heading)])])
+        heading = pose[2] + np.array([wrap_angle(h - pose[2]) for h in heading])
+        heading = np.concatenate(
+            [[heading[0]], heading[0] + np.cumsum([wrap_angle(d) for d in np.diff(heading)])]
+        )
         return np.column_stack([xy, heading])
 
     def command(self, pose: Pose) -> tuple[float, float]:
@@ -147,7 +145,7 @@ class Navigator:
             return self._issue((0.0, 0.0))
         # Turn on the spot (a round base turns without sweeping anything) when far off heading.
         ahead = self.path.point_at(min(self._progress + 0.3, self.path.length)) - position
-        error = _wrap(math.atan2(ahead[1], ahead[0]) - pose[2]) if np.linalg.norm(ahead) > 0.05 else 0.0
+        error = wrap_angle(math.atan2(ahead[1], ahead[0]) - pose[2]) if np.linalg.norm(ahead) > 0.05 else 0.0
         if abs(error) > cfg.turn_in_place or (self._turning and abs(error) > cfg.turn_done):
             self._turning = True
             w_max = self.mpc.settings.w_max

@@ -28,6 +28,11 @@ class PathSettings:
     sample_step: float = 0.025  # m between line-of-sight samples
 
 
+def wrap_angle(angle: float) -> float:
+    """An angle in [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
 def path_length(path: np.ndarray) -> float:
     """Length (m) of a polyline (K, 2)."""
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimation.grid import Grid
-from planning.paths import PathPlanner, Polyline
+from planning.paths import PathPlanner, Polyline, wrap_angle
 
 Pose = tuple[float, float, float]
 
@@ -34,10 +34,6 @@ class RobberSettings:
     stall_time: float = 5.0  # s with no progress along the path: a new goal
     off_path: float = 0.3  # m: replan to the same goal
     sharp_turn: float = 0.5  # rad: at a path vertex turning more, stop at the vertex and turn there
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 class RandomGoalRobber:
@@ -130,7 +126,7 @@ class RandomGoalRobber:
         dist = float(np.linalg.norm(delta))
         if dist < 1e-6:
             return 0.0, 0.0
-        alpha = _wrap(math.atan2(delta[1], delta[0]) - pose[2])
+        alpha = wrap_angle(math.atan2(delta[1], delta[0]) - pose[2])
         if abs(alpha) > cfg.turn_in_place:
             self._turning = True
         elif abs(alpha) < cfg.aligned:

@@ -119,6 +119,22 @@ class Layout:
         known = ", ".join(lm.name for lm in self.landmarks)
         raise KeyError(f"no landmark named {name!r}; landmarks: {known}")
 
+    @property
+    def obstacles(self) -> tuple[Footprint, ...]:
+        """Footprints of every wall and landmark."""
+        return tuple(w.footprint for w in self.walls) + tuple(lm.footprint for lm in self.landmarks)
+
+    def is_clear(self, points: np.ndarray | tuple[float, float], margin: float) -> np.ndarray:
+        """Boolean mask of points (..., 2) where a disc of radius `margin` lies inside the bounds
+        and off every wall and landmark footprint."""
+        p = np.asarray(points, dtype=float)
+        xmin, xmax, ymin, ymax = self.bounds
+        x, y = p[..., 0], p[..., 1]
+        clear = (x >= xmin + margin) & (x <= xmax - margin) & (y >= ymin + margin) & (y <= ymax - margin)
+        for footprint in self.obstacles:
+            clear &= ~footprint.contains(p, margin=margin)
+        return clear
+
     def room_of(self, point: tuple[float, float]) -> str | None:
         """Display name of the room containing `point`, or None outside every room."""
         for room in self.rooms:

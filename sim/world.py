@@ -130,13 +130,7 @@ class World:
     def clear_of_obstacles(self, point: tuple[float, float], margin: float) -> bool:
         """True where a disc of radius `margin` around `point` lies inside the bounds and off every
         wall and landmark footprint."""
-        xmin, xmax, ymin, ymax = self.layout.bounds
-        x, y = point
-        if not (xmin + margin <= x <= xmax - margin and ymin + margin <= y <= ymax - margin):
-            return False
-        p = np.array([x, y])
-        footprints = [w.footprint for w in self.layout.walls] + [lm.footprint for lm in self.layout.landmarks]
-        return not any(f.contains(p, margin=margin) for f in footprints)
+        return bool(self.layout.is_clear(point, margin))
 
     def random_pose(self, avoid: tuple[float, float] | None = None) -> Pose:
         """A uniformly random feasible pose (clear of obstacles by the robot radius plus the start
