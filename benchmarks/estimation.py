@@ -10,14 +10,16 @@ import numpy as np
 
 from benchmarks._timing import median_ms
 from estimation.belief import gaussian_mixture_prior, update
-from estimation.camera import CameraGeometry, CameraSensor
-from estimation.detector import NO_DETECTION, Detection, detect
+from estimation.camera import CameraSensor
+from estimation.pinhole import CameraGeometry
+from estimation.detector import NO_DETECTION, Detection, DetectorSettings, detect
 from estimation.grid import Grid
 from estimation.motion import motion_model
 from estimation.semantic import Dictionary
-from sim import names
-from sim.scenes import Scene, load_scene, mujoco  # through sim, which picks the headless GL first
-from sim.world import World
+from world import names
+from world.backend import load_mujoco
+from world.scenes import Scene, load_scene
+from world.simulation import World
 
 WIDTH, HEIGHT = 320, 240
 MAX_RANGE = 3.0  # the ground truth's range, the detector's useful range
@@ -25,12 +27,13 @@ TOWER_CENTRE_Z = 0.31  # ground truth aims at the tower's middle
 
 
 class Frames:
-    """Cop-camera frames of a scene from sim.world.World, robots placed at reset."""
+    """Cop-camera frames of a scene from world.simulation.World, robots placed at reset."""
 
     def __init__(self, scene: Scene) -> None:
         self.world = World(scene, seed=0)
         self.model = self.world.physics.model
         self.data = self.world.physics.data
+        self.mj = mujoco = load_mujoco()
         self.cop_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, names.COP_BODY)
         self.robber_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, names.ROBBER_BODY)
         self.camera = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, names.COP_CAMERA)
@@ -60,7 +63,7 @@ class Frames:
         target = self.data.xpos[self.robber_body].copy()
         target[2] = TOWER_CENTRE_Z
         geom = np.array([-1], dtype=np.int32)
-        mujoco.mj_ray(self.model, self.data, cam, target - cam, None, 1, self.cop_body, geom)
+        self.mj.mj_ray(self.model, self.data, cam, target - cam, None, 1, self.cop_body, geom)
         return geom[0] >= 0 and self.model.geom_bodyid[geom[0]] == self.robber_body
 
     def close(self) -> None:
@@ -80,7 +83,8 @@ def sample_placements(
     cone (range 0.4-3.3 m, bearing up to 3 deg beyond the edges) with a clear line of sight
     (retried up to 20 times, then taken as drawn), the rest anywhere."""
     cells = np.argwhere(grid.feasible)
-    geometry = CameraGeometry()
+    assert grid.layout is not None
+    geometry = CameraGeometry.of(grid.layout.cop_camera)
     out: list[Placement] = []
 
     def random_point() -> np.ndarray:
@@ -115,7 +119,8 @@ def sample_placements(
 def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> dict:
     """Recall and false-positive rate of the detector against MuJoCo's ground truth, plus the
     bearing and range errors of its true detections (from the camera, as the likelihood uses them)."""
-    geometry = CameraGeometry()
+    geometry = CameraGeometry.of(scene.layout.cop_camera)
+    detector = DetectorSettings.for_layout(scene.layout)
     hfov = geometry.hfov
     frames = Frames(scene)
     rng = np.random.default_rng(seed)
@@ -134,7 +139,7 @@ def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> 
             truth = frames.robber_visible(hfov)
             rgb = frames.render()
             start = time.perf_counter()
-            detection: Detection = detect(rgb)
+            detection: Detection = detect(rgb, detector)
             detect_ms.append(1000.0 * (time.perf_counter() - start))
             yaw = placement.cop[2]
             cam = np.array(geometry.position(placement.cop))
@@ -195,12 +200,12 @@ def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> 
 
 def run(quick: bool = False) -> dict:
     scene = load_scene("fleming")
-    grid = Grid.fleming(scene.layout)
+    grid = Grid.for_layout(scene.layout)
     repeats = 20 if quick else 200
     start = time.perf_counter()
     motion = motion_model(grid)
     build_ms = 1000.0 * (time.perf_counter() - start)
-    belief = gaussian_mixture_prior(grid)
+    belief = gaussian_mixture_prior(grid, scene.layout.prior or ())
     batch = np.repeat(belief[None], 16, axis=0).astype(np.float32)
     queries = Dictionary(scene.layout, grid).query_set()
     likelihood = queries[0].likelihood(True)

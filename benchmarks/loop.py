@@ -6,19 +6,23 @@ import tempfile
 import time
 from pathlib import Path
 
-from sim.episode import Episode, EpisodeSettings
-from sim.recording import Recorder
+from sim.episode import Episode
+from sim.recording import OVERHEAD_SIZE, FrameContext, Recorder
+from sim.settings import EpisodeSettings
 from sim.video import read_video_info
 
 TARGET_VIDEO_WALL_S = 60.0  # 400 steps with video on this 2-core CPU
 
 
+SEED = 11
+
+
 def _timed_run(settings: EpisodeSettings, video: Path | None) -> tuple[float, int]:
-    episode = Episode(settings)
-    recorder = Recorder(episode, video=video)
+    episode = Episode("fleming", settings, overhead_size=OVERHEAD_SIZE if video is not None else None)
+    recorder = Recorder(FrameContext.of(episode), video=video)
     try:
         start = time.perf_counter()
-        result = episode.run(recorder.add)
+        result = episode.run(SEED, recorder.add)
         recorder.close()
         wall = time.perf_counter() - start
     finally:
@@ -30,7 +34,7 @@ def run(quick: bool = False) -> dict:
     steps = 60 if quick else 400
     # The exact scheduler (the default) asks every 5 steps; the run goes on after a capture so that
     # every step is timed.
-    settings = EpisodeSettings(seed=11, steps=steps, scheduler="exact", continue_after_capture=True)
+    settings = EpisodeSettings(steps=steps, scheduler="exact", continue_after_capture=True)
     wall_plain, n_plain = _timed_run(settings, None)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "loop.mp4"

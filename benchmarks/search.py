@@ -8,7 +8,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from sim.episode import EpisodeSettings, run_episode
+from sim.episode import Episode
+from sim.settings import EpisodeSettings
 
 # Table rows: name -> (scheduler, horizon T).
 VARIANTS: dict[str, tuple[str, int]] = {
@@ -26,10 +27,17 @@ def _init_worker() -> None:
     os.environ["OMP_NUM_THREADS"] = "1"
 
 
+_WORKER_EPISODES: dict[tuple[str, int], Episode] = {}  # per worker process: one environment per variant
+
+
 def _episode(job: tuple[str, int, int]) -> dict:
     variant, seed, steps = job
-    scheduler, horizon = VARIANTS[variant]
-    result = run_episode(EpisodeSettings(seed=seed, steps=steps, scheduler=scheduler, horizon=horizon))
+    episode = _WORKER_EPISODES.get((variant, steps))
+    if episode is None:
+        scheduler, depth = VARIANTS[variant]
+        episode = Episode("fleming", EpisodeSettings(steps=steps, scheduler=scheduler, voi_depth=depth))
+        _WORKER_EPISODES[variant, steps] = episode
+    result = episode.run(seed)
     return {
         "scheduler": variant,
         "seed": seed,

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 from benchmarks._timing import median_ms
 from estimation.grid import Grid
 from planning.voi import ExactVOI, Predict
-from sim.scenes import load_scene
+from world.scenes import load_scene
 
 N_Q = 5  # motion steps between two questions (paper)
 SUBSTEPS = 4  # nearest-neighbour moves per motion step of the stand-in random walk
@@ -115,7 +115,7 @@ def fleming_belief(centres: np.ndarray, feasible: np.ndarray, predict: Predict) 
 
 def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
     layout = load_scene("fleming").layout
-    grid = Grid.fleming(layout)
+    grid = Grid.for_layout(layout)
     centres, feasible = np.asarray(grid.centres()), np.asarray(grid.feasible)
     predict, motion_source = fleming_predict(grid)
     try:

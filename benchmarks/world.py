@@ -10,9 +10,9 @@ from benchmarks._timing import median_ms
 from estimation.grid import Grid
 from planning.navigation import Navigator
 from planning.robber import RandomGoalRobber
-from sim import names
-from sim.scenes import load_scene
-from sim.world import World
+from world import names
+from world.scenes import load_scene
+from world.simulation import World
 
 RESOLUTIONS = ((160, 120), (320, 240), (640, 480))
 
@@ -31,7 +31,7 @@ def room_goals(grid: Grid, rng: np.random.Generator, per_room: int) -> list[tupl
 
 def run(quick: bool = False) -> dict:
     scene = load_scene("fleming")
-    grid = Grid.fleming(scene.layout)
+    grid = Grid.for_layout(scene.layout)
     seeds = np.random.SeedSequence(2016).spawn(3)
     repeats = 20 if quick else 100
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from estimation.grid import Grid
 from estimation.motion import MotionModel
+from world.layout import GaussianComponent
 
 # Probability that a measurement is an outlier that carries no information about the robber.
 # Every update mixes it in (robust Bayes): l'(x) = (1 - eps) l(x) / max(l) + eps. It changes an
@@ -15,26 +16,6 @@ from estimation.motion import MotionModel
 # is zero wherever the belief has mass) into "this measurement was an outlier": the belief is
 # left as it was instead of becoming NaN or all zero.
 OUTLIER_PROBABILITY = 1e-9
-
-
-@dataclass(frozen=True)
-class GaussianComponent:
-    """One component of a Gaussian-mixture prior: weight, mean (x, y), diagonal variances (m^2)."""
-
-    weight: float
-    mean: tuple[float, float]
-    variance: tuple[float, float]
-
-
-# FLEMING.md, the paper's prior: one component per room.
-FLEMING_PRIOR: tuple[GaussianComponent, ...] = (
-    GaussianComponent(32, (-5.5, 2.0), (5.0, 2.0)),  # Kitchen
-    GaussianComponent(14, (2.0, 2.0), (1.0, 2.0)),  # Billiard Room
-    GaussianComponent(15, (-4.0, -0.5), (7.5, 0.5)),  # Hallway
-    GaussianComponent(14, (-9.0, -2.5), (2.0, 1.0)),  # Dining Room
-    GaussianComponent(14, (-4.0, -2.5), (2.0, 1.0)),  # Study
-    GaussianComponent(14, (1.5, -2.5), (2.0, 1.0)),  # Library
-)
 
 
 def normalise(belief: np.ndarray, feasible: np.ndarray) -> np.ndarray:
@@ -56,9 +37,7 @@ def uniform_prior(grid: Grid) -> np.ndarray:
     return uniform_prior_mask(grid.feasible)
 
 
-def gaussian_mixture_prior(
-    grid: Grid, components: tuple[GaussianComponent, ...] = FLEMING_PRIOR
-) -> np.ndarray:
+def gaussian_mixture_prior(grid: Grid, components: tuple[GaussianComponent, ...]) -> np.ndarray:
     """A Gaussian mixture evaluated at the cell centres, restricted to feasible cells, summing to one."""
     xy = grid.centres()
     density = np.zeros(grid.shape)
@@ -133,17 +112,17 @@ def room_mass(belief: np.ndarray, grid: Grid) -> dict[str, float]:
 
 @dataclass(frozen=True, eq=False)
 class Belief:
-    """The filter's state: the current belief `p` and `prior`, the belief before the last update.
+    """The filter's state: the current belief `p` and `previous`, the belief before the last update.
 
     Immutable: predict and update return new Belief objects."""
 
     grid: Grid
     motion: MotionModel
     p: np.ndarray
-    prior: np.ndarray
+    previous: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("p", "prior"):
+        for name in ("p", "previous"):
             arr = np.array(getattr(self, name), dtype=np.float64)
             if arr.shape != tuple(self.grid.shape):
                 raise ValueError(f"{name} must have shape {self.grid.shape}, got {arr.shape}")
@@ -154,7 +133,7 @@ class Belief:
     def start(cls, grid: Grid, motion: MotionModel, p: np.ndarray | None = None) -> Belief:
         """A belief from a prior array (normalised over feasible cells), uniform when None."""
         p0 = uniform_prior(grid) if p is None else normalise(p, grid.feasible)
-        return cls(grid=grid, motion=motion, p=p0, prior=p0)
+        return cls(grid=grid, motion=motion, p=p0, previous=p0)
 
     def predict(self, steps: int = 1) -> Belief:
         predicted = predict(self.p, self.motion, steps)

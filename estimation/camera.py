@@ -2,44 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from estimation.detector import Detection
 from estimation.grid import Grid
-from sim.layout import Layout
-
-if TYPE_CHECKING:
-    from estimation.detector import Detection
-
-
-USEFUL_RANGE = 3.0  # m: how far the camera and its detector are trusted to see the robber
-
-
-@dataclass(frozen=True)
-class CameraGeometry:
-    """The cop's onboard camera as mounted in assets/scenes/include/robots.xml ("cop_camera"):
-    `forward` m ahead of the cop centre at `height` m, pitched `tilt_deg` down, vertical field of
-    view `fovy_deg`, square pixels (MuJoCo's pinhole). tests/test_camera.py checks these against
-    the compiled model."""
-
-    forward: float = 0.12
-    height: float = 0.36
-    tilt_deg: float = 8.0
-    fovy_deg: float = 44.3
-    aspect: float = 4.0 / 3.0  # width / height of the frames the cop renders
-
-    @property
-    def hfov(self) -> float:
-        """Horizontal field of view in radians (57 deg at 4:3)."""
-        return 2.0 * float(np.arctan(self.aspect * np.tan(np.radians(self.fovy_deg) / 2.0)))
-
-    def position(self, cop_pose: tuple[float, float, float]) -> tuple[float, float]:
-        """World (x, y) of the camera for a cop pose (x, y, yaw)."""
-        x, y, yaw = cop_pose
-        return x + self.forward * np.cos(yaw), y + self.forward * np.sin(yaw)
+from estimation.pinhole import USEFUL_RANGE, CameraGeometry
+from world.layout import Layout
 
 
 @dataclass(frozen=True)
@@ -62,7 +33,7 @@ class CameraModel:
     percentiles, so one odd frame cannot wipe out the truth.
     """
 
-    geometry: CameraGeometry = field(default_factory=CameraGeometry)
+    geometry: CameraGeometry
     max_range: float = USEFUL_RANGE
     p_detect: float = 0.95
     p_false_alarm: float = 0.01
@@ -94,14 +65,24 @@ class CameraSensor:
 
     grid: Grid
     blocked: np.ndarray
-    model: CameraModel = field(default_factory=CameraModel)
+    model: CameraModel
 
     @classmethod
-    def of(cls, grid: Grid, layout: Layout | None = None, model: CameraModel | None = None) -> CameraSensor:
+    def of(
+        cls,
+        grid: Grid,
+        layout: Layout | None = None,
+        model: CameraModel | None = None,
+        frame_size: tuple[int, int] = (320, 240),
+    ) -> CameraSensor:
+        """The sensor on a grid; by default the scene's cop camera for frames of `frame_size`
+        (width, height) with the measured rates of CameraModel."""
         layout = layout or grid.layout
         if layout is None:
             raise ValueError("a camera sensor needs the layout's walls and landmarks")
-        return cls(grid=grid, blocked=occupancy(grid, layout), model=model or CameraModel())
+        if model is None:
+            model = CameraModel(geometry=CameraGeometry.of(layout.cop_camera, *frame_size))
+        return cls(grid=grid, blocked=occupancy(grid, layout), model=model)
 
     @cached_property
     def _flat_centres(self) -> np.ndarray:
@@ -111,16 +92,16 @@ class CameraSensor:
         """Range (m) and bearing (rad, left positive) of every cell centre from the camera."""
         cx, cy = self.model.geometry.position(cop_pose)
         d = self.grid.centres() - np.array([cx, cy])
-        rng = np.hypot(d[..., 0], d[..., 1])
+        distance = np.hypot(d[..., 0], d[..., 1])
         bearing = np.angle(np.exp(1j * (np.arctan2(d[..., 1], d[..., 0]) - cop_pose[2])))
-        return rng, bearing
+        return distance, bearing
 
     def visibility(self, cop_pose: tuple[float, float, float], margin: float = 0.0) -> np.ndarray:
         """Boolean (rows, cols): cell centres in view, in range and unoccluded; `margin` m widens
         the range and (at the range) the sides of the view."""
-        rng, bearing = self.polar(cop_pose)
-        half = self.model.geometry.hfov / 2.0 + np.arctan2(margin, np.maximum(rng, 1e-6))
-        candidate = (rng <= self.model.max_range + margin) & (np.abs(bearing) <= half) & (rng > 0.0)
+        distance, bearing = self.polar(cop_pose)
+        half = self.model.geometry.hfov / 2.0 + np.arctan2(margin, np.maximum(distance, 1e-6))
+        candidate = (distance <= self.model.max_range + margin) & (np.abs(bearing) <= half) & (distance > 0.0)
         idx = np.flatnonzero(candidate)
         visible = np.zeros(self.grid.size, dtype=bool)
         if idx.size == 0:
@@ -146,16 +127,16 @@ class CameraSensor:
             visible = self.visibility(cop_pose)
             return np.where(visible, 1.0 - m.p_detect, 1.0 - m.p_false_alarm)
         measured_range, measured_bearing = self.measured_polar(detection)
-        rng, bearing = self.polar(cop_pose)
+        distance, bearing = self.polar(cop_pose)
         if detection.clipped:
             sigma_b, sigma_r = m.clipped_bearing_sigma, m.clipped_range_sigma
         else:
             sigma_b, sigma_r = m.bearing_sigma, m.range_sigma + m.range_sigma_rel * measured_range
         cell_var = self.grid.resolution**2 / 12.0  # the robber is anywhere in its cell
         var_r = sigma_r**2 + cell_var
-        var_b = sigma_b**2 + cell_var / np.maximum(rng, 0.1) ** 2
+        var_b = sigma_b**2 + cell_var / np.maximum(distance, 0.1) ** 2
         db = np.angle(np.exp(1j * (bearing - measured_bearing)))
-        density = np.exp(-0.5 * (db**2 / var_b + (rng - measured_range) ** 2 / var_r)) / (
+        density = np.exp(-0.5 * (db**2 / var_b + (distance - measured_range) ** 2 / var_r)) / (
             2.0 * np.pi * np.sqrt(var_b * var_r)
         )
         uniform = 1.0 / (m.geometry.hfov * m.max_range)

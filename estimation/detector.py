@@ -2,23 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
-from estimation.camera import USEFUL_RANGE, CameraGeometry
-
-
-@dataclass(frozen=True)
-class RobberShape:
-    """The robber as built in assets/scenes/include/robots.xml: a base cylinder and a tower."""
-
-    base_radius: float = 0.17
-    base_bottom: float = 0.03
-    base_top: float = 0.13
-    tower_radius: float = 0.12
-    top: float = 0.49
+from estimation.pinhole import USEFUL_RANGE, CameraGeometry, Pinhole
+from world.layout import Layout, RobberShape
 
 
 @dataclass(frozen=True)
@@ -29,8 +19,11 @@ class DetectorSettings:
     scene is within 30 hue steps of it. `max_range` is the camera's useful range: a robber
     farther than that is not reported. `min_visible_fraction`: a blob narrower than this share of
     the robber's expected width at its range (and not cut by the image border) is a robber mostly
-    behind an obstacle's edge, whose centre is out of sight, and is not reported."""
+    behind an obstacle's edge, whose centre is out of sight, and is not reported. `geometry` and
+    `shape` come from the scene (`for_layout`)."""
 
+    geometry: CameraGeometry
+    shape: RobberShape
     hue_low: int = 138
     hue_high: int = 168
     min_saturation: int = 120
@@ -38,8 +31,11 @@ class DetectorSettings:
     min_pixels: int = 12
     max_range: float = USEFUL_RANGE
     min_visible_fraction: float = 0.5
-    geometry: CameraGeometry = field(default_factory=CameraGeometry)
-    shape: RobberShape = field(default_factory=RobberShape)
+
+    @classmethod
+    def for_layout(cls, layout: Layout, width: int = 320, height: int = 240) -> DetectorSettings:
+        """The detector for a scene's cop camera (frames of width x height) and robber."""
+        return cls(geometry=CameraGeometry.of(layout.cop_camera, width, height), shape=layout.robber_shape)
 
 
 @dataclass(frozen=True)
@@ -68,39 +64,12 @@ NO_DETECTION = Detection(detected=False)
 FALLBACK_RANGE = 0.55
 
 
-def robber_mask(rgb: np.ndarray, settings: DetectorSettings = DetectorSettings()) -> np.ndarray:
+def robber_mask(rgb: np.ndarray, settings: DetectorSettings) -> np.ndarray:
     """uint8 mask (255 where the pixel has the robber's colour), small specks removed."""
     hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
     low = np.array([settings.hue_low, settings.min_saturation, settings.min_value], dtype=np.uint8)
     high = np.array([settings.hue_high, 255, 255], dtype=np.uint8)
     return cv2.inRange(hsv, low, high)
-
-
-class _Pinhole:
-    """Pixel rays of the cop camera in the cop frame (x forward, y left, z up)."""
-
-    def __init__(self, geometry: CameraGeometry, width: int, height: int) -> None:
-        tau = np.radians(geometry.tilt_deg)
-        self.forward = np.array([np.cos(tau), 0.0, -np.sin(tau)])
-        self.right = np.array([0.0, -1.0, 0.0])
-        self.up = np.array([np.sin(tau), 0.0, np.cos(tau)])
-        self.focal = (height / 2.0) / np.tan(np.radians(geometry.fovy_deg) / 2.0)
-        self.cx, self.cy = width / 2.0, height / 2.0
-        self.origin = np.array([geometry.forward, 0.0, geometry.height])
-
-    def ray(self, u: float, v: float) -> np.ndarray:
-        """Direction through image point (u, v) (continuous pixel coordinates, v down)."""
-        return self.forward + (u - self.cx) / self.focal * self.right - (v - self.cy) / self.focal * self.up
-
-    def on_plane(self, u: float, v: float, z: float) -> np.ndarray | None:
-        """Where the ray through (u, v) meets the horizontal plane at height z (None if it does not)."""
-        d = self.ray(u, v)
-        s = (z - self.origin[2]) / d[2] if abs(d[2]) > 1e-9 else -1.0
-        return self.origin + s * d if s > 0 else None
-
-    def bearing(self, u: float, v: float) -> float:
-        d = self.ray(u, v)
-        return float(np.arctan2(d[1], d[0]))
 
 
 def _centre_from_rim(rim: np.ndarray, origin: np.ndarray, radius: float) -> np.ndarray:
@@ -109,7 +78,7 @@ def _centre_from_rim(rim: np.ndarray, origin: np.ndarray, radius: float) -> np.n
     return rim[:2] + radius * d / max(float(np.hypot(*d)), 1e-9)
 
 
-def detect(rgb: np.ndarray, settings: DetectorSettings = DetectorSettings()) -> Detection:
+def detect(rgb: np.ndarray, settings: DetectorSettings) -> Detection:
     """Find the robber in an RGB frame (H, W, 3) uint8 from the cop camera.
 
     Bearing: from the tower's silhouette (the upper 40 % of the blob, always tower), its middle or,
@@ -133,7 +102,7 @@ def detect(rgb: np.ndarray, settings: DetectorSettings = DetectorSettings()) -> 
     if pixels < settings.min_pixels:
         return NO_DETECTION
 
-    cam = _Pinhole(settings.geometry, width, height)
+    cam = Pinhole(settings.geometry, width, height)
     shape = settings.shape
     tower = blob[y0 : y0 + max(1, int(np.ceil(0.4 * bh)))] > 0
     cols = np.flatnonzero(tower.any(axis=0))

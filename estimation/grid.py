@@ -7,10 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
-from sim.layout import Footprint, Layout
-
-# The paper's grid over the Fleming bounds: 72 rows x 136 columns of 0.1 m.
-FLEMING_SHAPE = (72, 136)
+from world.layout import Footprint, Layout
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,11 +61,6 @@ class Grid:
             layout=layout,
             inflation=radius,
         )
-
-    @classmethod
-    def fleming(cls, layout: Layout) -> Grid:
-        """The paper's 72 x 136 grid at 0.1 m."""
-        return cls.from_layout(layout, resolution=0.1, shape=FLEMING_SHAPE)
 
     @classmethod
     def for_layout(cls, layout: Layout) -> Grid:

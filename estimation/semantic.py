@@ -10,7 +10,7 @@ import numpy as np
 
 from estimation.grid import Grid
 from estimation.queries import Query, QuerySet
-from sim.layout import Footprint, Layout
+from world.layout import Footprint, Layout
 
 
 @dataclass(frozen=True)
@@ -112,8 +112,8 @@ def question_text(relation: str, subject: str) -> str:
 
 @dataclass(frozen=True, eq=False)
 class Dictionary:
-    """The Fleming dictionary: one 'near' statement per landmark and one 'inside' per room, with
-    their semantic probabilities on a grid (before any human error)."""
+    """A scene's dictionary: its questions ('near' a landmark, 'inside' a room, as the scene lists
+    them), with their semantic probabilities on a grid (before any human error)."""
 
     layout: Layout
     grid: Grid
@@ -121,10 +121,8 @@ class Dictionary:
 
     @property
     def subjects(self) -> tuple[tuple[str, str], ...]:
-        """(relation, subject) pairs in question order: landmarks first, then rooms."""
-        return tuple(("near", lm.name) for lm in self.layout.landmarks) + tuple(
-            ("inside", room.name) for room in self.layout.rooms
-        )
+        """(relation, subject) pairs in question order: the scene's question list."""
+        return tuple((q.relation, q.subject) for q in self.layout.questions)
 
     def footprint(self, relation: str, subject: str) -> Footprint:
         if relation == "near":
@@ -144,7 +142,7 @@ class Dictionary:
         return Query(text, human.p_yes(p_true), relation=relation, subject=subject)
 
     def query_set(self, human: HumanErrorModel = HumanErrorModel()) -> QuerySet:
-        """The 16 questions of FLEMING.md (10 'near' landmarks, 6 'inside' rooms) as a QuerySet."""
+        """The scene's questions as a QuerySet (Fleming: 10 'near' landmarks, 6 'inside' rooms)."""
         return QuerySet.of([self.query(rel, subj, human) for rel, subj in self.subjects])
 
     def _subject(self, relation: str, phrase: str, sentence: str) -> str:

@@ -10,7 +10,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-Pose = tuple[float, float, float]
+from world.geometry import Pose
 
 
 @dataclass(frozen=True)
@@ -18,7 +18,7 @@ class MPCSettings:
     """Horizon, limits and weights of the tracking MPC. The cop may drive up to 0.5 m/s (faster
     than the testbed's 0.2 m per 1 s frame); reversing is allowed but slower."""
 
-    horizon: int = 20  # shooting intervals
+    intervals: int = 20  # shooting intervals of the prediction
     dt: float = 0.1  # s per interval: a 2 s horizon at the 10 Hz control rate
     v_max: float = 0.5  # m/s
     v_min: float = -0.2  # m/s
@@ -66,7 +66,7 @@ class MPC:
 
     def __init__(self, settings: MPCSettings | None = None) -> None:
         self.settings = s = settings or MPCSettings()
-        n = s.horizon
+        n = s.intervals
         X = ca.SX.sym("X", 3, n + 1)
         U = ca.SX.sym("U", 2, n)
         x0 = ca.SX.sym("x0", 3)
@@ -133,7 +133,7 @@ class MPC:
         self.failures = {"sqpmethod": 0, "ipopt": 0}
 
     def _initial_guess(self, state: np.ndarray, reference: np.ndarray) -> np.ndarray:
-        n = self.settings.horizon
+        n = self.settings.intervals
         if self._guess is None:
             xs = reference.copy()
             xs[0] = state
@@ -157,7 +157,7 @@ class MPC:
         """Plan from `state` (x, y, yaw) along `reference` (N+1, 3) of poses at the MPC's dt.
         `last_command` is the (v, w) applied until now (default: this MPC's last output)."""
         s = self.settings
-        n = s.horizon
+        n = s.intervals
         start = time.perf_counter()
         x0 = np.asarray(state, dtype=float).reshape(3)
         ref = np.asarray(reference, dtype=float)

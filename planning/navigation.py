@@ -9,9 +9,8 @@ import numpy as np
 
 from estimation.grid import Grid
 from planning.mpc import MPC, MPCSolution
-from planning.paths import PathPlanner, Point, Polyline, wrap_angle
-
-Pose = tuple[float, float, float]
+from planning.paths import PathPlanner, Polyline
+from world.geometry import Point, Pose, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -46,11 +45,16 @@ class Navigator:
         self.mpc = mpc or MPC()
         self.settings = settings or NavigatorSettings()
         self.planner = planner or PathPlanner(grid)
+        self.reset()
+
+    def reset(self) -> None:
+        """No goal, no path, and the MPC's warm start forgotten (a new episode)."""
         self.goal: np.ndarray | None = None
         self.path: Polyline | None = None
         self.unreachable = False
         self.replans = 0
         self.last_solution: MPCSolution | None = None
+        self.mpc.reset()
         self._reset_tracking()
 
     def _reset_tracking(self) -> None:
@@ -100,7 +104,7 @@ class Navigator:
         )
         s = self._progress
         arcs = [s]
-        for _ in range(mpc.horizon):
+        for _ in range(mpc.intervals):
             v = s_cfg.cruise_speed
             if len(corners):
                 v = min(v, float(np.min(limits + s_cfg.corner_accel * np.abs(corners - s))))

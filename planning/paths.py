@@ -11,8 +11,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from estimation.grid import Grid
-
-Point = tuple[float, float]
+from world.geometry import Point
 
 
 @dataclass(frozen=True)
@@ -26,11 +25,6 @@ class PathSettings:
     clearance_weight: float = 6.0  # extra cost per metre at zero clearance (quadratic fall-off)
     shortcut_clearance: float = 0.2  # m: a shortcut keeps this much room, or as much as the path had
     sample_step: float = 0.025  # m between line-of-sight samples
-
-
-def wrap_angle(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def path_length(path: np.ndarray) -> float:

@@ -8,9 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimation.grid import Grid
-from planning.paths import PathPlanner, Polyline, wrap_angle
-
-Pose = tuple[float, float, float]
+from planning.paths import PathPlanner, Polyline
+from world.geometry import Pose, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -37,7 +36,7 @@ class RobberSettings:
 
 
 class RandomGoalRobber:
-    """Implements sim.world.RobberDriver: picks a uniformly random feasible cell (with some room
+    """Implements world.simulation.RobberDriver: picks a uniformly random feasible cell (with some room
     around it) as its goal, from its own generator; plans a path to it, drives there by pure
     pursuit, and repeats."""
 

@@ -30,9 +30,14 @@ class Decision:
 
 @runtime_checkable
 class Scheduler(Protocol):
-    """Chooses the next question on a belief (rows, cols); None means 'not worth asking'."""
+    """Chooses the next question on a belief (rows, cols); None means 'not worth asking'.
+
+    `reset(rng)` starts a new episode with the scheduler's own generator (a scheduler without
+    randomness ignores it); it must not rebuild anything costly."""
 
     def select(self, belief: np.ndarray) -> Decision | None: ...
+
+    def reset(self, rng: np.random.Generator) -> None: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +67,9 @@ class ExactVOIScheduler:
             self, "voi", ExactVOI(self.queries, self.predict, self.depth, max_chunk_mb=self.max_chunk_mb)
         )
 
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
+
     def evaluate(self, belief: np.ndarray) -> VOIResult:
         """The exact VOI of every question and question sequence on this belief."""
         return self.voi(belief)
@@ -84,12 +92,15 @@ class ExactVOIScheduler:
         )
 
 
-@dataclass(frozen=True, eq=False)
 class RandomScheduler:
     """Asks a uniformly random question every time, drawn from the generator it is given."""
 
-    queries: QuerySet
-    rng: np.random.Generator
+    def __init__(self, queries: QuerySet, rng: np.random.Generator) -> None:
+        self.queries = queries
+        self.rng = rng
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.rng = rng
 
     def select(self, belief: np.ndarray) -> Decision | None:
         index = int(self.rng.integers(len(self.queries)))
@@ -99,6 +110,9 @@ class RandomScheduler:
 @dataclass(frozen=True)
 class NoneScheduler:
     """Never asks: the camera-only baseline."""
+
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
 
     def select(self, belief: np.ndarray) -> Decision | None:
         return None

@@ -10,9 +10,7 @@ import numpy as np
 
 from estimation.grid import Grid
 from planning.paths import PathPlanner
-
-Point = tuple[float, float]
-Pose = tuple[float, float, float]
+from world.geometry import Point, Pose
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,1 @@
-"""MuJoCo side of the search simulation: scenes, the world, and (at the top) the closed loop."""
-
-import os
-
-# MuJoCo picks its OpenGL backend when it is first imported; headless EGL unless the user chose.
-os.environ.setdefault("MUJOCO_GL", "egl")
+"""The top layer: the search episode as an environment, its Gymnasium wrapper, and the commands."""

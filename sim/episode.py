@@ -1,353 +1,282 @@
-"""One search episode: the world, the belief, both sensors, the scheduler and the cop, in one loop."""
+"""The search episode as an environment: build it once per scenario, then `reset(seed)` and `step`."""
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from estimation.belief import Belief, gaussian_mixture_prior
+from estimation.belief import Belief, gaussian_mixture_prior, uniform_prior
 from estimation.camera import CameraSensor
-from estimation.detector import NO_DETECTION, Detection, detect
+from estimation.detector import Detection, DetectorSettings, detect
 from estimation.grid import Grid
 from estimation.motion import motion_model
-from estimation.semantic import Dictionary, HumanErrorModel, SimulatedHuman
+from estimation.semantic import Dictionary, SimulatedHuman
+from planning.cop import CopAgent
 from planning.mpc import MPC
 from planning.navigation import Navigator
 from planning.paths import PathPlanner
 from planning.robber import RandomGoalRobber
-from planning.schedulers import SCHEDULERS, Decision, SchedulerInputs, make_scheduler
-from planning.search import Goal, GoalChooser, SearchSettings
-from sim import names
-from sim.physics import Pose
-from sim.scenes import Scene, load_scene
-from sim.world import World, WorldSettings
+from planning.schedulers import Decision, SchedulerInputs, make_scheduler
+from planning.search import GoalChooser
+from sim.scenarios import Scenario, scenario
+from sim.settings import EpisodeSettings
+from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StepRecord
+from world import names
+from world.geometry import Point, Pose
+from world.scenes import Scene
+from world.simulation import World
 
-PRIORS = ("mixture", "uniform")
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
 
 
-@dataclass(frozen=True)
-class EpisodeSettings:
-    """Everything that defines an episode; with the seed, it fixes the run exactly."""
-
-    scene: str = "fleming"
-    seed: int = 0
-    steps: int = 400
-    scheduler: str = "exact"
-    horizon: int = 1  # depth T of the exact VOI
-    question_period: int = 5  # n_q: one question every this many steps (the first at step 0)
-    question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
-    prior: str = "mixture"
-    camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
-    capture_range: float = 1.0  # m: a detection this close is a capture
-    continue_after_capture: bool = False
-    human: HumanErrorModel = field(default_factory=HumanErrorModel)  # how the simulated person errs
-    filter_human: HumanErrorModel | None = None  # what the filter assumes; None: the same model
-    look_steps: int = 2  # steps spent turning toward the most likely sector after reaching a goal
-
-    def __post_init__(self) -> None:
-        if self.steps < 1:
-            raise ValueError(f"steps must be at least 1, got {self.steps}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be non-negative, got {self.seed}")
-        if self.scheduler not in SCHEDULERS:
-            raise ValueError(f"unknown scheduler {self.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
-        if not 1 <= self.horizon <= 4:
-            raise ValueError(f"horizon must be between 1 and 4, got {self.horizon}")
-        if self.question_period < 1:
-            raise ValueError(f"question period must be at least 1, got {self.question_period}")
-        if not (math.isfinite(self.question_cost) and self.question_cost >= 0.0):
-            raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
-        if self.prior not in PRIORS:
-            raise ValueError(f"unknown prior {self.prior!r}; known: {', '.join(PRIORS)}")
-        if self.capture_range <= 0.0:
-            raise ValueError(f"capture range must be positive, got {self.capture_range}")
-
-
-@dataclass(frozen=True)
-class QuestionRecord:
-    step: int
-    question: str
-    answer: bool
-    voi: float
-
-
 @dataclass(frozen=True, eq=False)
-class StepRecord:
-    """What one decision step saw and did (the camera frame is kept for video only)."""
+class Observation:
+    """What the cop knows after a decision step: the belief (read-only), its own pose, the step count."""
 
-    step: int
-    time: float
+    step: int  # decision steps run so far
+    time: float  # simulated seconds since the reset
     cop_pose: Pose
-    robber_pose: Pose
-    detection: Detection
-    question: QuestionRecord | None
-    entropy: float
-    map_error: float
-    captured: bool
-    collisions: int
     belief: np.ndarray = field(repr=False)
-    camera: np.ndarray = field(repr=False)
-    goal: Goal | None = None
-    path: np.ndarray | None = field(default=None, repr=False)
 
 
-@dataclass(frozen=True)
-class EpisodeResult:
-    settings: EpisodeSettings
-    dt_s: float
-    steps: int
-    captured: bool
-    capture_step: int | None
-    entropy: tuple[float, ...]
-    map_error_m: tuple[float, ...]
-    questions: tuple[QuestionRecord, ...]
-    detections: int
-    collisions: int
-    wall_s: float
-
-    @property
-    def steps_per_s(self) -> float:
-        return self.steps / self.wall_s if self.wall_s > 0 else math.inf
-
-    def metrics(self) -> dict:
-        """The metrics JSON of DESIGN.md (plus a few extra figures)."""
-        s = self.settings
-        return {
-            "scene": s.scene,
-            "seed": s.seed,
-            "scheduler": s.scheduler,
-            "horizon": s.horizon,
-            "steps": self.steps,
-            "dt_s": self.dt_s,
-            "captured": self.captured,
-            "capture_step": self.capture_step,
-            "entropy": [round(v, 6) for v in self.entropy],
-            "map_error_m": [round(v, 4) for v in self.map_error_m],
-            "questions": [
-                {"step": q.step, "question": q.question, "answer": q.answer, "voi": _finite_or_none(q.voi)}
-                for q in self.questions
-            ],
-            "detections": self.detections,
-            "collisions": self.collisions,
-            "timing": {"wall_s": round(self.wall_s, 3), "steps_per_s": round(self.steps_per_s, 3)},
-        }
-
-
-def _finite_or_none(value: float) -> float | None:
-    return round(value, 6) if math.isfinite(value) else None
+def sighting(cop: Pose, detection: Detection) -> Point | None:
+    """World (x, y) of a detected robber, from the detection's position in the cop frame."""
+    if not detection.detected or detection.point is None:
+        return None
+    c, s = math.cos(cop[2]), math.sin(cop[2])
+    fx, fy = detection.point
+    return cop[0] + c * fx - s * fy, cop[1] + s * fx + c * fy
 
 
 class Episode:
-    """A cop searching for the robber. Build it, then `run()` (or `step()` by step).
+    """A cop searching a scenario for the robber, as an environment.
 
-    Randomness: one SeedSequence(seed) spawns a generator for each random part (robber start and
-    route, the human's answers, the random scheduler), so a seed reproduces the run exactly.
+    Built once per scenario (the scene, the grid, the motion model, the path graph, the question
+    tables, the scheduler's VOI tables, the MPC and the renderers); `reset(seed)` starts a new
+    episode and reuses all of them; `step(question)` advances one decision step. `run(seed)` is the
+    closed loop with the episode's own scheduler, one question period at a time (`period`), the same
+    loop the Gymnasium environment runs.
+
+    Randomness: one SeedSequence(seed) spawns a generator for each random part (the robber's start,
+    its route, the human's answers, the scheduler), so a seed reproduces the run exactly. With
+    `overhead_size` (width, height), every step record carries an overhead render for video.
     """
 
-    def __init__(self, settings: EpisodeSettings, scene: Scene | None = None) -> None:
-        self.settings = s = settings
-        self.scene = scene if scene is not None else load_scene(s.scene)
+    def __init__(
+        self,
+        scenario_: Scenario | str = "fleming",
+        settings: EpisodeSettings | None = None,
+        *,
+        scene: Scene | None = None,
+        overhead_size: tuple[int, int] | None = None,
+    ) -> None:
+        self.scenario = scenario(scenario_) if isinstance(scenario_, str) else scenario_
+        self.settings = s = settings or EpisodeSettings()
+        self.scene = scene if scene is not None else self.scenario.load()
+        self.overhead_size = overhead_size
         layout = self.scene.layout
-        world_seed, robber_seed, human_seed, scheduler_seed = np.random.SeedSequence(s.seed).spawn(4)
         self.grid = grid = Grid.for_layout(layout)
         self.motion = motion_model(grid)
         self.planner = PathPlanner(grid)
-        robber = RandomGoalRobber(grid, np.random.default_rng(robber_seed), planner=self.planner)
-        self.world = World(
-            self.scene, robber, seed=np.random.default_rng(world_seed), settings=WorldSettings()
-        )
         self.dictionary = Dictionary(layout, grid)
         self.queries = self.dictionary.query_set(s.filter_human or s.human)
-        self.human = SimulatedHuman(self.dictionary, np.random.default_rng(human_seed), s.human)
-        self.camera = CameraSensor.of(grid, layout)
-        period = s.question_period
+        self.camera = CameraSensor.of(grid, layout, frame_size=s.camera_size)
+        self.detector = DetectorSettings.for_layout(layout, *s.camera_size)
+        self.prior_name = self.scenario.prior_for(layout, s.prior)
+        mixture = layout.prior if self.prior_name == "mixture" else None
+        prior = gaussian_mixture_prior(grid, mixture) if mixture else uniform_prior(grid)
+        self.task = SearchTask(grid, layout, self.planner, prior, s)
+        self.scheduler_name = s.scheduler or self.scenario.scheduler
         self.scheduler = make_scheduler(
-            s.scheduler,
+            self.scheduler_name,
             SchedulerInputs(
                 queries=self.queries,
-                predict=lambda b: self.motion.predict(b, period),
-                rng=np.random.default_rng(scheduler_seed),
-                depth=s.horizon,
+                predict=self.predict_period,
+                rng=np.random.default_rng(0),  # replaced at every reset
+                depth=s.voi_depth,
                 cost=s.question_cost,
             ),
         )
-        self.navigator = Navigator(grid, MPC(), planner=self.planner)
-        self.chooser = GoalChooser(
-            grid,
-            self.planner,
-            spread=lambda b: self.motion.predict(b, SPREAD_STEPS),
-            visibility=self.camera.visibility,
-            settings=SearchSettings(),
+        self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
+        chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
+        self.cop = CopAgent(Navigator(grid, MPC(s.mpc), s.navigator, self.planner), chooser, s.cop)
+        self.seed: int | None = None
+        self.wall_s = 0.0
+
+    def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
+        """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
+        return self.motion.predict(beliefs, self.settings.question_period)
+
+    def _spread(self, belief: np.ndarray) -> np.ndarray:
+        return self.motion.predict(belief, SPREAD_STEPS)
+
+    # --- the environment ---------------------------------------------------------------------
+    def reset(self, seed: int) -> Observation:
+        """A new episode from `seed`: robots placed, belief at the prior, the cop's first goal chosen."""
+        if seed < 0:
+            raise ValueError(f"seed must be non-negative, got {seed}")
+        placement, robber_seed, human_seed, scheduler_seed = np.random.SeedSequence(seed).spawn(4)
+        self.seed = seed
+        s = self.settings
+        self.world.robber = RandomGoalRobber(
+            self.grid, np.random.default_rng(robber_seed), s.robber, self.planner
         )
-        prior = gaussian_mixture_prior(grid) if s.prior == "mixture" else None
-        self.belief = Belief.start(grid, self.motion, prior)
+        self.world.reset(self.task.cop_start, self.task.robber_start(np.random.default_rng(placement)))
+        self.human = SimulatedHuman(self.dictionary, np.random.default_rng(human_seed), s.human)
+        self.scheduler.reset(np.random.default_rng(scheduler_seed))
+        self.belief = Belief.start(self.grid, self.motion, self.task.start_distribution)
+        self.cop.reset(self.world.cop_pose(), self.belief.p)
+        self.log = EpisodeLog()
         self.step_index = 0
         self.captured = False
         self.capture_step: int | None = None
-        self.goal: Goal | None = None
-        self._look_left = 0
-        self._look_heading: float | None = None
-        self._entropy: list[float] = []
-        self._map_error: list[float] = []
-        self._questions: list[QuestionRecord] = []
-        self._detections = 0
-        self._collisions = 0
-        self.wall_s = 0.0  # wall-clock time spent in run()
-        self._plan_goal()
+        self.wall_s = 0.0
+        return self.observation()
 
-    # --- the cop's behaviour -------------------------------------------------------------------
-    def _control(self, pose: Pose) -> tuple[float, float]:
-        """The cop's (v, w) at the control rate: look around, or follow the navigator."""
-        if self._look_heading is not None:
-            error = math.remainder(self._look_heading - pose[2], 2 * math.pi)
-            return 0.0, float(np.clip(3.0 * error, -1.5, 1.5))
-        return self.navigator.command(pose)
+    def observation(self) -> Observation:
+        return Observation(self.step_index, self.world.time, self.world.cop_pose(), self.belief.p)
 
-    def _set_goal(self, goal: Goal) -> None:
-        self.goal = goal
-        self._look_heading = None
-        self._look_left = 0
-        pose = self.world.cop_pose()
-        if not self.navigator.set_goal(goal.point, pose):
-            self.goal = None
+    @property
+    def done(self) -> bool:
+        """The episode is over: the step limit, or the capture (unless told to go on)."""
+        return self.seed is not None and self.task.done(self.step_index, self.captured)
 
-    def _plan_goal(self, detection: Detection = NO_DETECTION, answered: bool = False) -> None:
-        """Choose where to go after this step's evidence: pursue a detection; else the belief's best
-        goal when there is none, it was reached, evidence arrived, or a much better one appeared."""
-        pose = self.world.cop_pose()
-        xy = (pose[0], pose[1])
-        if detection.detected and detection.point is not None:
-            c, s_ = math.cos(pose[2]), math.sin(pose[2])
-            fx, fy = detection.point
-            target = (pose[0] + c * fx - s_ * fy, pose[1] + s_ * fx + c * fy)
-            self._set_goal(self.chooser.pursuit(xy, target))
-            return
-        p = self.belief.p
-        if self._look_heading is not None:
-            self._look_left -= 1
-            done = abs(math.remainder(self._look_heading - pose[2], 2 * math.pi)) < 0.2
-            if self._look_left > 0 and not done and not answered:
-                return
-            self._look_heading = None
-        elif self.goal is not None and self.navigator.reached and self.settings.look_steps > 0:
-            self._look_heading = self.chooser.look_heading(p, pose)
-            self._look_left = self.settings.look_steps
-            self.goal = None
-            return
-        if (
-            self.goal is None
-            or self.goal.pursuit
-            or self.navigator.reached
-            or self.navigator.unreachable
-            or answered
-        ):
-            self._set_goal(self.chooser.choose(p, xy))
-            return
-        goal = self.chooser.choose(p, xy, current=self.goal.point)
-        if goal.point != self.goal.point:
-            self._set_goal(goal)
-
-    # --- one decision step ---------------------------------------------------------------------
-    def step(self) -> StepRecord:
-        s = self.settings
+    def step(self, question: Decision | int | None = None) -> tuple[Observation, StepRecord]:
+        """One decision step: the question (a scheduler's Decision, or a question index) is asked and
+        answered on the current belief; then the world advances, the camera frame is rendered and
+        detected, the belief is predicted and updated, and the cop chooses where to go."""
+        if self.seed is None:
+            raise RuntimeError("reset the episode before stepping it")
+        if self.done:
+            raise RuntimeError("the episode is over; reset it")
         k = self.step_index
-        report = self.world.step(self._control)
-        self._collisions += report.cop_collisions
+        asked = None if question is None else self._ask(question, k)
+        report = self.world.step(self.cop.command)
         cop, robber = self.world.cop_pose(), self.world.robber_pose()
-        frame = self.world.render(names.COP_CAMERA, *s.camera_size)
-        detection = detect(frame)
-        self._detections += detection.detected
+        frame = self.world.render(names.COP_CAMERA, *self.settings.camera_size)
+        detection = detect(frame, self.detector)
         self.belief = self.belief.predict().update(self.camera.likelihood(cop, detection))
-        question = None
-        if k % s.question_period == 0:
-            decision: Decision | None = self.scheduler.select(self.belief.p)
-            if decision is not None:
-                answer = self.human.answer(decision.query, (robber[0], robber[1]))
-                self.belief = self.belief.update(decision.query.likelihood(answer))
-                question = QuestionRecord(k, decision.query.text, answer, float(decision.voi))
-                self._questions.append(question)
-        entropy = self.belief.entropy()
-        mx, my = self.belief.map_point()
-        map_error = math.hypot(mx - robber[0], my - robber[1])
-        self._entropy.append(entropy)
-        self._map_error.append(map_error)
-        captured_now = detection.within(s.capture_range) and not self.captured
-        if captured_now:
+        if self.task.is_capture(detection) and not self.captured:
             self.captured, self.capture_step = True, k
-        self._plan_goal(detection, answered=question is not None)
-        path = (
-            self.navigator.path.points if self.navigator.path is not None and self.goal is not None else None
-        )
-        self.step_index += 1
-        return StepRecord(
+        self.cop.observe(self.belief.p, cop, sighting(cop, detection))
+        measures = self.task.measure(self.belief.p, (robber[0], robber[1]))
+        overhead = None
+        if self.overhead_size is not None:
+            overhead = self.world.render(names.OVERHEAD_CAMERA, *self.overhead_size)
+        record = StepRecord(
             step=k,
             time=self.world.time,
             cop_pose=cop,
             robber_pose=robber,
             detection=detection,
-            question=question,
-            entropy=entropy,
-            map_error=map_error,
+            question=asked,
+            entropy=measures.entropy,
+            map_error=measures.map_error,
+            truth_level=measures.truth_level,
+            truth_log_p=measures.truth_log_p,
             captured=self.captured,
+            capture_step=self.capture_step,
             collisions=report.cop_collisions,
             belief=self.belief.p,
             camera=frame,
-            goal=self.goal,
-            path=path,
+            overhead=overhead,
+            goal=self.cop.goal,
+            path=self.cop.path,
         )
+        self.log.add(record)
+        self.step_index += 1
+        return self.observation(), record
 
-    @property
-    def done(self) -> bool:
-        s = self.settings
-        return self.step_index >= s.steps or (self.captured and not s.continue_after_capture)
+    def _ask(self, question: Decision | int, step: int) -> QuestionRecord:
+        if isinstance(question, Decision):
+            index, voi = question.index, float(question.voi)
+        else:
+            index, voi = int(question), math.nan
+        if not 0 <= index < len(self.queries):
+            raise ValueError(f"question index must lie in [0, {len(self.queries)}), got {index}")
+        query = self.queries[index]
+        robber = self.world.robber_pose()
+        answer = self.human.answer(query, (robber[0], robber[1]))
+        self.belief = self.belief.update(query.likelihood(answer))
+        self.cop.observe(self.belief.p, self.world.cop_pose(), answered=True)
+        return QuestionRecord(step, query.text, answer, voi)
 
+    def period(self, question: Decision | int | None) -> Iterator[tuple[Observation, StepRecord]]:
+        """One question period: up to n_q decision steps, `question` asked at the first; it ends
+        early when the episode does."""
+        for i in range(self.settings.question_period):
+            if self.done:
+                return
+            yield self.step(question if i == 0 else None)
+
+    # --- the closed loop ---------------------------------------------------------------------
     def run(
         self,
+        seed: int,
         on_step: Callable[[StepRecord], None] | None = None,
         stop: Callable[[], bool] | None = None,
     ) -> EpisodeResult:
-        """Step until the step budget is spent, (unless told to go on) the robber is captured, or
-        `stop()` says so between two steps; the result covers the steps done."""
+        """Reset with `seed`, then one question period after another (the scheduler choosing on the
+        observed belief) until the episode is done or `stop()` says so between two steps."""
+        self.reset(seed)
         start = time.perf_counter()
         try:
             while not self.done and not (stop is not None and stop()):
-                record = self.step()
-                if on_step is not None:
-                    on_step(record)
+                decision = self.scheduler.select(self.observation().belief)
+                for _, record in self.period(decision):
+                    if on_step is not None:
+                        on_step(record)
+                    if stop is not None and stop():
+                        break
         finally:
             self.wall_s = time.perf_counter() - start
         return self.result()
 
     def result(self) -> EpisodeResult:
+        """The figures of the steps run so far."""
+        if self.seed is None:
+            raise RuntimeError("reset the episode first")
+        log = self.log
         return EpisodeResult(
+            scene=self.scenario.name,
+            seed=self.seed,
+            scheduler=self.scheduler_name,
+            voi_depth=self.settings.voi_depth,
             settings=self.settings,
             dt_s=self.world.settings.decision_dt,
             steps=self.step_index,
             captured=self.captured,
             capture_step=self.capture_step,
-            entropy=tuple(self._entropy),
-            map_error_m=tuple(self._map_error),
-            questions=tuple(self._questions),
-            detections=self._detections,
-            collisions=self._collisions,
+            entropy=tuple(log.entropy),
+            map_error_m=tuple(log.map_error),
+            truth_level=tuple(log.truth_level),
+            truth_log_p=tuple(log.truth_log_p),
+            questions=tuple(log.questions),
+            detections=log.detections,
+            collisions=log.collisions,
             wall_s=self.wall_s,
         )
 
     def close(self) -> None:
         self.world.close()
 
+    def __enter__(self) -> Episode:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
 
 def run_episode(
-    settings: EpisodeSettings, on_step: Callable[[StepRecord], None] | None = None
+    scenario_: Scenario | str,
+    seed: int,
+    settings: EpisodeSettings | None = None,
+    on_step: Callable[[StepRecord], None] | None = None,
 ) -> EpisodeResult:
-    """Run one whole episode: a pure function of its settings (the seed included)."""
-    episode = Episode(settings)
-    try:
-        return episode.run(on_step)
-    finally:
-        episode.close()
+    """Run one whole episode: a pure function of (scenario, seed, settings)."""
+    with Episode(scenario_, settings) as episode:
+        return episode.run(seed, on_step)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from sim.layout import CameraSpec
+from world.layout import CameraSpec
 
 PANEL_BG = (24, 24, 28)
 COP_COLOUR = (60, 140, 255)

@@ -12,7 +12,7 @@ matplotlib.use("Agg")  # files only; no display on this machine
 import matplotlib.pyplot as plt
 import numpy as np
 
-from sim.layout import Layout
+from world.layout import Layout
 
 
 @dataclass(frozen=True, eq=False)

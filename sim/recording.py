@@ -1,14 +1,13 @@
-"""What a run leaves behind besides its metrics: the video frames and the plots."""
+"""What a run leaves besides its metrics: video frames and plots, made from step records alone."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from sim import names
-from sim.episode import Episode, EpisodeResult, StepRecord
-from sim.layout import CameraSpec
+from sim.episode import Episode
 from sim.overlay import (
     COP_COLOUR,
     ROBBER_COLOUR,
@@ -20,82 +19,112 @@ from sim.overlay import (
     text_panel,
 )
 from sim.plots import Snapshot, save_series, save_snapshots
+from sim.task import EpisodeResult, StepRecord
 from sim.video import VideoWriter
+from world import names
+from world.layout import CameraSpec, Layout
 
 OVERHEAD_SIZE = (960, 512)  # width, height of the overhead view in a video frame
 PANEL_HEIGHT = 240
 SNAPSHOTS = 6
 
 
-def _overhead_camera(episode: Episode) -> CameraSpec:
-    for camera in episode.scene.layout.cameras:
+def _overhead_camera(layout: Layout) -> CameraSpec:
+    for camera in layout.cameras:
         if camera.name == names.OVERHEAD_CAMERA:
             return camera
-    raise ValueError(f"scene {episode.scene.name!r} has no {names.OVERHEAD_CAMERA!r} camera")
+    raise ValueError(f"scene {layout.scene!r} has no {names.OVERHEAD_CAMERA!r} camera")
+
+
+@dataclass(frozen=True, eq=False)
+class FrameContext:
+    """What a frame needs besides its step record: the map, the grid's placement and the run's header."""
+
+    layout: Layout
+    grid_origin: tuple[float, float]
+    grid_resolution: float
+    steps: int
+    scheduler: str
+    voi_depth: int
+
+    @classmethod
+    def of(cls, episode: Episode) -> FrameContext:
+        grid = episode.grid
+        s = episode.settings
+        return cls(
+            episode.scene.layout, grid.origin, grid.resolution, s.steps, episode.scheduler_name, s.voi_depth
+        )
+
+    @property
+    def projection(self) -> OverheadProjection:
+        return OverheadProjection.of(_overhead_camera(self.layout), *OVERHEAD_SIZE)
+
+
+def question_line(record: StepRecord, previous: str) -> str:
+    """The text panel's question line: this step's question, else the last one shown."""
+    if record.question is None:
+        return previous
+    q = record.question
+    voi = f"{q.voi:.3f} nats" if np.isfinite(q.voi) else "n/a"
+    return f"step {q.step}: {q.question} -> {'yes' if q.answer else 'no'} (VOI {voi})"
+
+
+def compose_frame(record: StepRecord, context: FrameContext, question: str) -> np.ndarray:
+    """One video frame: the overhead view with the belief, the cop's view, and the text panel."""
+    if record.overhead is None:
+        raise ValueError("the step record has no overhead render (build the episode with overhead_size)")
+    width, _ = OVERHEAD_SIZE
+    projection = context.projection
+    top = belief_overlay(
+        record.overhead, record.belief, context.grid_origin, context.grid_resolution, projection
+    )
+    radius = context.layout.robot_radius
+    draw_path(top, projection, record.path)
+    draw_pose(top, projection, record.robber_pose, ROBBER_COLOUR, radius)
+    draw_pose(top, projection, record.cop_pose, COP_COLOUR, radius)
+    cam_w = PANEL_HEIGHT * 4 // 3
+    det = record.detection
+    box = None
+    if det.detected and det.box is not None:
+        x0, y0, x1, y1 = det.box
+        box = (x0, y0, x1 - x0 + 1, y1 - y0 + 1)
+    cam = camera_panel(record.camera, box, cam_w, PANEL_HEIGHT)
+    seen = (
+        f"robber seen at {det.range:.2f} m"
+        if det.detected and det.range is not None
+        else "robber not in view"
+    )
+    lines = [
+        f"step {record.step} / {context.steps}   t = {record.time:.0f} s   "
+        f"scheduler {context.scheduler} (T={context.voi_depth})",
+        question,
+        f"entropy {record.entropy:.2f} nats   MAP error {record.map_error:.2f} m",
+        f"CAPTURED at step {record.capture_step}" if record.captured else seen,
+    ]
+    panel = text_panel(lines, width - cam_w, PANEL_HEIGHT)
+    return np.vstack([top, np.hstack([cam, panel])])
 
 
 class Recorder:
     """Turns step records into video frames (when a video path is given) and keeps what the plots
-    need (when a plots folder is given)."""
+    need (when a plots folder is given). Needs nothing of the live episode."""
 
     def __init__(
-        self, episode: Episode, video: Path | None = None, fps: float = 4.0, plots: Path | None = None
+        self, context: FrameContext, video: Path | None = None, fps: float = 4.0, plots: Path | None = None
     ) -> None:
-        self.episode = episode
+        self.context = context
         self.video = VideoWriter(video, fps=fps) if video is not None else None
         self.plots = plots
-        self.projection = OverheadProjection.of(_overhead_camera(episode), *OVERHEAD_SIZE)
         self.last_question = "(no question yet)"
         self._history: list[Snapshot] = []  # every step's belief (float32), for the snapshot figure
 
     def add(self, record: StepRecord) -> None:
-        if record.question is not None:
-            q = record.question
-            voi = f"{q.voi:.3f} nats" if np.isfinite(q.voi) else "n/a"
-            self.last_question = f"step {q.step}: {q.question} -> {'yes' if q.answer else 'no'} (VOI {voi})"
+        self.last_question = question_line(record, self.last_question)
         if self.plots is not None:
-            self._history.append(
-                Snapshot(
-                    record.step, record.belief.astype(np.float32), record.cop_pose[:2], record.robber_pose[:2]
-                )
-            )
+            belief = record.belief.astype(np.float32)
+            self._history.append(Snapshot(record.step, belief, record.cop_pose[:2], record.robber_pose[:2]))
         if self.video is not None:
-            self.video.write(self.frame(record))
-
-    def frame(self, record: StepRecord) -> np.ndarray:
-        """One video frame: overhead view with the belief, the cop's view, and the text panel."""
-        episode = self.episode
-        width, height = OVERHEAD_SIZE
-        overhead = episode.world.render(names.OVERHEAD_CAMERA, width, height)
-        grid = episode.grid
-        top = belief_overlay(overhead, record.belief, grid.origin, grid.resolution, self.projection)
-        radius = episode.scene.layout.robot_radius
-        draw_path(top, self.projection, record.path)
-        draw_pose(top, self.projection, record.robber_pose, ROBBER_COLOUR, radius)
-        draw_pose(top, self.projection, record.cop_pose, COP_COLOUR, radius)
-        cam_w = PANEL_HEIGHT * 4 // 3
-        box = None
-        if record.detection.detected and record.detection.box is not None:
-            x0, y0, x1, y1 = record.detection.box
-            box = (x0, y0, x1 - x0 + 1, y1 - y0 + 1)
-        cam = camera_panel(record.camera, box, cam_w, PANEL_HEIGHT)
-        s = episode.settings
-        det = record.detection
-        seen = (
-            f"robber seen at {det.range:.2f} m"
-            if det.detected and det.range is not None
-            else "robber not in view"
-        )
-        status = f"CAPTURED at step {episode.capture_step}" if record.captured else seen
-        lines = [
-            f"step {record.step} / {s.steps}   t = {record.time:.0f} s   "
-            f"scheduler {s.scheduler} (T={s.horizon})",
-            self.last_question,
-            f"entropy {record.entropy:.2f} nats   MAP error {record.map_error:.2f} m",
-            status,
-        ]
-        panel = text_panel(lines, width - cam_w, PANEL_HEIGHT)
-        return np.vstack([top, np.hstack([cam, panel])])
+            self.video.write(compose_frame(record, self.context, self.last_question))
 
     def snapshots(self) -> list[Snapshot]:
         """Up to SNAPSHOTS beliefs evenly spread over the steps run, the last one included."""
@@ -115,12 +144,14 @@ class Recorder:
             return []
         self.plots.mkdir(parents=True, exist_ok=True)
         asked = [q.step for q in result.questions]
+        entropy_title, error_title = "belief entropy", "distance from the MAP cell to the robber"
+        layout, resolution = self.context.layout, self.context.grid_resolution
         return [
             save_series(
                 self.plots / "entropy.png",
                 result.entropy,
                 "entropy (nats)",
-                "belief entropy",
+                entropy_title,
                 asked,
                 result.capture_step,
             ),
@@ -128,14 +159,9 @@ class Recorder:
                 self.plots / "map_error.png",
                 result.map_error_m,
                 "MAP error (m)",
-                "distance from the MAP cell to the robber",
+                error_title,
                 asked,
                 result.capture_step,
             ),
-            save_snapshots(
-                self.plots / "belief_snapshots.png",
-                self.snapshots(),
-                self.episode.scene.layout,
-                self.episode.grid.resolution,
-            ),
+            save_snapshots(self.plots / "belief_snapshots.png", self.snapshots(), layout, resolution),
         ]

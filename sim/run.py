@@ -14,10 +14,13 @@ from pathlib import Path
 from typing import NoReturn
 
 from planning.schedulers import SCHEDULERS
-from sim.episode import PRIORS, Episode, EpisodeResult, EpisodeSettings, StepRecord
-from sim.scenes import SceneError, load_scene, load_scene_file, scene_names
+from sim.episode import Episode
+from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
+from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.task import EpisodeResult, StepRecord
+from world.errors import SceneError
 
-DEFAULT_SCHEDULER = "exact"  # the best shipped scheduler
+DEFAULT_SCENARIO = "fleming"
 
 
 class UsageError(Exception):
@@ -82,23 +85,32 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--scene",
-        default="fleming",
-        help=f"scene name (known: {', '.join(scene_names())}) or the path of an MJCF file that follows "
-        "the scene conventions (default fleming)",
+        default=DEFAULT_SCENARIO,
+        help=f"scene name (known: {', '.join(scenario_names())}) or the path of an MJCF file that follows "
+        f"the scene conventions (default {DEFAULT_SCENARIO})",
     )
     p.add_argument("--steps", type=_positive_int, default=400, help="decision steps at most (default 400)")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the whole run (default 0)")
+    default_scheduler = SCENARIOS[DEFAULT_SCENARIO].scheduler
     p.add_argument(
         "--scheduler",
-        default=DEFAULT_SCHEDULER,
-        help=f"who picks the questions: {', '.join(sorted(SCHEDULERS))} (default {DEFAULT_SCHEDULER})",
+        help=f"who picks the questions: {', '.join(sorted(SCHEDULERS))} (default: the scene's, "
+        f"{default_scheduler} for {DEFAULT_SCENARIO})",
     )
     p.add_argument(
-        "--horizon", type=_positive_int, default=1, help="look-ahead depth T of exact VOI, 1-3 (default 1)"
+        "--horizon",
+        type=_positive_int,
+        default=1,
+        help=f"look-ahead depth T of exact VOI, 1-{MAX_VOI_DEPTH} (default 1)",
     )
     p.add_argument("--question-period", type=_positive_int, default=5, help="ask every n_q steps (default 5)")
     p.add_argument("--question-cost", type=_cost, default=0.0, help="cost of a question in nats (default 0)")
-    p.add_argument("--prior", choices=PRIORS, default="mixture", help="initial belief (default mixture)")
+    p.add_argument(
+        "--prior",
+        choices=PRIORS,
+        help="belief over the robber's start, also where it starts (default: the scene's mixture if it "
+        "has one, else uniform)",
+    )
     p.add_argument("--video", type=Path, help="write an H.264 MP4 of the run here")
     p.add_argument("--fps", type=_fps, default=4.0, help="video frames per second (default 4)")
     p.add_argument("--metrics", type=Path, help="write the metrics JSON here")
@@ -123,23 +135,21 @@ def _check_output_file(path: Path | None, what: str, suffix: str) -> None:
 
 
 def settings_from(args: argparse.Namespace) -> EpisodeSettings:
-    if args.scene not in scene_names() and not args.scene.lower().endswith(".xml"):
-        raise UsageError(f"unknown scene {args.scene!r}; known scenes: {', '.join(scene_names())}")
-    if args.scheduler not in SCHEDULERS:
+    if args.scene not in scenario_names() and not args.scene.lower().endswith(".xml"):
+        raise UsageError(f"unknown scene {args.scene!r}; known scenes: {', '.join(scenario_names())}")
+    if args.scheduler is not None and args.scheduler not in SCHEDULERS:
         raise UsageError(f"unknown scheduler {args.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
-    if args.horizon > 3:
-        raise UsageError(f"--horizon must be 1, 2 or 3, got {args.horizon}")
+    if args.horizon > MAX_VOI_DEPTH:
+        raise UsageError(f"--horizon must be between 1 and {MAX_VOI_DEPTH}, got {args.horizon}")
     _check_output_file(args.video, "--video", ".mp4")
     _check_output_file(args.metrics, "--metrics", ".json")
     if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
         raise UsageError(f"--plots {args.plots} exists and is not a folder")
     try:
         return EpisodeSettings(
-            scene=args.scene if args.scene in scene_names() else Path(args.scene).stem,
-            seed=args.seed,
             steps=args.steps,
             scheduler=args.scheduler,
-            horizon=args.horizon,
+            voi_depth=args.horizon,
             question_period=args.question_period,
             question_cost=args.question_cost,
             prior=args.prior,
@@ -166,13 +176,12 @@ def write_json_atomic(path: Path, payload: dict) -> None:
 
 
 def summary(result: EpisodeResult) -> str:
-    s = result.settings
     n = max(1, len(result.entropy))
     caught = f"captured at step {result.capture_step}" if result.captured else "not captured"
     entropy = sum(result.entropy) / n
     error = sum(result.map_error_m) / n
     return (
-        f"{s.scene} seed {s.seed} scheduler {s.scheduler} (T={s.horizon}): {caught}; "
+        f"{result.scene} seed {result.seed} scheduler {result.scheduler} (T={result.voi_depth}): {caught}; "
         f"{result.steps} steps, {len(result.questions)} questions, mean entropy {entropy:.3f} nats, "
         f"mean MAP error {error:.2f} m, {result.steps_per_s:.1f} steps/s"
     )
@@ -202,20 +211,27 @@ class _StopOnInterrupt:
         signal.signal(signal.SIGINT, self._previous)  # type: ignore[arg-type]
 
 
-def run(args: argparse.Namespace) -> int:
-    settings = settings_from(args)
+def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Episode:
+    """The episode of the command line's scenario; a scene that cannot be loaded is a usage error."""
+    from sim.recording import OVERHEAD_SIZE
+
     try:
-        scene = load_scene(args.scene) if args.scene in scene_names() else load_scene_file(args.scene)
-        episode = Episode(settings, scene)
+        chosen: Scenario = scenario(args.scene)
+        return Episode(chosen, settings, overhead_size=OVERHEAD_SIZE if args.video is not None else None)
     except SceneError as err:
         raise UsageError(str(err)) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    settings = settings_from(args)
+    episode = build_episode(args, settings)
     from tqdm import tqdm
 
-    from sim.recording import Recorder
+    from sim.recording import FrameContext, Recorder
 
     show_progress = not args.quiet and sys.stderr.isatty()
     bar = tqdm(total=settings.steps, unit="step", disable=not show_progress, dynamic_ncols=True)
-    recorder = Recorder(episode, video=args.video, fps=args.fps, plots=args.plots)
+    recorder = Recorder(FrameContext.of(episode), video=args.video, fps=args.fps, plots=args.plots)
 
     def on_step(record: StepRecord) -> None:
         recorder.add(record)
@@ -229,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         try:
             with stop:
-                result = episode.run(on_step, stop=stop)
+                result = episode.run(args.seed, on_step, stop=stop)
         except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
             result = episode.result()
         finally:

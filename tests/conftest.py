@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from estimation.grid import Grid
-from sim.scenes import Scene, load_scene
+from world.scenes import Scene, load_scene
 
 
 @pytest.fixture(scope="session")

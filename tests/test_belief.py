@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from estimation.belief import (
-    FLEMING_PRIOR,
     Belief,
     entropy,
     gaussian_mixture_prior,
@@ -93,14 +92,17 @@ def test_ten_thousand_random_updates_stay_finite_and_normalised(grid: Grid) -> N
 
 
 def test_priors(grid: Grid) -> None:
-    for prior in (uniform_prior(grid), gaussian_mixture_prior(grid)):
+    assert grid.layout is not None and grid.layout.prior is not None
+    mixture = grid.layout.prior
+    for prior in (uniform_prior(grid), gaussian_mixture_prior(grid, mixture)):
         assert prior.sum() == pytest.approx(1.0)
         assert np.all(prior[~grid.feasible] == 0.0)
         assert np.all(prior[grid.feasible] > 0.0)
-    masses = room_mass(gaussian_mixture_prior(grid), grid)
+    masses = room_mass(gaussian_mixture_prior(grid, mixture), grid)
     assert sum(masses.values()) == pytest.approx(1.0)
     assert min(masses.values()) > 0.03  # every room has its component
-    assert len(FLEMING_PRIOR) == 6
+    assert len(mixture) == 6  # FLEMING.md: one component per room
+    assert [c.weight for c in mixture] == [32, 14, 15, 14, 14, 14]
 
 
 def test_entropy_and_map(grid: Grid) -> None:
@@ -117,12 +119,12 @@ def test_entropy_and_map(grid: Grid) -> None:
 
 def test_belief_object_keeps_prior_and_posterior(grid: Grid) -> None:
     motion = motion_model(grid)
-    belief = Belief.start(grid, motion, gaussian_mixture_prior(grid))
+    belief = Belief.start(grid, motion, gaussian_mixture_prior(grid, grid.layout.prior or ()))
     predicted = belief.predict()
     assert np.allclose(predicted.p, motion.predict(belief.p))
     kitchen = grid.room_mask("Kitchen").astype(float) + 0.1
     posterior = predicted.update(kitchen)
-    assert np.array_equal(posterior.prior, predicted.p)
+    assert np.array_equal(posterior.previous, predicted.p)
     assert np.allclose(posterior.p, update(predicted.p, kitchen))
     assert posterior.update(None) is posterior
     assert posterior.room_mass()["Kitchen"] > predicted.room_mass()["Kitchen"]

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from estimation.belief import Belief, uniform_prior, update
-from estimation.camera import CameraGeometry, CameraModel, CameraSensor
-from estimation.detector import NO_DETECTION, Detection, detect
+from estimation.camera import CameraModel, CameraSensor
+from estimation.detector import NO_DETECTION, Detection, DetectorSettings, detect
+from estimation.pinhole import CameraGeometry
 from estimation.grid import Grid
 from estimation.motion import motion_model
-from sim.world import World
+from world.simulation import World
 
 
 @pytest.fixture(scope="module")
@@ -23,12 +24,17 @@ def world() -> Iterator[World]:
 
 @pytest.fixture(scope="module")
 def sensor(world: World) -> CameraSensor:
-    return CameraSensor.of(Grid.fleming(world.layout))
+    return CameraSensor.of(Grid.for_layout(world.layout))
+
+
+@pytest.fixture(scope="module")
+def detector(world: World) -> DetectorSettings:
+    return DetectorSettings.for_layout(world.layout)
 
 
 def test_geometry_matches_the_scene(world: World) -> None:
     camera = world.scene.model.camera("cop_camera")
-    geometry = CameraGeometry()
+    geometry = CameraGeometry.of(world.layout.cop_camera)
     assert (geometry.forward, 0.0, geometry.height) == pytest.approx(tuple(camera.pos))
     assert geometry.fovy_deg == pytest.approx(float(camera.fovy[0]))
     # The camera looks along -z of its frame: forward and tilt_deg below the horizon.
@@ -46,8 +52,8 @@ def test_visibility_is_the_view_cone_cut_by_walls(sensor: CameraSensor) -> None:
     assert not visible[grid.cell_of((-4.0, 2.0))]  # behind the wall
     assert not visible[grid.cell_of((-4.0, -0.6))]  # behind the cop
     assert not visible[grid.cell_of((-3.0, 0.6))]  # outside the 57 deg view
-    rng, bearing = sensor.polar(cop)
-    assert np.all(rng[visible] <= 3.0)
+    distance, bearing = sensor.polar(cop)
+    assert np.all(distance[visible] <= 3.0)
     assert np.all(np.abs(bearing[visible]) <= np.radians(28.6))
 
 
@@ -90,13 +96,15 @@ def test_likelihood_values(sensor: CameraSensor) -> None:
         (1.65, 0.02)
     )
     with pytest.raises(ValueError):
-        CameraModel(p_detect=0.01, p_false_alarm=0.1)
+        CameraModel(sensor.model.geometry, p_detect=0.01, p_false_alarm=0.1)
 
 
-def test_robber_in_front_of_the_camera_puts_the_map_on_it(world: World, sensor: CameraSensor) -> None:
+def test_robber_in_front_of_the_camera_puts_the_map_on_it(
+    world: World, sensor: CameraSensor, detector: DetectorSettings
+) -> None:
     cop, robber = (-5.0, 0.1, 0.2), (-3.4, 0.4, 1.0)
     world.reset(cop_pose=cop, robber_pose=robber)
-    detection = detect(world.render("cop_camera", 320, 240))
+    detection = detect(world.render("cop_camera", 320, 240), detector)
     assert detection.detected
     belief = Belief.start(sensor.grid, motion_model(sensor.grid)).update(sensor.likelihood(cop, detection))
     assert np.hypot(*np.subtract(belief.map_point(), robber[:2])) < 0.5
@@ -105,10 +113,12 @@ def test_robber_in_front_of_the_camera_puts_the_map_on_it(world: World, sensor: 
     assert belief.p[sensor.visibility(cop, margin=0.3)].sum() > 0.8
 
 
-def test_robber_behind_a_wall_keeps_the_occluded_mass(world: World, sensor: CameraSensor) -> None:
+def test_robber_behind_a_wall_keeps_the_occluded_mass(
+    world: World, sensor: CameraSensor, detector: DetectorSettings
+) -> None:
     cop, robber = (-4.0, 0.5, np.pi / 2), (-4.0, 2.4, 0.0)  # hallway facing the kitchen wall
     world.reset(cop_pose=cop, robber_pose=robber)
-    detection = detect(world.render("cop_camera", 320, 240))
+    detection = detect(world.render("cop_camera", 320, 240), detector)
     assert not detection.detected
     grid = sensor.grid
     prior = uniform_prior(grid)

@@ -7,14 +7,19 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from estimation.detector import Detection, RobberShape, detect, robber_mask
-from sim.world import World
+from estimation.detector import Detection, DetectorSettings, detect, robber_mask
+from world.simulation import World
 
 
 @pytest.fixture(scope="module")
 def world() -> Iterator[World]:
     with World("fleming", seed=0) as w:
         yield w
+
+
+@pytest.fixture(scope="module")
+def detector(world: World) -> DetectorSettings:
+    return DetectorSettings.for_layout(world.layout)
 
 
 def frame(world: World, cop: tuple[float, float, float], robber: tuple[float, float, float]) -> np.ndarray:
@@ -24,7 +29,7 @@ def frame(world: World, cop: tuple[float, float, float], robber: tuple[float, fl
 
 def test_robber_shape_matches_the_scene(world: World) -> None:
     model = world.scene.model
-    shape = RobberShape()
+    shape = world.layout.robber_shape  # read from the scene file
     base = model.geom("robber_base")
     tower = model.geom("robber_tower")
     assert shape.base_radius == pytest.approx(base.size[0])
@@ -39,8 +44,10 @@ def test_robber_shape_matches_the_scene(world: World) -> None:
     [(1.5, 0.0, 0.0), (2.5, 0.6, 1.0), (0.9, -0.3, 2.0)],
     ids=["ahead", "left-far", "right-near"],
 )
-def test_detects_the_robber_in_view(world: World, robber: tuple[float, float, float]) -> None:
-    detection = detect(frame(world, (0.0, 0.0, 0.0), robber))
+def test_detects_the_robber_in_view(
+    world: World, detector: DetectorSettings, robber: tuple[float, float, float]
+) -> None:
+    detection = detect(frame(world, (0.0, 0.0, 0.0), robber), detector)
     assert detection.detected and detection.point is not None and detection.range is not None
     assert np.hypot(detection.point[0] - robber[0], detection.point[1] - robber[1]) < 0.08
     assert np.degrees(detection.bearing) == pytest.approx(
@@ -49,18 +56,22 @@ def test_detects_the_robber_in_view(world: World, robber: tuple[float, float, fl
     assert detection.within(1.0) == (np.hypot(*robber[:2]) <= 1.0)
 
 
-def test_no_detection_without_the_robber_in_view(world: World) -> None:
-    assert not detect(frame(world, (0.0, 0.0, 0.0), (-2.0, 0.0, 0.0))).detected  # behind the cop
-    assert not detect(frame(world, (-4.0, 0.6, np.pi / 2), (-4.0, 2.4, 0.0))).detected  # behind a wall
-    assert not detect(frame(world, (-8.0, 0.0, 0.0), (-3.5, 0.2, 0.0))).detected  # 4.4 m: out of range
+def test_no_detection_without_the_robber_in_view(world: World, detector: DetectorSettings) -> None:
+    assert not detect(frame(world, (0.0, 0.0, 0.0), (-2.0, 0.0, 0.0)), detector).detected  # behind the cop
+    assert not detect(
+        frame(world, (-4.0, 0.6, np.pi / 2), (-4.0, 2.4, 0.0)), detector
+    ).detected  # behind a wall
+    assert not detect(
+        frame(world, (-8.0, 0.0, 0.0), (-3.5, 0.2, 0.0)), detector
+    ).detected  # 4.4 m: out of range
 
 
-def test_synthetic_frames() -> None:
+def test_synthetic_frames(detector: DetectorSettings) -> None:
     blank = np.full((120, 160, 3), 128, dtype=np.uint8)
-    assert detect(blank) == Detection(False)
+    assert detect(blank, detector) == Detection(False)
     speck = blank.copy()
     speck[60:62, 80:82] = (242, 13, 217)  # 4 magenta pixels: noise, not a robber
-    assert not detect(speck).detected
+    assert not detect(speck, detector).detected
     red = blank.copy()
     red[40:80, 60:80] = (220, 30, 30)  # red is not the robber's colour
-    assert robber_mask(red).max() == 0
+    assert robber_mask(red, detector).max() == 0

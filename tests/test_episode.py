@@ -1,12 +1,20 @@
-"""Seeded Fleming episodes: capture with exact VOI questions, reproducibility, the question rules."""
+"""The search episode as an environment: capture, reset against fresh builds, the question rules,
+the robber's start distribution, and the checks on misuse."""
 
 from __future__ import annotations
 
 import math
+import shutil
+from pathlib import Path
 
+import numpy as np
 import pytest
 
-from sim.episode import Episode, EpisodeSettings, run_episode
+from estimation.belief import room_mass
+from sim.episode import Episode, run_episode
+from sim.scenarios import SCENARIOS, Scenario
+from sim.settings import EpisodeSettings
+from world.scenes import SCENES_DIR
 
 
 def _without_timing(metrics: dict) -> dict:
@@ -14,30 +22,40 @@ def _without_timing(metrics: dict) -> dict:
 
 
 def test_exact_scheduler_captures_the_robber() -> None:
-    result = run_episode(EpisodeSettings(seed=2, steps=150, scheduler="exact"))
+    result = run_episode("fleming", 2, EpisodeSettings(steps=150, scheduler="exact"))
     assert result.captured
     assert result.capture_step is not None and result.capture_step < 150
     assert result.steps == result.capture_step + 1  # the episode ends at the capture
     assert result.collisions == 0
     # the capture comes with a belief that knows where the robber is
     assert result.map_error_m[-1] < 1.0
+    assert result.truth_log_p[-1] > math.log(0.01)
 
 
 def test_same_seed_same_run() -> None:
-    settings = EpisodeSettings(seed=7, steps=25, scheduler="random", continue_after_capture=True)
-    a, b = run_episode(settings), run_episode(settings)
+    settings = EpisodeSettings(steps=25, scheduler="random", continue_after_capture=True)
+    a, b = run_episode("fleming", 7, settings), run_episode("fleming", 7, settings)
     assert _without_timing(a.metrics()) == _without_timing(b.metrics())
     assert len(a.questions) == 5
 
 
 def test_other_seed_other_run() -> None:
-    a = run_episode(EpisodeSettings(seed=1, steps=6, continue_after_capture=True))
-    b = run_episode(EpisodeSettings(seed=2, steps=6, continue_after_capture=True))
-    assert a.map_error_m != b.map_error_m
+    settings = EpisodeSettings(steps=6, continue_after_capture=True)
+    assert run_episode("fleming", 1, settings).map_error_m != run_episode("fleming", 2, settings).map_error_m
+
+
+def test_resets_of_one_environment_match_fresh_builds() -> None:
+    settings = EpisodeSettings(steps=30, scheduler="random", continue_after_capture=True)
+    with Episode("fleming", settings) as reused:
+        again = [_without_timing(reused.run(seed).metrics()) for seed in (3, 4, 3)]
+    fresh = [_without_timing(run_episode("fleming", seed, settings).metrics()) for seed in (3, 4)]
+    assert again[0] == fresh[0] and again[1] == fresh[1] and again[2] == fresh[0]
+    assert again[0] != again[1]
 
 
 def test_questions_follow_the_period_and_carry_their_voi() -> None:
-    result = run_episode(EpisodeSettings(seed=4, steps=12, question_period=3, continue_after_capture=True))
+    settings = EpisodeSettings(steps=12, question_period=3, continue_after_capture=True)
+    result = run_episode("fleming", 4, settings)
     assert [q.step for q in result.questions] == [0, 3, 6, 9]
     assert all(q.voi > 0.0 for q in result.questions)
     assert all(q.question.startswith("Is the robber ") for q in result.questions)
@@ -45,31 +63,91 @@ def test_questions_follow_the_period_and_carry_their_voi() -> None:
 
 def test_question_costlier_than_any_voi_is_never_asked() -> None:
     # A yes/no answer carries at most log 2 nats, so no question can be worth more.
-    result = run_episode(
-        EpisodeSettings(seed=4, steps=11, question_cost=math.log(2.0) + 1e-6, continue_after_capture=True)
-    )
-    assert result.questions == ()
+    settings = EpisodeSettings(steps=11, question_cost=math.log(2.0) + 1e-6, continue_after_capture=True)
+    assert run_episode("fleming", 4, settings).questions == ()
 
 
-def test_none_scheduler_never_asks_and_steps_report_the_world() -> None:
-    episode = Episode(EpisodeSettings(seed=5, steps=4, scheduler="none", continue_after_capture=True))
-    try:
-        records = [episode.step() for _ in range(4)]
-    finally:
-        episode.close()
-    assert all(r.question is None for r in records)
+def test_steps_report_the_world_and_the_question_asked() -> None:
+    with Episode("fleming", EpisodeSettings(steps=4, scheduler="none", continue_after_capture=True)) as env:
+        first = env.reset(5)
+        assert first.step == 0 and first.time == 0.0
+        assert first.cop_pose == pytest.approx(env.scene.layout.cop_start)
+        records = [env.step(1 if k == 2 else None)[1] for k in range(4)]
+        assert env.done
+    assert [r.question is not None for r in records] == [False, False, True, False]
+    assert records[2].question is not None and records[2].question.question == env.queries[1].text
+    assert math.isnan(records[2].question.voi)  # an index, not a scheduler's decision: no VOI
     assert [r.step for r in records] == [0, 1, 2, 3]
     assert [round(r.time, 6) for r in records] == [1.0, 2.0, 3.0, 4.0]
     for r in records:
         assert abs(r.belief.sum() - 1.0) < 1e-9
         assert r.camera.shape == (240, 320, 3)
+        assert r.overhead is None  # rendered only for an episode that records frames
+        assert 0.0 <= r.truth_level <= 1.0
+
+
+def test_misuse_is_refused() -> None:
+    with Episode("fleming", EpisodeSettings(steps=1)) as env:
+        with pytest.raises(RuntimeError, match="reset"):
+            env.step()
+        env.reset(0)
+        with pytest.raises(ValueError, match="question index"):
+            env.step(16)
+        env.step()
+        assert env.done
+        with pytest.raises(RuntimeError, match="over"):
+            env.step()
+        with pytest.raises(ValueError, match="seed"):
+            env.reset(-1)
+
+
+def test_robber_starts_where_the_filter_believes_it_may_be() -> None:
+    with Episode("fleming", EpisodeSettings()) as env:
+        task, grid = env.task, env.grid
+        rng = np.random.default_rng(0)
+        starts = np.array([task.robber_start(rng)[:2] for _ in range(3000)])
+        cop = np.asarray(task.cop_start[:2])
+        assert np.hypot(*(starts - cop).T).min() >= env.settings.start_separation - 0.08
+        assert all(env.scene.layout.is_clear(p, env.scene.layout.robot_radius) for p in starts[:300])
+        expected = room_mass(task.start_distribution, grid)
+        names = list(expected)
+        counts = np.zeros(len(names))
+        for x, y in starts:
+            room = env.scene.layout.room_of((x, y))
+            if room is not None:
+                counts[names.index(room)] += 1
+        observed = counts / len(starts)
+        # three standard errors of a binomial share
+        for name, share in zip(names, observed, strict=True):
+            sigma = math.sqrt(expected[name] * (1 - expected[name]) / len(starts))
+            assert abs(share - expected[name]) < 3 * sigma + 1e-3, name
+        # the filter starts from the same distribution
+        assert np.allclose(env.reset(0).belief, task.start_distribution, rtol=1e-12, atol=0.0)
+
+
+def test_a_scene_without_a_prior_gets_the_uniform_prior(tmp_path: Path) -> None:
+    scenes = tmp_path / "scenes"
+    shutil.copytree(SCENES_DIR, scenes)
+    text = (scenes / "fleming.xml").read_text()
+    start = text.index('<numeric name="prior_mixture"')
+    end = text.index("/>", start) + 2
+    (scenes / "fleming.xml").write_text(text[:start] + text[end:])
+    bare = Scenario(name="bare", scene_file=scenes / "fleming.xml")
+    with Episode(bare, EpisodeSettings(steps=2)) as env:
+        assert env.scene.layout.prior is None
+        assert env.prior_name == "uniform"
+        belief = env.reset(0).belief
+        assert np.allclose(belief[belief > 0], belief[belief > 0].max())  # flat where the robber may start
+    with pytest.raises(ValueError, match="no mixture prior"):
+        Episode(bare, EpisodeSettings(prior="mixture"))
+    assert SCENARIOS["fleming"].prior == "mixture"
 
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("steps", 0), ("seed", -1), ("scheduler", "oracle"), ("horizon", 0), ("question_period", 0),
+    [("steps", 0), ("scheduler", "oracle"), ("voi_depth", 0), ("voi_depth", 4), ("question_period", 0),
      ("question_cost", -0.5), ("question_cost", math.nan), ("prior", "flat"), ("capture_range", 0.0)],
 )  # fmt: skip
 def test_nonsense_settings_are_refused(field: str, value: object) -> None:
-    with pytest.raises(ValueError, match=field.split("_")[0]):
+    with pytest.raises(ValueError, match=field.split("_")[0].replace("voi", "voi depth")):
         EpisodeSettings(**{field: value})  # type: ignore[arg-type]

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from estimation.grid import FLEMING_SHAPE, Grid
+from estimation.grid import Grid
 
 
 def test_shape_and_origin(grid: Grid) -> None:
-    assert grid.shape == FLEMING_SHAPE == (72, 136)
+    assert grid.shape == (72, 136)  # the paper's grid, named by the scene's belief_grid
     assert grid.origin == pytest.approx((-9.5, -3.33))
     assert grid.centre_of(0, 0) == pytest.approx((-9.45, -3.28))
 

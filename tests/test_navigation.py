@@ -11,7 +11,7 @@ from estimation.grid import Grid
 from planning.mpc import MPC, MPCSettings
 from planning.navigation import Navigator
 from planning.paths import PathPlanner, Polyline, path_length
-from sim.world import World
+from world.simulation import World
 
 ROOMS = ("Study", "Library", "Kitchen", "Billiard Room", "Dining Room", "Hallway")
 
@@ -72,7 +72,7 @@ def test_infeasible_goal_moves_to_the_nearest_feasible_cell(grid: Grid, planner:
 
 
 def _line_reference(mpc: MPC, start: float, speed: float) -> np.ndarray:
-    n, dt = mpc.settings.horizon, mpc.settings.dt
+    n, dt = mpc.settings.intervals, mpc.settings.dt
     s = start + speed * dt * np.arange(n + 1)
     return np.column_stack([s, np.zeros(n + 1), np.zeros(n + 1)])
 
@@ -80,7 +80,7 @@ def _line_reference(mpc: MPC, start: float, speed: float) -> np.ndarray:
 def test_mpc_horizon_limits_and_tracking() -> None:
     mpc = MPC()
     s = mpc.settings
-    assert s.horizon * s.dt >= 2.0
+    assert s.intervals * s.dt >= 2.0
     assert s.v_max <= 0.5 and -s.v_min <= 0.5 and s.w_max <= 2.0
     state = np.array([0.0, 0.3, 0.6])  # off the line, pointing away from it
     times = []
@@ -89,7 +89,7 @@ def test_mpc_horizon_limits_and_tracking() -> None:
         times.append(sol.solve_ms)
         v, w = sol.command
         assert abs(v) <= 0.5 + 1e-9 and abs(w) <= 2.0 + 1e-9
-        assert sol.states.shape == (s.horizon + 1, 3) and sol.controls.shape == (s.horizon, 2)
+        assert sol.states.shape == (s.intervals + 1, 3) and sol.controls.shape == (s.intervals, 2)
         state = state + s.dt * np.array([v * math.cos(state[2]), v * math.sin(state[2]), w])
     assert abs(state[1]) < 0.05 and abs(state[2]) < 0.1
     assert np.median(times) < 20.0  # generous: the benchmark measures it
@@ -100,7 +100,7 @@ def test_mpc_failed_solves_fall_back_without_raising() -> None:
     state = np.array([0.0, 0.0, 0.0])
     good = MPC().solve(state, _line_reference(mpc, 0.0, 0.4))
     assert good.success
-    bad = np.full((mpc.settings.horizon + 1, 3), np.nan)
+    bad = np.full((mpc.settings.intervals + 1, 3), np.nan)
     sol = mpc.solve(state, bad)
     assert sol.solver == "fallback" and not sol.success
     assert sol.command == (0.0, 0.0)  # nothing to fall back on yet: stop

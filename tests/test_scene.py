@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim import names
-from sim.physics import ACTUATOR_SUFFIXES, JOINT_SUFFIXES, ROBOTS, Physics
-from sim.scenes import SceneError, load_scene, load_scene_file, scene_names
+from world import names
+from world.physics import ACTUATOR_SUFFIXES, JOINT_SUFFIXES, ROBOTS, Physics
+from world.scenes import SceneError, load_scene, load_scene_file, scene_names
 
 DATA = Path(__file__).parent / "data"
 OBJ = mujoco.mjtObj

@@ -19,14 +19,14 @@ from estimation.semantic import (
     near_probability,
     statement_of,
 )
-from sim.layout import Footprint
-from sim.scenes import load_scene
+from world.layout import Footprint
+from world.scenes import load_scene
 
 
 @pytest.fixture(scope="module")
 def dictionary() -> Dictionary:
     layout = load_scene("fleming").layout
-    return Dictionary(layout, Grid.fleming(layout))
+    return Dictionary(layout, Grid.for_layout(layout))
 
 
 def test_softmax_classes_sum_to_one_and_match_the_formulation() -> None:
@@ -128,7 +128,7 @@ def test_three_yes_answers_put_the_robber_in_the_kitchen(dictionary: Dictionary)
     kitchen = queries[queries.index("Is the robber inside the kitchen?")]
     human = SimulatedHuman(dictionary, np.random.default_rng(7))
     robber = (-5.5, 2.6)  # parked in the kitchen
-    belief = Belief.start(grid, motion_model(grid), gaussian_mixture_prior(grid))
+    belief = Belief.start(grid, motion_model(grid), gaussian_mixture_prior(grid, grid.layout.prior or ()))
     answers = []
     while sum(answers) < 3:
         belief = belief.predict(5)  # one question every n_q = 5 steps

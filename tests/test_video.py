@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from estimation.grid import Grid
-from sim import names
 from sim.overlay import OverheadProjection, belief_overlay
 from sim.recording import OVERHEAD_SIZE
 from sim.video import VideoWriter, read_video_info
-from sim.world import World
+from world import names
+from world.simulation import World
 
 
 @pytest.fixture(scope="module")

@@ -10,10 +10,10 @@ import pytest
 from estimation.grid import Grid
 from planning.navigation import Navigator
 from planning.robber import RandomGoalRobber
-from sim import names
-from sim.physics import Pose
-from sim.scenes import load_scene
-from sim.world import World
+from world import names
+from world.physics import Pose
+from world.scenes import load_scene
+from world.simulation import World
 
 
 class Cruise:

@@ -20,6 +20,20 @@
     <!-- The belief grid of the paper over this map: rows, columns, cell size (m), cells from the
          south-west corner of map_bounds. -->
     <numeric name="belief_grid" data="72 136 0.1"/>
+    <!-- The testbed's cop start: the hallway origin, facing north (x, y, yaw in degrees). -->
+    <numeric name="cop_start" data="0 0 90"/>
+    <!-- The prior over the robber's position, and where the robber starts: a Gaussian mixture, one
+         component per room; per component weight, mean x, mean y, variance x, variance y (m^2). -->
+    <numeric name="prior_mixture" data="32 -5.5 2.0 5.0 2.0   14 2.0 2.0 1.0 2.0   15 -4.0 -0.5 7.5 0.5
+                                        14 -9.0 -2.5 2.0 1.0  14 -4.0 -2.5 2.0 1.0  14 1.5 -2.5 2.0 1.0"/>
+    <!-- The questions the cop may ask, in the order schedulers and learned models index them:
+         'near' a landmark geom, 'inside' a room site. -->
+    <text name="questions" data="near landmark_bookcase; near landmark_desk; near landmark_chair;
+                                 near landmark_filing_cabinet; near landmark_dining_table;
+                                 near landmark_mars_poster; near landmark_cassini_poster; near landmark_fridge;
+                                 near landmark_checkers_table; near landmark_fern;
+                                 inside room_study; inside room_library; inside room_kitchen;
+                                 inside room_billiard_room; inside room_hallway; inside room_dining_room"/>
   </custom>
 
   <worldbody>

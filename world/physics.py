@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import mujoco
 import numpy as np
 
-from sim import names
-from sim.scenes import SceneError
+from world import names
+from world.backend import load_mujoco
+from world.errors import SceneError
+from world.geometry import Pose, wrap_angle
 
-Pose = tuple[float, float, float]  # x (m), y (m), yaw (rad, in (-pi, pi])
+if TYPE_CHECKING:
+    import mujoco
 
 # Per robot, the MJCF convention of include/robots.xml and include/actuators.xml:
 # planar joints <robot>_x, <robot>_y, <robot>_yaw and body-frame velocity servos
@@ -21,13 +23,8 @@ ACTUATOR_SUFFIXES = ("_forward", "_lateral", "_turn")
 ROBOTS = (names.COP_BODY, names.ROBBER_BODY)
 
 
-def wrap_angle(angle: float) -> float:
-    """An angle in (-pi, pi]."""
-    return math.pi - (math.pi - angle) % (2.0 * math.pi)
-
-
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
-    index = mujoco.mj_name2id(model, obj, name)
+    index = load_mujoco().mj_name2id(model, obj, name)
     if index < 0:
         kind = obj.name.removeprefix("mjOBJ_").lower()
         raise SceneError(f"the scene has no {kind} named {name!r}")
@@ -50,8 +47,9 @@ class Physics:
     """MjModel + MjData of a scene with the two robots; the only place that touches qpos and ctrl."""
 
     def __init__(self, model: mujoco.MjModel) -> None:
+        self._mj = mj = load_mujoco()
         self.model = model
-        self.data = mujoco.MjData(model)
+        self.data = mj.MjData(model)
         self._robots = {name: self._robot(name) for name in ROBOTS}
         # Walls and furniture: colliding geoms of the world body (the floor does not collide).
         self.obstacle_geoms = frozenset(
@@ -61,10 +59,10 @@ class Physics:
         )
 
     def _robot(self, name: str) -> _Robot:
-        m = self.model
-        body = _id(m, mujoco.mjtObj.mjOBJ_BODY, name)
-        joints = [_id(m, mujoco.mjtObj.mjOBJ_JOINT, name + s) for s in JOINT_SUFFIXES]
-        actuators = [_id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name + s) for s in ACTUATOR_SUFFIXES]
+        m, mj = self.model, self._mj
+        body = _id(m, mj.mjtObj.mjOBJ_BODY, name)
+        joints = [_id(m, mj.mjtObj.mjOBJ_JOINT, name + s) for s in JOINT_SUFFIXES]
+        actuators = [_id(m, mj.mjtObj.mjOBJ_ACTUATOR, name + s) for s in ACTUATOR_SUFFIXES]
         geoms = np.flatnonzero(m.geom_bodyid == body)
         return _Robot(
             body=body,
@@ -93,13 +91,8 @@ class Physics:
             wrap_angle(float(q[r.qpos[2]])),
         )
 
-    def velocity(self, robot: str) -> tuple[float, float, float]:
-        """World-frame velocity (vx, vy, yaw rate)."""
-        r = self._robots[robot]
-        return tuple(float(self.data.qvel[i]) for i in r.qvel)  # type: ignore[return-value]
-
     def reset(self) -> None:
-        mujoco.mj_resetData(self.model, self.data)
+        self._mj.mj_resetData(self.model, self.data)
 
     def place(self, robot: str, pose: Pose) -> None:
         """Put a robot at rest at a pose (for reset only: motion goes through the actuators)."""
@@ -109,7 +102,7 @@ class Physics:
         self.data.ctrl[list(r.actuators)] = 0.0
 
     def forward(self) -> None:
-        mujoco.mj_forward(self.model, self.data)
+        self._mj.mj_forward(self.model, self.data)
 
     def drive(self, robot: str, v: float, w: float) -> None:
         """Set a robot's body-frame velocity servos: forward speed v (m/s), yaw rate w (rad/s).
@@ -121,7 +114,7 @@ class Physics:
         ctrl[turn] = w
 
     def step(self) -> None:
-        mujoco.mj_step(self.model, self.data)
+        self._mj.mj_step(self.model, self.data)
 
     def touching(self) -> tuple[bool, bool, bool]:
         """Whether, in the current contacts, the cop touches a wall or furniture, the robber does,

@@ -1,4 +1,4 @@
-"""Pure-data description of a scene's map, read from the compiled MJCF (see sim.scenes)."""
+"""Pure-data description of a scene's map, read from the compiled MJCF (see world.scenes)."""
 
 from __future__ import annotations
 
@@ -93,6 +93,47 @@ class CameraSpec:
 
 
 @dataclass(frozen=True)
+class GaussianComponent:
+    """One component of a Gaussian-mixture prior: weight, mean (x, y), diagonal variances (m^2)."""
+
+    weight: float
+    mean: tuple[float, float]
+    variance: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class CameraMount:
+    """The cop's onboard camera as mounted on the cop: `forward` m ahead of the cop centre at
+    `height` m, pitched `tilt_deg` down, vertical field of view `fovy_deg` (a MuJoCo pinhole)."""
+
+    forward: float
+    height: float
+    tilt_deg: float
+    fovy_deg: float
+
+
+@dataclass(frozen=True)
+class RobberShape:
+    """The robber's silhouette: a base cylinder (radius, bottom and top heights) and a tower
+    (radius, top height), in metres."""
+
+    base_radius: float
+    base_bottom: float
+    base_top: float
+    tower_radius: float
+    top: float
+
+
+@dataclass(frozen=True)
+class Question:
+    """One question of a scene's dictionary: a relation ("near" a landmark, "inside" a room) and the
+    display name of its subject."""
+
+    relation: str
+    subject: str
+
+
+@dataclass(frozen=True)
 class Layout:
     """Everything about a scene's map that estimation and planning need, as plain data."""
 
@@ -103,6 +144,11 @@ class Layout:
     walls: tuple[Wall, ...]
     cameras: tuple[CameraSpec, ...]
     robot_radius: float
+    cop_camera: CameraMount
+    robber_shape: RobberShape
+    questions: tuple[Question, ...]  # the question dictionary, in the order the schedulers index it
+    cop_start: tuple[float, float, float]  # where the cop starts: x, y (m), yaw (rad)
+    prior: tuple[GaussianComponent, ...] | None = None  # the scene's prior over the robber, if it has one
     grid_shape: tuple[int, int] | None = None  # the scene's belief grid (rows, cols), if it names one
     grid_resolution: float | None = None  # ... and its cell size (m)
 

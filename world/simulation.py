@@ -5,21 +5,23 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
-import mujoco
 import numpy as np
 
-from sim import names
-from sim.physics import Physics, Pose
-from sim.scenes import Scene, load_scene
+from world import names
+from world.backend import load_mujoco
+from world.geometry import Pose
+from world.physics import Physics
+from world.scenes import Scene, load_scene
+
+if TYPE_CHECKING:
+    import mujoco
 
 Command = tuple[float, float]  # forward speed v (m/s), yaw rate w (rad/s)
 CopController = Callable[[Pose], Command]  # called at the control rate with the cop's true pose
 CopCommand = Command | CopController
 Seed = int | np.random.SeedSequence | np.random.Generator | None
-
-DEFAULT_COP_POSE: Pose = (0.0, 0.0, math.pi / 2)  # the testbed's start: hallway origin, facing north
 
 
 class RobberDriver(Protocol):
@@ -106,17 +108,20 @@ class World:
                 f"itself a multiple of the physics timestep {dt}"
             )
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        mj = load_mujoco()
         self._cameras = {
-            mujoco.mj_id2name(self.scene.model, mujoco.mjtObj.mjOBJ_CAMERA, i)
-            for i in range(self.scene.model.ncam)
+            mj.mj_id2name(self.scene.model, mj.mjtObj.mjOBJ_CAMERA, i) for i in range(self.scene.model.ncam)
         }
         self.last_report = StepReport(0.0, 0, 0, 0, 0, 0)
         self.reset()
 
     # --- state -------------------------------------------------------------------------------
-    def reset(self, cop_pose: Pose = DEFAULT_COP_POSE, robber_pose: Pose | None = None) -> None:
-        """Both robots at rest; the robber at `robber_pose` or at a random feasible start drawn from
-        the world's generator. Resets the robber driver too."""
+    def reset(self, cop_pose: Pose | None = None, robber_pose: Pose | None = None) -> None:
+        """Both robots at rest: the cop at `cop_pose` (default: the scene's cop start), the robber at
+        `robber_pose` or at a random feasible start drawn from the world's generator. Resets the
+        robber driver too."""
+        if cop_pose is None:
+            cop_pose = self.layout.cop_start
         self.physics.reset()
         self.physics.place(names.COP_BODY, cop_pose)
         if robber_pose is None:
@@ -127,11 +132,6 @@ class World:
         self._touching = self.physics.touching()
         self.last_report = StepReport(self.time, 0, 0, 0, 0, 0)
 
-    def clear_of_obstacles(self, point: tuple[float, float], margin: float) -> bool:
-        """True where a disc of radius `margin` around `point` lies inside the bounds and off every
-        wall and landmark footprint."""
-        return bool(self.layout.is_clear(point, margin))
-
     def random_pose(self, avoid: tuple[float, float] | None = None) -> Pose:
         """A uniformly random feasible pose (clear of obstacles by the robot radius plus the start
         clearance, and away from `avoid`), drawn from the world's generator."""
@@ -141,7 +141,7 @@ class World:
             x, y, yaw = self.rng.uniform((xmin, ymin, -math.pi), (xmax, ymax, math.pi))
             if avoid is not None and math.hypot(x - avoid[0], y - avoid[1]) < self.settings.start_separation:
                 continue
-            if self.clear_of_obstacles((x, y), margin):
+            if self.layout.is_clear((x, y), margin):
                 return float(x), float(y), float(yaw)
         raise RuntimeError(f"no feasible start found in scene {self.layout.scene!r}")
 
@@ -196,7 +196,7 @@ class World:
         key = (int(width), int(height))
         renderer = self._renderers.get(key)
         if renderer is None:
-            renderer = mujoco.Renderer(self.scene.model, height=key[1], width=key[0])
+            renderer = load_mujoco().Renderer(self.scene.model, height=key[1], width=key[0])
             self._renderers[key] = renderer
             self.physics.forward()  # frames are black until the derived quantities exist
         renderer.update_scene(self.physics.data, camera=camera)

@@ -1,0 +1,105 @@
+"""The cop's behaviour: pursue a sighting, else drive to the belief's best goal, and look round there."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planning.navigation import Navigator
+from planning.search import Goal, GoalChooser
+from world.geometry import Point, Pose
+
+
+@dataclass(frozen=True)
+class CopSettings:
+    """How the cop looks round after reaching a goal: for up to `look_steps` decision steps it turns
+    on the spot (w = gain x heading error, capped) toward the heading that sees the most belief mass."""
+
+    look_steps: int = 2
+    look_gain: float = 3.0  # 1/s
+    look_max_rate: float = 1.5  # rad/s
+    look_done: float = 0.2  # rad: close enough to the look heading
+
+    def __post_init__(self) -> None:
+        if self.look_steps < 0:
+            raise ValueError(f"look steps must be non-negative, got {self.look_steps}")
+
+
+class CopAgent:
+    """The cop as an agent with a narrow interface: `reset(pose, belief)` at the start,
+    `observe(belief, pose, sighting, answered)` after each decision step's evidence, and
+    `command(pose)` at the control rate. `goal` and `path` say where it is heading."""
+
+    def __init__(
+        self, navigator: Navigator, chooser: GoalChooser, settings: CopSettings | None = None
+    ) -> None:
+        self.navigator = navigator
+        self.chooser = chooser
+        self.settings = settings or CopSettings()
+        self.goal: Goal | None = None
+        self._look_left = 0
+        self._look_heading: float | None = None
+
+    def reset(self, pose: Pose, belief: np.ndarray) -> None:
+        """A new episode: forget every goal and plan, then choose the first goal on `belief`."""
+        self.navigator.reset()
+        self.goal, self._look_heading, self._look_left = None, None, 0
+        self.observe(belief, pose)
+
+    @property
+    def path(self) -> np.ndarray | None:
+        """Waypoints (K, 2) of the path to the current goal, if there is one."""
+        return (
+            self.navigator.path.points if self.navigator.path is not None and self.goal is not None else None
+        )
+
+    def command(self, pose: Pose) -> tuple[float, float]:
+        """The cop's (v, w) at the control rate: look round, or follow the navigator."""
+        if self._look_heading is not None:
+            s = self.settings
+            error = math.remainder(self._look_heading - pose[2], 2 * math.pi)
+            return 0.0, float(np.clip(s.look_gain * error, -s.look_max_rate, s.look_max_rate))
+        return self.navigator.command(pose)
+
+    def _set_goal(self, goal: Goal, pose: Pose) -> None:
+        self.goal = goal
+        self._look_heading, self._look_left = None, 0
+        if not self.navigator.set_goal(goal.point, pose):
+            self.goal = None
+
+    def _looking(self, pose: Pose, answered: bool) -> bool:
+        """Count down a look round; True while it goes on."""
+        self._look_left -= 1
+        done = abs(math.remainder(self._look_heading - pose[2], 2 * math.pi)) < self.settings.look_done  # type: ignore[operator]
+        if self._look_left > 0 and not done and not answered:
+            return True
+        self._look_heading = None
+        return False
+
+    def observe(
+        self, belief: np.ndarray, pose: Pose, sighting: Point | None = None, answered: bool = False
+    ) -> None:
+        """Choose where to go after new evidence: pursue a sighting (the robber's world position);
+        else the belief's best goal when there is none, it was reached (after a look round), an
+        answer arrived, or a much better one appeared."""
+        xy = (pose[0], pose[1])
+        if sighting is not None:
+            self._set_goal(self.chooser.pursuit(xy, sighting), pose)
+            return
+        if self._look_heading is not None:
+            if self._looking(pose, answered):
+                return
+        elif self.goal is not None and self.navigator.reached and self.settings.look_steps > 0:
+            self._look_heading = self.chooser.look_heading(belief, pose)
+            self._look_left = self.settings.look_steps
+            self.goal = None
+            return
+        nav = self.navigator
+        if self.goal is None or self.goal.pursuit or nav.reached or nav.unreachable or answered:
+            self._set_goal(self.chooser.choose(belief, xy), pose)
+            return
+        goal = self.chooser.choose(belief, xy, current=self.goal.point)
+        if goal.point != self.goal.point:
+            self._set_goal(goal, pose)

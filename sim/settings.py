@@ -1,0 +1,68 @@
+"""Everything that defines a search episode but the scenario and the seed, as frozen dataclasses."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from estimation.semantic import HumanErrorModel
+from planning.cop import CopSettings
+from planning.mpc import MPCSettings
+from planning.navigation import NavigatorSettings
+from planning.robber import RobberSettings
+from planning.schedulers import SCHEDULERS
+from planning.search import SearchSettings
+from sim.scenarios import PRIORS
+from world.simulation import WorldSettings
+
+MAX_VOI_DEPTH = 3  # exact VOI of depth 4 needs 16^4 sequences per decision: minutes, not milliseconds
+
+
+@dataclass(frozen=True)
+class EpisodeSettings:
+    """The settings of one search; with the scenario and the seed, they fix the run exactly.
+
+    `scheduler` and `prior` left at None take the scenario's defaults. The nested settings (world
+    timing, goal scoring, MPC, navigation, the robber's driving, the cop's looking round) are the
+    components' own frozen dataclasses, so any of them can be set or swept from here."""
+
+    steps: int = 400
+    scheduler: str | None = None
+    voi_depth: int = 1  # depth T of exact VOI (the CLI's --horizon)
+    question_period: int = 5  # n_q: one question every this many steps (the first at step 0)
+    question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
+    prior: str | None = None
+    camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
+    capture_range: float = 1.0  # m: a detection this close is a capture
+    continue_after_capture: bool = False
+    start_separation: float = 1.0  # m: the robber never starts closer than this to the cop
+    human: HumanErrorModel = field(default_factory=HumanErrorModel)  # how the simulated person errs
+    filter_human: HumanErrorModel | None = None  # what the filter assumes; None: the same model
+    world: WorldSettings = field(default_factory=WorldSettings)
+    search: SearchSettings = field(default_factory=SearchSettings)
+    mpc: MPCSettings = field(default_factory=MPCSettings)
+    navigator: NavigatorSettings = field(default_factory=NavigatorSettings)
+    robber: RobberSettings = field(default_factory=RobberSettings)
+    cop: CopSettings = field(default_factory=CopSettings)
+
+    def __post_init__(self) -> None:
+        if self.steps < 1:
+            raise ValueError(f"steps must be at least 1, got {self.steps}")
+        if self.scheduler is not None and self.scheduler not in SCHEDULERS:
+            raise ValueError(f"unknown scheduler {self.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
+        if not 1 <= self.voi_depth <= MAX_VOI_DEPTH:
+            raise ValueError(
+                f"voi depth (--horizon) must be between 1 and {MAX_VOI_DEPTH}, got {self.voi_depth}"
+            )
+        if self.question_period < 1:
+            raise ValueError(f"question period must be at least 1, got {self.question_period}")
+        if not (math.isfinite(self.question_cost) and self.question_cost >= 0.0):
+            raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
+        if self.prior is not None and self.prior not in PRIORS:
+            raise ValueError(f"unknown prior {self.prior!r}; known: {', '.join(PRIORS)}")
+        if self.capture_range <= 0.0:
+            raise ValueError(f"capture range must be positive, got {self.capture_range}")
+        if min(self.camera_size) < 16:
+            raise ValueError(f"camera size must be at least 16 x 16 pixels, got {self.camera_size}")
+        if self.start_separation < 0.0:
+            raise ValueError(f"start separation must be non-negative, got {self.start_separation}")

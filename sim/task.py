@@ -1,0 +1,205 @@
+"""The rules of the search, in one place: where the robots start, what counts as a capture, when an
+episode ends, and what is measured at every step."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from estimation.belief import entropy, map_point, normalise
+from estimation.calibration import truth_level, truth_log_p
+from estimation.detector import Detection
+from estimation.grid import Grid
+from planning.paths import PathPlanner
+from planning.search import Goal
+from sim.settings import EpisodeSettings
+from world.geometry import Pose
+from world.layout import Layout
+
+
+@dataclass(frozen=True)
+class QuestionRecord:
+    step: int
+    question: str
+    answer: bool
+    voi: float
+
+
+@dataclass(frozen=True, eq=False)
+class StepRecord:
+    """What one decision step saw and did: everything a video frame, a plot or the metrics need.
+
+    `camera` is the cop camera's frame; `overhead` the overhead view (rendered only when the episode
+    records frames, else None)."""
+
+    step: int
+    time: float
+    cop_pose: Pose
+    robber_pose: Pose
+    detection: Detection
+    question: QuestionRecord | None
+    entropy: float
+    map_error: float
+    truth_level: float
+    truth_log_p: float
+    captured: bool
+    capture_step: int | None
+    collisions: int
+    belief: np.ndarray = field(repr=False)
+    camera: np.ndarray = field(repr=False)
+    overhead: np.ndarray | None = field(default=None, repr=False)
+    goal: Goal | None = None
+    path: np.ndarray | None = field(default=None, repr=False)
+
+
+def _rounded(values: tuple[float, ...], digits: int) -> list[float | None]:
+    return [round(v, digits) if math.isfinite(v) else None for v in values]
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """The figures of one episode (the steps run), and the metrics JSON made from them."""
+
+    scene: str
+    seed: int
+    scheduler: str
+    voi_depth: int
+    settings: EpisodeSettings
+    dt_s: float
+    steps: int
+    captured: bool
+    capture_step: int | None
+    entropy: tuple[float, ...]
+    map_error_m: tuple[float, ...]
+    truth_level: tuple[float, ...]
+    truth_log_p: tuple[float, ...]
+    questions: tuple[QuestionRecord, ...]
+    detections: int
+    collisions: int
+    wall_s: float
+
+    @property
+    def steps_per_s(self) -> float:
+        return self.steps / self.wall_s if self.wall_s > 0 else math.inf
+
+    def metrics(self) -> dict:
+        """The metrics JSON of DESIGN.md (plus detections and collisions)."""
+        return {
+            "scene": self.scene,
+            "seed": self.seed,
+            "scheduler": self.scheduler,
+            "horizon": self.voi_depth,
+            "steps": self.steps,
+            "dt_s": self.dt_s,
+            "captured": self.captured,
+            "capture_step": self.capture_step,
+            "entropy": _rounded(self.entropy, 6),
+            "map_error_m": _rounded(self.map_error_m, 4),
+            "truth_level": _rounded(self.truth_level, 6),
+            "truth_log_p": _rounded(self.truth_log_p, 4),
+            "questions": [
+                {"step": q.step, "question": q.question, "answer": q.answer, "voi": _rounded((q.voi,), 6)[0]}
+                for q in self.questions
+            ],
+            "detections": self.detections,
+            "collisions": self.collisions,
+            "timing": {"wall_s": round(self.wall_s, 3), "steps_per_s": round(self.steps_per_s, 3)},
+        }
+
+
+@dataclass(frozen=True)
+class Measures:
+    """The per-step figures of a belief against the truth."""
+
+    entropy: float
+    map_error: float
+    truth_level: float
+    truth_log_p: float
+
+
+class SearchTask:
+    """Placements, capture, termination and measurement for one scenario's grid.
+
+    The robber's start is drawn from `start_distribution`, which is also the filter's prior: the
+    scenario's prior (mixture or uniform) without the cells within `start_separation` of the cop's
+    start, so that the simulated world and the filter agree from step 0."""
+
+    def __init__(
+        self, grid: Grid, layout: Layout, planner: PathPlanner, prior: np.ndarray, settings: EpisodeSettings
+    ):
+        self.grid = grid
+        self.layout = layout
+        self.planner = planner
+        self.settings = settings
+        self.cop_start: Pose = layout.cop_start
+        centres = grid.centres()
+        near = np.hypot(centres[..., 0] - self.cop_start[0], centres[..., 1] - self.cop_start[1])
+        start = normalise(np.where(near >= settings.start_separation, prior, 0.0), grid.feasible)
+        start.flags.writeable = False
+        self.start_distribution = start
+
+    def robber_start(self, rng: np.random.Generator) -> Pose:
+        """A start drawn from the start distribution: a cell, then a uniform point in it where the
+        robber fits (the cell centre if no draw fits), and a uniform heading."""
+        grid, res = self.grid, self.grid.resolution
+        flat = self.start_distribution.ravel()
+        row, col = divmod(int(rng.choice(flat.size, p=flat)), grid.cols)
+        cx, cy = grid.centre_of(row, col)
+        x, y = cx, cy
+        for _ in range(20):
+            px, py = cx + res * (rng.random() - 0.5), cy + res * (rng.random() - 0.5)
+            if self.layout.is_clear((px, py), self.layout.robot_radius):
+                x, y = px, py
+                break
+        return float(x), float(y), float(rng.uniform(-math.pi, math.pi))
+
+    def is_capture(self, detection: Detection) -> bool:
+        """A capture: the camera sees the robber within the capture range."""
+        return detection.within(self.settings.capture_range)
+
+    def done(self, steps_run: int, captured: bool) -> bool:
+        """The episode ends at the step limit, or at the capture unless told to go on."""
+        s = self.settings
+        return steps_run >= s.steps or (captured and not s.continue_after_capture)
+
+    def true_cell(self, robber_xy: tuple[float, float]) -> tuple[int, int]:
+        """The grid cell of the robber (the nearest feasible one, where its cell is not)."""
+        row, col = self.grid.cell_of(np.asarray(robber_xy, dtype=float))  # type: ignore[misc]
+        if self.grid.contains_cell(row, col) and self.grid.feasible[row, col]:
+            return row, col
+        return self.planner.nearest_feasible_cell(robber_xy)
+
+    def measure(self, belief: np.ndarray, robber_xy: tuple[float, float]) -> Measures:
+        mx, my = map_point(belief, self.grid)
+        cell = self.true_cell(robber_xy)
+        return Measures(
+            entropy=float(entropy(belief)),
+            map_error=math.hypot(mx - robber_xy[0], my - robber_xy[1]),
+            truth_level=truth_level(belief, cell),
+            truth_log_p=truth_log_p(belief, cell),
+        )
+
+
+class EpisodeLog:
+    """The per-step figures of the episode under way, turned into its result."""
+
+    def __init__(self) -> None:
+        self.entropy: list[float] = []
+        self.map_error: list[float] = []
+        self.truth_level: list[float] = []
+        self.truth_log_p: list[float] = []
+        self.questions: list[QuestionRecord] = []
+        self.detections = 0
+        self.collisions = 0
+
+    def add(self, record: StepRecord) -> None:
+        self.entropy.append(record.entropy)
+        self.map_error.append(record.map_error)
+        self.truth_level.append(record.truth_level)
+        self.truth_log_p.append(record.truth_log_p)
+        if record.question is not None:
+            self.questions.append(record.question)
+        self.detections += record.detection.detected
+        self.collisions += record.collisions

@@ -1,0 +1,13 @@
+"""Poses and angles on the floor plane, shared by every layer."""
+
+from __future__ import annotations
+
+import math
+
+Point = tuple[float, float]  # x (m), y (m)
+Pose = tuple[float, float, float]  # x (m), y (m), yaw (rad, in (-pi, pi])
+
+
+def wrap_angle(angle: float) -> float:
+    """The angle in (-pi, pi] equal to `angle` modulo 2 pi."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
