@@ -78,6 +78,79 @@ def _centre_from_rim(rim: np.ndarray, origin: np.ndarray, radius: float) -> np.n
     return rim[:2] + radius * d / max(float(np.hypot(*d)), 1e-9)
 
 
+def _robber_blob(
+    rgb: np.ndarray, settings: DetectorSettings
+) -> tuple[np.ndarray, tuple[int, int, int, int]] | None:
+    """The robber-coloured blob (uint8 mask of the kept contours) and its bounding box (x0, y0, x1, y1)."""
+    mask = robber_mask(rgb, settings)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    keep = [c for c in contours if cv2.contourArea(c) + len(c) / 2.0 >= settings.min_pixels]
+    if not keep:
+        return None
+    x0, y0, bw, bh = cv2.boundingRect(np.concatenate(keep))
+    blob = np.zeros_like(mask)
+    cv2.drawContours(blob, keep, -1, 255, thickness=cv2.FILLED)
+    blob &= mask
+    if int(np.count_nonzero(blob)) < settings.min_pixels:
+        return None
+    return blob, (int(x0), int(y0), int(x0 + bw - 1), int(y0 + bh - 1))
+
+
+@dataclass(frozen=True)
+class _Silhouette:
+    """The tower's continuous pixel edges, where the blob is cut by the image border, and its middle."""
+
+    left: float
+    right: float
+    cut_left: bool
+    cut_right: bool
+    cut_top: bool
+    cut_bottom: bool
+    u_mid: float
+    v_mid: float
+
+    @classmethod
+    def of(cls, blob: np.ndarray, box: tuple[int, int, int, int]) -> _Silhouette:
+        height, width = blob.shape[:2]
+        _, y0, _, y1 = box
+        bh = y1 - y0 + 1
+        tower = blob[y0 : y0 + max(1, int(np.ceil(0.4 * bh)))] > 0
+        cols = np.flatnonzero(tower.any(axis=0))
+        left, right = float(cols[0]), float(cols[-1] + 1)
+        return cls(
+            left,
+            right,
+            left == 0,
+            right == width,
+            y0 == 0,
+            y1 == height - 1,
+            (left + right) / 2.0,
+            y0 + 0.2 * bh,
+        )
+
+
+def _distance(
+    cam: Pinhole, shape: RobberShape, sil: _Silhouette, box: tuple[int, int, int, int]
+) -> tuple[float, bool]:
+    """Camera-to-centre distance (m) from the rims, else the tower's width, else FALLBACK_RANGE
+    (then `clipped` is True)."""
+    centres = []
+    if not sil.cut_bottom:
+        rim = cam.on_plane(sil.u_mid, box[3] + 1.0, shape.base_bottom)
+        if rim is not None:
+            centres.append(_centre_from_rim(rim, cam.origin, shape.base_radius))
+    if not sil.cut_top:
+        rim = cam.on_plane(sil.u_mid, float(box[1]), shape.top)
+        if rim is not None:
+            centres.append(_centre_from_rim(rim, cam.origin, shape.tower_radius))
+    if centres:
+        return float(np.hypot(*(np.mean(centres, axis=0) - cam.origin[:2]))), False
+    if not (sil.cut_left or sil.cut_right):
+        tower_angle = cam.bearing(sil.left, sil.v_mid) - cam.bearing(sil.right, sil.v_mid)
+        return shape.tower_radius / float(np.sin(max(tower_angle, 1e-6) / 2.0)), False
+    return FALLBACK_RANGE, True
+
+
 def detect(rgb: np.ndarray, settings: DetectorSettings) -> Detection:
     """Find the robber in an RGB frame (H, W, 3) uint8 from the cop camera.
 
@@ -87,72 +160,38 @@ def detect(rgb: np.ndarray, settings: DetectorSettings) -> Detection:
     intersected with its plane (the mean of the two that are not cut off); when both are cut off
     (closer than about 0.65 m), from the tower's apparent width (0.24 m), or, if a side is cut too,
     the middle of the possible ranges (FALLBACK_RANGE), reported as `clipped`."""
+    found = _robber_blob(rgb, settings)
+    if found is None:
+        return NO_DETECTION
+    blob, box = found
     height, width = rgb.shape[:2]
-    mask = robber_mask(rgb, settings)
-    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-    keep = [c for c in contours if cv2.contourArea(c) + len(c) / 2.0 >= settings.min_pixels]
-    if not keep:
-        return NO_DETECTION
-    x0, y0, bw, bh = cv2.boundingRect(np.concatenate(keep))
-    x1, y1 = x0 + bw - 1, y0 + bh - 1
-    blob = np.zeros_like(mask)
-    cv2.drawContours(blob, keep, -1, 255, thickness=cv2.FILLED)
-    blob &= mask
-    pixels = int(np.count_nonzero(blob))
-    if pixels < settings.min_pixels:
-        return NO_DETECTION
-
     cam = Pinhole(settings.geometry, width, height)
     shape = settings.shape
-    tower = blob[y0 : y0 + max(1, int(np.ceil(0.4 * bh)))] > 0
-    cols = np.flatnonzero(tower.any(axis=0))
-    left, right = float(cols[0]), float(cols[-1] + 1)  # continuous pixel edges of the tower
-    cut_left, cut_right = left == 0, right == width
-    cut_top, cut_bottom = y0 == 0, y1 == height - 1
-    v_mid = y0 + 0.2 * bh
-    u_mid = (left + right) / 2.0
-
-    centres = []
-    if not cut_bottom:
-        rim = cam.on_plane(u_mid, y1 + 1.0, shape.base_bottom)
-        if rim is not None:
-            centres.append(_centre_from_rim(rim, cam.origin, shape.base_radius))
-    if not cut_top:
-        rim = cam.on_plane(u_mid, float(y0), shape.top)
-        if rim is not None:
-            centres.append(_centre_from_rim(rim, cam.origin, shape.tower_radius))
-    tower_angle = cam.bearing(left, v_mid) - cam.bearing(right, v_mid)
-    clipped = False
-    if centres:
-        dist = float(np.hypot(*(np.mean(centres, axis=0) - cam.origin[:2])))
-    elif not (cut_left or cut_right):
-        dist = shape.tower_radius / float(np.sin(max(tower_angle, 1e-6) / 2.0))
-    else:
-        dist, clipped = FALLBACK_RANGE, True
+    sil = _Silhouette.of(blob, box)
+    dist, clipped = _distance(cam, shape, sil, box)
     half_angle = float(np.arcsin(min(1.0, shape.tower_radius / max(dist, shape.tower_radius))))
-
-    if cut_left and cut_right:
-        bearing = cam.bearing(u_mid, v_mid)
-    elif cut_left:
-        bearing = cam.bearing(right, v_mid) + half_angle
-    elif cut_right:
-        bearing = cam.bearing(left, v_mid) - half_angle
+    if sil.cut_left and sil.cut_right:
+        bearing = cam.bearing(sil.u_mid, sil.v_mid)
+    elif sil.cut_left:
+        bearing = cam.bearing(sil.right, sil.v_mid) + half_angle
+    elif sil.cut_right:
+        bearing = cam.bearing(sil.left, sil.v_mid) - half_angle
     else:
-        bearing = cam.bearing(u_mid, v_mid)
+        bearing = cam.bearing(sil.u_mid, sil.v_mid)
+        tower_angle = cam.bearing(sil.left, sil.v_mid) - cam.bearing(sil.right, sil.v_mid)
         if tower_angle < settings.min_visible_fraction * 2.0 * half_angle:
             return NO_DETECTION
-    clipped = clipped or cut_left or cut_right
+    clipped = clipped or sil.cut_left or sil.cut_right
     if abs(bearing) > np.arctan(cam.cx / cam.focal) or dist > settings.max_range:
         return NO_DETECTION
-
     px = cam.origin[0] + dist * np.cos(bearing)
     py = cam.origin[1] + dist * np.sin(bearing)
     return Detection(
         detected=True,
-        box=(int(x0), int(y0), int(x1), int(y1)),
+        box=box,
         point=(float(px), float(py)),
         bearing=float(np.arctan2(py, px)),
         range=float(np.hypot(px, py)),
-        pixels=pixels,
+        pixels=int(np.count_nonzero(blob)),
         clipped=clipped,
     )

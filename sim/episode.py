@@ -156,19 +156,33 @@ class Episode:
         k = self.step_index
         asked = None if question is None else self._ask(question, k)
         report = self.world.step(self.cop.command)
-        cop, robber = self.world.cop_pose(), self.world.robber_pose()
+        cop = self.world.cop_pose()
         frame = self.world.render(names.COP_CAMERA, *self.settings.camera_size)
         detection = detect(frame, self.detector)
         self.belief = self.belief.predict().update(self.camera.likelihood(cop, detection))
         if self.task.is_capture(detection) and not self.captured:
             self.captured, self.capture_step = True, k
         self.cop.observe(self.belief.p, cop, sighting(cop, detection))
+        record = self._record(k, asked, detection, frame, report.cop_collisions)
+        self.log.add(record)
+        self.step_index += 1
+        return self.observation(), record
+
+    def _record(
+        self,
+        step: int,
+        asked: QuestionRecord | None,
+        detection: Detection,
+        frame: np.ndarray,
+        collisions: int,
+    ) -> StepRecord:
+        cop, robber = self.world.cop_pose(), self.world.robber_pose()
         measures = self.task.measure(self.belief.p, (robber[0], robber[1]))
         overhead = None
         if self.overhead_size is not None:
             overhead = self.world.render(names.OVERHEAD_CAMERA, *self.overhead_size)
-        record = StepRecord(
-            step=k,
+        return StepRecord(
+            step=step,
             time=self.world.time,
             cop_pose=cop,
             robber_pose=robber,
@@ -180,16 +194,18 @@ class Episode:
             truth_log_p=measures.truth_log_p,
             captured=self.captured,
             capture_step=self.capture_step,
-            collisions=report.cop_collisions,
+            collisions=collisions,
             belief=self.belief.p,
             camera=frame,
             overhead=overhead,
             goal=self.cop.goal,
             path=self.cop.path,
         )
-        self.log.add(record)
-        self.step_index += 1
-        return self.observation(), record
+
+    def current_record(self) -> StepRecord:
+        """A record of the state as it is (after a reset: before any step), for a first frame."""
+        frame = self.world.render(names.COP_CAMERA, *self.settings.camera_size)
+        return self._record(self.step_index, None, detect(frame, self.detector), frame, 0)
 
     def _ask(self, question: Decision | int, step: int) -> QuestionRecord:
         if isinstance(question, Decision):

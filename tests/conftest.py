@@ -5,7 +5,11 @@ from __future__ import annotations
 import pytest
 
 from estimation.grid import Grid
+from world.backend import load_mujoco
 from world.scenes import Scene, load_scene
+
+# Some tests import mujoco themselves; the headless backend must be chosen before the first import.
+load_mujoco()
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,107 @@
+"""The layers the folders show: imports point downward only, and the lower layers import quietly."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+# Bottom to top: a module may import its own layer and the layers below it, never one above.
+LAYERS = ("world", "estimation", "planning", "sim")
+MAX_FUNCTION_LINES = 60
+
+
+def _modules(package: str) -> list[Path]:
+    return sorted((ROOT / package).rglob("*.py"))
+
+
+def _imported_packages(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+@pytest.mark.parametrize("package", LAYERS)
+def test_imports_point_downward_only(package: str) -> None:
+    allowed = set(LAYERS[: LAYERS.index(package) + 1])
+    for path in _modules(package):
+        upward = (_imported_packages(path) & set(LAYERS)) - allowed
+        assert not upward, f"{path.relative_to(ROOT)} imports the higher layer(s) {sorted(upward)}"
+
+
+def test_the_layer_check_would_catch_an_upward_import(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.py"
+    bad.write_text("from sim.episode import Episode\nimport planning.voi\n")
+    assert _imported_packages(bad) & set(LAYERS) == {"sim", "planning"}
+
+
+@pytest.mark.parametrize("package", ["world", "estimation", "planning"])
+def test_importing_a_lower_layer_loads_no_mujoco_and_sets_no_variable(package: str) -> None:
+    modules = sorted(
+        f"{package}." + ".".join(p.relative_to(ROOT / package).with_suffix("").parts)
+        for p in _modules(package)
+        if p.name != "__init__.py"
+    )
+    # Third-party libraries go first (OpenCV's import sets LD_LIBRARY_PATH itself): the check is of the
+    # project's own modules.
+    script = (
+        "import os, sys, importlib\n"
+        "import numpy, scipy.sparse, scipy.ndimage, scipy.special, cv2, casadi\n"
+        "before = dict(os.environ)\n"
+        f"for name in {modules!r}: importlib.import_module(name)\n"
+        "assert 'mujoco' not in sys.modules, 'mujoco was imported'\n"
+        "assert dict(os.environ) == before, 'the environment changed'\n"
+    )
+    env = {k: v for k, v in __import__("os").environ.items() if k != "MUJOCO_GL"}
+    result = subprocess.run([sys.executable, "-c", script], cwd=ROOT, env=env, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+
+
+def test_no_import_cycles_between_modules() -> None:
+    graph: dict[str, set[str]] = {}
+    for package in LAYERS:
+        for path in _modules(package):
+            name = ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+            tree = ast.parse(path.read_text())
+            deps = {
+                n.module
+                for n in ast.walk(tree)
+                if isinstance(n, ast.ImportFrom) and n.level == 0 and n.module
+            }
+            graph[name] = {d for d in deps if d.split(".")[0] in LAYERS}
+    visiting: set[str] = set()
+    done: set[str] = set()
+
+    def visit(node: str, trail: list[str]) -> None:
+        if node in done or node not in graph:
+            return
+        assert node not in visiting, f"import cycle: {' -> '.join([*trail, node])}"
+        visiting.add(node)
+        for dep in graph[node]:
+            visit(dep, [*trail, node])
+        visiting.discard(node)
+        done.add(node)
+
+    for node in graph:
+        visit(node, [])
+
+
+def test_no_function_is_longer_than_sixty_lines() -> None:
+    long = []
+    for package in LAYERS:
+        for path in _modules(package):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                    lines = node.end_lineno - node.lineno + 1  # type: ignore[operator]
+                    if lines > MAX_FUNCTION_LINES:
+                        long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines} lines)")
+    assert not long, "functions over 60 lines: " + "; ".join(long)
