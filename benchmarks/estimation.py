@@ -11,10 +11,10 @@ import numpy as np
 from benchmarks._timing import median_ms
 from estimation.belief import gaussian_mixture_prior, update
 from estimation.camera import CameraSensor
-from estimation.pinhole import CameraGeometry
 from estimation.detector import NO_DETECTION, Detection, DetectorSettings, detect
 from estimation.grid import Grid
 from estimation.motion import motion_model
+from estimation.pinhole import CameraGeometry
 from estimation.semantic import Dictionary
 from world import names
 from world.backend import load_mujoco

@@ -10,9 +10,9 @@ import pytest
 from estimation.belief import Belief, uniform_prior, update
 from estimation.camera import CameraModel, CameraSensor
 from estimation.detector import NO_DETECTION, Detection, DetectorSettings, detect
-from estimation.pinhole import CameraGeometry
 from estimation.grid import Grid
 from estimation.motion import motion_model
+from estimation.pinhole import CameraGeometry
 from world.simulation import World
 
 

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from estimation.grid import Grid
+from sim.episode import Episode
 from sim.overlay import OverheadProjection, belief_overlay
-from sim.recording import OVERHEAD_SIZE
+from sim.recording import OVERHEAD_SIZE, FrameContext, compose_frame, question_line
+from sim.settings import EpisodeSettings
 from sim.video import VideoWriter, read_video_info
 from world import names
 from world.simulation import World
@@ -80,3 +84,24 @@ def test_an_old_file_is_replaced_only_by_a_finished_one(tmp_path: Path) -> None:
     assert path.read_bytes() == b"old video"  # still writing to the .part file
     video.close()
     assert read_video_info(path)[0] == 1
+
+
+def _frames_of(records: list, context: FrameContext) -> list[np.ndarray]:
+    line, out = "(no question yet)", []
+    for record in records:
+        line = question_line(record, line)
+        out.append(compose_frame(record, context, line))
+    return out
+
+
+def test_frames_are_made_from_records_alone_even_in_another_process() -> None:
+    settings = EpisodeSettings(steps=3, continue_after_capture=True)
+    with Episode("fleming", settings, overhead_size=OVERHEAD_SIZE) as episode:
+        episode.reset(0)
+        records = [episode.step(0 if k == 0 else None)[1] for k in range(3)]
+        context = FrameContext.of(episode)
+    here = _frames_of(records, context)
+    with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as pool:
+        there = pool.submit(_frames_of, records, context).result(timeout=120)
+    assert len(there) == 3 and all(np.array_equal(a, b) for a, b in zip(here, there, strict=True))
+    assert here[0].shape == (OVERHEAD_SIZE[1] + 240, OVERHEAD_SIZE[0], 3)
