@@ -52,7 +52,7 @@ def run(quick: bool = False) -> dict:
     episode.close()
     fresh = [_metrics(run_episode("fleming", seed, episode.settings)) for seed in range(resets)]
     periods = 10 if quick else 40
-    figures = {
+    figures: dict = {
         "build_ms": round(build_ms, 1),
         "first_reset_ms": round(first_reset_ms, 2),
         "reset_ms": round(float(np.median(times)), 2),

@@ -23,7 +23,7 @@ REWARDS = ("information", "capture")
 NAMESPACE = "deepvoi"
 
 
-class SearchEnv(gym.Env[dict[str, Any], int]):
+class SearchEnv(gym.Env[dict[str, Any], np.int64]):
     """The cop's question scheduling as a Gymnasium environment over the search episode.
 
     One step is one question period (n_q decision steps): the action is asked at its first decision
@@ -60,7 +60,7 @@ class SearchEnv(gym.Env[dict[str, Any], int]):
             ExactVOI(episode.queries, episode.predict_period, settings.voi_depth) if info_voi else None
         )
         self.n_questions = len(episode.queries)
-        self.action_space = spaces.Discrete(self.n_questions + 1)
+        self.action_space: spaces.Discrete = spaces.Discrete(self.n_questions + 1)
         xmin, xmax, ymin, ymax = episode.scene.layout.bounds
         self.observation_space = spaces.Dict(
             {
@@ -93,7 +93,7 @@ class SearchEnv(gym.Env[dict[str, Any], int]):
         self._last, self._question = None, "(no question yet)"
         return self._observation(observation), {"episode_seed": episode_seed, "captured": False}
 
-    def step(self, action: int) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+    def step(self, action: np.int64 | int) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         if not self.action_space.contains(action):
             raise ValueError(f"action must be an integer in [0, {self.n_questions}], got {action!r}")
         episode = self.episode
@@ -145,7 +145,7 @@ def register_scenarios() -> None:
     """Register one Gymnasium id per scenario of the registry (idempotent)."""
     for name in SCENARIOS:
         if env_id(name) not in gym.registry:
-            gym.register(env_id(name), entry_point=SearchEnv, kwargs={"scenario": name})
+            gym.register(env_id(name), entry_point="sim.gym_env:SearchEnv", kwargs={"scenario": name})
 
 
 register_scenarios()
