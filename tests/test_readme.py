@@ -28,3 +28,20 @@ def test_render_snippet_writes_a_frame(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(README.parent)}
     subprocess.run([sys.executable, "-c", snippet], cwd=tmp_path, env=env, check=True, timeout=120)
     assert (tmp_path / "frame.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_environment_snippets_run(tmp_path: Path) -> None:
+    env = {**os.environ, "PYTHONPATH": str(README.parent)}
+    snippets = [b for b in _blocks("python") if "gymnasium.make" in b or "episode.run(seed)" in b]
+    assert len(snippets) == 2
+    for snippet in snippets:
+        done = subprocess.run(
+            [sys.executable, "-c", snippet],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert done.returncode == 0, done.stderr
+        assert done.stdout.strip()
