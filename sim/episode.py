@@ -13,7 +13,7 @@ from estimation.belief import Belief, gaussian_mixture_prior, uniform_prior
 from estimation.camera import CameraSensor
 from estimation.detector import Detection, DetectorSettings, detect
 from estimation.grid import Grid
-from estimation.motion import motion_model
+from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.semantic import Dictionary, SimulatedHuman
 from planning.cop import CopAgent
 from planning.mpc import MPC
@@ -81,6 +81,7 @@ class Episode:
         layout = self.scene.layout
         self.grid = grid = Grid.for_layout(layout)
         self.motion = motion_model(grid)
+        self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing
         self.planner = PathPlanner(grid)
         self.dictionary = Dictionary(layout, grid)
         self.queries = self.dictionary.query_set(s.filter_human or s.human)
@@ -89,7 +90,7 @@ class Episode:
         self.prior_name = self.scenario.prior_for(layout, s.prior)
         mixture = layout.prior if self.prior_name == "mixture" else None
         prior = gaussian_mixture_prior(grid, mixture) if mixture else uniform_prior(grid)
-        self.task = SearchTask(grid, layout, self.planner, prior, s)
+        self.task = SearchTask(grid, layout, prior, s)
         self.scheduler_name = s.scheduler or self.scenario.scheduler
         self.scheduler = make_scheduler(
             self.scheduler_name,
@@ -112,7 +113,7 @@ class Episode:
         return self.motion.predict(beliefs, self.settings.question_period)
 
     def _spread(self, belief: np.ndarray) -> np.ndarray:
-        return self.motion.predict(belief, SPREAD_STEPS)
+        return self.spread_motion.predict(belief, SPREAD_STEPS)
 
     # --- the environment ---------------------------------------------------------------------
     def reset(self, seed: int) -> Observation:

@@ -9,10 +9,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimation.belief import entropy, map_point, normalise
-from estimation.calibration import truth_level, truth_log_p
+from estimation.calibration import true_cell, truth_level, truth_log_p
 from estimation.detector import Detection
 from estimation.grid import Grid
-from planning.paths import PathPlanner
 from planning.search import Goal
 from sim.settings import EpisodeSettings
 from world.geometry import Pose
@@ -126,12 +125,9 @@ class SearchTask:
     scenario's prior (mixture or uniform) without the cells within `start_separation` of the cop's
     start, so that the simulated world and the filter agree from step 0."""
 
-    def __init__(
-        self, grid: Grid, layout: Layout, planner: PathPlanner, prior: np.ndarray, settings: EpisodeSettings
-    ):
+    def __init__(self, grid: Grid, layout: Layout, prior: np.ndarray, settings: EpisodeSettings):
         self.grid = grid
         self.layout = layout
-        self.planner = planner
         self.settings = settings
         self.cop_start: Pose = layout.cop_start
         centres = grid.centres()
@@ -166,10 +162,7 @@ class SearchTask:
 
     def true_cell(self, robber_xy: tuple[float, float]) -> tuple[int, int]:
         """The grid cell of the robber (the nearest feasible one, where its cell is not)."""
-        row, col = self.grid.cell_of(np.asarray(robber_xy, dtype=float))  # type: ignore[misc]
-        if self.grid.contains_cell(row, col) and self.grid.feasible[row, col]:
-            return row, col
-        return self.planner.nearest_feasible_cell(robber_xy)
+        return true_cell(self.grid, robber_xy)
 
     def measure(self, belief: np.ndarray, robber_xy: tuple[float, float]) -> Measures:
         mx, my = map_point(belief, self.grid)
