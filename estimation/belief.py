@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimation.grid import Grid
-from estimation.heading_motion import ModeMotionModel, heading_conditional
 from estimation.motion import MotionModel
 from world.layout import GaussianComponent
 
@@ -54,18 +53,6 @@ def predict(belief: np.ndarray, motion: MotionModel, steps: int = 1) -> np.ndarr
     return motion.predict(belief, steps)
 
 
-def robust_likelihood(likelihood: np.ndarray, outlier: float = OUTLIER_PROBABILITY) -> np.ndarray:
-    """A likelihood scaled to a maximum of one and mixed with the outlier probability (see
-    OUTLIER_PROBABILITY); all ones where it carries no information (all zero)."""
-    lik = np.asarray(likelihood, dtype=np.float64)
-    if not np.all(np.isfinite(lik)) or np.any(lik < 0.0):
-        raise ValueError("a likelihood must be finite and non-negative")
-    axes = (-2, -1)
-    peak = lik.max(axis=axes, keepdims=True)
-    scaled = np.divide(lik, peak, out=np.zeros(np.broadcast_shapes(lik.shape, peak.shape)), where=peak > 0.0)
-    return np.where(peak > 0.0, (1.0 - outlier) * scaled + outlier, 1.0)
-
-
 def update(
     belief: np.ndarray, likelihood: np.ndarray | None, outlier: float = OUTLIER_PROBABILITY
 ) -> np.ndarray:
@@ -81,8 +68,15 @@ def update(
     b = np.asarray(belief, dtype=np.float64)
     if likelihood is None:
         return b.copy()
-    post = b * robust_likelihood(likelihood, outlier)
-    total = post.sum(axis=(-2, -1), keepdims=True)
+    lik = np.asarray(likelihood, dtype=np.float64)
+    if not np.all(np.isfinite(lik)) or np.any(lik < 0.0):
+        raise ValueError("a likelihood must be finite and non-negative")
+    axes = (-2, -1)
+    peak = lik.max(axis=axes, keepdims=True)
+    scaled = np.divide(lik, peak, out=np.zeros(np.broadcast_shapes(lik.shape, peak.shape)), where=peak > 0.0)
+    scaled = np.where(peak > 0.0, (1.0 - outlier) * scaled + outlier, 1.0)
+    post = b * scaled
+    total = post.sum(axis=axes, keepdims=True)
     # total >= outlier * sum(b) > 0 for any belief with mass; an empty belief stays as it was.
     return np.divide(post, total, out=b.copy(), where=total > 0.0)
 
@@ -120,15 +114,12 @@ def room_mass(belief: np.ndarray, grid: Grid) -> dict[str, float]:
 class Belief:
     """The filter's state: the current belief `p` and `previous`, the belief before the last update.
 
-    With a motion model over (mode, cell) (a hidden heading or target room), `state` holds the joint
-    (modes, rows, cols) and `p` is its marginal over the modes; measurements of position multiply
-    every mode alike. Immutable: predict and update return new Belief objects."""
+    Immutable: predict and update return new Belief objects."""
 
     grid: Grid
-    motion: MotionModel | ModeMotionModel
+    motion: MotionModel
     p: np.ndarray
     previous: np.ndarray
-    state: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in ("p", "previous"):
@@ -137,24 +128,14 @@ class Belief:
                 raise ValueError(f"{name} must have shape {self.grid.shape}, got {arr.shape}")
             arr.flags.writeable = False
             object.__setattr__(self, name, arr)
-        if self.state is not None:
-            state = np.array(self.state, dtype=np.float64)
-            state.flags.writeable = False
-            object.__setattr__(self, "state", state)
 
     @classmethod
-    def start(cls, grid: Grid, motion: MotionModel | ModeMotionModel, p: np.ndarray | None = None) -> Belief:
-        """A belief from a prior array (normalised over feasible cells), uniform when None; over
-        modes, each cell's modes start at the model's mode prior."""
+    def start(cls, grid: Grid, motion: MotionModel, p: np.ndarray | None = None) -> Belief:
+        """A belief from a prior array (normalised over feasible cells), uniform when None."""
         p0 = uniform_prior(grid) if p is None else normalise(p, grid.feasible)
-        state = motion.lift(p0) if isinstance(motion, ModeMotionModel) else None
-        return cls(grid=grid, motion=motion, p=p0, previous=p0, state=state)
+        return cls(grid=grid, motion=motion, p=p0, previous=p0)
 
     def predict(self, steps: int = 1) -> Belief:
-        if self.state is not None and isinstance(self.motion, ModeMotionModel):
-            state = self.motion.predict_state(self.state, steps)
-            p = self.motion.marginal(state)
-            return Belief(self.grid, self.motion, p, p, state)
         predicted = predict(self.p, self.motion, steps)
         return Belief(self.grid, self.motion, predicted, predicted)
 
@@ -162,15 +143,7 @@ class Belief:
         """Fuse one measurement's likelihood; None is the explicit "no measurement" case."""
         if likelihood is None:
             return self
-        if self.state is None:
-            return Belief(self.grid, self.motion, update(self.p, likelihood), self.p)
-        joint = self.state * robust_likelihood(likelihood)[None]
-        joint /= joint.sum()
-        return Belief(self.grid, self.motion, joint.sum(axis=0), self.p, joint)
-
-    def mode_conditional(self) -> np.ndarray | None:
-        """P(mode | cell), (modes, rows, cols), for a belief over modes; None otherwise."""
-        return None if self.state is None else heading_conditional(self.state)
+        return Belief(self.grid, self.motion, update(self.p, likelihood), self.p)
 
     def entropy(self) -> float:
         return float(entropy(self.p))

@@ -13,11 +13,7 @@ from estimation.belief import Belief, gaussian_mixture_prior, uniform_prior
 from estimation.camera import CameraSensor
 from estimation.detector import Detection, DetectorSettings, detect
 from estimation.grid import Grid
-from estimation.goal_motion import room_goal_motion_model
-from estimation.heading_motion import ModeMotionModel
-from estimation.motion import LOCAL_SPREAD, MotionModel, motion_model
-import os
-ROOM_GOAL = os.environ.get("DEEPVOI_ROOM_GOAL") == "1"  # experiment switch
+from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.semantic import Dictionary, SimulatedHuman
 from planning.cop import CopAgent
 from planning.mpc import MPC
@@ -84,7 +80,7 @@ class Episode:
         self.overhead_size = overhead_size
         layout = self.scene.layout
         self.grid = grid = Grid.for_layout(layout)
-        self.motion: MotionModel | ModeMotionModel = room_goal_motion_model(grid) if ROOM_GOAL else motion_model(grid)
+        self.motion = motion_model(grid)
         self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing
         self.planner = PathPlanner(grid)
         self.dictionary = Dictionary(layout, grid)
@@ -113,11 +109,7 @@ class Episode:
         self.wall_s = 0.0
 
     def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
-        """Motion prediction over one question period (n_q steps), for VOI of depth > 1; over modes,
-        with the current belief's P(mode | cell)."""
-        if isinstance(self.motion, ModeMotionModel):
-            conditional = self.belief.mode_conditional() if hasattr(self, "belief") else None
-            return self.motion.predict(beliefs, self.settings.question_period, conditional)
+        """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
         return self.motion.predict(beliefs, self.settings.question_period)
 
     def _spread(self, belief: np.ndarray) -> np.ndarray:
