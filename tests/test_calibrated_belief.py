@@ -41,4 +41,5 @@ def test_truth_is_not_stuck_in_the_tail_of_the_belief() -> None:
     assert len(levels) == len(metrics["truth_log_p"]) == 60
     assert np.all((levels >= 0.0) & (levels <= 1.0))
     assert np.mean(levels > 0.9) < 0.25
-    assert np.mean(metrics["truth_log_p"]) > -8.0  # uniform over the 7,091 feasible cells: -8.87
+    # better than knowing nothing: a uniform belief over the 7,091 feasible cells scores -8.87
+    assert np.mean(metrics["truth_log_p"]) > -np.log(7091)

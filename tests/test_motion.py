@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 import pytest
-from sim.scenes import load_scene
 
 from estimation.grid import Grid
 from estimation.motion import RandomWalk, build_transition, motion_model
+from world.scenes import load_scene
 
 
 def small_grid() -> Grid:
@@ -83,12 +83,12 @@ def test_mass_only_crosses_the_wall_through_the_doorway() -> None:
 
 @pytest.fixture(scope="module")
 def fleming() -> Grid:
-    return Grid.fleming(load_scene("fleming").layout)
+    return Grid.for_layout(load_scene("fleming").layout)
 
 
 def test_fleming_transition_is_stochastic_and_cached(fleming: Grid) -> None:
     model = motion_model(fleming)
-    assert motion_model(Grid.fleming(fleming.layout)) is model  # same contents, same cached model
+    assert motion_model(Grid.for_layout(fleming.layout)) is model  # same contents, same cached model
     sums = np.asarray(model.transition.sum(axis=0)).ravel().reshape(fleming.shape)
     assert np.allclose(sums[fleming.feasible], 1.0)
     assert np.all(sums[~fleming.feasible] == 0.0)
