@@ -23,8 +23,12 @@ class CameraModel:
     otherwise it reports a (false) detection with probability `p_false_alarm`. A detection's
     bearing and range from the camera are Gaussian about the truth (sigma `bearing_sigma` rad and
     `range_sigma + range_sigma_rel * range` m; the `clipped_*` sigmas when the image's side cuts
-    the robber), widened by the spread of the robber's position inside a cell (resolution / sqrt(12)
-    per axis); a false alarm's are uniform over the view.
+    the robber; when nothing in the frame gave the range, which in the closed loop means the robots
+    about touch, the range is uniform over `guessed_ranges` and the bearing sigma is
+    `guessed_bearing_sigma`: the guess was off by 0.33 m and the bearing by up to 21 deg on 142 such
+    detections of six seeded exact-VOI episodes), widened by the spread of
+    the robber's position inside a cell (resolution / sqrt(12) per axis); a false alarm's are
+    uniform over the view.
 
     Rates and noise: measured with `python -m benchmarks estimation` on 1,000 rendered 320x240
     frames (recall 0.99, false-positive rate 0.007; 95th-percentile errors 0.6 deg and 0.03 m for a
@@ -42,6 +46,8 @@ class CameraModel:
     range_sigma_rel: float = 0.01
     clipped_bearing_sigma: float = 0.04
     clipped_range_sigma: float = 0.08
+    guessed_bearing_sigma: float = 0.35  # rad, when the range is the detector's guess (robots touching)
+    guessed_ranges: tuple[float, float] = (0.2, 0.75)  # m: a guessed range is anywhere in here
     detect_margin: float = 0.3  # m past the range (and the sides) a detection may still come from
 
     def __post_init__(self) -> None:
@@ -128,7 +134,9 @@ class CameraSensor:
             return np.where(visible, 1.0 - m.p_detect, 1.0 - m.p_false_alarm)
         measured_range, measured_bearing = self.measured_polar(detection)
         distance, bearing = self.polar(cop_pose)
-        if detection.clipped:
+        if detection.range_guessed:
+            sigma_b, sigma_r = m.guessed_bearing_sigma, 0.0
+        elif detection.clipped:
             sigma_b, sigma_r = m.clipped_bearing_sigma, m.clipped_range_sigma
         else:
             sigma_b, sigma_r = m.bearing_sigma, m.range_sigma + m.range_sigma_rel * measured_range
@@ -136,9 +144,16 @@ class CameraSensor:
         var_r = sigma_r**2 + cell_var
         var_b = sigma_b**2 + cell_var / np.maximum(distance, 0.1) ** 2
         db = np.angle(np.exp(1j * (bearing - measured_bearing)))
-        density = np.exp(-0.5 * (db**2 / var_b + (distance - measured_range) ** 2 / var_r)) / (
-            2.0 * np.pi * np.sqrt(var_b * var_r)
-        )
+        bearing_density = np.exp(-0.5 * db**2 / var_b) / np.sqrt(2.0 * np.pi * var_b)
+        if detection.range_guessed:  # uniform over the guessed band, soft-edged by the cell spread
+            lo, hi = m.guessed_ranges
+            outside = np.maximum(lo - distance, 0.0) + np.maximum(distance - hi, 0.0)
+            range_density = np.exp(-0.5 * outside**2 / var_r) / (hi - lo + np.sqrt(2.0 * np.pi * var_r))
+        else:
+            range_density = np.exp(-0.5 * (distance - measured_range) ** 2 / var_r) / np.sqrt(
+                2.0 * np.pi * var_r
+            )
+        density = bearing_density * range_density
         uniform = 1.0 / (m.geometry.hfov * m.max_range)
         seen = self.visibility(cop_pose, margin=m.detect_margin)
         return np.where(seen, m.p_detect * density, 0.0) + m.p_false_alarm * uniform

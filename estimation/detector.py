@@ -51,6 +51,7 @@ class Detection:
     range: float | None = None
     pixels: int = 0
     clipped: bool = False  # the image's side cuts the robber: bearing (and maybe range) less sure
+    range_guessed: bool = False  # nothing in the frame told the range: FALLBACK_RANGE (robots about touching)
 
     def within(self, distance: float) -> bool:
         """Seen, and at most `distance` m from the cop centre (capture uses 1.0 m)."""
@@ -60,7 +61,7 @@ class Detection:
 NO_DETECTION = Detection(detected=False)
 
 # Camera-to-centre range assumed when nothing in the frame tells it: the tower is cut at the top,
-# the bottom and a side, which happens from about 0.4 m to 0.7 m (closer, the robots nearly touch).
+# the bottom and a side, which happens from about 0.7 m down to 0.22 m, where the robots touch.
 FALLBACK_RANGE = 0.55
 
 
@@ -168,7 +169,8 @@ def detect(rgb: np.ndarray, settings: DetectorSettings) -> Detection:
     cam = Pinhole(settings.geometry, width, height)
     shape = settings.shape
     sil = _Silhouette.of(blob, box)
-    dist, clipped = _distance(cam, shape, sil, box)
+    dist, guessed = _distance(cam, shape, sil, box)
+    clipped = guessed
     half_angle = float(np.arcsin(min(1.0, shape.tower_radius / max(dist, shape.tower_radius))))
     if sil.cut_left and sil.cut_right:
         bearing = cam.bearing(sil.u_mid, sil.v_mid)
@@ -194,4 +196,5 @@ def detect(rgb: np.ndarray, settings: DetectorSettings) -> Detection:
         range=float(np.hypot(px, py)),
         pixels=int(np.count_nonzero(blob)),
         clipped=clipped,
+        range_guessed=guessed,
     )

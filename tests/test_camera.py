@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from estimation.belief import Belief, uniform_prior, update
+from estimation.calibration import true_cell, truth_level
 from estimation.camera import CameraModel, CameraSensor
 from estimation.detector import NO_DETECTION, Detection, DetectorSettings, detect
 from estimation.grid import Grid
@@ -130,3 +131,20 @@ def test_robber_behind_a_wall_keeps_the_occluded_mass(
     assert np.all(posterior[occluded] >= prior[occluded])  # nothing taken from behind the wall
     assert np.all(posterior[visible & grid.feasible] < 0.1 * prior[visible & grid.feasible])
     assert posterior.sum() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "robber_xy", [(-3.65, 0.0), (-3.67, 0.12), (-3.64, -0.15)], ids=["ahead", "left", "right"]
+)
+def test_robots_touching_keep_the_truth_inside_the_belief(
+    world: World, sensor: CameraSensor, detector: DetectorSettings, robber_xy: tuple[float, float]
+) -> None:
+    """A robber against the cop fills the frame: the detector can only guess its range, and the
+    likelihood must not bet on the guess (the truth stays inside the posterior's 50% region)."""
+    cop = (-4.0, 0.0, 0.0)
+    world.reset(cop_pose=cop, robber_pose=(*robber_xy, 0.0))
+    detection = detect(world.render("cop_camera", 320, 240), detector)
+    assert detection.detected and detection.range_guessed
+    posterior = update(uniform_prior(sensor.grid), sensor.likelihood(cop, detection))
+    assert truth_level(posterior, true_cell(sensor.grid, robber_xy)) < 0.5
+    assert posterior[sensor.visibility(cop, margin=0.3)].sum() > 0.5
