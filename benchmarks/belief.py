@@ -61,9 +61,21 @@ def _episode(job: tuple[str, int, int]) -> dict:
 
 
 def _summary(levels: np.ndarray, log_p: np.ndarray) -> dict:
+    """Coverage and log score of (episodes, steps) arrays, with standard errors over episodes (steps
+    of one episode are strongly correlated, so the episode is the independent unit)."""
+    n = levels.shape[0]
+
+    def se(per_episode: np.ndarray) -> float:
+        return round(float(np.std(per_episode, ddof=1) / np.sqrt(n)), 4) if n > 1 else float("nan")
+
     return {
-        "coverage": {"50": round(coverage(levels, 0.5), 4), "90": round(coverage(levels, 0.9), 4)},
+        "coverage": {
+            "50": round(coverage(levels.ravel(), 0.5), 4),
+            "90": round(coverage(levels.ravel(), 0.9), 4),
+        },
+        "coverage_se": {"50": se(np.mean(levels < 0.5, axis=1)), "90": se(np.mean(levels < 0.9, axis=1))},
         "log_score": round(float(np.mean(log_p)), 3),
+        "log_score_se": se(np.mean(log_p, axis=1)),
         "steps": int(levels.size),
     }
 
@@ -75,18 +87,20 @@ def summarise(rows: list[dict], steps: int) -> dict:
         mine = [r for r in rows if r["scheduler"] == name]
         levels = np.array([r["levels"] for r in mine])  # (episodes, steps)
         log_p = np.array([r["log_p"] for r in mine])
-        entry = _summary(levels.ravel(), log_p.ravel())
+        entry = _summary(levels, log_p)
         entry["uniform_log_score"] = round(-math.log(mine[0]["feasible_cells"]), 3)
         entry["map_error_m"] = round(float(np.mean([r["map_error_m"] for r in mine])), 3)
         entry["episodes"] = len(mine)
-        by_steps, log_by_steps = {}, {}
+        by_steps, se_by_steps, log_by_steps = {}, {}, {}
         for lo, hi in BINS:
             if lo >= steps:
                 continue
-            part = _summary(levels[:, lo:hi].ravel(), log_p[:, lo:hi].ravel())
+            part = _summary(levels[:, lo:hi], log_p[:, lo:hi])
             by_steps[f"{lo}-{hi}"] = part["coverage"]
+            se_by_steps[f"{lo}-{hi}"] = part["coverage_se"]
             log_by_steps[f"{lo}-{hi}"] = part["log_score"]
         entry["coverage_by_steps"] = by_steps
+        entry["coverage_se_by_steps"] = se_by_steps
         entry["log_score_by_steps"] = log_by_steps
         entry["reliability"] = [round(float(v), 4) for v in reliability(levels.ravel(), NOMINALS)]
         out[name] = entry
@@ -118,8 +132,8 @@ def plot(table: dict, path: Path) -> None:
     tmp.replace(path)
 
 
-def run(quick: bool = False) -> dict:
-    episodes = 2 if quick else EPISODES
+def run(quick: bool = False, episodes: int | None = None) -> dict:
+    episodes = episodes or (2 if quick else EPISODES)
     steps = 40 if quick else STEPS
     jobs = [(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
     workers = min(2, os.cpu_count() or 1)

@@ -55,6 +55,11 @@ class CameraModel:
             raise ValueError("need 0 < p_false_alarm < p_detect <= 1")
 
 
+def _wrap(angles: np.ndarray) -> np.ndarray:
+    """Angles in [-pi, pi)."""
+    return np.remainder(angles + np.pi, 2.0 * np.pi) - np.pi
+
+
 def occupancy(grid: Grid, layout: Layout, margin: float = 0.03) -> np.ndarray:
     """Cells covered by a wall or landmark footprint grown by `margin`: what blocks the camera.
     The margin makes every wall at least one cell thick so no ray slips through it."""
@@ -99,7 +104,7 @@ class CameraSensor:
         cx, cy = self.model.geometry.position(cop_pose)
         d = self.grid.centres() - np.array([cx, cy])
         distance = np.hypot(d[..., 0], d[..., 1])
-        bearing = np.angle(np.exp(1j * (np.arctan2(d[..., 1], d[..., 0]) - cop_pose[2])))
+        bearing = _wrap(np.arctan2(d[..., 1], d[..., 0]) - cop_pose[2])
         return distance, bearing
 
     def visibility(self, cop_pose: tuple[float, float, float], margin: float = 0.0) -> np.ndarray:
@@ -118,13 +123,20 @@ class CameraSensor:
         n = int(np.ceil((self.model.max_range + margin) / (0.5 * self.grid.resolution))) + 1
         t = np.linspace(0.0, 1.0, n)[1:]
         pts = cam + (ends - cam)[:, None, :] * t[None, :, None]
-        col = np.floor((pts[..., 0] - self.grid.origin[0]) / self.grid.resolution).astype(int)
-        row = np.floor((pts[..., 1] - self.grid.origin[1]) / self.grid.resolution).astype(int)
-        inside = (row >= 0) & (row < self.grid.rows) & (col >= 0) & (col < self.grid.cols)
-        hit = np.ones(row.shape, dtype=bool)  # off the grid counts as blocked (outside the walls)
-        hit[inside] = self.blocked[row[inside], col[inside]]
+        # Cell indices shifted by one into the blocked map padded with a blocked border: off the grid
+        # counts as blocked (outside the walls), with no bounds masks.
+        rows, cols = self.grid.shape
+        col = np.floor((pts[..., 0] - self.grid.origin[0]) / self.grid.resolution).astype(np.intp) + 1
+        row = np.floor((pts[..., 1] - self.grid.origin[1]) / self.grid.resolution).astype(np.intp) + 1
+        np.clip(col, 0, cols + 1, out=col)
+        np.clip(row, 0, rows + 1, out=row)
+        hit = self._padded_blocked[row, col]
         visible[idx] = ~hit.any(axis=1)
         return visible.reshape(self.grid.shape)
+
+    @cached_property
+    def _padded_blocked(self) -> np.ndarray:
+        return np.pad(self.blocked, 1, constant_values=True)
 
     def likelihood(self, cop_pose: tuple[float, float, float], detection: Detection) -> np.ndarray:
         """P(this detector outcome | robber in cell) on the grid; never zero anywhere."""
@@ -143,7 +155,7 @@ class CameraSensor:
         cell_var = self.grid.resolution**2 / 12.0  # the robber is anywhere in its cell
         var_r = sigma_r**2 + cell_var
         var_b = sigma_b**2 + cell_var / np.maximum(distance, 0.1) ** 2
-        db = np.angle(np.exp(1j * (bearing - measured_bearing)))
+        db = _wrap(bearing - measured_bearing)
         bearing_density = np.exp(-0.5 * db**2 / var_b) / np.sqrt(2.0 * np.pi * var_b)
         if detection.range_guessed:  # uniform over the guessed band, soft-edged by the cell spread
             lo, hi = m.guessed_ranges

@@ -9,7 +9,7 @@ import numpy as np
 
 from planning.navigation import Navigator
 from planning.search import Goal, GoalChooser
-from world.geometry import Point, Pose
+from world.geometry import Point, Pose, clamp
 
 
 @dataclass(frozen=True)
@@ -21,6 +21,7 @@ class CopSettings:
     look_gain: float = 3.0  # 1/s
     look_max_rate: float = 1.5  # rad/s
     look_done: float = 0.2  # rad: close enough to the look heading
+    repursue: float = 0.25  # m: a pursued robber seen this close to the pursued point keeps the path
 
     def __post_init__(self) -> None:
         if self.look_steps < 0:
@@ -60,7 +61,7 @@ class CopAgent:
         if self._look_heading is not None:
             s = self.settings
             error = math.remainder(self._look_heading - pose[2], 2 * math.pi)
-            return 0.0, float(np.clip(s.look_gain * error, -s.look_max_rate, s.look_max_rate))
+            return 0.0, clamp(s.look_gain * error, -s.look_max_rate, s.look_max_rate)
         return self.navigator.command(pose)
 
     def _set_goal(self, goal: Goal, pose: Pose) -> None:
@@ -68,6 +69,15 @@ class CopAgent:
         self._look_heading, self._look_left = None, 0
         if not self.navigator.set_goal(goal.point, pose):
             self.goal = None
+
+    def _on_course(self, pursuit: Goal) -> bool:
+        """True when the cop already pursues a point within `repursue` m of this one along a path it
+        can follow: the path is kept (no replanning at every sighting of a robber that barely moved)."""
+        nav, current = self.navigator, self.goal
+        if current is None or not current.pursuit or nav.path is None or nav.reached or nav.unreachable:
+            return False
+        moved = math.hypot(pursuit.point[0] - current.point[0], pursuit.point[1] - current.point[1])
+        return moved < self.settings.repursue
 
     def _looking(self, pose: Pose, answered: bool) -> bool:
         """Count down a look round; True while it goes on."""
@@ -86,7 +96,9 @@ class CopAgent:
         answer arrived, or a much better one appeared."""
         xy = (pose[0], pose[1])
         if sighting is not None:
-            self._set_goal(self.chooser.pursuit(xy, sighting), pose)
+            goal = self.chooser.pursuit(xy, sighting)
+            if not self._on_course(goal):
+                self._set_goal(goal, pose)
             return
         if self._look_heading is not None:
             if self._looking(pose, answered):

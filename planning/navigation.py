@@ -10,7 +10,7 @@ import numpy as np
 from estimation.grid import Grid
 from planning.mpc import MPC, MPCSolution
 from planning.paths import PathPlanner, Polyline
-from world.geometry import Point, Pose, wrap_angle
+from world.geometry import Point, Pose, clamp, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -153,7 +153,7 @@ class Navigator:
         if abs(error) > cfg.turn_in_place or (self._turning and abs(error) > cfg.turn_done):
             self._turning = True
             w_max = self.mpc.settings.w_max
-            return self._issue((0.0, float(np.clip(cfg.turn_gain * error, -w_max, w_max))))
+            return self._issue((0.0, clamp(cfg.turn_gain * error, -w_max, w_max)))
         self._turning = False
         self.last_solution = self.mpc.solve(pose, self.reference(pose), last_command=self._last_command)
         return self._issue(self.last_solution.command)

@@ -9,7 +9,7 @@ import numpy as np
 
 from estimation.grid import Grid
 from planning.paths import PathPlanner, Polyline
-from world.geometry import Pose, wrap_angle
+from world.geometry import Pose, clamp, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -131,8 +131,8 @@ class RandomGoalRobber:
         elif abs(alpha) < cfg.aligned:
             self._turning = False
         if self._turning:
-            return 0.0, float(np.clip(cfg.turn_gain * alpha, -cfg.max_turn, cfg.max_turn))
+            return 0.0, clamp(cfg.turn_gain * alpha, -cfg.max_turn, cfg.max_turn)
         curvature = 2.0 * math.sin(alpha) / max(dist, 1e-3)
         v = cfg.speed if abs(curvature) < 1e-9 else min(cfg.speed, cfg.max_turn / abs(curvature))
         v = min(v, dist * 2.0 + 0.05) if dist < cfg.lookahead * 0.99 else v  # slow down at a stop
-        return v, float(np.clip(v * curvature, -cfg.max_turn, cfg.max_turn))
+        return v, clamp(v * curvature, -cfg.max_turn, cfg.max_turn)

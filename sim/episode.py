@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -107,6 +108,7 @@ class Episode:
         self.cop = CopAgent(Navigator(grid, MPC(s.mpc), s.navigator, self.planner), chooser, s.cop)
         self.seed: int | None = None
         self.wall_s = 0.0
+        self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
         """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
@@ -156,11 +158,14 @@ class Episode:
             raise RuntimeError("the episode is over; reset it")
         k = self.step_index
         asked = None if question is None else self._ask(question, k)
+        # The motion prediction needs nothing of this step's world: it runs on the other core (the
+        # sparse product releases the GIL) while MuJoCo advances.
+        predicted = self._predictor.submit(self.belief.predict)
         report = self.world.step(self.cop.command)
         cop = self.world.cop_pose()
         frame = self.world.render(names.COP_CAMERA, *self.settings.camera_size)
         detection = detect(frame, self.detector)
-        self.belief = self.belief.predict().update(self.camera.likelihood(cop, detection))
+        self.belief = predicted.result().update(self.camera.likelihood(cop, detection))
         if self.task.is_capture(detection) and not self.captured:
             self.captured, self.capture_step = True, k
         self.cop.observe(self.belief.p, cop, sighting(cop, detection))
@@ -279,6 +284,7 @@ class Episode:
         )
 
     def close(self) -> None:
+        self._predictor.shutdown(wait=True)
         self.world.close()
 
     def __enter__(self) -> Episode:

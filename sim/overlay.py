@@ -61,15 +61,15 @@ def belief_overlay(
     heat = np.sqrt(np.clip(belief / peak, 0.0, 1.0))[::-1]
     heat = cv2.resize(heat.astype(np.float32), (u1 - u0, v1 - v0), interpolation=cv2.INTER_NEAREST)
     colour = cv2.applyColorMap((heat * 255).astype(np.uint8), cv2.COLORMAP_INFERNO)[..., ::-1]
-    alpha = (0.75 * np.clip(heat * 1.6, 0.0, 1.0))[..., None]
-    out = overhead.astype(np.float32).copy()
+    alpha = 0.75 * np.clip(heat * 1.6, 0.0, 1.0)
+    out = overhead.copy()
     h, w = out.shape[:2]
     cu0, cv0, cu1, cv1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
-    patch = out[cv0:cv1, cu0:cu1]
-    a = alpha[cv0 - v0 : cv1 - v0, cu0 - u0 : cu1 - u0]
-    c = colour[cv0 - v0 : cv1 - v0, cu0 - u0 : cu1 - u0]
-    out[cv0:cv1, cu0:cu1] = patch * (1 - a) + c * a
-    return out.astype(np.uint8)
+    a = np.ascontiguousarray(alpha[cv0 - v0 : cv1 - v0, cu0 - u0 : cu1 - u0], dtype=np.float32)
+    c = np.ascontiguousarray(colour[cv0 - v0 : cv1 - v0, cu0 - u0 : cu1 - u0])
+    patch = np.ascontiguousarray(out[cv0:cv1, cu0:cu1])
+    out[cv0:cv1, cu0:cu1] = cv2.blendLinear(patch, c, 1.0 - a, a)  # per-pixel alpha, in OpenCV
+    return out
 
 
 def draw_pose(

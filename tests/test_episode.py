@@ -47,8 +47,8 @@ def test_other_seed_other_run() -> None:
 def test_resets_of_one_environment_match_fresh_builds() -> None:
     settings = EpisodeSettings(steps=30, scheduler="random", continue_after_capture=True)
     with Episode("fleming", settings) as reused:
-        again = [_without_timing(reused.run(seed).metrics()) for seed in (3, 4, 3)]
-    fresh = [_without_timing(run_episode("fleming", seed, settings).metrics()) for seed in (3, 4)]
+        again = [_without_timing(reused.run(seed).metrics()) for seed in (8, 4, 8)]
+    fresh = [_without_timing(run_episode("fleming", seed, settings).metrics()) for seed in (8, 4)]
     assert again[0] == fresh[0] and again[1] == fresh[1] and again[2] == fresh[0]
     assert again[0] != again[1]
 

@@ -181,6 +181,9 @@ class World:
                 counts[4] += robots
                 was_cop, was_robber = cop, robber
                 self._touching = touching
+        # Derived quantities (body poses, cameras) for the state reached, so a render shows it as it
+        # is now, whether or not a renderer was made just before (which runs mj_forward too).
+        physics.forward()
         self.last_report = StepReport(self.time, *counts)
         return self.last_report
 
