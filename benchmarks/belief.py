@@ -1,0 +1,132 @@
+"""Belief consistency: over seeded Fleming episodes, how often the robber's true cell lies inside the
+belief's 50% and 90% highest-density regions, and the mean log probability of the true cell."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from estimation.calibration import coverage, randomised_level, reliability, true_cell, truth_log_p
+from sim.episode import Episode, EpisodeSettings, StepRecord
+
+SCHEDULERS = ("exact", "none")  # the default (exact VOI, depth 1) and the lone robot
+STEPS = 200
+EPISODES = 20
+BINS = ((0, 10), (10, 30), (30, 100), (100, 200))
+NOMINALS = np.linspace(0.0, 1.0, 21)
+PLOT = Path(__file__).resolve().parent.parent / "docs" / "reliability.png"
+
+
+def _init_worker() -> None:
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    os.environ["OMP_NUM_THREADS"] = "1"
+
+
+def _episode(job: tuple[str, int, int]) -> dict:
+    """One episode's per-step randomised truth levels, log p(true cell) and MAP errors."""
+    scheduler, seed, steps = job
+    settings = EpisodeSettings(seed=seed, steps=steps, scheduler=scheduler, continue_after_capture=True)
+    episode = Episode(settings)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 2016]))  # ties only; one per episode
+    levels: list[float] = []
+    log_p: list[float] = []
+
+    def on_step(record: StepRecord) -> None:
+        cell = true_cell(episode.grid, record.robber_pose[:2])
+        levels.append(randomised_level(record.belief, cell, rng))
+        log_p.append(truth_log_p(record.belief, cell))
+
+    try:
+        result = episode.run(on_step)
+    finally:
+        episode.close()
+    return {
+        "scheduler": scheduler,
+        "seed": seed,
+        "levels": levels,
+        "log_p": log_p,
+        "map_error_m": list(result.map_error_m),
+        "feasible_cells": int(episode.grid.feasible.sum()),
+    }
+
+
+def _summary(levels: np.ndarray, log_p: np.ndarray) -> dict:
+    return {
+        "coverage": {"50": round(coverage(levels, 0.5), 4), "90": round(coverage(levels, 0.9), 4)},
+        "log_score": round(float(np.mean(log_p)), 3),
+        "steps": int(levels.size),
+    }
+
+
+def summarise(rows: list[dict], steps: int) -> dict:
+    """Per scheduler: overall and per-bin coverage and log score, MAP error, the reliability curve."""
+    out = {}
+    for name in SCHEDULERS:
+        mine = [r for r in rows if r["scheduler"] == name]
+        levels = np.array([r["levels"] for r in mine])  # (episodes, steps)
+        log_p = np.array([r["log_p"] for r in mine])
+        entry = _summary(levels.ravel(), log_p.ravel())
+        entry["uniform_log_score"] = round(-math.log(mine[0]["feasible_cells"]), 3)
+        entry["map_error_m"] = round(float(np.mean([r["map_error_m"] for r in mine])), 3)
+        entry["episodes"] = len(mine)
+        by_steps, log_by_steps = {}, {}
+        for lo, hi in BINS:
+            if lo >= steps:
+                continue
+            part = _summary(levels[:, lo:hi].ravel(), log_p[:, lo:hi].ravel())
+            by_steps[f"{lo}-{hi}"] = part["coverage"]
+            log_by_steps[f"{lo}-{hi}"] = part["log_score"]
+        entry["coverage_by_steps"] = by_steps
+        entry["log_score_by_steps"] = log_by_steps
+        entry["reliability"] = [round(float(v), 4) for v in reliability(levels.ravel(), NOMINALS)]
+        out[name] = entry
+    return out
+
+
+def plot(table: dict, path: Path) -> None:
+    """The reliability diagram: nominal level vs the fraction of steps whose truth lies inside it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    ax.plot([0, 1], [0, 1], color="0.6", linestyle="--", label="calibrated")
+    for name, entry in table.items():
+        ax.plot(NOMINALS, entry["reliability"], marker="o", markersize=3, label=name)
+    ax.set_xlabel("nominal level of the highest-density region")
+    ax.set_ylabel("fraction of steps with the robber inside")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.legend(loc="upper left")
+    ax.set_title("Belief reliability (Fleming)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def run(quick: bool = False) -> dict:
+    episodes = 2 if quick else EPISODES
+    steps = 40 if quick else STEPS
+    jobs = [(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
+    workers = min(2, os.cpu_count() or 1)
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker) as pool:
+        rows = list(pool.map(_episode, jobs))
+    table = summarise(rows, steps)
+    if not quick:
+        plot(table, PLOT)
+        print(f"reliability diagram: {PLOT}", file=sys.stderr)
+    figures: dict = {"episodes": episodes, "steps_per_episode": steps, "schedulers": table}
+    default = table[SCHEDULERS[0]]
+    figures.update({k: default[k] for k in ("coverage", "coverage_by_steps", "log_score")})
+    figures.update({k: default[k] for k in ("uniform_log_score", "map_error_m", "steps")})
+    return figures
