@@ -9,9 +9,10 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from benchmarks._timing import median_ms
 from estimation.calibration import coverage, randomised_level, true_cell, truth_log_p
 from estimation.grid import Grid
-from estimation.motion import MotionModel, motion_model
+from estimation.motion import MotionModel, RandomWalk, build_transition, motion_model
 from planning.robber import RandomGoalRobber
 from sim.scenes import load_scene
 from sim.world import World
@@ -21,6 +22,9 @@ STEPS = 300  # 1 s decision steps per route
 KS = tuple(range(1, 31))
 REPORT_KS = (1, 2, 3, 5, 10, 15, 20, 30)
 START_EVERY = 5  # model checks start at every 5th step of a route
+FIT_KS = tuple(range(1, 31))  # the fit matches the RMS displacement over these k
+FIT_RADII = (0.6, 0.8, 1.0, 1.2, 1.4)  # m: candidate jump radii (uniform disc)
+PREDICT_BUDGET_MS = 2.0  # one prediction step of one belief may cost at most this
 
 
 def robber_route(seed: int, steps: int) -> np.ndarray:
@@ -96,6 +100,46 @@ def model_spread(
     return out
 
 
+def model_rms(model: MotionModel, xy: np.ndarray, ks: tuple[int, ...], every: int) -> dict[int, float]:
+    """Per k, the RMS distance (m) of the model's k-step prediction from point masses on the robber's
+    cells every `every` steps of each route."""
+    grid = model.grid
+    starts = [(i, t) for i in range(xy.shape[0]) for t in range(0, xy.shape[1] - max(ks), every)]
+    cells = np.array([true_cell(grid, xy[i, t]) for i, t in starts])
+    beliefs = np.zeros((len(starts), grid.size), dtype=np.float32)
+    beliefs[np.arange(len(starts)), cells[:, 0] * grid.cols + cells[:, 1]] = 1.0
+    beliefs = beliefs.reshape(len(starts), *grid.shape)
+    centres = grid.centres()
+    d2 = ((centres[None] - centres[cells[:, 0], cells[:, 1]][:, None, None]) ** 2).sum(axis=-1)
+    out, done = {}, 0
+    for k in sorted(ks):
+        beliefs = model.predict(beliefs, k - done)
+        done = k
+        out[k] = float(np.sqrt(np.mean((beliefs * d2).sum(axis=(1, 2)))))
+    return out
+
+
+def fit(xy: np.ndarray, grid: Grid, measured: dict[int, dict[str, float]], every: int) -> dict:
+    """The walk fitted to the routes: `stay` is the measured fraction of 1-step displacements under
+    5 cm; the radius, among FIT_RADII within the prediction budget, minimises the sum over FIT_KS
+    of log(model RMS / measured RMS)^2."""
+    stay = round(measured[1]["still"], 2)
+    rows = []
+    for radius in FIT_RADII:
+        walk = RandomWalk(radius=radius, stay=stay)
+        model = MotionModel(
+            grid=grid, walk=walk, transition=build_transition(grid.feasible, walk, grid.resolution)
+        )
+        belief = grid.feasible / grid.feasible.sum()
+        ms = median_ms(lambda m=model, b=belief: m.predict(b), 20)
+        rms = model_rms(model, xy, FIT_KS, every)
+        loss = sum(np.log(rms[k] / measured[k]["rms_m"]) ** 2 for k in FIT_KS)
+        rows.append({"radius": radius, "loss": round(float(loss), 3), "predict_ms": round(ms, 3)})
+    ok = [r for r in rows if r["predict_ms"] <= PREDICT_BUDGET_MS]
+    best = min(ok or rows, key=lambda r: r["loss"])
+    return {"stay": stay, "candidates": rows, "radius": best["radius"]}
+
+
 def run(quick: bool = False) -> dict:
     seeds = range(SEEDS.start, SEEDS.start + (2 if quick else len(SEEDS)))
     steps = 80 if quick else STEPS
@@ -111,7 +155,10 @@ def run(quick: bool = False) -> dict:
         }
         for k in REPORT_KS
     }
-    return {
+    figures: dict = {}
+    if not quick:
+        figures["fit"] = fit(xy, grid, measured, every=10)
+    return figures | {
         "seeds": [seeds.start, seeds.stop - 1],
         "steps_per_route": steps,
         "walk": repr(model.walk),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -14,20 +15,32 @@ from estimation.grid import Grid
 
 @dataclass(frozen=True)
 class RandomWalk:
-    """Settings of the random walk: the robber moves at most `speed * dt` metres per step.
+    """One step of the walk: with probability `stay` the robber stays in its cell; otherwise it jumps
+    to a cell within `radius` m, weighted by exp(-d^2 / (2 sigma^2)) of the jump's length d
+    (sigma = inf: uniform over the disc), among the cells whose straight segment from the start stays
+    on feasible cells (renormalised over those), so probability mass never crosses a wall or furniture.
 
-    FLEMING.md: the testbed's robber moves up to 0.3 m per 1 s frame. With its heading and speed
-    unknown to the filter, each step spreads a cell's mass uniformly over every cell whose centre
-    lies within that distance and is reachable in a straight line through feasible cells only, so
-    probability mass never crosses a wall or a piece of furniture.
+    The robber drives straight legs at 0.3 m/s, so its displacement grows about linearly with time
+    while any Markov walk's spread grows with its square root; the defaults are fitted to the
+    robber's measured k-step displacements over the k that matter (docs/estimation.md,
+    `python -m benchmarks motion`).
     """
 
-    speed: float = 0.3  # m/s, the testbed robber's top speed per frame
-    dt: float = 1.0  # s, one decision step
+    radius: float = 1.2  # m: the farthest jump of one step
+    inner: float = 0.0  # m: the shortest jump (staying put aside); > 0 makes the disc a ring
+    sigma: float = math.inf  # m: Gaussian weighting of the jump length (inf: uniform over the disc)
+    stay: float = 0.1  # probability of staying put for a step
 
-    @property
-    def reach(self) -> float:
-        return self.speed * self.dt
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.inner <= self.radius and self.sigma > 0.0 and 0.0 <= self.stay <= 1.0):
+            raise ValueError(f"need 0 <= inner <= radius, sigma > 0 and 0 <= stay <= 1, got {self}")
+
+    def weight(self, distance: np.ndarray) -> np.ndarray:
+        """Unnormalised weight of a jump of `distance` m (within the radius)."""
+        d = np.asarray(distance, dtype=np.float64)
+        if math.isinf(self.sigma):
+            return np.ones_like(d)
+        return np.exp(-0.5 * (d / self.sigma) ** 2)
 
 
 def _offsets(reach_cells: float) -> np.ndarray:
@@ -54,9 +67,9 @@ def _segment_clear(feasible: np.ndarray, src: np.ndarray, offset: np.ndarray) ->
     return ok
 
 
-def build_transition(feasible: np.ndarray, reach_cells: float) -> sp.csr_matrix:
+def build_transition(feasible: np.ndarray, walk: RandomWalk, resolution: float) -> sp.csr_matrix:
     """The column-stochastic transition matrix T (cells x cells, row-major cell index):
-    T[to, from] = P(robber in `to` after one step | robber in `from`).
+    T[to, from] = P(robber in `to` after one step | robber in `from`), for cells of `resolution` m.
 
     Columns of feasible cells sum to one over the feasible cells reachable from them; columns of
     infeasible cells are zero (a belief never holds mass there).
@@ -65,18 +78,24 @@ def build_transition(feasible: np.ndarray, reach_cells: float) -> sp.csr_matrix:
     rows, cols = feasible.shape
     src = np.argwhere(feasible)
     src_idx = src[:, 0] * cols + src[:, 1]
-    to_list, from_list = [], []
-    for offset in _offsets(reach_cells):
+    to_list, from_list, w_list = [], [], []
+    for offset in _offsets(walk.radius / resolution):
+        if 0 < np.hypot(*offset) < walk.inner / resolution - 1e-9:
+            continue
         ok = _segment_clear(feasible, src, offset)
         dst = src[ok] + offset
         to_list.append(dst[:, 0] * cols + dst[:, 1])
         from_list.append(src_idx[ok])
+        w_list.append(np.full(int(ok.sum()), float(walk.weight(np.hypot(*offset) * resolution))))
     to_idx = np.concatenate(to_list)
     from_idx = np.concatenate(from_list)
-    counts = np.bincount(from_idx, minlength=rows * cols)
-    weights = 1.0 / counts[from_idx]
+    w = np.concatenate(w_list)
     n = rows * cols
-    return sp.csr_matrix((weights, (to_idx, from_idx)), shape=(n, n))
+    totals = np.bincount(from_idx, weights=w, minlength=n)
+    weights = (1.0 - walk.stay) * w / totals[from_idx]
+    jump = sp.csr_matrix((weights, (to_idx, from_idx)), shape=(n, n))
+    stay = sp.diags(np.where(feasible.ravel(), walk.stay, 0.0))
+    return (jump + stay).tocsr()
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,7 +147,7 @@ def motion_model(grid: Grid, walk: RandomWalk | None = None) -> MotionModel:
     key = _grid_key(grid, walk)
     model = _CACHE.get(key)
     if model is None:
-        transition = build_transition(grid.feasible, walk.reach / grid.resolution)
+        transition = build_transition(grid.feasible, walk, grid.resolution)
         model = MotionModel(grid=grid, walk=walk, transition=transition)
         _CACHE[key] = model
     return model

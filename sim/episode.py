@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimation.belief import Belief, gaussian_mixture_prior
+from estimation.calibration import true_cell, truth_level, truth_log_p
 from estimation.camera import CameraSensor
 from estimation.detector import NO_DETECTION, Detection, detect
 from estimation.grid import Grid
@@ -24,7 +25,7 @@ from planning.search import Goal, GoalChooser, SearchSettings
 from sim import names
 from sim.physics import Pose
 from sim.scenes import Scene, load_scene
-from sim.world import World, WorldSettings
+from sim.world import DEFAULT_COP_POSE, World, WorldSettings
 
 PRIORS = ("mixture", "uniform")
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
@@ -109,6 +110,8 @@ class EpisodeResult:
     detections: int
     collisions: int
     wall_s: float
+    truth_level: tuple[float, ...] = ()
+    truth_log_p: tuple[float, ...] = ()
 
     @property
     def steps_per_s(self) -> float:
@@ -128,6 +131,8 @@ class EpisodeResult:
             "capture_step": self.capture_step,
             "entropy": [round(v, 6) for v in self.entropy],
             "map_error_m": [round(v, 4) for v in self.map_error_m],
+            "truth_level": [round(v, 6) for v in self.truth_level],
+            "truth_log_p": [round(v, 4) for v in self.truth_log_p],
             "questions": [
                 {"step": q.step, "question": q.question, "answer": q.answer, "voi": _finite_or_none(q.voi)}
                 for q in self.questions
@@ -185,6 +190,9 @@ class Episode:
             settings=SearchSettings(),
         )
         prior = gaussian_mixture_prior(grid) if s.prior == "mixture" else None
+        if prior is not None:  # one world, one model: the robber starts where the filter's prior says
+            start = self.world.pose_from_prior(prior, grid.origin, grid.resolution, DEFAULT_COP_POSE[:2])
+            self.world.reset(robber_pose=start)
         self.belief = Belief.start(grid, self.motion, prior)
         self.step_index = 0
         self.captured = False
@@ -194,6 +202,8 @@ class Episode:
         self._look_heading: float | None = None
         self._entropy: list[float] = []
         self._map_error: list[float] = []
+        self._truth_level: list[float] = []
+        self._truth_log_p: list[float] = []
         self._questions: list[QuestionRecord] = []
         self._detections = 0
         self._collisions = 0
@@ -276,6 +286,9 @@ class Episode:
         map_error = math.hypot(mx - robber[0], my - robber[1])
         self._entropy.append(entropy)
         self._map_error.append(map_error)
+        cell = true_cell(self.grid, robber[:2])
+        self._truth_level.append(truth_level(self.belief.p, cell))
+        self._truth_log_p.append(truth_log_p(self.belief.p, cell))
         captured_now = detection.within(s.capture_range) and not self.captured
         if captured_now:
             self.captured, self.capture_step = True, k
@@ -336,6 +349,8 @@ class Episode:
             detections=self._detections,
             collisions=self._collisions,
             wall_s=self.wall_s,
+            truth_level=tuple(self._truth_level),
+            truth_log_p=tuple(self._truth_log_p),
         )
 
     def close(self) -> None:

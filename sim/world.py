@@ -145,6 +145,31 @@ class World:
                 return float(x), float(y), float(yaw)
         raise RuntimeError(f"no feasible start found in scene {self.layout.scene!r}")
 
+    def pose_from_prior(
+        self,
+        prior: np.ndarray,
+        origin: tuple[float, float],
+        resolution: float,
+        avoid: tuple[float, float] | None = None,
+    ) -> Pose:
+        """A random pose whose position is drawn from a grid prior (array [row, col], cell centres at
+        origin + (index + 0.5) * resolution): a cell with probability prior[row, col], then a uniform
+        point in it, both redrawn until the point is clear of obstacles and away from `avoid` (as
+        random_pose); a uniform yaw. Drawn from the world's generator."""
+        weights = np.asarray(prior, dtype=np.float64).ravel()
+        weights = weights / weights.sum()
+        cols = prior.shape[1]
+        margin = self.layout.robot_radius + self.settings.start_clearance
+        for _ in range(10_000):
+            row, col = divmod(int(self.rng.choice(weights.size, p=weights)), cols)
+            u, v, yaw = self.rng.uniform((0.0, 0.0, -math.pi), (1.0, 1.0, math.pi))
+            x, y = origin[0] + (col + u) * resolution, origin[1] + (row + v) * resolution
+            if avoid is not None and math.hypot(x - avoid[0], y - avoid[1]) < self.settings.start_separation:
+                continue
+            if self.clear_of_obstacles((x, y), margin):
+                return float(x), float(y), float(yaw)
+        raise RuntimeError(f"no start drawn from the prior is feasible in scene {self.layout.scene!r}")
+
     @property
     def time(self) -> float:
         """Simulated time (s) since reset."""

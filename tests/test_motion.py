@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -20,17 +21,19 @@ def small_grid() -> Grid:
     return Grid(origin=(0.0, 0.0), resolution=0.1, shape=(7, 9), feasible=feasible)
 
 
-def loop_predict(belief: np.ndarray, feasible: np.ndarray, reach: float) -> np.ndarray:
-    """One step by explicit loops: every feasible cell spreads evenly over the feasible cells within
-    `reach` cells whose straight segment (sampled finely) stays on feasible cells."""
+def loop_predict(belief: np.ndarray, feasible: np.ndarray, walk: RandomWalk, res: float = 0.1) -> np.ndarray:
+    """One step by explicit loops: every feasible cell keeps `stay` of its mass and spreads the rest
+    over the feasible cells at a distance in [inner, radius] (or itself) whose straight segment
+    (sampled finely) stays on feasible cells, weighted by exp(-d^2 / 2 sigma^2) and renormalised."""
     rows, cols = feasible.shape
     out = np.zeros_like(belief)
     for r, c in itertools.product(range(rows), range(cols)):
         if not feasible[r, c]:
             continue
-        targets = []
+        targets = {}
         for rr, cc in itertools.product(range(rows), range(cols)):
-            if (rr - r) ** 2 + (cc - c) ** 2 > reach**2 + 1e-9 or not feasible[rr, cc]:
+            d = np.hypot(rr - r, cc - c) * res
+            if d > walk.radius + 1e-9 or (0 < d < walk.inner - 1e-9) or not feasible[rr, cc]:
                 continue
             n = max(2, int(np.ceil(np.hypot(rr - r, cc - c) * 4)) + 1)
             path = [
@@ -38,26 +41,37 @@ def loop_predict(belief: np.ndarray, feasible: np.ndarray, reach: float) -> np.n
                 for t in np.linspace(0, 1, n)
             ]
             if all(feasible[p] for p in path):
-                targets.append((rr, cc))
-        for target in targets:
-            out[target] += belief[r, c] / len(targets)
+                targets[rr, cc] = 1.0 if math.isinf(walk.sigma) else math.exp(-0.5 * (d / walk.sigma) ** 2)
+        total = sum(targets.values())
+        for target, w in targets.items():
+            out[target] += (1.0 - walk.stay) * belief[r, c] * w / total
+        out[r, c] += walk.stay * belief[r, c]
     return out
 
 
-def test_predict_matches_a_plain_loop() -> None:
+@pytest.mark.parametrize(
+    "walk",
+    [
+        RandomWalk(radius=0.3, stay=0.0),
+        RandomWalk(radius=0.35, sigma=0.2, stay=0.1),
+        RandomWalk(radius=0.3, inner=0.2, stay=0.2),
+    ],
+    ids=["disc", "gaussian-stay", "ring"],
+)
+def test_predict_matches_a_plain_loop(walk: RandomWalk) -> None:
     grid = small_grid()
-    model = motion_model(grid, RandomWalk(speed=0.3))
+    model = motion_model(grid, walk)
     rng = np.random.default_rng(1)
     belief = rng.random(grid.shape) * grid.feasible
     belief /= belief.sum()
-    expected = loop_predict(belief, grid.feasible, 3.0)
+    expected = loop_predict(belief, grid.feasible, walk)
     assert np.allclose(model.predict(belief), expected, atol=1e-14)
-    assert np.allclose(model.predict(belief, 2), loop_predict(expected, grid.feasible, 3.0), atol=1e-14)
+    assert np.allclose(model.predict(belief, 2), loop_predict(expected, grid.feasible, walk), atol=1e-14)
 
 
 def test_mass_only_crosses_the_wall_through_the_doorway() -> None:
     grid = small_grid()
-    model = motion_model(grid)
+    model = motion_model(grid, RandomWalk(radius=0.3, stay=0.0))
     belief = np.zeros(grid.shape)
     belief[0, 3] = 1.0  # next to the wall, far from the doorway
     after = model.predict(belief)
@@ -80,10 +94,11 @@ def test_fleming_transition_is_stochastic_and_cached(fleming: Grid) -> None:
     assert np.all(sums[~fleming.feasible] == 0.0)
     rows = np.asarray(model.transition.sum(axis=1)).ravel().reshape(fleming.shape)
     assert np.all(rows[~fleming.feasible] == 0.0)  # nothing ever lands on an infeasible cell
-    # Nothing moves farther than the reach: 0.3 m is 3 cells.
+    # Nothing moves farther than the walk's radius.
     to, frm = model.transition.nonzero()
     cols = fleming.cols
-    assert np.max(np.hypot(to // cols - frm // cols, to % cols - frm % cols)) <= 3.0 + 1e-9
+    reach = model.walk.radius / fleming.resolution
+    assert np.max(np.hypot(to // cols - frm // cols, to % cols - frm % cols)) <= reach + 1e-9
 
 
 def test_walls_stop_mass_on_fleming(fleming: Grid) -> None:
@@ -91,7 +106,8 @@ def test_walls_stop_mass_on_fleming(fleming: Grid) -> None:
     belief = np.zeros(fleming.shape)
     row, col = fleming.cell_of((-4.0, 1.7))  # kitchen, just north of the kitchen / hallway wall
     belief[row, col] = 1.0
-    after = model.predict(belief, 7)  # 2.1 m: not far enough to reach a doorway (2.4 m away)
+    steps = int(2.3 // model.walk.radius)  # at most 2.3 m: not far enough to reach a doorway (2.4 m away)
+    after = model.predict(belief, steps)
     assert np.count_nonzero(after) > 100
     hallway = fleming.room_mask("Hallway")
     assert after[hallway].sum() == 0.0
@@ -117,6 +133,9 @@ def test_batch_and_float32(fleming: Grid) -> None:
 
 def test_build_transition_without_a_grid() -> None:
     feasible = np.ones((3, 3), dtype=bool)
-    t = build_transition(feasible, 1.0)
+    t = build_transition(feasible, RandomWalk(radius=1.0, stay=0.0), 1.0)
     assert np.allclose(np.asarray(t.sum(axis=0)).ravel(), 1.0)
     assert t[4, 4] == pytest.approx(1 / 5)  # the centre reaches itself and its 4 neighbours
+    t = build_transition(feasible, RandomWalk(radius=1.0, inner=1.0, stay=0.2), 1.0)
+    assert t[4, 4] == pytest.approx(0.2 + 0.8 / 5)  # staying, or a jump of length 0 (or 1)
+    assert t[0, 4] == 0.0  # a diagonal (1.41 cells) is out of reach

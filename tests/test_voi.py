@@ -228,7 +228,7 @@ def test_matches_oracle_with_the_project_motion_model() -> None:
     motion = pytest.importorskip("estimation.motion")
     feasible, belief, p_yes = small_world(9, rows=5, cols=6)
     grid = Grid(origin=(0.0, 0.0), resolution=0.1, shape=(5, 6), feasible=feasible)
-    model = motion.motion_model(grid, motion.RandomWalk(speed=0.15))
+    model = motion.motion_model(grid, motion.RandomWalk(radius=0.15, stay=0.0))
 
     def predict(beliefs: np.ndarray) -> np.ndarray:
         return model.predict(beliefs, 2)
