@@ -6,6 +6,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 import numpy as np
 
@@ -76,9 +77,9 @@ def model_spread(
     grid = model.grid
     starts = [(i, t) for i in range(xy.shape[0]) for t in range(0, xy.shape[1] - max(ks), every)]
     cells = np.array([true_cell(grid, xy[i, t]) for i, t in starts])
-    beliefs = np.zeros((len(starts), grid.size))
-    beliefs[np.arange(len(starts)), cells[:, 0] * grid.cols + cells[:, 1]] = 1.0
-    beliefs = beliefs.reshape(len(starts), *grid.shape)
+    flat = np.zeros((len(starts), grid.size))
+    flat[np.arange(len(starts)), cells[:, 0] * grid.cols + cells[:, 1]] = 1.0
+    beliefs: np.ndarray = flat.reshape(len(starts), *grid.shape)
     centres = grid.centres()
     origin = centres[cells[:, 0], cells[:, 1]]  # (n, 2)
     rng = np.random.default_rng(0)
@@ -106,9 +107,9 @@ def model_rms(model: MotionModel, xy: np.ndarray, ks: tuple[int, ...], every: in
     grid = model.grid
     starts = [(i, t) for i in range(xy.shape[0]) for t in range(0, xy.shape[1] - max(ks), every)]
     cells = np.array([true_cell(grid, xy[i, t]) for i, t in starts])
-    beliefs = np.zeros((len(starts), grid.size), dtype=np.float32)
-    beliefs[np.arange(len(starts)), cells[:, 0] * grid.cols + cells[:, 1]] = 1.0
-    beliefs = beliefs.reshape(len(starts), *grid.shape)
+    flat = np.zeros((len(starts), grid.size), dtype=np.float32)
+    flat[np.arange(len(starts)), cells[:, 0] * grid.cols + cells[:, 1]] = 1.0
+    beliefs: np.ndarray = flat.reshape(len(starts), *grid.shape)
     centres = grid.centres()
     d2 = ((centres[None] - centres[cells[:, 0], cells[:, 1]][:, None, None]) ** 2).sum(axis=-1)
     out, done = {}, 0
@@ -131,7 +132,7 @@ def fit(xy: np.ndarray, grid: Grid, measured: dict[int, dict[str, float]], every
             grid=grid, walk=walk, transition=build_transition(grid.feasible, walk, grid.resolution)
         )
         belief = grid.feasible / grid.feasible.sum()
-        ms = median_ms(lambda m=model, b=belief: m.predict(b), 20)
+        ms = median_ms(partial(model.predict, belief), 20)
         rms = model_rms(model, xy, FIT_KS, every)
         loss = sum(np.log(rms[k] / measured[k]["rms_m"]) ** 2 for k in FIT_KS)
         rows.append({"radius": radius, "loss": round(float(loss), 3), "predict_ms": round(ms, 3)})

@@ -26,7 +26,7 @@ class RandomWalk:
     `python -m benchmarks motion`).
     """
 
-    radius: float = 1.2  # m: the farthest jump of one step
+    radius: float = 1.4  # m: the farthest jump of one step
     inner: float = 0.0  # m: the shortest jump (staying put aside); > 0 makes the disc a ring
     sigma: float = math.inf  # m: Gaussian weighting of the jump length (inf: uniform over the disc)
     stay: float = 0.1  # probability of staying put for a step
@@ -41,6 +41,12 @@ class RandomWalk:
         if math.isinf(self.sigma):
             return np.ones_like(d)
         return np.exp(-0.5 * (d / self.sigma) ** 2)
+
+
+# The former walk (uniform over 0.3 m, the robber's top speed per step): the goal chooser's smoothing
+# of the belief into 'mass worth seeing from a cell' (sim/episode.py, SPREAD_STEPS of it), kept as it
+# was tuned so that search behaviour does not change with the filter's motion model.
+LOCAL_SPREAD = RandomWalk(radius=0.3, stay=0.0)
 
 
 def _offsets(reach_cells: float) -> np.ndarray:

@@ -14,7 +14,7 @@ from estimation.calibration import true_cell, truth_level, truth_log_p
 from estimation.camera import CameraSensor
 from estimation.detector import NO_DETECTION, Detection, detect
 from estimation.grid import Grid
-from estimation.motion import motion_model
+from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.semantic import Dictionary, HumanErrorModel, SimulatedHuman
 from planning.mpc import MPC
 from planning.navigation import Navigator
@@ -185,7 +185,7 @@ class Episode:
         self.chooser = GoalChooser(
             grid,
             self.planner,
-            spread=lambda b: self.motion.predict(b, SPREAD_STEPS),
+            spread=lambda b: motion_model(grid, LOCAL_SPREAD).predict(b, SPREAD_STEPS),
             visibility=self.camera.visibility,
             settings=SearchSettings(),
         )

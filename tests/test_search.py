@@ -9,14 +9,14 @@ import pytest
 
 from estimation.camera import CameraSensor
 from estimation.grid import Grid
-from estimation.motion import motion_model
+from estimation.motion import LOCAL_SPREAD, motion_model
 from planning.paths import PathPlanner
 from planning.search import GoalChooser, SearchSettings
 
 
 @pytest.fixture(scope="module")
 def chooser(grid: Grid) -> GoalChooser:
-    motion = motion_model(grid)
+    motion = motion_model(grid, LOCAL_SPREAD)
     camera = CameraSensor.of(grid)
     return GoalChooser(grid, PathPlanner(grid), lambda b: motion.predict(b, 3), camera.visibility)
 
