@@ -4,8 +4,6 @@ the robber's start distribution, and the checks on misuse."""
 from __future__ import annotations
 
 import math
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +12,7 @@ from estimation.belief import room_mass
 from sim.episode import Episode, run_episode
 from sim.scenarios import SCENARIOS, Scenario
 from sim.settings import EpisodeSettings
-from world.scenes import SCENES_DIR
+from tests.conftest import SceneVariant
 
 
 def _without_timing(metrics: dict) -> dict:
@@ -125,14 +123,10 @@ def test_robber_starts_where_the_filter_believes_it_may_be() -> None:
         assert np.allclose(env.reset(0).belief, task.start_distribution, rtol=1e-12, atol=0.0)
 
 
-def test_a_scene_without_a_prior_gets_the_uniform_prior(tmp_path: Path) -> None:
-    scenes = tmp_path / "scenes"
-    shutil.copytree(SCENES_DIR, scenes)
-    text = (scenes / "fleming.xml").read_text()
-    start = text.index('<numeric name="prior_mixture"')
-    end = text.index("/>", start) + 2
-    (scenes / "fleming.xml").write_text(text[:start] + text[end:])
-    bare = Scenario(name="bare", scene_file=scenes / "fleming.xml")
+def test_a_scene_without_a_prior_gets_the_uniform_prior(scene_variant: SceneVariant) -> None:
+    prior = '<numeric name="prior_mixture"'
+    path = scene_variant(prior, '<numeric name="unused_prior"')
+    bare = Scenario(name="bare", scene_file=path)
     with Episode(bare, EpisodeSettings(steps=2)) as env:
         assert env.scene.layout.prior is None
         assert env.prior_name == "uniform"

@@ -132,3 +132,16 @@ def test_ctrl_c_leaves_a_playable_video(tmp_path: Path) -> None:
     assert codec == "h264"
     assert frames == data["steps"] >= 1
     assert "(interrupted)" in out
+
+
+def test_bad_scene_data_and_a_missing_prior_exit_2(scene_variant) -> None:  # type: ignore[no-untyped-def]
+    broken = scene_variant("near landmark_bookcase;", "near landmark_sofa;")
+    bare = scene_variant('<numeric name="prior_mixture"', '<numeric name="unused"')
+    for args, expected in (
+        (["--scene", str(broken)], "'near landmark_sofa' must be"),
+        (["--scene", str(bare), "--prior", "mixture"], "defines no mixture prior"),
+    ):
+        result = run_cli(*args, timeout=120)
+        assert result.returncode == 2, result.stderr
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0] and "Traceback" not in result.stderr

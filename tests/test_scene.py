@@ -102,3 +102,60 @@ def test_malformed_scene_names_file_and_mujoco_message(file: str, mujoco_says: s
 def test_scene_without_robots_is_refused() -> None:
     with pytest.raises(SceneError, match=r"no_robots\.xml has no geom named 'cop_base'"):
         load_scene_file(DATA / "no_robots.xml")
+
+
+def test_scene_data_comes_from_the_scene_file(scene) -> None:  # type: ignore[no-untyped-def]
+    layout = scene.layout
+    assert layout.prior is not None and len(layout.prior) == 6
+    assert layout.prior[0].weight == 32 and layout.prior[0].mean == (-5.5, 2.0)
+    assert layout.cop_start == pytest.approx((0.0, 0.0, np.pi / 2))
+    assert layout.cop_camera.forward == pytest.approx(0.12) and layout.cop_camera.height == pytest.approx(
+        0.36
+    )
+    assert layout.cop_camera.tilt_deg == pytest.approx(8.0, abs=0.01)
+    assert layout.robber_shape.top == pytest.approx(
+        0.49
+    ) and layout.robber_shape.base_radius == pytest.approx(0.17)
+    assert [(q.relation, q.subject) for q in layout.questions[:2]] == [("near", "Bookcase"), ("near", "Desk")]
+    assert len(layout.questions) == 16 and layout.questions[-1].subject == "Dining Room"
+
+
+BAD_SCENE_DATA = {
+    "prior-length": (
+        ('data="32 -5.5 2.0 5.0 2.0   14', 'data="32 -5.5 2.0 5.0   14'),
+        "5 numbers per component",
+    ),
+    "prior-weight": (
+        ('data="32 -5.5 2.0 5.0 2.0   14', 'data="-32 -5.5 2.0 5.0 2.0   14'),
+        "must be positive",
+    ),
+    "question": (("near landmark_bookcase;", "near landmark_sofa;"), "'near landmark_sofa' must be"),
+    "relation": (("inside room_study;", "behind room_study;"), "'behind room_study' must be"),
+    "cop-start": (
+        ('<numeric name="cop_start" data="0 0 90"/>', '<numeric name="cop_start" data="0 0"/>'),
+        "cop_start",
+    ),
+    "camera": (
+        (
+            '<camera name="cop_camera" pos="0.12 0 0.36"',
+            '<camera name="cop_camera" pos="0.12 0.05 0.36"',
+            "include/robots.xml",
+        ),
+        "cop's axis",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENE_DATA), ids=str)
+def test_bad_scene_data_is_refused_with_the_file_named(case: str, scene_variant) -> None:  # type: ignore[no-untyped-def]
+    edit, message = BAD_SCENE_DATA[case]
+    path = scene_variant(*edit)
+    with pytest.raises(SceneError, match=message) as err:
+        load_scene_file(path)
+    assert str(path) in str(err.value)
+
+
+def test_a_scene_without_a_question_list_asks_of_every_landmark_and_room(scene, scene_variant) -> None:  # type: ignore[no-untyped-def]
+    path = scene_variant('<text name="questions"', '<text name="notes"')
+    layout = load_scene_file(path).layout
+    assert layout.questions == scene.layout.questions  # Fleming lists them in that order
