@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import json
 import pkgutil
 import sys
@@ -21,12 +22,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("name", help=f"one of: {', '.join(names)}")
     parser.add_argument("--json", action="store_true", help="print one JSON object of figures")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
+    parser.add_argument(
+        "--episodes", type=int, help="episodes per scheduler, for benchmarks that run episodes"
+    )
     args = parser.parse_args(argv)
     if args.name not in names:
         print(f"error: unknown benchmark {args.name!r}; known: {', '.join(names)}", file=sys.stderr)
         return 2
     module = importlib.import_module(f"benchmarks.{args.name}")
-    figures = module.run(quick=args.quick)
+    options = {"quick": args.quick}
+    if args.episodes is not None:
+        if "episodes" not in inspect.signature(module.run).parameters:
+            print(f"error: benchmark {args.name!r} takes no --episodes", file=sys.stderr)
+            return 2
+        if args.episodes < 2:
+            print("error: --episodes must be at least 2", file=sys.stderr)
+            return 2
+        options["episodes"] = args.episodes
+    figures = module.run(**options)
     if args.json:
         print(json.dumps(figures))
     else:

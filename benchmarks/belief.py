@@ -4,16 +4,13 @@ belief's 50% and 90% highest-density regions, and the mean log probability of th
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks._workers import episode, run_all
 from estimation.calibration import coverage, randomised_level, reliability, true_cell, truth_log_p
-from sim.episode import Episode
 from sim.settings import EpisodeSettings
 from sim.task import StepRecord
 
@@ -25,38 +22,27 @@ NOMINALS = np.linspace(0.0, 1.0, 21)
 PLOT = Path(__file__).resolve().parent.parent / "docs" / "reliability.png"
 
 
-def _init_worker() -> None:
-    os.environ["OPENBLAS_NUM_THREADS"] = "1"
-    os.environ["OMP_NUM_THREADS"] = "1"
-
-
-_WORKER_EPISODES: dict[tuple[str, int], Episode] = {}  # per worker process: one environment per scheduler
-
-
 def _episode(job: tuple[str, int, int]) -> dict:
     """One episode's per-step randomised truth levels, log p(true cell) and MAP errors."""
     scheduler, seed, steps = job
-    episode = _WORKER_EPISODES.get((scheduler, steps))
-    if episode is None:
-        settings = EpisodeSettings(steps=steps, scheduler=scheduler, continue_after_capture=True)
-        episode = _WORKER_EPISODES[scheduler, steps] = Episode("fleming", settings)
+    env = episode(EpisodeSettings(steps=steps, scheduler=scheduler, continue_after_capture=True))
     rng = np.random.default_rng(np.random.SeedSequence([seed, 2016]))  # ties only; one per episode
     levels: list[float] = []
     log_p: list[float] = []
 
     def on_step(record: StepRecord) -> None:
-        cell = true_cell(episode.grid, record.robber_pose[:2])
+        cell = true_cell(env.grid, record.robber_pose[:2])
         levels.append(randomised_level(record.belief, cell, rng))
         log_p.append(truth_log_p(record.belief, cell))
 
-    result = episode.run(seed, on_step)
+    result = env.run(seed, on_step)
     return {
         "scheduler": scheduler,
         "seed": seed,
         "levels": levels,
         "log_p": log_p,
         "map_error_m": list(result.map_error_m),
-        "feasible_cells": int(episode.grid.feasible.sum()),
+        "feasible_cells": int(env.grid.feasible.sum()),
     }
 
 
@@ -136,9 +122,7 @@ def run(quick: bool = False, episodes: int | None = None) -> dict:
     episodes = episodes or (2 if quick else EPISODES)
     steps = 40 if quick else STEPS
     jobs = [(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
-    workers = min(2, os.cpu_count() or 1)
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker) as pool:
-        rows = list(pool.map(_episode, jobs))
+    rows = run_all(_episode, jobs)
     table = summarise(rows, steps)
     if not quick:
         plot(table, PLOT)

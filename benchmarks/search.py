@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
-from concurrent.futures import ProcessPoolExecutor
-
 import numpy as np
 
-from sim.episode import Episode
+from benchmarks._workers import episode, run_all
 from sim.settings import EpisodeSettings
 
 # Table rows: name -> (scheduler, horizon T).
@@ -21,23 +17,11 @@ VARIANTS: dict[str, tuple[str, int]] = {
 STEPS = 400
 
 
-def _init_worker() -> None:
-    # One BLAS thread per worker: two workers already keep both cores busy.
-    os.environ["OPENBLAS_NUM_THREADS"] = "1"
-    os.environ["OMP_NUM_THREADS"] = "1"
-
-
-_WORKER_EPISODES: dict[tuple[str, int], Episode] = {}  # per worker process: one environment per variant
-
-
 def _episode(job: tuple[str, int, int]) -> dict:
     variant, seed, steps = job
-    episode = _WORKER_EPISODES.get((variant, steps))
-    if episode is None:
-        scheduler, depth = VARIANTS[variant]
-        episode = Episode("fleming", EpisodeSettings(steps=steps, scheduler=scheduler, voi_depth=depth))
-        _WORKER_EPISODES[variant, steps] = episode
-    result = episode.run(seed)
+    scheduler, depth = VARIANTS[variant]
+    env = episode(EpisodeSettings(steps=steps, scheduler=scheduler, voi_depth=depth))
+    result = env.run(seed)
     return {
         "scheduler": variant,
         "seed": seed,
@@ -82,9 +66,7 @@ def run(quick: bool = False) -> dict:
     episodes = 4 if quick else 20
     steps = 100 if quick else STEPS
     jobs = [(name, seed, steps) for seed in range(episodes) for name in VARIANTS]
-    workers = min(2, os.cpu_count() or 1)
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker) as pool:
-        rows = list(pool.map(_episode, jobs))
+    rows = run_all(_episode, jobs)
     table = summarise(rows, steps)
     figures: dict = {"episodes_per_scheduler": episodes, "steps": steps, "table": table}
     exact = table["exact"]["mean_steps_to_capture_censored"]
