@@ -73,7 +73,9 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
                 "step": spaces.Discrete(settings.steps + 1),
             }
         )
-        self._context = FrameContext.of(episode) if render_mode is not None else None
+        context = FrameContext.of(episode) if render_mode is not None else None
+        # the frame's header names who chose the questions: the agent stepping this environment
+        self._context = dataclasses.replace(context, scheduler="agent") if context is not None else None
         self._last: StepRecord | None = None
         self._question = "(no question yet)"
 
