@@ -51,6 +51,9 @@ def run(quick: bool = False) -> dict:
     reused = [_metrics(episode.run(seed)) for seed in range(resets)]
     episode.close()
     fresh = [_metrics(run_episode("fleming", seed, episode.settings)) for seed in range(resets)]
+    # A whole exact-VOI run (going on after the capture), repeated with the same seed.
+    whole = EpisodeSettings(steps=60 if quick else 400, continue_after_capture=True)
+    first, second = (_metrics(run_episode("fleming", 0, whole)) for _ in range(2))
     periods = 10 if quick else 40
     figures: dict = {
         "build_ms": round(build_ms, 1),
@@ -62,6 +65,7 @@ def run(quick: bool = False) -> dict:
             "steps": episode.settings.steps,
             "identical": reused == fresh,
         },
+        "repeated_run_identical": {"steps": whole.steps, "seed": 0, "identical": first == second},
         "env_steps_per_s": {
             "without_info_voi": round(_periods_per_s(False, periods, 100), 2),
             "with_info_voi": round(_periods_per_s(True, periods, 100), 2),
