@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import signal
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
 from planning.schedulers import SCHEDULERS
 from sim.episode import Episode
+from sim.files import write_json_atomic
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
 from sim.task import EpisodeResult, StepRecord
@@ -157,22 +156,6 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
         )
     except ValueError as err:
         raise UsageError(str(err)) from None
-
-
-def write_json_atomic(path: Path, payload: dict) -> None:
-    """Write JSON through a temporary file in the same folder, so `path` is never half-written."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent if str(path.parent) else ".")
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)  # the permissions an ordinary new file would get
-        with os.fdopen(fd, "w") as f:
-            json.dump(payload, f)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def summary(result: EpisodeResult) -> str:

@@ -1,0 +1,96 @@
+"""VOI training data: beliefs at question times with the exact VOI of every question, in one file."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import BinaryIO
+
+import numpy as np
+
+FORMAT = "deepvoi-voi-dataset"
+FORMAT_VERSION = 1
+ARRAYS = ("beliefs", "voi_myopic", "voi_deep", "episode", "step", "scheduler")
+
+
+class DatasetError(ValueError):
+    """A dataset file that cannot be read, or that does not fit the scene or another file."""
+
+
+@dataclass(frozen=True, eq=False)
+class VOIDataset:
+    """`beliefs[i]` (rows, cols, float32) is the belief at a question time; `voi_myopic[i, q]` and
+    `voi_deep[i, q]` are the exact VOI (nats) of question q on it at depth 1 and at `depth` (each
+    first question scored by its best open-loop sequence). `episode`, `step` and `scheduler` (an
+    index into `metadata["schedulers"]`) say where each belief came from. `metadata` holds the
+    scene, grid shape, question texts, depth, question period, seeds and format version."""
+
+    beliefs: np.ndarray
+    voi_myopic: np.ndarray
+    voi_deep: np.ndarray
+    episode: np.ndarray
+    step: np.ndarray
+    scheduler: np.ndarray
+    metadata: dict
+
+    def __post_init__(self) -> None:
+        n = len(self.beliefs)
+        shape = tuple(self.metadata.get("grid_shape", ()))
+        questions = len(self.metadata.get("questions", ()))
+        if self.beliefs.ndim != 3 or self.beliefs.shape[1:] != shape:
+            raise DatasetError(f"beliefs of shape {self.beliefs.shape} do not fit the grid {shape}")
+        for name in ("voi_myopic", "voi_deep"):
+            if getattr(self, name).shape != (n, questions):
+                raise DatasetError(f"{name} must be ({n}, {questions}), got {getattr(self, name).shape}")
+        for name in ("episode", "step", "scheduler"):
+            if getattr(self, name).shape != (n,):
+                raise DatasetError(f"{name} must hold one entry per belief ({n})")
+
+    def __len__(self) -> int:
+        return len(self.beliefs)
+
+    @property
+    def depth(self) -> int:
+        return int(self.metadata["depth"])
+
+    def check_fits(self, scene: str, grid_shape: tuple[int, int], questions: tuple[str, ...]) -> None:
+        """DatasetError unless the file was made for this scene, grid and question list."""
+        m = self.metadata
+        made_for = (m["scene"], tuple(m["grid_shape"]), tuple(m["questions"]))
+        if made_for != (scene, tuple(grid_shape), tuple(questions)):
+            raise DatasetError(
+                f"the dataset was made for scene {made_for[0]!r} (grid {made_for[1]}, {len(made_for[2])} "
+                f"questions), not for {scene!r} (grid {tuple(grid_shape)}, {len(questions)} questions)"
+            )
+
+    def write(self, stream: BinaryIO) -> None:
+        """The compressed file: the arrays plus the metadata as JSON."""
+        arrays = {name: getattr(self, name) for name in ARRAYS}
+        np.savez_compressed(stream, metadata=np.array(json.dumps(self.metadata)), **arrays)
+
+
+def load_dataset(path: Path | str) -> VOIDataset:
+    """Read a dataset file; DatasetError (one clear line) for anything that is not a whole one."""
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError(f"dataset file {path} does not exist")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            metadata = json.loads(str(data["metadata"])) if "metadata" in data.files else {}
+            if metadata.get("format") != FORMAT or metadata.get("format_version") != FORMAT_VERSION:
+                raise DatasetError(
+                    f"dataset file {path} is not a {FORMAT} file of version {FORMAT_VERSION} "
+                    f"(it says {metadata.get('format')!r}, version {metadata.get('format_version')!r})"
+                )
+            arrays = {name: np.asarray(data[name]) for name in ARRAYS}
+    except DatasetError:
+        raise
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
+        reason = " ".join(str(err).split()) or type(err).__name__
+        raise DatasetError(f"cannot read dataset file {path}: {reason}") from None
+    try:
+        return VOIDataset(metadata=metadata, **arrays)
+    except DatasetError as err:
+        raise DatasetError(f"dataset file {path}: {err}") from None

@@ -1,0 +1,207 @@
+"""`python -m sim.dataset`: closed-loop episodes that record, at every question time, the belief and
+the exact VOI of every question at depth 1 and at depth T: the learned estimator's training data."""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import os
+import sys
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NoReturn
+
+import numpy as np
+
+from planning.schedulers import SCHEDULERS
+from planning.voi import ExactVOI
+from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+from sim.episode import Episode
+from sim.files import write_atomic
+from sim.scenarios import scenario, scenario_names
+from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
+from world.errors import SceneError
+
+DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
+TRAINING_SEEDS_FROM = 1000  # evaluation uses seeds below this (python -m sim.run and the benchmarks: 0..)
+
+
+class UsageError(Exception):
+    """Bad input from the command line: reported in one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One episode of the dataset: its scenario, seed, scheduler and settings."""
+
+    scene: str
+    seed: int
+    scheduler: str
+    steps: int
+    depth: int
+
+
+_EPISODES: dict[tuple[str, str, int], Episode] = {}  # per worker process, built on first use
+
+
+def _episode(job: Job) -> Episode:
+    key = (job.scene, job.scheduler, job.steps)
+    if key not in _EPISODES:
+        settings = EpisodeSettings(steps=job.steps, scheduler=job.scheduler, continue_after_capture=True)
+        _EPISODES[key] = Episode(job.scene, settings)
+    return _EPISODES[key]
+
+
+def record_episode(job: Job) -> dict[str, np.ndarray]:
+    """Run one episode; at each question time, the belief and both VOI labels of every question.
+    The episode goes on after the capture, so every episode gives steps / n_q beliefs."""
+    env = _episode(job)
+    myopic = ExactVOI(env.queries)
+    deep = ExactVOI(env.queries, env.predict_period, job.depth)
+    env.reset(job.seed)
+    beliefs, voi1, voi_t, steps = [], [], [], []
+    while not env.done:
+        belief = env.observation().belief
+        beliefs.append(belief.astype(np.float32))
+        voi1.append(myopic(belief).per_question)
+        voi_t.append(deep(belief).per_question if job.depth > 1 else voi1[-1])
+        steps.append(env.step_index)
+        for _ in env.period(env.scheduler.select(belief)):
+            pass
+    return {
+        "beliefs": np.stack(beliefs),
+        "voi_myopic": np.stack(voi1).astype(np.float32),
+        "voi_deep": np.stack(voi_t).astype(np.float32),
+        "step": np.asarray(steps, dtype=np.int32),
+    }
+
+
+def _init_worker() -> None:
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"  # one BLAS thread per worker process
+    os.environ["OMP_NUM_THREADS"] = "1"
+
+
+def generate(jobs: Sequence[Job], workers: int, progress: bool) -> list[dict[str, np.ndarray]]:
+    """Every job's records, in job order, from `workers` processes (1: in this process)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(jobs), unit="episode", disable=not progress, dynamic_ncols=True)
+    try:
+        if workers == 1:
+            out = []
+            for job in jobs:
+                out.append(record_episode(job))
+                bar.update(1)
+            return out
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker) as pool:
+            futures = [pool.submit(record_episode, job) for job in jobs]
+            for future in futures:
+                future.add_done_callback(lambda _: bar.update(1))
+            return [future.result() for future in futures]
+    finally:
+        bar.close()
+
+
+def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], metadata: dict) -> VOIDataset:
+    """One dataset from the episodes' records (episode index and scheduler index per belief)."""
+    schedulers = list(metadata["schedulers"])
+    counts = [len(r["beliefs"]) for r in records]
+    return VOIDataset(
+        beliefs=np.concatenate([r["beliefs"] for r in records]),
+        voi_myopic=np.concatenate([r["voi_myopic"] for r in records]),
+        voi_deep=np.concatenate([r["voi_deep"] for r in records]),
+        episode=np.repeat(np.arange(len(jobs), dtype=np.int32), counts),
+        step=np.concatenate([r["step"] for r in records]),
+        scheduler=np.repeat(np.array([schedulers.index(j.scheduler) for j in jobs], dtype=np.int8), counts),
+        metadata=metadata,
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m sim.dataset", description=__doc__)
+    p.add_argument("--scene", default="fleming", help=f"scene name (known: {', '.join(scenario_names())})")
+    p.add_argument("--episodes", type=int, default=100, help="episodes (default 100, the paper's)")
+    p.add_argument("--steps", type=int, default=400, help="decision steps per episode (default 400)")
+    p.add_argument(
+        "--depth", type=int, default=3, help=f"depth T of the deep labels, 1-{MAX_VOI_DEPTH} (default 3)"
+    )
+    p.add_argument("--seed", type=int, default=TRAINING_SEEDS_FROM, help="first episode seed (default 1000)")
+    p.add_argument(
+        "--schedulers",
+        default=",".join(DEFAULT_SCHEDULERS),
+        help="comma-separated schedulers that drive the episodes, in turn (default exact,random,none)",
+    )
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
+    p.add_argument("--out", type=Path, required=True, help="the dataset file to write (.npz)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    return p
+
+
+def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
+    names = tuple(n.strip() for n in args.schedulers.split(",") if n.strip())
+    unknown = [n for n in names if n not in SCHEDULERS]
+    if not names or unknown:
+        raise UsageError(
+            f"--schedulers: unknown {', '.join(unknown) or '(none given)'}; "
+            f"known: {', '.join(sorted(SCHEDULERS))}"
+        )
+    for flag, value, low in (
+        ("--episodes", args.episodes, 1),
+        ("--steps", args.steps, 1),
+        ("--workers", args.workers, 1),
+    ):
+        if value < low:
+            raise UsageError(f"{flag} must be at least {low}, got {value}")
+    if not 1 <= args.depth <= MAX_VOI_DEPTH:
+        raise UsageError(f"--depth must be between 1 and {MAX_VOI_DEPTH}, got {args.depth}")
+    if not 0 <= args.seed < 2**62:
+        raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.out.suffix != ".npz" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():
+        raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
+    seeds = range(args.seed, args.seed + args.episodes)
+    return [
+        Job(args.scene, s, names[i % len(names)], args.steps, args.depth) for i, s in enumerate(seeds)
+    ], names
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        jobs, names = jobs_from(args)
+        env = Episode(scenario(args.scene), EpisodeSettings(steps=1))
+    except (UsageError, SceneError) as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+    metadata = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "scene": env.scenario.name,
+        "grid_shape": list(env.grid.shape),
+        "questions": list(env.queries.texts),
+        "depth": args.depth,
+        "question_period": env.settings.question_period,
+        "steps": args.steps,
+        "seeds": [args.seed, args.seed + args.episodes - 1],
+        "schedulers": list(names),
+    }
+    env.close()
+    records = generate(jobs, args.workers, progress=not args.quiet and sys.stderr.isatty())
+    dataset = assemble(jobs, records, metadata)
+    write_atomic(args.out, dataset.write)
+    if not args.quiet:
+        seeds = metadata["seeds"]
+        print(f"{args.out}: {len(dataset)} beliefs, {len(jobs)} episodes (seeds {seeds}), depth {args.depth}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""VOI training data: the labels are exact VOI of the stored beliefs, runs are reproducible, and bad
+input or a bad file gives one clear line."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planning.voi import ExactVOI
+from planning.voi_data import DatasetError, VOIDataset, load_dataset
+from sim.dataset import main
+from sim.episode import Episode
+from sim.settings import EpisodeSettings
+
+ARGS = ["--episodes", "2", "--steps", "10", "--depth", "2", "--schedulers", "exact,none", "--workers", "1"]
+
+
+@pytest.fixture(scope="module")
+def dataset_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("data") / "voi.npz"
+    assert main([*ARGS, "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> None:
+    data = load_dataset(dataset_file)
+    m = data.metadata
+    assert (m["scene"], m["depth"], m["seeds"], m["schedulers"]) == (
+        "fleming",
+        2,
+        [1000, 1001],
+        ["exact", "none"],
+    )
+    assert len(m["questions"]) == 16 and tuple(m["grid_shape"]) == (72, 136)
+    assert len(data) == 4  # a question time every 5 steps: steps 0 and 5 of each episode
+    assert data.step.tolist() == [0, 5, 0, 5] and data.episode.tolist() == [0, 0, 1, 1]
+    assert data.scheduler.tolist() == [0, 0, 1, 1]
+    with Episode("fleming", EpisodeSettings(steps=10)) as env:
+        data.check_fits("fleming", env.grid.shape, env.queries.texts)
+        myopic = ExactVOI(env.queries)
+        deep = ExactVOI(env.queries, env.predict_period, 2)
+        for i in range(len(data)):
+            belief = data.beliefs[i].astype(np.float64)
+            assert np.allclose(data.voi_myopic[i], myopic(belief).per_question, atol=2e-5)
+            assert np.allclose(data.voi_deep[i], deep(belief).per_question, atol=2e-5)
+    assert np.allclose(data.beliefs.sum(axis=(1, 2)), 1.0, atol=1e-5)
+
+
+def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
+    again = tmp_path / "again.npz"
+    assert main([*ARGS, "--out", str(again), "--quiet"]) == 0
+    a, b = load_dataset(dataset_file), load_dataset(again)
+    assert a.metadata == b.metadata
+    for name in ("beliefs", "voi_myopic", "voi_deep", "episode", "step", "scheduler"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--schedulers", "oracle"], "unknown oracle"), (["--depth", "4"], "--depth"),
+     (["--episodes", "0"], "--episodes"), (["--scene", "atlantis"], "unknown scene"),
+     (["--out", "data.txt"], ".npz")],
+    ids=["scheduler", "depth", "episodes", "scene", "suffix"],
+)  # fmt: skip
+def test_bad_input_exits_2_with_one_line(
+    args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "kept.npz"
+    out.write_bytes(b"an older file")
+    full = ["--out", str(out), *args] if "--out" not in args else args
+    assert main(full) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("python -m sim.dataset: error: ") and message in err[0]
+    assert out.read_bytes() == b"an older file"
+
+
+def test_a_bad_file_is_refused_with_one_clear_line(dataset_file: Path, tmp_path: Path) -> None:
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(dataset_file.read_bytes()[:1000])
+    with pytest.raises(DatasetError, match="cannot read dataset file"):
+        load_dataset(cut)
+    other = tmp_path / "other.npz"
+    np.savez(other, metadata=np.array('{"format": "something else"}'), beliefs=np.zeros((1, 2, 2)))
+    with pytest.raises(DatasetError, match="is not a deepvoi-voi-dataset file"):
+        load_dataset(other)
+    with pytest.raises(DatasetError, match="does not exist"):
+        load_dataset(tmp_path / "missing.npz")
+    data = load_dataset(dataset_file)
+    with pytest.raises(DatasetError, match="made for scene 'fleming'"):
+        data.check_fits("fleming", (72, 136), data.metadata["questions"][:15])
+    assert zipfile.is_zipfile(dataset_file)
+    with pytest.raises(DatasetError, match="do not fit the grid"):
+        VOIDataset(
+            beliefs=np.zeros((1, 3, 3), np.float32),
+            voi_myopic=np.zeros((1, 16)),
+            voi_deep=np.zeros((1, 16)),
+            episode=np.zeros(1),
+            step=np.zeros(1),
+            scheduler=np.zeros(1),
+            metadata=data.metadata,
+        )
