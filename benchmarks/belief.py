@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks._workers import episode, run_all
 from estimation.calibration import coverage, randomised_level, reliability, true_cell, truth_log_p
 from sim.settings import EpisodeSettings
 from sim.task import StepRecord
+from sim.workers import episode, run_all
 
 SCHEDULERS = ("exact", "none")  # the default (exact VOI, depth 1) and the lone robot
 STEPS = 200

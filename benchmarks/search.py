@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmarks._workers import episode, run_all
 from sim.settings import EpisodeSettings
+from sim.workers import episode, run_all
 
 # Table rows: name -> (scheduler, horizon T).
 VARIANTS: dict[str, tuple[str, int]] = {

@@ -4,11 +4,9 @@ the exact VOI of every question at depth 1 and at depth T: the learned estimator
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import os
 import sys
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NoReturn
@@ -22,6 +20,7 @@ from sim.episode import Episode
 from sim.files import write_atomic
 from sim.scenarios import scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.workers import episode, run_all
 from world.errors import SceneError
 
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
@@ -48,21 +47,11 @@ class Job:
     depth: int
 
 
-_EPISODES: dict[tuple[str, str, int], Episode] = {}  # per worker process, built on first use
-
-
-def _episode(job: Job) -> Episode:
-    key = (job.scene, job.scheduler, job.steps)
-    if key not in _EPISODES:
-        settings = EpisodeSettings(steps=job.steps, scheduler=job.scheduler, continue_after_capture=True)
-        _EPISODES[key] = Episode(job.scene, settings)
-    return _EPISODES[key]
-
-
 def record_episode(job: Job) -> dict[str, np.ndarray]:
     """Run one episode; at each question time, the belief and both VOI labels of every question.
     The episode goes on after the capture, so every episode gives steps / n_q beliefs."""
-    env = _episode(job)
+    settings = EpisodeSettings(steps=job.steps, scheduler=job.scheduler, continue_after_capture=True)
+    env = episode(settings, job.scene)
     myopic = ExactVOI(env.queries)
     deep = ExactVOI(env.queries, env.predict_period, job.depth)
     env.reset(job.seed)
@@ -83,31 +72,12 @@ def record_episode(job: Job) -> dict[str, np.ndarray]:
     }
 
 
-def _init_worker() -> None:
-    os.environ["OPENBLAS_NUM_THREADS"] = "1"  # one BLAS thread per worker process
-    os.environ["OMP_NUM_THREADS"] = "1"
-
-
 def generate(jobs: Sequence[Job], workers: int, progress: bool) -> list[dict[str, np.ndarray]]:
     """Every job's records, in job order, from `workers` processes (1: in this process)."""
     from tqdm import tqdm
 
-    bar = tqdm(total=len(jobs), unit="episode", disable=not progress, dynamic_ncols=True)
-    try:
-        if workers == 1:
-            out = []
-            for job in jobs:
-                out.append(record_episode(job))
-                bar.update(1)
-            return out
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker) as pool:
-            futures = [pool.submit(record_episode, job) for job in jobs]
-            for future in futures:
-                future.add_done_callback(lambda _: bar.update(1))
-            return [future.result() for future in futures]
-    finally:
-        bar.close()
+    with tqdm(total=len(jobs), unit="episode", disable=not progress, dynamic_ncols=True) as bar:
+        return run_all(record_episode, jobs, workers, on_done=lambda: bar.update(1))
 
 
 def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], metadata: dict) -> VOIDataset:
