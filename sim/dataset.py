@@ -9,13 +9,13 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NoReturn
 
 import numpy as np
 
 from planning.schedulers import SCHEDULERS
 from planning.voi import ExactVOI
 from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+from sim.cli import Parser, UsageError
 from sim.episode import Episode
 from sim.files import write_atomic
 from sim.scenarios import scenario, scenario_names
@@ -25,15 +25,6 @@ from world.errors import SceneError
 
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
 TRAINING_SEEDS_FROM = 1000  # evaluation uses seeds below this (python -m sim.run and the benchmarks: 0..)
-
-
-class UsageError(Exception):
-    """Bad input from the command line: reported in one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise UsageError(message)
 
 
 @dataclass(frozen=True)
@@ -96,7 +87,7 @@ def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], meta
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m sim.dataset", description=__doc__)
+    p = Parser(prog="python -m sim.dataset", description=__doc__)
     p.add_argument("--scene", default="fleming", help=f"scene name (known: {', '.join(scenario_names())})")
     p.add_argument("--episodes", type=int, default=100, help="episodes (default 100, the paper's)")
     p.add_argument("--steps", type=int, default=400, help="decision steps per episode (default 400)")

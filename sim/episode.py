@@ -28,7 +28,6 @@ from sim.settings import EpisodeSettings
 from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StepRecord
 from world import names
 from world.geometry import Point, Pose
-from world.scenes import Scene
 from world.simulation import World
 
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
@@ -72,12 +71,11 @@ class Episode:
         scenario_: Scenario | str = "fleming",
         settings: EpisodeSettings | None = None,
         *,
-        scene: Scene | None = None,
         overhead_size: tuple[int, int] | None = None,
     ) -> None:
         self.scenario = scenario(scenario_) if isinstance(scenario_, str) else scenario_
         self.settings = s = settings or EpisodeSettings()
-        self.scene = scene if scene is not None else self.scenario.load()
+        self.scene = self.scenario.load()
         self.overhead_size = overhead_size
         layout = self.scene.layout
         self.grid = grid = Grid.for_layout(layout)

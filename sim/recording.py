@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -55,7 +56,7 @@ class FrameContext:
             episode.scene.layout, grid.origin, grid.resolution, s.steps, episode.scheduler_name, s.voi_depth
         )
 
-    @property
+    @cached_property
     def projection(self) -> OverheadProjection:
         return OverheadProjection.of(_overhead_camera(self.layout), *OVERHEAD_SIZE)
 

@@ -9,9 +9,9 @@ import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
 
 from planning.schedulers import SCHEDULERS
+from sim.cli import Parser, UsageError
 from sim.episode import Episode
 from sim.files import write_json_atomic
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
@@ -20,15 +20,6 @@ from sim.task import EpisodeResult, StepRecord
 from world.errors import SceneError
 
 DEFAULT_SCENARIO = "fleming"
-
-
-class UsageError(Exception):
-    """Bad input from the command line: reported in one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise UsageError(message)
 
 
 def _whole_number(text: str) -> int:
@@ -77,7 +68,7 @@ def _fps(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = Parser(
         prog="python -m sim.run",
         description="A cop robot searches the scene for a robber robot, asking a simulated human the "
         "question of highest value of information every few steps.",

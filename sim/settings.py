@@ -35,7 +35,6 @@ class EpisodeSettings:
     camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
     capture_range: float = 1.0  # m: a detection this close is a capture
     continue_after_capture: bool = False
-    start_separation: float = 1.0  # m: the robber never starts closer than this to the cop
     human: HumanErrorModel = field(default_factory=HumanErrorModel)  # how the simulated person errs
     filter_human: HumanErrorModel | None = None  # what the filter assumes; None: the same model
     world: WorldSettings = field(default_factory=WorldSettings)
@@ -64,5 +63,3 @@ class EpisodeSettings:
             raise ValueError(f"capture range must be positive, got {self.capture_range}")
         if min(self.camera_size) < 16:
             raise ValueError(f"camera size must be at least 16 x 16 pixels, got {self.camera_size}")
-        if self.start_separation < 0.0:
-            raise ValueError(f"start separation must be non-negative, got {self.start_separation}")

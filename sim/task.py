@@ -122,7 +122,7 @@ class SearchTask:
     """Placements, capture, termination and measurement for one scenario's grid.
 
     The robber's start is drawn from `start_distribution`, which is also the filter's prior: the
-    scenario's prior (mixture or uniform) without the cells within `start_separation` of the cop's
+    scenario's prior (mixture or uniform) without the cells within the world's `start_separation` of the cop's
     start, so that the simulated world and the filter agree from step 0."""
 
     def __init__(self, grid: Grid, layout: Layout, prior: np.ndarray, settings: EpisodeSettings):
@@ -132,7 +132,7 @@ class SearchTask:
         self.cop_start: Pose = layout.cop_start
         centres = grid.centres()
         near = np.hypot(centres[..., 0] - self.cop_start[0], centres[..., 1] - self.cop_start[1])
-        start = normalise(np.where(near >= settings.start_separation, prior, 0.0), grid.feasible)
+        start = normalise(np.where(near >= settings.world.start_separation, prior, 0.0), grid.feasible)
         start.flags.writeable = False
         self.start_distribution = start
 

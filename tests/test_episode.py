@@ -105,7 +105,7 @@ def test_robber_starts_where_the_filter_believes_it_may_be() -> None:
         rng = np.random.default_rng(0)
         starts = np.array([task.robber_start(rng)[:2] for _ in range(3000)])
         cop = np.asarray(task.cop_start[:2])
-        assert np.hypot(*(starts - cop).T).min() >= env.settings.start_separation - 0.08
+        assert np.hypot(*(starts - cop).T).min() >= env.settings.world.start_separation - 0.08
         assert all(env.scene.layout.is_clear(p, env.scene.layout.robot_radius) for p in starts[:300])
         expected = room_mass(task.start_distribution, grid)
         names = list(expected)

@@ -53,7 +53,7 @@ class WorldSettings:
     decision_dt: float = 1.0  # simulated seconds per World.step
     control_dt: float = 0.1  # the controllers run at 10 Hz
     start_clearance: float = 0.1  # a random start keeps this much room beyond the robot radius
-    start_separation: float = 1.0  # ... and at least this distance from the cop
+    start_separation: float = 1.0  # ... and at least this distance from the cop (the search's too)
 
 
 @dataclass(frozen=True)
