@@ -10,6 +10,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from estimation.queries import Query, QuerySet
+from planning.errors import ModelError
 from planning.voi import ExactVOI, Predict, VOIResult
 
 
@@ -127,6 +128,8 @@ class SchedulerInputs:
     rng: np.random.Generator | None = None
     depth: int = 1
     cost: float | tuple[float, ...] = 0.0
+    scene: str = ""  # the scene a learned scheduler must have been trained for
+    model: str | None = None  # the learned scheduler's checkpoint file
 
 
 def _exact(inputs: SchedulerInputs) -> Scheduler:
@@ -143,12 +146,26 @@ def _none(inputs: SchedulerInputs) -> Scheduler:
     return NoneScheduler()
 
 
+def _cnn(inputs: SchedulerInputs) -> Scheduler:
+    from planning.voimodel import CNNVOI, CNNScheduler, load_checkpoint  # torch: on demand
+
+    if inputs.model is None:
+        raise ModelError("the cnn scheduler needs a model file (SchedulerInputs.model)")
+    if not isinstance(inputs.cost, float | int):
+        raise ValueError("the cnn scheduler takes one question cost for every question")
+    model = load_checkpoint(inputs.model)
+    grid_shape = (int(inputs.queries.p_yes.shape[1]), int(inputs.queries.p_yes.shape[2]))
+    model.check_fits(inputs.scene, grid_shape, tuple(inputs.queries.texts), inputs.depth)
+    return CNNScheduler(inputs.queries, CNNVOI(model), float(inputs.cost))
+
+
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
 
 SCHEDULERS: dict[str, SchedulerFactory] = {
     "exact": _exact,
     "random": _random,
     "none": _none,
+    "cnn": _cnn,
 }
 
 

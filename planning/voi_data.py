@@ -55,6 +55,13 @@ class VOIDataset:
     def depth(self) -> int:
         return int(self.metadata["depth"])
 
+    def episode_seeds(self) -> list[int]:
+        """The seed of each episode index (0, 1, ...) of the file."""
+        if "episode_seeds" in self.metadata:
+            return [int(s) for s in self.metadata["episode_seeds"]]
+        first, last = (int(s) for s in self.metadata["seeds"])
+        return list(range(first, last + 1))
+
     def check_fits(self, scene: str, grid_shape: tuple[int, int], questions: tuple[str, ...]) -> None:
         """DatasetError unless the file was made for this scene, grid and question list."""
         m = self.metadata
@@ -94,3 +101,52 @@ def load_dataset(path: Path | str) -> VOIDataset:
         return VOIDataset(metadata=metadata, **arrays)
     except DatasetError as err:
         raise DatasetError(f"dataset file {path}: {err}") from None
+
+
+FITTING_KEYS = ("scene", "grid_shape", "questions", "depth", "question_period")
+
+
+def _part(data: VOIDataset, name: str) -> dict:
+    return {"file": name, **{k: data.metadata.get(k) for k in ("seeds", "schedulers", "model")}}
+
+
+def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
+    """One dataset from several files of the same scene, grid, questions, depth and question period
+    (dataset aggregation); DatasetError naming the first file that does not fit the first."""
+    if len(datasets) == 1:
+        return datasets[0]
+    first = datasets[0].metadata
+    for data, name in zip(datasets[1:], names[1:], strict=True):
+        wrong = [k for k in FITTING_KEYS if data.metadata.get(k) != first.get(k)]
+        if wrong:
+            raise DatasetError(f"dataset file {name} does not fit {names[0]}: its {', '.join(wrong)} differ")
+    offsets = np.cumsum([0] + [len(d.episode_seeds()) for d in datasets[:-1]])
+    seeds = [s for d in datasets for s in d.episode_seeds()]
+    if len(set(seeds)) != len(seeds):
+        raise DatasetError(f"the dataset files {', '.join(names)} share episode seeds")
+    metadata = {k: first[k] for k in FITTING_KEYS} | {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "episode_seeds": seeds,
+        "seeds": [min(seeds), max(seeds)],
+        "parts": [
+            {"file": n, **{k: d.metadata.get(k) for k in ("seeds", "schedulers", "model")}}
+            for d, n in zip(datasets, names, strict=True)
+        ],
+        "schedulers": sorted({s for d in datasets for s in d.metadata["schedulers"]}),
+    }
+    union = metadata["schedulers"]
+    schedulers = [  # each part's indices into its own list, as indices into the union
+        np.asarray([union.index(n) for n in d.metadata["schedulers"]], dtype=np.int8)[d.scheduler]
+        for d in datasets
+    ]
+    episodes = [d.episode + o for d, o in zip(datasets, offsets, strict=True)]
+    return VOIDataset(
+        beliefs=np.concatenate([d.beliefs for d in datasets]),
+        voi_myopic=np.concatenate([d.voi_myopic for d in datasets]),
+        voi_deep=np.concatenate([d.voi_deep for d in datasets]),
+        episode=np.concatenate(episodes).astype(np.int32),
+        step=np.concatenate([d.step for d in datasets]),
+        scheduler=np.concatenate(schedulers),
+        metadata=metadata,
+    )

@@ -7,21 +7,22 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
 from planning.voi import ExactVOI
 from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
-from sim.cli import Parser, UsageError
 from sim.episode import Episode
-from sim.files import write_atomic
 from sim.scenarios import scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
 from sim.workers import episode, run_all
+from world.cli import Parser, UsageError
 from world.errors import SceneError
+from world.files import write_atomic
 
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
 TRAINING_SEEDS_FROM = 1000  # evaluation uses seeds below this (python -m sim.run and the benchmarks: 0..)
@@ -36,13 +37,31 @@ class Job:
     scheduler: str
     steps: int
     depth: int
+    model: str | None = None  # the cnn scheduler's checkpoint, when it drives
+
+
+def drive_settings(job: Job) -> EpisodeSettings:
+    """How the episode is driven: exact VOI at depth 1 (cheap; the labels are exact at both depths
+    whoever drives), the cnn scheduler at its model's depth, random and none as they are."""
+    depth = 1
+    if job.scheduler == "cnn":
+        from planning.voimodel import load_checkpoint
+
+        assert job.model is not None
+        depth = load_checkpoint(job.model).config.depth
+    return EpisodeSettings(
+        steps=job.steps,
+        scheduler=job.scheduler,
+        voi_depth=depth,
+        model=job.model,
+        continue_after_capture=True,
+    )
 
 
 def record_episode(job: Job) -> dict[str, np.ndarray]:
     """Run one episode; at each question time, the belief and both VOI labels of every question.
     The episode goes on after the capture, so every episode gives steps / n_q beliefs."""
-    settings = EpisodeSettings(steps=job.steps, scheduler=job.scheduler, continue_after_capture=True)
-    env = episode(settings, job.scene)
+    env = episode(drive_settings(job), job.scene)
     myopic = ExactVOI(env.queries)
     deep = ExactVOI(env.queries, env.predict_period, job.depth)
     env.reset(job.seed)
@@ -100,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=",".join(DEFAULT_SCHEDULERS),
         help="comma-separated schedulers that drive the episodes, in turn (default exact,random,none)",
     )
+    p.add_argument(
+        "--model", type=Path, help="checkpoint for the cnn scheduler among --schedulers (dataset aggregation)"
+    )
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
     p.add_argument("--out", type=Path, required=True, help="the dataset file to write (.npz)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
@@ -127,9 +149,12 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
         raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.out.suffix != ".npz" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():
         raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
+    if ("cnn" in names) != (args.model is not None):
+        raise UsageError("--model goes with the cnn scheduler in --schedulers, and it needs one")
+    model = None if args.model is None else str(args.model)
     seeds = range(args.seed, args.seed + args.episodes)
     return [
-        Job(args.scene, s, names[i % len(names)], args.steps, args.depth) for i, s in enumerate(seeds)
+        Job(args.scene, s, names[i % len(names)], args.steps, args.depth, model) for i, s in enumerate(seeds)
     ], names
 
 
@@ -138,8 +163,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         jobs, names = jobs_from(args)
-        env = Episode(scenario(args.scene), EpisodeSettings(steps=1))
-    except (UsageError, SceneError) as err:
+        env = Episode(scenario(args.scene), EpisodeSettings(steps=1, scheduler="none"))
+        if args.model is not None:
+            Episode(scenario(args.scene), drive_settings(replace(jobs[0], scheduler="cnn"))).close()
+    except (UsageError, SceneError, ModelError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
     metadata = {
@@ -153,6 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "steps": args.steps,
         "seeds": [args.seed, args.seed + args.episodes - 1],
         "schedulers": list(names),
+        "model": None if args.model is None else str(args.model),
     }
     env.close()
     records = generate(jobs, args.workers, progress=not args.quiet and sys.stderr.isatty())

@@ -91,14 +91,20 @@ class Episode:
         prior = gaussian_mixture_prior(grid, mixture) if mixture else uniform_prior(grid)
         self.task = SearchTask(grid, layout, prior, s)
         self.scheduler_name = s.scheduler or self.scenario.scheduler
+        self.voi_depth = s.voi_depth or self.scenario.horizon
+        model = s.model or (
+            str(self.scenario.model_for(self.voi_depth)) if self.scheduler_name == "cnn" else None
+        )
         self.scheduler = make_scheduler(
             self.scheduler_name,
             SchedulerInputs(
                 queries=self.queries,
                 predict=self.predict_period,
                 rng=np.random.default_rng(0),  # replaced at every reset
-                depth=s.voi_depth,
+                depth=self.voi_depth,
                 cost=s.question_cost,
+                scene=self.scenario.name,
+                model=model,
             ),
         )
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
@@ -265,7 +271,7 @@ class Episode:
             scene=self.scenario.name,
             seed=self.seed,
             scheduler=self.scheduler_name,
-            voi_depth=self.settings.voi_depth,
+            voi_depth=self.voi_depth,
             settings=self.settings,
             dt_s=self.world.settings.decision_dt,
             steps=self.step_index,

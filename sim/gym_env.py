@@ -32,7 +32,7 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
     Reward "information": the entropy reduction over the period (nats, the paper's objective);
     "capture": -1 per decision step run before the capture. `terminated` at the capture, `truncated`
     at the step limit. `info` holds the question asked, the answer and the capture flag, and with
-    `info_voi=True` the exact VOI (depth `settings.voi_depth`) of every question on the belief the
+    `info_voi=True` the exact VOI (the episode's depth `voi_depth`) of every question on the belief the
     action was chosen on. A seed given to `reset` is the episode seed of `python -m sim.run --seed`.
     """
 
@@ -56,9 +56,7 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
         self.render_mode = render_mode
         overhead = OVERHEAD_SIZE if render_mode == "rgb_array" else None
         self.episode = episode = Episode(scenario, settings, overhead_size=overhead)
-        self._voi = (
-            ExactVOI(episode.queries, episode.predict_period, settings.voi_depth) if info_voi else None
-        )
+        self._voi = ExactVOI(episode.queries, episode.predict_period, episode.voi_depth) if info_voi else None
         self.n_questions = len(episode.queries)
         self.action_space: spaces.Discrete = spaces.Discrete(self.n_questions + 1)
         xmin, xmax, ymin, ymax = episode.scene.layout.bounds

@@ -53,7 +53,12 @@ class FrameContext:
         grid = episode.grid
         s = episode.settings
         return cls(
-            episode.scene.layout, grid.origin, grid.resolution, s.steps, episode.scheduler_name, s.voi_depth
+            episode.scene.layout,
+            grid.origin,
+            grid.resolution,
+            s.steps,
+            episode.scheduler_name,
+            episode.voi_depth,
         )
 
     @cached_property

@@ -10,14 +10,15 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
-from sim.cli import Parser, UsageError
 from sim.episode import Episode
-from sim.files import write_json_atomic
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
 from sim.task import EpisodeResult, StepRecord
+from world.cli import Parser, UsageError
 from world.errors import SceneError
+from world.files import write_json_atomic
 
 DEFAULT_SCENARIO = "fleming"
 
@@ -87,11 +88,18 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"who picks the questions: {', '.join(sorted(SCHEDULERS))} (default: the scene's, "
         f"{default_scheduler} for {DEFAULT_SCENARIO})",
     )
+    default_horizon = SCENARIOS[DEFAULT_SCENARIO].horizon
     p.add_argument(
         "--horizon",
         type=_positive_int,
-        default=1,
-        help=f"look-ahead depth T of exact VOI, 1-{MAX_VOI_DEPTH} (default 1)",
+        default=None,
+        help=f"look-ahead depth T of VOI, 1-{MAX_VOI_DEPTH} (default: the scene's, {default_horizon} for "
+        f"{DEFAULT_SCENARIO})",
+    )
+    p.add_argument(
+        "--model",
+        type=Path,
+        help="checkpoint of the cnn scheduler (default: the scene's shipped model for the horizon)",
     )
     p.add_argument("--question-period", type=_positive_int, default=5, help="ask every n_q steps (default 5)")
     p.add_argument("--question-cost", type=_cost, default=0.0, help="cost of a question in nats (default 0)")
@@ -129,7 +137,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
         raise UsageError(f"unknown scene {args.scene!r}; known scenes: {', '.join(scenario_names())}")
     if args.scheduler is not None and args.scheduler not in SCHEDULERS:
         raise UsageError(f"unknown scheduler {args.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
-    if args.horizon > MAX_VOI_DEPTH:
+    if args.horizon is not None and args.horizon > MAX_VOI_DEPTH:
         raise UsageError(f"--horizon must be between 1 and {MAX_VOI_DEPTH}, got {args.horizon}")
     _check_output_file(args.video, "--video", ".mp4")
     _check_output_file(args.metrics, "--metrics", ".json")
@@ -140,6 +148,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
             steps=args.steps,
             scheduler=args.scheduler,
             voi_depth=args.horizon,
+            model=None if args.model is None else str(args.model),
             question_period=args.question_period,
             question_cost=args.question_cost,
             prior=args.prior,
@@ -191,8 +200,10 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Episod
 
     try:
         chosen: Scenario = scenario(args.scene)
+        if args.model is not None and (settings.scheduler or chosen.scheduler) != "cnn":
+            raise UsageError("--model is the cnn scheduler's checkpoint; it needs --scheduler cnn")
         return Episode(chosen, settings, overhead_size=OVERHEAD_SIZE if args.video is not None else None)
-    except SceneError as err:
+    except (SceneError, ModelError) as err:
         raise UsageError(str(err)) from None
 
 

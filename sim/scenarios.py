@@ -10,6 +10,7 @@ from world.layout import Layout
 from world.scenes import Scene, load_scene_file, scene_path
 
 PRIORS = ("mixture", "uniform")
+MODELS = Path(__file__).resolve().parent.parent / "assets" / "models"  # the shipped cnn checkpoints
 
 
 @dataclass(frozen=True)
@@ -17,12 +18,25 @@ class Scenario:
     """A search task on one scene: its file (the map, the prior's components and the question list)
     and defaults. `prior` is the default belief over the robber's start: 'mixture' (the scene's
     Gaussian mixture), 'uniform', or None for the scene's mixture when it has one, else uniform.
-    `scheduler` is the default question scheduler."""
+    `scheduler` is the default question scheduler and `horizon` its default look-ahead depth T;
+    `models` maps a depth to the shipped checkpoint of the cnn scheduler for it."""
 
     name: str
     scene_file: Path
     prior: str | None = None
     scheduler: str = "exact"
+    horizon: int = 1
+    models: tuple[tuple[int, Path], ...] = ()
+
+    def model_for(self, depth: int) -> Path:
+        """The shipped cnn checkpoint for `depth`; SceneError when there is none."""
+        for d, path in self.models:
+            if d == depth:
+                return path
+        known = ", ".join(str(d) for d, _ in self.models) or "none"
+        raise SceneError(
+            f"scenario {self.name!r} ships no cnn model for depth {depth} (depths: {known}); give --model"
+        )
 
     def __post_init__(self) -> None:
         if self.prior is not None and self.prior not in PRIORS:
@@ -41,7 +55,14 @@ class Scenario:
 
 # An explicit registry: scenario name -> scenario.
 SCENARIOS: dict[str, Scenario] = {
-    "fleming": Scenario(name="fleming", scene_file=scene_path("fleming"), prior="mixture", scheduler="exact"),
+    "fleming": Scenario(
+        name="fleming",
+        scene_file=scene_path("fleming"),
+        prior="mixture",
+        scheduler="cnn",
+        horizon=3,
+        models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
+    ),
 }
 
 

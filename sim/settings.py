@@ -22,13 +22,15 @@ MAX_VOI_DEPTH = 3  # exact VOI of depth 4 needs 16^4 sequences per decision: min
 class EpisodeSettings:
     """The settings of one search; with the scenario and the seed, they fix the run exactly.
 
-    `scheduler` and `prior` left at None take the scenario's defaults. The nested settings (world
-    timing, goal scoring, MPC, navigation, the robber's driving, the cop's looking round) are the
-    components' own frozen dataclasses, so any of them can be set or swept from here."""
+    `scheduler`, `voi_depth`, `model` and `prior` left at None take the scenario's defaults. The
+    nested settings (world timing, goal scoring, MPC, navigation, the robber's driving, the cop's
+    looking round) are the components' own frozen dataclasses, so any of them can be set or swept
+    from here."""
 
     steps: int = 400
     scheduler: str | None = None
-    voi_depth: int = 1  # depth T of exact VOI (the CLI's --horizon)
+    voi_depth: int | None = None  # look-ahead depth T of VOI (the CLI's --horizon); None: the scenario's
+    model: str | None = None  # the cnn scheduler's checkpoint; None: the scenario's shipped one for T
     question_period: int = 5  # n_q: one question every this many steps (the first at step 0)
     question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
     prior: str | None = None
@@ -49,7 +51,7 @@ class EpisodeSettings:
             raise ValueError(f"steps must be at least 1, got {self.steps}")
         if self.scheduler is not None and self.scheduler not in SCHEDULERS:
             raise ValueError(f"unknown scheduler {self.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
-        if not 1 <= self.voi_depth <= MAX_VOI_DEPTH:
+        if self.voi_depth is not None and not 1 <= self.voi_depth <= MAX_VOI_DEPTH:
             raise ValueError(
                 f"voi depth (--horizon) must be between 1 and {MAX_VOI_DEPTH}, got {self.voi_depth}"
             )

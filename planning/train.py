@@ -1,0 +1,99 @@
+"""`python -m planning.train`: train the deep VOI estimator on a dataset of `python -m sim.dataset`.
+
+Seeded and reproducible on the CPU; early stopping on the validation regret; the checkpoint (written
+only once finished) carries the network's config and where and how it was trained.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from planning.training import OPTIMISERS, Trainer, TrainSettings
+from planning.voi_data import DatasetError, combine, load_dataset
+from planning.voimodel import save_checkpoint
+from planning.voinet import FORMULATIONS
+from world.cli import Parser, UsageError
+from world.files import write_atomic
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = Parser(prog="python -m planning.train", description=__doc__)
+    p.add_argument(
+        "--data",
+        type=Path,
+        nargs="+",
+        required=True,
+        help="dataset file(s) (.npz) from python -m sim.dataset",
+    )
+    p.add_argument("--formulation", choices=FORMULATIONS, default="regression", help="(default regression)")
+    p.add_argument("--depth", type=int, default=None, help="label depth: 1 or the dataset's (default)")
+    p.add_argument("--optimiser", choices=OPTIMISERS, default="adam", help="sgd: the paper's baseline")
+    p.add_argument("--lr", type=float, default=None, help="learning rate (default 0.01 SGD, 0.001 Adam)")
+    p.add_argument("--batch", type=int, default=10, help="beliefs per batch (default 10, the paper's)")
+    p.add_argument("--epochs", type=int, default=30, help="epochs at most (default 30)")
+    p.add_argument("--patience", type=int, default=4, help="epochs without a better validation regret")
+    p.add_argument("--fraction", type=float, default=1.0, help="share of the data used (default 1.0)")
+    p.add_argument("--hidden", type=int, default=64, help="hidden units per fully connected layer")
+    p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
+    p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    return p
+
+
+def settings_from(args: argparse.Namespace) -> TrainSettings:
+    if args.out.suffix != ".pt" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():
+        raise UsageError(f"--out {args.out} must be a .pt file in an existing folder")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be non-negative, got {args.seed}")
+    try:
+        return TrainSettings(
+            formulation=args.formulation,
+            depth=args.depth,
+            optimiser=args.optimiser,
+            learning_rate=args.lr,
+            batch=args.batch,
+            max_epochs=args.epochs,
+            patience=args.patience,
+            fraction=args.fraction,
+            hidden=args.hidden,
+            seed=args.seed,
+        )
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        settings = settings_from(args)
+        names = [str(p) for p in args.data]
+        dataset = combine([load_dataset(p) for p in args.data], names)
+        trainer = Trainer(dataset, settings)
+    except (UsageError, DatasetError, ValueError) as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+    from tqdm import tqdm
+
+    progress = not args.quiet and sys.stderr.isatty()
+    with tqdm(total=settings.max_epochs, unit="epoch", disable=not progress, dynamic_ncols=True) as bar:
+
+        def on_epoch(record: dict[str, float]) -> None:
+            bar.set_postfix(loss=f"{record['loss']:.4f}", top1=f"{record['top1_agreement']:.3f}")
+            bar.update(1)
+
+        summary = trainer.fit(on_epoch)
+    model = trainer.model(summary, " ".join(names))
+    write_atomic(args.out, lambda f: save_checkpoint(f, model))
+    if not args.quiet:
+        keys = ("epoch", "epochs_run", "loss", "top1_agreement", "top3_agreement", "regret", "train_s")
+        print(json.dumps({"out": str(args.out), **{k: summary[k] for k in keys}}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,217 @@
+"""Supervised training of the deep VOI estimator on exact VOI, and how well a scorer picks questions."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from planning.voi_data import VOIDataset
+from planning.voimodel import TrainedModel
+from planning.voinet import FORMULATIONS, NetConfig, VOINet, belief_images, voi_classes
+
+OPTIMISERS = ("sgd", "adam")
+TIE_TOLERANCE = 1e-6  # relative: a pick within this of the best VOI is the best (ties count)
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """How one model is trained. The paper's baseline is SGD with learning rate 0.01 and batch 10; a
+    batch here is of beliefs, each with all its questions for the reward and regression formulations."""
+
+    formulation: str = "regression"
+    depth: int | None = None  # the label depth: 1 or the dataset's depth (None: the dataset's)
+    optimiser: str = "adam"
+    learning_rate: float | None = None  # None: 0.01 for SGD, 0.001 for Adam
+    batch: int = 10
+    max_epochs: int = 30
+    patience: int = 4  # epochs without a better validation regret before stopping
+    validation: float = 0.2  # share of the episodes held out for validation and early stopping
+    fraction: float = 1.0  # share of both splits used (the data-size study)
+    hidden: int = 64
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"unknown formulation {self.formulation!r}; known: {', '.join(FORMULATIONS)}")
+        if self.optimiser not in OPTIMISERS:
+            raise ValueError(f"unknown optimiser {self.optimiser!r}; known: {', '.join(OPTIMISERS)}")
+        if self.learning_rate is not None and not self.learning_rate > 0.0:
+            raise ValueError(f"learning rate must be positive, got {self.learning_rate}")
+        if self.batch < 1 or self.max_epochs < 1 or self.patience < 1 or self.hidden < 1:
+            raise ValueError("batch, epochs, patience and hidden size must be positive")
+        if not 0.0 < self.validation < 1.0 or not 0.0 < self.fraction <= 1.0:
+            raise ValueError("validation must lie in (0, 1) and fraction in (0, 1]")
+
+    @property
+    def lr(self) -> float:
+        if self.learning_rate is not None:
+            return self.learning_rate
+        return 0.01 if self.optimiser == "sgd" else 0.001
+
+
+def choice_quality(scores: np.ndarray, exact: np.ndarray) -> dict[str, float | int]:
+    """How well `scores` (B, n) pick questions, against exact VOI (B, n) of the same beliefs.
+
+    `top1_agreement`: the pick's exact VOI equals the best (within TIE_TOLERANCE; ties count);
+    `top3_agreement`: a best question is among the three highest scores; `regret`: mean of
+    (best - VOI of the pick) / best over the decisions whose best VOI is positive."""
+    scores, exact = np.asarray(scores, dtype=np.float64), np.asarray(exact, dtype=np.float64)
+    best = exact.max(axis=1)
+    threshold = best - TIE_TOLERANCE * np.abs(best)
+    pick = scores.argmax(axis=1)
+    picked = exact[np.arange(len(exact)), pick]
+    top3 = np.argsort(-scores, axis=1, kind="stable")[:, :3]
+    in_top3 = (np.take_along_axis(exact, top3, axis=1) >= threshold[:, None]).any(axis=1)
+    positive = best > 0.0
+    regret = (best[positive] - picked[positive]) / best[positive]
+    return {
+        "decisions": len(exact),
+        "top1_agreement": float(np.mean(picked >= threshold)) if len(exact) else float("nan"),
+        "top3_agreement": float(np.mean(in_top3)) if len(exact) else float("nan"),
+        "regret": float(regret.mean()) if positive.any() else 0.0,
+    }
+
+
+def split_episodes(dataset: VOIDataset, settings: TrainSettings) -> tuple[np.ndarray, np.ndarray]:
+    """Belief indices of the training and validation splits: whole episodes, drawn with the seed, and
+    the first `fraction` of each split's episodes."""
+    episodes = np.unique(dataset.episode)
+    rng = np.random.default_rng([settings.seed, 1])
+    order = rng.permutation(episodes)
+    n_val = max(1, round(settings.validation * len(episodes)))
+    if n_val >= len(episodes):
+        raise ValueError(f"{len(episodes)} episodes are too few for a training and a validation split")
+    val, train = order[:n_val], order[n_val:]
+    val = val[: max(1, round(settings.fraction * len(val)))]
+    train = train[: max(1, round(settings.fraction * len(train)))]
+    return np.flatnonzero(np.isin(dataset.episode, train)), np.flatnonzero(np.isin(dataset.episode, val))
+
+
+class Trainer:
+    """Trains one network on a dataset with early stopping on the validation regret."""
+
+    def __init__(self, dataset: VOIDataset, settings: TrainSettings) -> None:
+        depth = settings.depth or dataset.depth
+        if depth not in {1, dataset.depth}:
+            raise ValueError(f"the dataset holds VOI labels of depth 1 and {dataset.depth}, not {depth}")
+        self.dataset, self.settings, self.depth = dataset, settings, depth
+        self.labels = (dataset.voi_myopic if depth == 1 else dataset.voi_deep).astype(np.float64)
+        self.images = torch.from_numpy(belief_images(dataset.beliefs))
+        self.train_idx, self.val_idx = split_episodes(dataset, settings)
+        if settings.formulation == "policy":  # a belief with no informative question teaches no choice
+            self.train_idx = self.train_idx[self.labels[self.train_idx].max(axis=1) > 0.0]
+        config = NetConfig(
+            formulation=settings.formulation,
+            grid_shape=tuple(dataset.metadata["grid_shape"]),
+            n_questions=len(dataset.metadata["questions"]),
+            depth=depth,
+            hidden=settings.hidden,
+        )
+        with torch.random.fork_rng(devices=[]):  # seeded initial weights, the global generator untouched
+            torch.manual_seed(settings.seed)
+            self.net = VOINet(config)
+        params = self.net.parameters()
+        self.optimiser = (
+            torch.optim.SGD(params, lr=settings.lr)
+            if settings.optimiser == "sgd"
+            else torch.optim.Adam(params, lr=settings.lr)
+        )
+        self.rng = np.random.default_rng([settings.seed, 2])
+        self.history: list[dict[str, float]] = []
+
+    def loss(self, idx: np.ndarray) -> torch.Tensor:
+        out = self.net(self.images[idx])
+        labels = self.labels[idx]
+        formulation = self.settings.formulation
+        if formulation == "policy":
+            return F.cross_entropy(out, torch.from_numpy(labels.argmax(axis=1)))
+        if formulation == "reward":
+            classes = torch.from_numpy(voi_classes(labels, self.depth).astype(np.int64))
+            return F.cross_entropy(out.flatten(0, 1), classes.flatten())
+        target = torch.from_numpy((labels / self.net.config.voi_scale).astype(np.float32))
+        return F.mse_loss(out.squeeze(-1), target)
+
+    def train_epoch(self) -> float:
+        self.net.train()
+        order = self.rng.permutation(self.train_idx)
+        total = 0.0
+        for start in range(0, len(order), self.settings.batch):
+            idx = np.sort(order[start : start + self.settings.batch])
+            self.optimiser.zero_grad(set_to_none=True)
+            loss = self.loss(idx)
+            loss.backward()
+            self.optimiser.step()
+            total += float(loss.detach()) * len(idx)
+        return total / len(order)
+
+    def scores(self, idx: np.ndarray, batch: int = 64) -> np.ndarray:
+        """The network's scores (VOI or policy probabilities) of every question for beliefs `idx`."""
+        self.net.eval()
+        out = []
+        with torch.inference_mode():
+            for start in range(0, len(idx), batch):
+                o = self.net(self.images[idx[start : start + batch]])
+                out.append(torch.softmax(o, -1) if self.settings.formulation == "policy" else self.net.voi(o))
+        return torch.cat(out).double().numpy()
+
+    def validate(self) -> dict[str, float]:
+        with torch.inference_mode():
+            losses = [float(self.loss(self.val_idx[s : s + 64])) for s in range(0, len(self.val_idx), 64)]
+        quality = choice_quality(self.scores(self.val_idx), self.labels[self.val_idx])
+        return {"loss": float(np.mean(losses)), **{k: float(v) for k, v in quality.items()}}
+
+    def fit(self, on_epoch: Callable[[dict[str, float]], None] | None = None) -> dict[str, float]:
+        """Train until the validation regret has not improved for `patience` epochs; the best state stays.
+        Deterministic algorithms are on meanwhile: without them, two CPU threads' gradient sums
+        differ in their last bits from run to run."""
+        previous = torch.are_deterministic_algorithms_enabled()
+        torch.use_deterministic_algorithms(True)
+        try:
+            return self._fit(on_epoch)
+        finally:
+            torch.use_deterministic_algorithms(previous)
+
+    def _fit(self, on_epoch: Callable[[dict[str, float]], None] | None) -> dict[str, float]:
+        best: dict[str, float] | None = None
+        best_state: dict[str, torch.Tensor] = {}
+        started = time.perf_counter()
+        for epoch in range(1, self.settings.max_epochs + 1):
+            train_loss = self.train_epoch()
+            record = {"epoch": epoch, "train_loss": train_loss, **self.validate()}
+            self.history.append(record)
+            if best is None or (record["regret"], record["loss"]) < (best["regret"], best["loss"]):
+                best = record
+                best_state = {k: v.detach().clone() for k, v in self.net.state_dict().items()}
+            if on_epoch is not None:
+                on_epoch(record)
+            if epoch - int(best["epoch"]) >= self.settings.patience:
+                break
+        assert best is not None
+        self.net.load_state_dict(best_state)
+        self.net.eval()
+        return {**best, "epochs_run": len(self.history), "train_s": time.perf_counter() - started}
+
+    def model(self, summary: dict[str, float], data_file: str) -> TrainedModel:
+        """The trained network with the metadata a checkpoint carries."""
+        m = self.dataset.metadata
+        seeds = self.dataset.episode_seeds()
+        train_seeds = sorted(seeds[int(e)] for e in np.unique(self.dataset.episode[self.train_idx]))
+        val_seeds = sorted(seeds[int(e)] for e in np.unique(self.dataset.episode[self.val_idx]))
+        metadata = {
+            "scene": m["scene"],
+            "questions": list(m["questions"]),
+            "question_period": m["question_period"],
+            "data": {"files": data_file, "beliefs": len(self.dataset), "seeds": m["seeds"]},
+            "training_seeds": train_seeds,
+            "validation_seeds": val_seeds,
+            "settings": asdict(self.settings),
+            "validation": summary,
+            "history": self.history,
+            "torch": torch.__version__,
+        }
+        return TrainedModel(self.net, metadata)

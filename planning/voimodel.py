@@ -1,0 +1,159 @@
+"""Checkpoints of the deep VOI estimator, and the estimator as a question scheduler.
+
+A checkpoint is one `torch.save` file of plain tensors and JSON-able metadata, read back with
+`weights_only=True`: the format and version, the network's config, the scene, grid shape, question
+texts and depth it was trained for, and how it was trained (data, seeds, optimiser, validation).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pickle
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+import torch
+
+from estimation.queries import QuerySet
+from planning.errors import ModelError
+from planning.schedulers import Decision
+from planning.voinet import NetConfig, VOINet, belief_images
+
+CHECKPOINT_FORMAT = "deepvoi-cnn"
+CHECKPOINT_VERSION = 1
+
+
+@dataclass(frozen=True, eq=False)
+class TrainedModel:
+    """A network with its metadata (`scene`, `questions`, `training`, ...)."""
+
+    net: VOINet
+    metadata: dict[str, Any]
+
+    @property
+    def config(self) -> NetConfig:
+        return self.net.config
+
+    def check_fits(
+        self, scene: str, grid_shape: tuple[int, int], questions: tuple[str, ...], depth: int
+    ) -> None:
+        """ModelError unless the model was trained for this scene, grid, question list and depth."""
+        m, c = self.metadata, self.config
+        made = (m.get("scene"), tuple(c.grid_shape), tuple(m.get("questions", ())), c.depth)
+        wanted = (scene, tuple(grid_shape), tuple(questions), depth)
+        if made != wanted:
+            names = ("scene", "grid", "questions", "depth")
+            diff = [
+                f"{name} {a!r}, not {b!r}" if name != "questions" else "another question list"
+                for name, a, b in zip(names, made, wanted, strict=True)
+                if a != b
+            ]
+            raise ModelError(f"the model {m.get('path', '')} does not fit: it was made for {'; '.join(diff)}")
+
+
+def save_checkpoint(stream: BinaryIO, model: TrainedModel) -> None:
+    """Write the checkpoint (use `world.files.write_atomic` or a temporary file for a path)."""
+    state = {k: v.detach().cpu().clone() for k, v in model.net.state_dict().items()}
+    # plain JSON data only (no numpy scalars), so that a weights-only load reads it
+    metadata = json.loads(json.dumps({k: v for k, v in model.metadata.items() if k != "path"}))
+    torch.save(
+        {
+            "format": CHECKPOINT_FORMAT,
+            "version": CHECKPOINT_VERSION,
+            "config": model.config.as_dict(),
+            "metadata": metadata,
+            "state": state,
+        },
+        stream,
+    )
+
+
+def load_checkpoint(path: Path | str) -> TrainedModel:
+    """Read a checkpoint with `weights_only=True`; ModelError (one line) for anything else."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"model file {path} does not exist")
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:
+        raise ModelError(
+            f"model file {path} is not a weights-only checkpoint "
+            "(it holds objects besides tensors and plain data)"
+        ) from None
+    except (OSError, RuntimeError, EOFError, ValueError, zipfile.BadZipFile) as err:
+        reason = " ".join(str(err).split())[:160] or type(err).__name__
+        raise ModelError(f"cannot read model file {path}: {reason}") from None
+    if not isinstance(blob, dict) or blob.get("format") != CHECKPOINT_FORMAT:
+        raise ModelError(f"model file {path} is not a {CHECKPOINT_FORMAT} checkpoint")
+    if blob.get("version") != CHECKPOINT_VERSION:
+        raise ModelError(f"model file {path} has version {blob.get('version')!r}, not {CHECKPOINT_VERSION}")
+    try:
+        net = VOINet(NetConfig.from_dict(blob["config"]))
+        net.load_state_dict(blob["state"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as err:
+        reason = " ".join(str(err).split())[:160]
+        raise ModelError(f"model file {path} does not hold a whole network: {reason}") from None
+    net.eval()
+    metadata = dict(blob.get("metadata") or {})
+    metadata["path"] = str(path)
+    return TrainedModel(net, metadata)
+
+
+@dataclass(eq=False)
+class CNNVOI:
+    """Estimated VOI (reward, regression) or preference (policy) of every question on a belief,
+    in one batched call under `torch.inference_mode()`."""
+
+    model: TrainedModel
+    threads: int | None = 1  # torch's intra-op threads while scoring (None: leave torch's setting)
+
+    def scores(self, beliefs: np.ndarray) -> np.ndarray:
+        """(B, rows, cols) or (rows, cols) -> (B, n) or (n,): VOI in nats, or policy probabilities."""
+        single = np.ndim(beliefs) == 2
+        b = np.asarray(beliefs)[None] if single else np.asarray(beliefs)
+        images = torch.from_numpy(belief_images(b))
+        previous = torch.get_num_threads()
+        if self.threads is not None:
+            torch.set_num_threads(self.threads)
+        try:
+            with torch.inference_mode():
+                out = self.model.net(images)
+                values = (
+                    torch.softmax(out, -1)
+                    if self.model.config.formulation == "policy"
+                    else self.model.net.voi(out)
+                )
+        finally:
+            if self.threads is not None:
+                torch.set_num_threads(previous)
+        result = values.double().numpy()
+        return result[0] if single else result
+
+
+@dataclass(eq=False)
+class CNNScheduler:
+    """Asks the question the network scores highest. With the reward or regression formulation the
+    score is an estimated VOI, so nothing is asked when no question's estimate exceeds `cost`; the
+    policy formulation gives preferences only and always asks."""
+
+    queries: QuerySet
+    estimator: CNNVOI
+    cost: float = 0.0
+    last_scores: np.ndarray | None = field(default=None, init=False, repr=False)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        scores = self.estimator.scores(belief)
+        self.last_scores = scores
+        index = int(np.argmax(scores))
+        policy = self.estimator.model.config.formulation == "policy"
+        if not policy and not scores[index] > self.cost:
+            return None
+        voi = math.nan if policy else float(scores[index])
+        return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores)

@@ -1,0 +1,244 @@
+"""The deep VOI estimator: a convolutional network that scores every question from an image of the belief.
+
+The input encoding is the paper's (Lore et al. 2016, section 5): the belief (rows x cols, scaled to
+its maximum, a grayscale image) on top, `PADDING_ROWS` rows of zeros, and an action map of
+`ACTION_ROWS` rows in which the asked question's node is lit, one node per question, equally spaced
+across the width. Three formulations share the convolutional trunk (10 filters of 7 x 9, 2 x 2
+max-pool, 25 filters of 5 x 5, 2 x 2 max-pool):
+
+- `reward`: (belief, question) -> 62 classes of discretised VOI (`vo_bin_edges`), two hidden layers;
+- `regression`: (belief, question) -> VOI in units of `voi_scale` nats, two hidden layers;
+- `policy`: belief alone -> 16-way best question, one hidden layer.
+
+The padding is as tall as the first filter, so the first layer never mixes belief and action rows;
+the rows that do mix are a few at the bottom of the second layer. `VOINet.forward` computes the
+belief's part once and only those bottom rows per question, which is exactly the network applied to
+each question's image (`VOINet.forward_images` is that plain path, and tests hold the two equal).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+FORMULATIONS = ("reward", "regression", "policy")
+PADDING_ROWS = 10
+ACTION_ROWS = 8
+NODE_WIDTH = 6  # columns lit per question node in the action map
+N_CLASSES = 62  # the paper's discretisation of VOI for reward learning
+CONV1 = (10, 7, 9)  # filters, height, width
+CONV2 = (25, 5, 5)
+POOL = 2
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Everything that fixes the network's shape: the grid, the questions, the formulation."""
+
+    formulation: str
+    grid_shape: tuple[int, int]
+    n_questions: int
+    depth: int
+    hidden: int = 64
+
+    def __post_init__(self) -> None:
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"unknown formulation {self.formulation!r}; known: {', '.join(FORMULATIONS)}")
+        rows, cols = self.grid_shape
+        if rows < 24 or cols < 24:
+            raise ValueError(f"the grid {self.grid_shape} is too small for the network's filters")
+        if self.n_questions < 2 or self.n_questions * NODE_WIDTH > cols:
+            raise ValueError(f"{self.n_questions} question nodes do not fit an action map {cols} wide")
+        if self.depth < 1 or self.hidden < 1:
+            raise ValueError("depth and hidden size must be positive")
+
+    @property
+    def voi_scale(self) -> float:
+        """The largest VOI of `depth` yes/no questions (nats): depth * ln 2."""
+        return self.depth * math.log(2.0)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["grid_shape"] = list(self.grid_shape)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> NetConfig:
+        return cls(
+            formulation=str(d["formulation"]),
+            grid_shape=(int(d["grid_shape"][0]), int(d["grid_shape"][1])),
+            n_questions=int(d["n_questions"]),
+            depth=int(d["depth"]),
+            hidden=int(d["hidden"]),
+        )
+
+
+def voi_bin_edges(depth: int, n_classes: int = N_CLASSES) -> np.ndarray:
+    """The reward formulation's class edges (nats): depth ln 2 (k / n)^2 for k = 0..n, finer near zero,
+    where most VOI lies. Class k holds VOI in [edge k, edge k+1); the top class also holds the maximum."""
+    return depth * math.log(2.0) * (np.arange(n_classes + 1) / n_classes) ** 2
+
+
+def voi_classes(voi: np.ndarray, depth: int) -> np.ndarray:
+    """The class index of each VOI value."""
+    edges = voi_bin_edges(depth)
+    return np.clip(np.searchsorted(edges, voi, side="right") - 1, 0, N_CLASSES - 1)
+
+
+def belief_images(beliefs: np.ndarray) -> np.ndarray:
+    """(B, rows, cols) beliefs -> (B, rows, cols) float32 grayscale images, each scaled to its maximum."""
+    b = np.asarray(beliefs, dtype=np.float32)
+    peak = b.reshape(len(b), -1).max(axis=1)
+    if b.ndim != 3 or not np.all(np.isfinite(b)) or b.min() < 0.0 or not np.all(peak > 0.0):
+        raise ValueError("beliefs must be (B, rows, cols), finite, non-negative, with positive mass")
+    return b / peak[:, None, None]
+
+
+def action_maps(n_questions: int, cols: int) -> np.ndarray:
+    """(n, ACTION_ROWS, cols): map q has question q's node lit (NODE_WIDTH columns, all rows), the
+    nodes' centres equally spaced across the width."""
+    maps = np.zeros((n_questions, ACTION_ROWS, cols), dtype=np.float32)
+    for q in range(n_questions):
+        centre = (q + 0.5) * cols / n_questions
+        start = round(centre - NODE_WIDTH / 2)
+        maps[q, :, start : start + NODE_WIDTH] = 1.0
+    return maps
+
+
+def question_images(beliefs: np.ndarray, n_questions: int) -> np.ndarray:
+    """The paper's input: (B, n, rows + PADDING_ROWS + ACTION_ROWS, cols), one image per question."""
+    images = belief_images(beliefs)
+    b, rows, cols = images.shape
+    out = np.zeros((b, n_questions, rows + PADDING_ROWS + ACTION_ROWS, cols), dtype=np.float32)
+    out[:, :, :rows] = images[:, None]
+    out[:, :, rows + PADDING_ROWS :] = action_maps(n_questions, cols)[None]
+    return out
+
+
+def _even_floor(x: int) -> int:
+    return x - x % 2
+
+
+class VOINet(nn.Module):
+    """The network of one formulation; `forward(images, questions)` scores questions of beliefs."""
+
+    actions: torch.Tensor  # (n, ACTION_ROWS, cols): the action maps, a buffer
+
+    def __init__(self, config: NetConfig) -> None:
+        super().__init__()
+        self.config = config
+        rows, cols = config.grid_shape
+        self.conv1 = nn.Conv2d(1, CONV1[0], CONV1[1:])
+        self.conv2 = nn.Conv2d(CONV1[0], CONV2[0], CONV2[1:])
+        h = config.hidden
+        if config.formulation == "policy":
+            self.feature_shape = self._trunk_shape(rows, cols)
+            features = int(np.prod(self.feature_shape))
+            self.first = nn.Linear(features, h)
+            self.head = nn.Sequential(nn.ReLU(), nn.Linear(h, config.n_questions))
+            return
+        self.feature_shape = self._trunk_shape(rows + PADDING_ROWS + ACTION_ROWS, cols)
+        self._split = self._sharing_rows(rows)
+        c, fh, fw = self.feature_shape
+        shared_rows = self._split[1] // POOL  # feature rows that see the belief only
+        # the first fully connected layer in two parts: the features every question shares, and the rest
+        self.first = nn.Linear(c * shared_rows * fw, h)
+        self.first_question = nn.Linear(c * (fh - shared_rows) * fw, h, bias=False)
+        outputs = N_CLASSES if config.formulation == "reward" else 1
+        self.head = nn.Sequential(nn.ReLU(), nn.Linear(h, h), nn.ReLU(), nn.Linear(h, outputs))
+        self.register_buffer("actions", torch.from_numpy(action_maps(config.n_questions, cols)))
+        self._action_cache: tuple[tuple[int, ...], torch.Tensor] | None = None
+
+    @staticmethod
+    def _trunk_shape(height: int, width: int) -> tuple[int, int, int]:
+        h = ((height - CONV1[1] + 1) // POOL - CONV2[1] + 1) // POOL
+        w = ((width - CONV1[2] + 1) // POOL - CONV2[2] + 1) // POOL
+        return CONV2[0], h, w
+
+    @staticmethod
+    def _sharing_rows(rows: int) -> tuple[int, int]:
+        """(s1, s2): conv1 rows below s1 see no action row and rows from s1 on see no belief row; conv2
+        rows below s2 see only pooled rows below s1 / 2. Both even, so pooling windows do not straddle."""
+        s1 = _even_floor(rows + PADDING_ROWS - CONV1[1] + 1)
+        if s1 < rows:
+            raise ValueError("the padding must be at least as tall as the first filter")
+        s2 = _even_floor(s1 // POOL - CONV2[1] + 1)
+        return s1, s2
+
+    def trunk(self, x: torch.Tensor) -> torch.Tensor:
+        x = x.contiguous(memory_format=torch.channels_last)  # CPU max-pooling is several times faster
+        x = F.max_pool2d(F.relu(self.conv1(x)), POOL)
+        return F.max_pool2d(F.relu(self.conv2(x)), POOL)
+
+    def forward_images(self, images: torch.Tensor) -> torch.Tensor:
+        """The plain network on whole images (N, 1, H, W) -> (N, outputs): the oracle of `forward`."""
+        features = self.trunk(images)
+        if self.config.formulation == "policy":
+            return self.head(self.first(features.flatten(1)))
+        shared_rows = self._split[1] // POOL
+        hidden = self.first(features[:, :, :shared_rows].flatten(1))
+        return self.head(hidden + self.first_question(features[:, :, shared_rows:].flatten(1)))
+
+    def forward(self, images: torch.Tensor, questions: torch.Tensor | None = None) -> torch.Tensor:
+        """`images` (B, rows, cols) from `belief_images`. Policy: (B, n) logits. Reward and regression:
+        (B, K, outputs) for the questions `questions` (B, K) (default: all n, as (B, n, outputs))."""
+        x = images.unsqueeze(1)
+        if self.config.formulation == "policy":
+            return self.forward_images(x)
+        b, n = len(images), self.config.n_questions
+        if questions is None:
+            questions = torch.arange(n, device=images.device).expand(b, n)
+        return self._shared(x, questions)
+
+    def _shared(self, x: torch.Tensor, questions: torch.Tensor) -> torch.Tensor:
+        s1, s2 = self._split
+        b, k = questions.shape
+        padded = F.pad(x, (0, 0, 0, PADDING_ROWS)).contiguous(memory_format=torch.channels_last)
+        top = F.max_pool2d(F.relu(self.conv1(padded)), POOL)[:, :, : s1 // POOL]  # conv1 rows below s1
+        shared = F.max_pool2d(F.relu(self.conv2(top)), POOL)[:, :, : s2 // POOL]
+        # conv2 rows from s2 on: the belief's pooled rows and the question's are summed after the
+        # convolution (it is linear), so each side is convolved once, not once per pair
+        lower = top[:, :, s2:]
+        action_side = self._action_side(x.shape[2], x.shape[3])  # (n, C, ., W), no bias
+        belief_side = self.conv2(
+            F.pad(lower, (0, 0, 0, action_side.shape[2] + CONV2[1] - 1 - lower.shape[2]))
+        )
+        mixed = belief_side.unsqueeze(1) + action_side[questions]  # (b, k, C, ., W)
+        tail = F.max_pool2d(F.relu(mixed.flatten(0, 1)), POOL)  # (b k, C, rows, W)
+        hidden = self.first(shared.flatten(1)).unsqueeze(1) + self.first_question(tail.flatten(1)).view(
+            b, k, -1
+        )
+        return self.head(hidden)
+
+    def _action_side(self, rows: int, cols: int) -> torch.Tensor:
+        """conv2 (without bias) of each question's pooled conv1 rows from s1 on, which see padding and
+        action rows only: independent of the belief, so kept while the weights do not change."""
+        weights = (self.conv1.weight, self.conv1.bias, self.conv2.weight)
+        key = tuple(t._version for t in weights if t is not None) + tuple(id(t) for t in weights)
+        if not torch.is_grad_enabled() and self._action_cache is not None and self._action_cache[0] == key:
+            return self._action_cache[1]
+        s1, s2 = self._split
+        tail_rows = rows + PADDING_ROWS + ACTION_ROWS - s1
+        images = torch.zeros(self.config.n_questions, 1, tail_rows, cols, device=self.actions.device)
+        images[:, :, tail_rows - ACTION_ROWS :] = self.actions.unsqueeze(1)
+        bottom = F.max_pool2d(F.relu(self.conv1(images.contiguous(memory_format=torch.channels_last))), POOL)
+        belief_rows = s1 // POOL - s2
+        side = F.conv2d(F.pad(bottom, (0, 0, belief_rows, 0)), self.conv2.weight)
+        if not torch.is_grad_enabled():
+            self._action_cache = (key, side)
+        return side
+
+    def voi(self, outputs: torch.Tensor) -> torch.Tensor:
+        """Estimated VOI (nats) from the outputs of `forward` (reward and regression), (B, K)."""
+        if self.config.formulation == "reward":
+            edges = torch.as_tensor(voi_bin_edges(self.config.depth), dtype=outputs.dtype)
+            centres = (edges[1:] + edges[:-1]) / 2
+            return torch.softmax(outputs, dim=-1) @ centres.to(outputs.device)
+        if self.config.formulation == "regression":
+            return outputs.squeeze(-1) * self.config.voi_scale
+        raise ValueError("the policy formulation estimates no VOI")

@@ -1,0 +1,189 @@
+"""`python -m sim.evaluate`: the deep VOI estimator against exact VOI, in the closed loop.
+
+Episodes on seeds S .. S+N-1 are driven by the named scheduler; at every question time the CNN's
+choice is compared with exact VOI of depth T on the same belief, and both are timed there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planning.errors import ModelError
+from planning.schedulers import SCHEDULERS
+from planning.voi import ExactVOI
+from sim.scenarios import scenario, scenario_names
+from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.workers import episode, run_all
+from world.cli import Parser, UsageError
+from world.errors import SceneError
+from world.files import write_json_atomic
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One evaluation episode."""
+
+    scene: str
+    seed: int
+    scheduler: str
+    depth: int
+    steps: int
+    model: str  # the checkpoint compared with exact VOI (and driving, for the cnn scheduler)
+
+
+def _settings(trial: Trial) -> EpisodeSettings:
+    model = trial.model if trial.scheduler == "cnn" else None
+    return EpisodeSettings(steps=trial.steps, scheduler=trial.scheduler, voi_depth=trial.depth, model=model)
+
+
+def run_trial(trial: Trial) -> dict:
+    """Run one episode; per decision the CNN's scores, the exact VOI and the time each took."""
+    from planning.voimodel import CNNVOI, load_checkpoint
+
+    env = episode(_settings(trial), trial.scene)
+    cnn = CNNVOI(load_checkpoint(trial.model))
+    exact = ExactVOI(env.queries, env.predict_period, trial.depth)
+    env.reset(trial.seed)
+    scores, voi, cnn_s, exact_s = [], [], [], []
+    while not env.done:
+        belief = env.observation().belief
+        started = time.perf_counter()
+        scores.append(cnn.scores(belief))
+        cnn_s.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        voi.append(exact(belief).per_question)
+        exact_s.append(time.perf_counter() - started)
+        for _ in env.period(env.scheduler.select(belief)):
+            pass
+    result = env.result()
+    return {
+        "seed": trial.seed,
+        "scores": np.asarray(scores),
+        "voi": np.asarray(voi),
+        "cnn_s": cnn_s,
+        "exact_s": exact_s,
+        "captured": result.captured,
+        "capture_step": result.capture_step,
+        "steps": result.steps,
+    }
+
+
+def summarise(trials: Sequence[Trial], rows: Sequence[dict]) -> dict:
+    """The evaluation JSON: choice quality over all decisions, timings, and the episodes' captures."""
+    from planning.training import choice_quality
+
+    quality = choice_quality(
+        np.concatenate([r["scores"] for r in rows]), np.concatenate([r["voi"] for r in rows])
+    )
+    cnn_ms = 1000.0 * float(np.median([t for r in rows for t in r["cnn_s"]]))
+    exact_ms = 1000.0 * float(np.median([t for r in rows for t in r["exact_s"]]))
+    caught = [r["capture_step"] + 1 for r in rows if r["captured"]]  # steps counted from 1
+    censored = [r["capture_step"] + 1 if r["captured"] else r["steps"] for r in rows]
+    first = trials[0]
+    return {
+        "scene": first.scene,
+        "scheduler": first.scheduler,
+        "horizon": first.depth,
+        "model": first.model,
+        "seeds": [first.seed, trials[-1].seed],
+        "trials": len(rows),
+        "steps": first.steps,
+        **quality,
+        "cnn_ms": round(cnn_ms, 3),
+        "exact_ms": round(exact_ms, 3),
+        "speedup": round(exact_ms / cnn_ms, 1) if cnn_ms > 0 else None,
+        "capture_rate": round(len(caught) / len(rows), 3),
+        "mean_capture_step": round(float(np.mean(caught)), 2) if caught else None,
+        "mean_steps_censored": round(float(np.mean(censored)), 2),  # a miss counts as the steps run
+    }
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = Parser(prog="python -m sim.evaluate", description=__doc__)
+    p.add_argument("--scene", default="fleming", help=f"scene name (known: {', '.join(scenario_names())})")
+    p.add_argument("--seed", type=int, default=0, help="first episode seed (default 0)")
+    p.add_argument("--trials", type=int, default=40, help="episodes (default 40)")
+    p.add_argument("--horizon", type=int, default=None, help="depth T (default: the scene's)")
+    p.add_argument("--scheduler", default="cnn", help="who drives the episodes (default cnn)")
+    p.add_argument("--model", type=Path, help="the checkpoint (default: the scene's shipped one for T)")
+    p.add_argument("--steps", type=int, default=400, help="decision steps per episode at most (default 400)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1: timings unshared)")
+    p.add_argument("--json", action="store_true", help="print the evaluation JSON (else a summary line)")
+    p.add_argument("--out", type=Path, help="also write the JSON to this file")
+    return p
+
+
+def trials_from(args: argparse.Namespace) -> list[Trial]:
+    if args.scheduler not in SCHEDULERS:
+        raise UsageError(f"unknown scheduler {args.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
+    for flag, value in (("--trials", args.trials), ("--steps", args.steps), ("--workers", args.workers)):
+        if value < 1:
+            raise UsageError(f"{flag} must be at least 1, got {value}")
+    if not 0 <= args.seed < 2**62:
+        raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.out is not None and (args.out.suffix != ".json" or not (args.out.parent or Path(".")).is_dir()):
+        raise UsageError(f"--out {args.out} must be a .json file in an existing folder")
+    chosen = scenario(args.scene)
+    depth = args.horizon or chosen.horizon
+    if not 1 <= depth <= MAX_VOI_DEPTH:
+        raise UsageError(f"--horizon must be between 1 and {MAX_VOI_DEPTH}, got {depth}")
+    model = str(args.model) if args.model is not None else str(chosen.model_for(depth))
+    return [
+        Trial(args.scene, s, args.scheduler, depth, args.steps, model)
+        for s in range(args.seed, args.seed + args.trials)
+    ]
+
+
+def check_model(trial: Trial) -> None:
+    """ModelError (one line) unless the checkpoint reads and fits the scene and depth."""
+    from planning.voimodel import load_checkpoint
+
+    env = episode(EpisodeSettings(steps=1, scheduler="none", voi_depth=trial.depth), trial.scene)
+    load_checkpoint(trial.model).check_fits(
+        env.scenario.name, env.grid.shape, tuple(env.queries.texts), trial.depth
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        trials = trials_from(args)
+        check_model(trials[0])
+    except (UsageError, SceneError, ModelError) as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+    from tqdm import tqdm
+
+    progress = sys.stderr.isatty()
+    with tqdm(total=len(trials), unit="episode", disable=not progress, dynamic_ncols=True) as bar:
+        rows = run_all(
+            run_trial, trials, min(args.workers, os.cpu_count() or 1), on_done=lambda: bar.update(1)
+        )
+    report = summarise(trials, rows)
+    if args.out is not None:
+        write_json_atomic(args.out, report)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(
+            f"{report['scheduler']} T={report['horizon']}: {report['decisions']} decisions, top-1 "
+            f"{report['top1_agreement']:.3f}, top-3 {report['top3_agreement']:.3f}, "
+            f"regret {report['regret']:.4f}, "
+            f"cnn {report['cnn_ms']} ms, exact {report['exact_ms']} ms ({report['speedup']}x), "
+            f"capture rate {report['capture_rate']}, mean capture step {report['mean_capture_step']}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
