@@ -25,6 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--episodes", type=int, help="episodes per scheduler, for benchmarks that run episodes"
     )
+    parser.add_argument("--data", help="a dataset file, for benchmarks that train on one (cnn)")
     args = parser.parse_args(argv)
     if args.name not in names:
         print(f"error: unknown benchmark {args.name!r}; known: {', '.join(names)}", file=sys.stderr)
@@ -39,6 +40,11 @@ def main(argv: list[str] | None = None) -> int:
             print("error: --episodes must be at least 2", file=sys.stderr)
             return 2
         options["episodes"] = args.episodes
+    if args.data is not None:
+        if "data" not in inspect.signature(module.run).parameters:
+            print(f"error: benchmark {args.name!r} takes no --data", file=sys.stderr)
+            return 2
+        options["data"] = args.data
     figures = module.run(**options)
     if args.json:
         print(json.dumps(figures))

@@ -11,6 +11,9 @@ from sim.workers import episode, run_all
 VARIANTS: dict[str, tuple[str, int]] = {
     "exact": ("exact", 1),
     "exact T=2": ("exact", 2),
+    "exact T=3": ("exact", 3),
+    "cnn T=1": ("cnn", 1),
+    "cnn T=3": ("cnn", 3),
     "random": ("random", 1),
     "none": ("none", 1),
 }
@@ -62,8 +65,18 @@ def summarise(rows: list[dict], steps: int) -> dict:
     return table
 
 
-def run(quick: bool = False) -> dict:
-    episodes = 4 if quick else 20
+# Seed-paired comparisons (same robber start and route): how often the first catches it sooner.
+PAIRS = (
+    ("exact", "random"),
+    ("exact", "none"),
+    ("cnn T=3", "exact T=3"),
+    ("cnn T=3", "exact"),
+    ("cnn T=1", "exact"),
+)
+
+
+def run(quick: bool = False, episodes: int | None = None) -> dict:
+    episodes = episodes or (4 if quick else 40)
     steps = 100 if quick else STEPS
     jobs = [(name, seed, steps) for seed in range(episodes) for name in VARIANTS]
     rows = run_all(_episode, jobs)
@@ -76,10 +89,9 @@ def run(quick: bool = False) -> dict:
     figures["exact_vs_random_reduction"] = round(
         1.0 - exact / table["random"]["mean_steps_to_capture_censored"], 3
     )
-    # Paired by seed (same robber start and route): how often exact VOI catches it sooner.
     by = {(r["scheduler"], r["seed"]): r["capture_step"] if r["captured"] else steps for r in rows}
-    for other in ("random", "none"):
-        figures[f"exact_sooner_than_{other}"] = sum(by["exact", k] < by[other, k] for k in range(episodes))
-        figures[f"exact_later_than_{other}"] = sum(by["exact", k] > by[other, k] for k in range(episodes))
+    for a, b in PAIRS:
+        figures[f"{a} sooner than {b}"] = sum(by[a, k] < by[b, k] for k in range(episodes))
+        figures[f"{a} later than {b}"] = sum(by[a, k] > by[b, k] for k in range(episodes))
     figures["episodes"] = rows
     return figures

@@ -5,13 +5,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
 from estimation.queries import Query, QuerySet
 from planning.errors import ModelError
 from planning.voi import ExactVOI, Predict, VOIResult
+
+if TYPE_CHECKING:
+    from planning.voimodel import CNNVOI
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,8 +149,33 @@ def _none(inputs: SchedulerInputs) -> Scheduler:
     return NoneScheduler()
 
 
+@dataclass(eq=False)
+class CNNScheduler:
+    """Asks the question the network scores highest. With the reward or regression formulation the
+    score is an estimated VOI, so nothing is asked when no question's estimate exceeds `cost`; the
+    policy formulation gives preferences only and always asks."""
+
+    queries: QuerySet
+    estimator: CNNVOI
+    cost: float = 0.0
+    last_scores: np.ndarray | None = field(default=None, init=False, repr=False)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        scores = self.estimator.scores(belief)
+        self.last_scores = scores
+        index = int(np.argmax(scores))
+        policy = self.estimator.model.config.formulation == "policy"
+        if not policy and not scores[index] > self.cost:
+            return None
+        voi = math.nan if policy else float(scores[index])
+        return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores)
+
+
 def _cnn(inputs: SchedulerInputs) -> Scheduler:
-    from planning.voimodel import CNNVOI, CNNScheduler, load_checkpoint  # torch: on demand
+    from planning.voimodel import CNNVOI, load_checkpoint  # torch: on demand
 
     if inputs.model is None:
         raise ModelError("the cnn scheduler needs a model file (SchedulerInputs.model)")

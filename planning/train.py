@@ -36,7 +36,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch", type=int, default=10, help="beliefs per batch (default 10, the paper's)")
     p.add_argument("--epochs", type=int, default=30, help="epochs at most (default 30)")
     p.add_argument("--patience", type=int, default=4, help="epochs without a better validation regret")
-    p.add_argument("--fraction", type=float, default=1.0, help="share of the data used (default 1.0)")
+    p.add_argument(
+        "--fraction", type=float, default=1.0, help="share of the training data used (default 1.0)"
+    )
+    p.add_argument("--validation", type=float, default=0.15, help="share of episodes for validation")
+    p.add_argument("--test", type=float, default=0.15, help="share of episodes held out for testing")
     p.add_argument("--hidden", type=int, default=64, help="hidden units per fully connected layer")
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
     p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
@@ -59,6 +63,8 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
             max_epochs=args.epochs,
             patience=args.patience,
             fraction=args.fraction,
+            validation=args.validation,
+            test=args.test,
             hidden=args.hidden,
             seed=args.seed,
         )
@@ -87,11 +93,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             bar.update(1)
 
         summary = trainer.fit(on_epoch)
-    model = trainer.model(summary, " ".join(names))
+    test = trainer.test()
+    model = trainer.model({**summary, "test": test}, " ".join(names))
     write_atomic(args.out, lambda f: save_checkpoint(f, model))
     if not args.quiet:
         keys = ("epoch", "epochs_run", "loss", "top1_agreement", "top3_agreement", "regret", "train_s")
-        print(json.dumps({"out": str(args.out), **{k: summary[k] for k in keys}}))
+        print(json.dumps({"out": str(args.out), **{k: summary[k] for k in keys}, "test": test}))
     return 0
 
 

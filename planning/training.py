@@ -30,8 +30,9 @@ class TrainSettings:
     batch: int = 10
     max_epochs: int = 30
     patience: int = 4  # epochs without a better validation regret before stopping
-    validation: float = 0.2  # share of the episodes held out for validation and early stopping
-    fraction: float = 1.0  # share of both splits used (the data-size study)
+    validation: float = 0.15  # share of the episodes held out for validation and early stopping
+    test: float = 0.15  # share held out for the final figures, never seen in training or validation
+    fraction: float = 1.0  # share of the training and validation episodes used (the data-size study)
     hidden: int = 64
     seed: int = 0
 
@@ -44,8 +45,10 @@ class TrainSettings:
             raise ValueError(f"learning rate must be positive, got {self.learning_rate}")
         if self.batch < 1 or self.max_epochs < 1 or self.patience < 1 or self.hidden < 1:
             raise ValueError("batch, epochs, patience and hidden size must be positive")
-        if not 0.0 < self.validation < 1.0 or not 0.0 < self.fraction <= 1.0:
-            raise ValueError("validation must lie in (0, 1) and fraction in (0, 1]")
+        if not (0.0 < self.validation and 0.0 <= self.test and self.validation + self.test < 1.0):
+            raise ValueError("validation and test shares must be positive and leave episodes to train on")
+        if not 0.0 < self.fraction <= 1.0:
+            raise ValueError(f"fraction must lie in (0, 1], got {self.fraction}")
 
     @property
     def lr(self) -> float:
@@ -77,19 +80,19 @@ def choice_quality(scores: np.ndarray, exact: np.ndarray) -> dict[str, float | i
     }
 
 
-def split_episodes(dataset: VOIDataset, settings: TrainSettings) -> tuple[np.ndarray, np.ndarray]:
-    """Belief indices of the training and validation splits: whole episodes, drawn with the seed, and
-    the first `fraction` of each split's episodes."""
+def split_episodes(dataset: VOIDataset, settings: TrainSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Belief indices of the training, validation and test splits: whole episodes drawn with the seed.
+    The test split does not depend on `fraction`; the other two keep their first `fraction` of episodes."""
     episodes = np.unique(dataset.episode)
-    rng = np.random.default_rng([settings.seed, 1])
-    order = rng.permutation(episodes)
+    order = np.random.default_rng([settings.seed, 1]).permutation(episodes)
+    n_test = round(settings.test * len(episodes))
     n_val = max(1, round(settings.validation * len(episodes)))
-    if n_val >= len(episodes):
-        raise ValueError(f"{len(episodes)} episodes are too few for a training and a validation split")
-    val, train = order[:n_val], order[n_val:]
+    if n_test + n_val >= len(episodes):
+        raise ValueError(f"{len(episodes)} episodes are too few for training, validation and test splits")
+    test, val, train = order[:n_test], order[n_test : n_test + n_val], order[n_test + n_val :]
     val = val[: max(1, round(settings.fraction * len(val)))]
     train = train[: max(1, round(settings.fraction * len(train)))]
-    return np.flatnonzero(np.isin(dataset.episode, train)), np.flatnonzero(np.isin(dataset.episode, val))
+    return tuple(np.flatnonzero(np.isin(dataset.episode, part)) for part in (train, val, test))  # type: ignore[return-value]
 
 
 class Trainer:
@@ -102,7 +105,7 @@ class Trainer:
         self.dataset, self.settings, self.depth = dataset, settings, depth
         self.labels = (dataset.voi_myopic if depth == 1 else dataset.voi_deep).astype(np.float64)
         self.images = torch.from_numpy(belief_images(dataset.beliefs))
-        self.train_idx, self.val_idx = split_episodes(dataset, settings)
+        self.train_idx, self.val_idx, self.test_idx = split_episodes(dataset, settings)
         if settings.formulation == "policy":  # a belief with no informative question teaches no choice
             self.train_idx = self.train_idx[self.labels[self.train_idx].max(axis=1) > 0.0]
         config = NetConfig(
@@ -159,11 +162,17 @@ class Trainer:
                 out.append(torch.softmax(o, -1) if self.settings.formulation == "policy" else self.net.voi(o))
         return torch.cat(out).double().numpy()
 
-    def validate(self) -> dict[str, float]:
+    def validate(self, idx: np.ndarray | None = None) -> dict[str, float]:
+        """Loss and choice quality on beliefs `idx` (default: the validation split)."""
+        idx = self.val_idx if idx is None else idx
         with torch.inference_mode():
-            losses = [float(self.loss(self.val_idx[s : s + 64])) for s in range(0, len(self.val_idx), 64)]
-        quality = choice_quality(self.scores(self.val_idx), self.labels[self.val_idx])
+            losses = [float(self.loss(idx[s : s + 64])) for s in range(0, len(idx), 64)]
+        quality = choice_quality(self.scores(idx), self.labels[idx])
         return {"loss": float(np.mean(losses)), **{k: float(v) for k, v in quality.items()}}
+
+    def test(self) -> dict[str, float]:
+        """The trained network on the test split (empty dict without one)."""
+        return self.validate(self.test_idx) if len(self.test_idx) else {}
 
     def fit(self, on_epoch: Callable[[dict[str, float]], None] | None = None) -> dict[str, float]:
         """Train until the validation regret has not improved for `patience` epochs; the best state stays.
@@ -196,12 +205,13 @@ class Trainer:
         self.net.eval()
         return {**best, "epochs_run": len(self.history), "train_s": time.perf_counter() - started}
 
-    def model(self, summary: dict[str, float], data_file: str) -> TrainedModel:
+    def model(self, summary: dict, data_file: str) -> TrainedModel:
         """The trained network with the metadata a checkpoint carries."""
         m = self.dataset.metadata
         seeds = self.dataset.episode_seeds()
         train_seeds = sorted(seeds[int(e)] for e in np.unique(self.dataset.episode[self.train_idx]))
         val_seeds = sorted(seeds[int(e)] for e in np.unique(self.dataset.episode[self.val_idx]))
+        test_seeds = sorted(seeds[int(e)] for e in np.unique(self.dataset.episode[self.test_idx]))
         metadata = {
             "scene": m["scene"],
             "questions": list(m["questions"]),
@@ -209,6 +219,7 @@ class Trainer:
             "data": {"files": data_file, "beliefs": len(self.dataset), "seeds": m["seeds"]},
             "training_seeds": train_seeds,
             "validation_seeds": val_seeds,
+            "test_seeds": test_seeds,
             "settings": asdict(self.settings),
             "validation": summary,
             "history": self.history,

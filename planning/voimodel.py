@@ -8,19 +8,16 @@ texts and depth it was trained for, and how it was trained (data, seeds, optimis
 from __future__ import annotations
 
 import json
-import math
 import pickle
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
 import torch
 
-from estimation.queries import QuerySet
 from planning.errors import ModelError
-from planning.schedulers import Decision
 from planning.voinet import NetConfig, VOINet, belief_images
 
 CHECKPOINT_FORMAT = "deepvoi-cnn"
@@ -132,28 +129,3 @@ class CNNVOI:
                 torch.set_num_threads(previous)
         result = values.double().numpy()
         return result[0] if single else result
-
-
-@dataclass(eq=False)
-class CNNScheduler:
-    """Asks the question the network scores highest. With the reward or regression formulation the
-    score is an estimated VOI, so nothing is asked when no question's estimate exceeds `cost`; the
-    policy formulation gives preferences only and always asks."""
-
-    queries: QuerySet
-    estimator: CNNVOI
-    cost: float = 0.0
-    last_scores: np.ndarray | None = field(default=None, init=False, repr=False)
-
-    def reset(self, rng: np.random.Generator) -> None:
-        pass
-
-    def select(self, belief: np.ndarray) -> Decision | None:
-        scores = self.estimator.scores(belief)
-        self.last_scores = scores
-        index = int(np.argmax(scores))
-        policy = self.estimator.model.config.formulation == "policy"
-        if not policy and not scores[index] > self.cost:
-            return None
-        voi = math.nan if policy else float(scores[index])
-        return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores)

@@ -63,7 +63,8 @@ def test_one_step_is_one_question_period_with_the_information_reward() -> None:
     assert obs["belief"].dtype == np.float32 and obs["belief"].shape == (72, 136)
     assert obs["step"] == 0 and info["episode_seed"] == 3
     before = env.episode.belief.p
-    expected_voi = ExactVOI(env.episode.queries)(before).per_question
+    episode = env.episode
+    expected_voi = ExactVOI(episode.queries, episode.predict_period, episode.voi_depth)(before).per_question
     obs, reward, _, _, info = env.step(12)
     assert np.allclose(info["voi"], expected_voi)
     assert info["question"] == "Is the robber inside the kitchen?" and isinstance(info["answer"], bool)

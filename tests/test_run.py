@@ -70,8 +70,8 @@ def test_help_documents_every_option() -> None:
     result = run_cli("--help", timeout=60)
     assert result.returncode == 0
     for option in (
-        "--scene", "--steps", "--seed", "--scheduler", "--horizon", "--video", "--metrics", "--plots",
-        "--continue-after-capture", "--question-period", "--question-cost",
+        "--scene", "--steps", "--seed", "--scheduler", "--horizon", "--model", "--video", "--metrics",
+        "--plots", "--continue-after-capture", "--question-period", "--question-cost",
     ):  # fmt: skip
         assert option in result.stdout
 
@@ -84,14 +84,14 @@ def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
         "--video", str(video), "--metrics", str(metrics), "--plots", str(plots),
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
-    assert "fleming seed 3 scheduler exact" in result.stdout
+    assert "fleming seed 3 scheduler cnn (T=3)" in result.stdout  # the shipped network is the default
     data = json.loads(metrics.read_text())
     for key in (
         "scene", "seed", "scheduler", "horizon", "steps", "dt_s", "captured", "capture_step",
         "entropy", "map_error_m", "questions", "timing",
     ):  # fmt: skip
         assert key in data
-    assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "exact"
+    assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "cnn"
     assert data["steps"] == steps and len(data["entropy"]) == steps and len(data["map_error_m"]) == steps
     assert [q["step"] for q in data["questions"]] == [0, 5, 10]
     assert all(q["voi"] >= 0.0 for q in data["questions"])

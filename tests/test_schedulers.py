@@ -115,7 +115,7 @@ def test_none_never_asks() -> None:
     assert NoneScheduler().select(belief) is None
 
 
-@pytest.mark.parametrize("name", sorted(SCHEDULERS))
+@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn"}))  # cnn needs a model: test_voinet.py
 def test_registry_builds_every_scheduler(name: str) -> None:
     feasible, belief, p_yes = small_world(8)
     inputs = SchedulerInputs(query_set(p_yes), lazy_walk(feasible), np.random.default_rng(0), depth=2)
@@ -127,8 +127,10 @@ def test_registry_builds_every_scheduler(name: str) -> None:
 
 def test_registry_refuses_unknown_names_and_missing_inputs() -> None:
     _, _, p_yes = small_world(0)
-    with pytest.raises(ValueError, match="unknown scheduler 'oracle'; known: exact, none, random"):
+    with pytest.raises(ValueError, match="unknown scheduler 'oracle'; known: cnn, exact, none, random"):
         make_scheduler("oracle", SchedulerInputs(query_set(p_yes)))
+    with pytest.raises(ValueError, match="needs a model file"):
+        make_scheduler("cnn", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="generator"):
         make_scheduler("random", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="costs"):
