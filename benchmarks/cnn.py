@@ -19,14 +19,17 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "cnn_study"
 FRACTIONS = (0.4, 0.6, 0.8, 1.0)
-# name -> (formulation, optimiser); the paper's SGD (lr 0.01, batch 10) and Adam (lr 0.001, batch 10)
+# name -> (formulation, optimiser); the paper's SGD (lr 0.01, batch 10) and Adam (lr 0.001, batch 32)
 RUNS = {
-    "reward adam": ("reward", "adam"),
-    "regression adam": ("regression", "adam"),
     "policy adam": ("policy", "adam"),
-    "regression sgd": ("regression", "sgd"),
-    "reward sgd": ("reward", "sgd"),
+    "vector adam": ("vector", "adam"),
+    "regression adam": ("regression", "adam"),
+    "reward adam": ("reward", "adam"),
+    "policy sgd": ("policy", "sgd"),
 }
+DEEP_RUNS = tuple(RUNS)  # at the dataset's depth T: every run
+MYOPIC_RUNS = ("policy adam", "regression adam")  # at depth 1 (a CPU-time budget: two runs)
+MAX_EPOCHS, PATIENCE = 15, 3
 
 
 def _digest(path: Path) -> str:
@@ -67,7 +70,8 @@ def train_one(data_file: Path, depth: int, name: str, fraction: float, epochs: i
         depth=depth,
         optimiser=optimiser,
         fraction=fraction,
-        **({"max_epochs": epochs} if epochs else {}),
+        max_epochs=epochs or MAX_EPOCHS,
+        patience=PATIENCE,
     )
     trainer = Trainer(dataset, settings)
     summary = trainer.fit()
@@ -140,12 +144,14 @@ def run(quick: bool = False, data: str | None = None) -> dict:
 
     deep = load_dataset(data_file).depth
     epochs = 1 if quick else None
-    rows = [train_one(data_file, d, name, 1.0, epochs) for d in sorted({1, deep}) for name in RUNS]
+    plan = {deep: DEEP_RUNS} if deep == 1 else {deep: DEEP_RUNS, 1: MYOPIC_RUNS}
+    rows = [train_one(data_file, d, name, 1.0, epochs) for d, names in plan.items() for name in names]
     best: dict[int, str] = {}
-    for d in sorted({1, deep}):
+    for d in plan:
         mine = [r for r in rows if r["depth"] == d]
         best[d] = min(mine, key=lambda r: r["validation"]["regret"])["run"]  # chosen on validation
-        rows += [train_one(data_file, d, best[d], f, epochs) for f in FRACTIONS[:-1]]
+    # the data-size study: the best run at depth T on 0.4 .. 0.8 of the training and validation data
+    rows += [train_one(data_file, deep, best[deep], f, epochs) for f in FRACTIONS[:-1]]
     if not quick:
         plot(rows, ROOT / "docs" / "datasize.png")
-    return {"data": str(data_file), "depths": sorted({1, deep}), "best_on_validation": best, "runs": rows}
+    return {"data": str(data_file), "depths": sorted(plan), "best_on_validation": best, "runs": rows}

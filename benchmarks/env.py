@@ -18,7 +18,9 @@ def _metrics(result: object) -> dict:
 
 
 def _periods_per_s(info_voi: bool, periods: int, seed: int) -> float:
-    env = SearchEnv("fleming", EpisodeSettings(steps=5 * periods), info_voi=info_voi)
+    env = SearchEnv(
+        "fleming", EpisodeSettings(steps=5 * periods, scheduler="exact", voi_depth=1), info_voi=info_voi
+    )
     rng = np.random.default_rng(seed)
     try:
         env.reset(seed=seed)
@@ -37,7 +39,12 @@ def _periods_per_s(info_voi: bool, periods: int, seed: int) -> float:
 def run(quick: bool = False) -> dict:
     resets = 5 if quick else 20
     start = time.perf_counter()
-    episode = Episode("fleming", EpisodeSettings(steps=30 if quick else 100, continue_after_capture=True))
+    episode = Episode(
+        "fleming",
+        EpisodeSettings(
+            steps=30 if quick else 100, scheduler="exact", voi_depth=1, continue_after_capture=True
+        ),
+    )
     build_ms = 1e3 * (time.perf_counter() - start)
     start = time.perf_counter()
     episode.reset(0)
@@ -52,7 +59,9 @@ def run(quick: bool = False) -> dict:
     episode.close()
     fresh = [_metrics(run_episode("fleming", seed, episode.settings)) for seed in range(resets)]
     # A whole exact-VOI run (going on after the capture), repeated with the same seed.
-    whole = EpisodeSettings(steps=60 if quick else 400, continue_after_capture=True)
+    whole = EpisodeSettings(
+        steps=60 if quick else 400, scheduler="exact", voi_depth=1, continue_after_capture=True
+    )
     first, second = (_metrics(run_episode("fleming", 0, whole)) for _ in range(2))
     periods = 10 if quick else 40
     figures: dict = {

@@ -184,6 +184,10 @@ def _cnn(inputs: SchedulerInputs) -> Scheduler:
     model = load_checkpoint(inputs.model)
     grid_shape = (int(inputs.queries.p_yes.shape[1]), int(inputs.queries.p_yes.shape[2]))
     model.check_fits(inputs.scene, grid_shape, tuple(inputs.queries.texts), inputs.depth)
+    if model.config.formulation == "policy" and float(inputs.cost) > 0.0:
+        raise ModelError(
+            f"the model {inputs.model} is a policy network: it has no VOI to weigh a question cost against"
+        )
     return CNNScheduler(inputs.queries, CNNVOI(model), float(inputs.cost))
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from planning.training import OPTIMISERS, Trainer, TrainSettings
 from planning.voi_data import DatasetError, combine, load_dataset
 from planning.voimodel import save_checkpoint
-from planning.voinet import FORMULATIONS
+from planning.voinet import ENCODINGS, FORMULATIONS
 from world.cli import Parser, UsageError
 from world.files import write_atomic
 
@@ -33,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth", type=int, default=None, help="label depth: 1 or the dataset's (default)")
     p.add_argument("--optimiser", choices=OPTIMISERS, default="adam", help="sgd: the paper's baseline")
     p.add_argument("--lr", type=float, default=None, help="learning rate (default 0.01 SGD, 0.001 Adam)")
-    p.add_argument("--batch", type=int, default=10, help="beliefs per batch (default 10, the paper's)")
+    p.add_argument("--batch", type=int, default=None, help="beliefs per batch (default 10 SGD, 32 Adam)")
     p.add_argument("--epochs", type=int, default=30, help="epochs at most (default 30)")
     p.add_argument("--patience", type=int, default=4, help="epochs without a better validation regret")
     p.add_argument(
@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--validation", type=float, default=0.15, help="share of episodes for validation")
     p.add_argument("--test", type=float, default=0.15, help="share of episodes held out for testing")
+    p.add_argument("--encoding", choices=ENCODINGS, default="max", help="belief image scaling (default max)")
     p.add_argument("--hidden", type=int, default=64, help="hidden units per fully connected layer")
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
     p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
@@ -59,13 +60,14 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
             depth=args.depth,
             optimiser=args.optimiser,
             learning_rate=args.lr,
-            batch=args.batch,
+            batch_size=args.batch,
             max_epochs=args.epochs,
             patience=args.patience,
             fraction=args.fraction,
             validation=args.validation,
             test=args.test,
             hidden=args.hidden,
+            encoding=args.encoding,
             seed=args.seed,
         )
     except ValueError as err:

@@ -12,7 +12,7 @@ from torch.nn import functional as F
 
 from planning.voi_data import VOIDataset
 from planning.voimodel import TrainedModel
-from planning.voinet import FORMULATIONS, NetConfig, VOINet, belief_images, voi_classes
+from planning.voinet import ENCODINGS, FORMULATIONS, NetConfig, VOINet, belief_images, voi_classes
 
 OPTIMISERS = ("sgd", "adam")
 TIE_TOLERANCE = 1e-6  # relative: a pick within this of the best VOI is the best (ties count)
@@ -21,34 +21,51 @@ TIE_TOLERANCE = 1e-6  # relative: a pick within this of the best VOI is the best
 @dataclass(frozen=True)
 class TrainSettings:
     """How one model is trained. The paper's baseline is SGD with learning rate 0.01 and batch 10; a
-    batch here is of beliefs, each with all its questions for the reward and regression formulations."""
+    batch here is of beliefs, each with all its questions for the reward and regression formulations.
+    Adam (learning rate 0.001, batch 32) is the better optimiser where it wins on validation."""
 
     formulation: str = "regression"
     depth: int | None = None  # the label depth: 1 or the dataset's depth (None: the dataset's)
     optimiser: str = "adam"
     learning_rate: float | None = None  # None: 0.01 for SGD, 0.001 for Adam
-    batch: int = 10
+    batch_size: int | None = None  # None: 10 for SGD (the paper's), 32 for Adam
     max_epochs: int = 30
     patience: int = 4  # epochs without a better validation regret before stopping
     validation: float = 0.15  # share of the episodes held out for validation and early stopping
     test: float = 0.15  # share held out for the final figures, never seen in training or validation
     fraction: float = 1.0  # share of the training and validation episodes used (the data-size study)
     hidden: int = 64
+    encoding: str = "max"  # how a belief becomes an image (planning.voinet.ENCODINGS)
+    rank_weight: float = 0.0  # weight of the listwise ranking term (regression and vector)
+    rank_temperature: float = 0.02  # its softmax temperature, in units of depth ln 2
     seed: int = 0
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
             raise ValueError(f"unknown formulation {self.formulation!r}; known: {', '.join(FORMULATIONS)}")
+        if self.encoding not in ENCODINGS:
+            raise ValueError(f"unknown encoding {self.encoding!r}; known: {', '.join(ENCODINGS)}")
         if self.optimiser not in OPTIMISERS:
             raise ValueError(f"unknown optimiser {self.optimiser!r}; known: {', '.join(OPTIMISERS)}")
         if self.learning_rate is not None and not self.learning_rate > 0.0:
             raise ValueError(f"learning rate must be positive, got {self.learning_rate}")
-        if self.batch < 1 or self.max_epochs < 1 or self.patience < 1 or self.hidden < 1:
+        if (
+            (self.batch_size is not None and self.batch_size < 1)
+            or self.max_epochs < 1
+            or self.patience < 1
+            or self.hidden < 1
+        ):
             raise ValueError("batch, epochs, patience and hidden size must be positive")
         if not (0.0 < self.validation and 0.0 <= self.test and self.validation + self.test < 1.0):
             raise ValueError("validation and test shares must be positive and leave episodes to train on")
         if not 0.0 < self.fraction <= 1.0:
             raise ValueError(f"fraction must lie in (0, 1], got {self.fraction}")
+
+    @property
+    def batch(self) -> int:
+        if self.batch_size is not None:
+            return self.batch_size
+        return 10 if self.optimiser == "sgd" else 32
 
     @property
     def lr(self) -> float:
@@ -104,7 +121,7 @@ class Trainer:
             raise ValueError(f"the dataset holds VOI labels of depth 1 and {dataset.depth}, not {depth}")
         self.dataset, self.settings, self.depth = dataset, settings, depth
         self.labels = (dataset.voi_myopic if depth == 1 else dataset.voi_deep).astype(np.float64)
-        self.images = torch.from_numpy(belief_images(dataset.beliefs))
+        self.images = torch.from_numpy(belief_images(dataset.beliefs, settings.encoding))
         self.train_idx, self.val_idx, self.test_idx = split_episodes(dataset, settings)
         if settings.formulation == "policy":  # a belief with no informative question teaches no choice
             self.train_idx = self.train_idx[self.labels[self.train_idx].max(axis=1) > 0.0]
@@ -114,6 +131,7 @@ class Trainer:
             n_questions=len(dataset.metadata["questions"]),
             depth=depth,
             hidden=settings.hidden,
+            encoding=settings.encoding,
         )
         with torch.random.fork_rng(devices=[]):  # seeded initial weights, the global generator untouched
             torch.manual_seed(settings.seed)
@@ -137,7 +155,14 @@ class Trainer:
             classes = torch.from_numpy(voi_classes(labels, self.depth).astype(np.int64))
             return F.cross_entropy(out.flatten(0, 1), classes.flatten())
         target = torch.from_numpy((labels / self.net.config.voi_scale).astype(np.float32))
-        return F.mse_loss(out.squeeze(-1), target)
+        predicted = out.squeeze(-1) if formulation == "regression" else out
+        loss = F.mse_loss(predicted, target)
+        if self.settings.rank_weight > 0.0:  # listwise: the softmax of the predictions against the truth's
+            t = self.settings.rank_temperature
+            loss = loss + self.settings.rank_weight * F.cross_entropy(
+                predicted / t, torch.softmax(target / t, -1)
+            )
+        return loss
 
     def train_epoch(self) -> float:
         self.net.train()

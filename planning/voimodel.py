@@ -112,7 +112,7 @@ class CNNVOI:
         """(B, rows, cols) or (rows, cols) -> (B, n) or (n,): VOI in nats, or policy probabilities."""
         single = np.ndim(beliefs) == 2
         b = np.asarray(beliefs)[None] if single else np.asarray(beliefs)
-        images = torch.from_numpy(belief_images(b))
+        images = torch.from_numpy(belief_images(b, self.model.config.encoding))
         previous = torch.get_num_threads()
         if self.threads is not None:
             torch.set_num_threads(self.threads)

@@ -8,7 +8,8 @@ max-pool, 25 filters of 5 x 5, 2 x 2 max-pool):
 
 - `reward`: (belief, question) -> 62 classes of discretised VOI (`vo_bin_edges`), two hidden layers;
 - `regression`: (belief, question) -> VOI in units of `voi_scale` nats, two hidden layers;
-- `policy`: belief alone -> 16-way best question, one hidden layer.
+- `policy`: belief alone -> 16-way best question, one hidden layer;
+- `vector`: belief alone -> the VOI of all 16 questions at once (regression), two hidden layers.
 
 The padding is as tall as the first filter, so the first layer never mixes belief and action rows;
 the rows that do mix are a few at the bottom of the second layer. `VOINet.forward` computes the
@@ -26,7 +27,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-FORMULATIONS = ("reward", "regression", "policy")
+FORMULATIONS = ("reward", "regression", "policy", "vector")
+BELIEF_ONLY = ("policy", "vector")  # formulations whose input is the belief alone
 PADDING_ROWS = 10
 ACTION_ROWS = 8
 NODE_WIDTH = 6  # columns lit per question node in the action map
@@ -45,6 +47,7 @@ class NetConfig:
     n_questions: int
     depth: int
     hidden: int = 64
+    encoding: str = "max"
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
@@ -54,6 +57,8 @@ class NetConfig:
             raise ValueError(f"the grid {self.grid_shape} is too small for the network's filters")
         if self.n_questions < 2 or self.n_questions * NODE_WIDTH > cols:
             raise ValueError(f"{self.n_questions} question nodes do not fit an action map {cols} wide")
+        if self.encoding not in ENCODINGS:
+            raise ValueError(f"unknown encoding {self.encoding!r}; known: {', '.join(ENCODINGS)}")
         if self.depth < 1 or self.hidden < 1:
             raise ValueError("depth and hidden size must be positive")
 
@@ -75,6 +80,7 @@ class NetConfig:
             n_questions=int(d["n_questions"]),
             depth=int(d["depth"]),
             hidden=int(d["hidden"]),
+            encoding=str(d.get("encoding", "max")),
         )
 
 
@@ -90,13 +96,25 @@ def voi_classes(voi: np.ndarray, depth: int) -> np.ndarray:
     return np.clip(np.searchsorted(edges, voi, side="right") - 1, 0, N_CLASSES - 1)
 
 
-def belief_images(beliefs: np.ndarray) -> np.ndarray:
-    """(B, rows, cols) beliefs -> (B, rows, cols) float32 grayscale images, each scaled to its maximum."""
+ENCODINGS = ("max", "density")
+
+
+def belief_images(beliefs: np.ndarray, encoding: str = "max") -> np.ndarray:
+    """(B, rows, cols) beliefs -> (B, rows, cols) float32 images. 'max': each scaled to its maximum
+    (the paper's grayscale image); 'density': probability per cell relative to the uniform belief
+    (p x cells), in which the mass of any region is a linear function of the image."""
     b = np.asarray(beliefs, dtype=np.float32)
-    peak = b.reshape(len(b), -1).max(axis=1)
-    if b.ndim != 3 or not np.all(np.isfinite(b)) or b.min() < 0.0 or not np.all(peak > 0.0):
-        raise ValueError("beliefs must be (B, rows, cols), finite, non-negative, with positive mass")
-    return b / peak[:, None, None]
+    if b.ndim != 3 or not np.all(np.isfinite(b)) or b.min() < 0.0:
+        raise ValueError("beliefs must be (B, rows, cols), finite and non-negative")
+    if encoding == "max":
+        scale = b.reshape(len(b), -1).max(axis=1)
+    elif encoding == "density":
+        scale = b.reshape(len(b), -1).sum(axis=1, dtype=np.float64).astype(np.float32) / b[0].size
+    else:
+        raise ValueError(f"unknown encoding {encoding!r}; known: {', '.join(ENCODINGS)}")
+    if not np.all(scale > 0.0):
+        raise ValueError("every belief must have positive mass")
+    return b / scale[:, None, None]
 
 
 def action_maps(n_questions: int, cols: int) -> np.ndarray:
@@ -110,9 +128,9 @@ def action_maps(n_questions: int, cols: int) -> np.ndarray:
     return maps
 
 
-def question_images(beliefs: np.ndarray, n_questions: int) -> np.ndarray:
+def question_images(beliefs: np.ndarray, n_questions: int, encoding: str = "max") -> np.ndarray:
     """The paper's input: (B, n, rows + PADDING_ROWS + ACTION_ROWS, cols), one image per question."""
-    images = belief_images(beliefs)
+    images = belief_images(beliefs, encoding)
     b, rows, cols = images.shape
     out = np.zeros((b, n_questions, rows + PADDING_ROWS + ACTION_ROWS, cols), dtype=np.float32)
     out[:, :, :rows] = images[:, None]
@@ -136,11 +154,15 @@ class VOINet(nn.Module):
         self.conv1 = nn.Conv2d(1, CONV1[0], CONV1[1:])
         self.conv2 = nn.Conv2d(CONV1[0], CONV2[0], CONV2[1:])
         h = config.hidden
-        if config.formulation == "policy":
+        if config.formulation in BELIEF_ONLY:
             self.feature_shape = self._trunk_shape(rows, cols)
             features = int(np.prod(self.feature_shape))
             self.first = nn.Linear(features, h)
-            self.head = nn.Sequential(nn.ReLU(), nn.Linear(h, config.n_questions))
+            n = config.n_questions
+            if config.formulation == "policy":
+                self.head = nn.Sequential(nn.ReLU(), nn.Linear(h, n))
+            else:
+                self.head = nn.Sequential(nn.ReLU(), nn.Linear(h, h), nn.ReLU(), nn.Linear(h, n))
             return
         self.feature_shape = self._trunk_shape(rows + PADDING_ROWS + ACTION_ROWS, cols)
         self._split = self._sharing_rows(rows)
@@ -178,17 +200,18 @@ class VOINet(nn.Module):
     def forward_images(self, images: torch.Tensor) -> torch.Tensor:
         """The plain network on whole images (N, 1, H, W) -> (N, outputs): the oracle of `forward`."""
         features = self.trunk(images)
-        if self.config.formulation == "policy":
+        if self.config.formulation in BELIEF_ONLY:
             return self.head(self.first(features.flatten(1)))
         shared_rows = self._split[1] // POOL
         hidden = self.first(features[:, :, :shared_rows].flatten(1))
         return self.head(hidden + self.first_question(features[:, :, shared_rows:].flatten(1)))
 
     def forward(self, images: torch.Tensor, questions: torch.Tensor | None = None) -> torch.Tensor:
-        """`images` (B, rows, cols) from `belief_images`. Policy: (B, n) logits. Reward and regression:
-        (B, K, outputs) for the questions `questions` (B, K) (default: all n, as (B, n, outputs))."""
+        """`images` (B, rows, cols) from `belief_images`. Policy: (B, n) logits; vector: (B, n) VOI in
+        units of `voi_scale`. Reward and regression: (B, K, outputs) for the questions `questions`
+        (B, K) (default: all n, as (B, n, outputs))."""
         x = images.unsqueeze(1)
-        if self.config.formulation == "policy":
+        if self.config.formulation in BELIEF_ONLY:
             return self.forward_images(x)
         b, n = len(images), self.config.n_questions
         if questions is None:
@@ -234,11 +257,13 @@ class VOINet(nn.Module):
         return side
 
     def voi(self, outputs: torch.Tensor) -> torch.Tensor:
-        """Estimated VOI (nats) from the outputs of `forward` (reward and regression), (B, K)."""
+        """Estimated VOI (nats) from the outputs of `forward` (reward, regression, vector), (B, K)."""
         if self.config.formulation == "reward":
             edges = torch.as_tensor(voi_bin_edges(self.config.depth), dtype=outputs.dtype)
             centres = (edges[1:] + edges[:-1]) / 2
             return torch.softmax(outputs, dim=-1) @ centres.to(outputs.device)
         if self.config.formulation == "regression":
             return outputs.squeeze(-1) * self.config.voi_scale
+        if self.config.formulation == "vector":
+            return outputs * self.config.voi_scale
         raise ValueError("the policy formulation estimates no VOI")

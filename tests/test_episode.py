@@ -61,7 +61,9 @@ def test_questions_follow_the_period_and_carry_their_voi() -> None:
 
 def test_question_costlier_than_any_voi_is_never_asked() -> None:
     # A yes/no answer carries at most log 2 nats, so no question can be worth more.
-    settings = EpisodeSettings(steps=11, question_cost=math.log(2.0) + 1e-6, continue_after_capture=True)
+    settings = EpisodeSettings(
+        steps=11, scheduler="exact", question_cost=math.log(2.0) + 1e-6, continue_after_capture=True
+    )
     assert run_episode("fleming", 4, settings).questions == ()
 
 

@@ -81,6 +81,8 @@ def test_the_encoding_is_the_papers() -> None:
     assert np.allclose(images[:, :, :72].max(axis=(2, 3)), 1.0)  # the belief scaled to its maximum
     assert np.allclose(images[:, 3, :72], beliefs / beliefs.max(axis=(1, 2), keepdims=True))
     assert not images[:, :, 72:82].any()  # the padding
+    density = belief_images(beliefs, "density")  # probability per cell relative to the uniform belief
+    assert np.allclose(density.mean(axis=(1, 2)), 1.0) and np.allclose(density[1], beliefs[1] * 72 * 136)
     maps = action_maps(16, 136)
     for q in range(16):
         lit = np.flatnonzero(maps[q].all(axis=0))
