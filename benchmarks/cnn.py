@@ -19,16 +19,18 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "cnn_study"
 FRACTIONS = (0.4, 0.6, 0.8, 1.0)
-# name -> (formulation, optimiser); the paper's SGD (lr 0.01, batch 10) and Adam (lr 0.001, batch 32)
+# name -> (formulation, optimiser, encoding); the paper's SGD (lr 0.01, batch 10) and Adam (lr 0.001,
+# batch 32); the paper's grayscale image (max) and the density image
 RUNS = {
-    "policy adam": ("policy", "adam"),
-    "vector adam": ("vector", "adam"),
-    "regression adam": ("regression", "adam"),
-    "reward adam": ("reward", "adam"),
-    "policy sgd": ("policy", "sgd"),
+    "policy adam": ("policy", "adam", "max"),
+    "policy adam density": ("policy", "adam", "density"),
+    "vector adam": ("vector", "adam", "max"),
+    "regression adam": ("regression", "adam", "max"),
+    "reward adam": ("reward", "adam", "max"),
+    "policy sgd": ("policy", "sgd", "max"),
 }
 DEEP_RUNS = tuple(RUNS)  # at the dataset's depth T: every run
-MYOPIC_RUNS = ("policy adam", "regression adam")  # at depth 1 (a CPU-time budget: two runs)
+MYOPIC_RUNS = ("policy adam", "policy adam density")  # at depth 1 (a CPU-time budget)
 MAX_EPOCHS, PATIENCE = 15, 3
 
 
@@ -59,7 +61,7 @@ def train_one(data_file: Path, depth: int, name: str, fraction: float, epochs: i
     from planning.voi_data import load_dataset
     from planning.voimodel import save_checkpoint
 
-    formulation, optimiser = RUNS[name]
+    formulation, optimiser, encoding = RUNS[name]
     key = f"{_digest(data_file)}-d{depth}-{name.replace(' ', '-')}-f{fraction}-e{epochs}"
     figures_file, checkpoint = STUDY / f"{key}.json", STUDY / f"{key}.pt"
     if figures_file.is_file() and checkpoint.is_file():
@@ -69,6 +71,7 @@ def train_one(data_file: Path, depth: int, name: str, fraction: float, epochs: i
         formulation=formulation,
         depth=depth,
         optimiser=optimiser,
+        encoding=encoding,
         fraction=fraction,
         max_epochs=epochs or MAX_EPOCHS,
         patience=PATIENCE,

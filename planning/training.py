@@ -38,6 +38,7 @@ class TrainSettings:
     encoding: str = "max"  # how a belief becomes an image (planning.voinet.ENCODINGS)
     rank_weight: float = 0.0  # weight of the listwise ranking term (regression and vector)
     rank_temperature: float = 0.02  # its softmax temperature, in units of depth ln 2
+    label_temperature: float = 0.0  # policy: 0 for the best question as the label, else softmax(VOI / t)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -79,7 +80,9 @@ def choice_quality(scores: np.ndarray, exact: np.ndarray) -> dict[str, float | i
 
     `top1_agreement`: the pick's exact VOI equals the best (within TIE_TOLERANCE; ties count);
     `top3_agreement`: a best question is among the three highest scores; `regret`: mean of
-    (best - VOI of the pick) / best over the decisions whose best VOI is positive."""
+    (best - VOI of the pick) / best over the decisions whose best VOI is positive; `within_1pct`: the
+    pick's exact VOI is at least 0.99 of the best (at depth T > 1 the first questions' scores lie
+    close together, since any first question can be followed by the best sequence's)."""
     scores, exact = np.asarray(scores, dtype=np.float64), np.asarray(exact, dtype=np.float64)
     best = exact.max(axis=1)
     threshold = best - TIE_TOLERANCE * np.abs(best)
@@ -93,6 +96,7 @@ def choice_quality(scores: np.ndarray, exact: np.ndarray) -> dict[str, float | i
         "decisions": len(exact),
         "top1_agreement": float(np.mean(picked >= threshold)) if len(exact) else float("nan"),
         "top3_agreement": float(np.mean(in_top3)) if len(exact) else float("nan"),
+        "within_1pct": float(np.mean(picked >= 0.99 * best)) if len(exact) else float("nan"),
         "regret": float(regret.mean()) if positive.any() else 0.0,
     }
 
@@ -150,6 +154,10 @@ class Trainer:
         labels = self.labels[idx]
         formulation = self.settings.formulation
         if formulation == "policy":
+            t = self.settings.label_temperature
+            if t > 0.0:  # soft labels: near-ties share the probability
+                scaled = torch.from_numpy((labels / (self.net.config.voi_scale * t)).astype(np.float32))
+                return F.cross_entropy(out, torch.softmax(scaled, -1))
             return F.cross_entropy(out, torch.from_numpy(labels.argmax(axis=1)))
         if formulation == "reward":
             classes = torch.from_numpy(voi_classes(labels, self.depth).astype(np.int64))

@@ -96,25 +96,32 @@ def voi_classes(voi: np.ndarray, depth: int) -> np.ndarray:
     return np.clip(np.searchsorted(edges, voi, side="right") - 1, 0, N_CLASSES - 1)
 
 
-ENCODINGS = ("max", "density")
+ENCODINGS = ("max", "density", "log")
+LOG_FLOOR = 1e-6  # the log image's floor, relative to the uniform belief's probability per cell
 
 
 def belief_images(beliefs: np.ndarray, encoding: str = "max") -> np.ndarray:
     """(B, rows, cols) beliefs -> (B, rows, cols) float32 images. 'max': each scaled to its maximum
     (the paper's grayscale image); 'density': probability per cell relative to the uniform belief
-    (p x cells), in which the mass of any region is a linear function of the image."""
+    (p x cells), in which the mass of any region is a linear function of the image; 'log': the
+    density's logarithm from LOG_FLOOR up, scaled so that the floor is 0 and the uniform belief 1,
+    which shows the small masses that decide the value of a question about a far room."""
     b = np.asarray(beliefs, dtype=np.float32)
     if b.ndim != 3 or not np.all(np.isfinite(b)) or b.min() < 0.0:
         raise ValueError("beliefs must be (B, rows, cols), finite and non-negative")
     if encoding == "max":
         scale = b.reshape(len(b), -1).max(axis=1)
-    elif encoding == "density":
+    elif encoding in ("density", "log"):
         scale = b.reshape(len(b), -1).sum(axis=1, dtype=np.float64).astype(np.float32) / b[0].size
     else:
         raise ValueError(f"unknown encoding {encoding!r}; known: {', '.join(ENCODINGS)}")
     if not np.all(scale > 0.0):
         raise ValueError("every belief must have positive mass")
-    return b / scale[:, None, None]
+    images = b / scale[:, None, None]
+    if encoding == "log":
+        floor = np.float32(np.log(LOG_FLOOR))
+        return (np.log(np.maximum(images, LOG_FLOOR)) - floor) / -floor
+    return images
 
 
 def action_maps(n_questions: int, cols: int) -> np.ndarray:

@@ -128,7 +128,7 @@ def test_choice_quality_against_a_hand_computed_case() -> None:
     # row 0: a tied best; row 1: picks 0.1 of 0.2, the best is 4th in the ranking; row 2: nothing to
     # gain (agrees, no regret counted); row 3: picks 0.1 of 0.4, the best is 4th
     assert q["decisions"] == 4
-    assert q["top1_agreement"] == 0.5 and q["top3_agreement"] == 0.5
+    assert q["top1_agreement"] == 0.5 and q["top3_agreement"] == 0.5 and q["within_1pct"] == 0.5
     assert math.isclose(q["regret"], (0.0 + 0.5 + 0.75) / 3)
 
 
