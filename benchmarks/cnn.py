@@ -20,17 +20,18 @@ ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "cnn_study"
 FRACTIONS = (0.4, 0.6, 0.8, 1.0)
 # name -> (formulation, optimiser, encoding); the paper's SGD (lr 0.01, batch 10) and Adam (lr 0.001,
-# batch 32); the paper's grayscale image (max) and the density image
+# batch 32); the paper's grayscale image (max), the density image and its logarithm
 RUNS = {
     "policy adam": ("policy", "adam", "max"),
     "policy adam density": ("policy", "adam", "density"),
+    "policy adam log": ("policy", "adam", "log"),
     "vector adam": ("vector", "adam", "max"),
     "regression adam": ("regression", "adam", "max"),
     "reward adam": ("reward", "adam", "max"),
     "policy sgd": ("policy", "sgd", "max"),
 }
 DEEP_RUNS = tuple(RUNS)  # at the dataset's depth T: every run
-MYOPIC_RUNS = ("policy adam", "policy adam density")  # at depth 1 (a CPU-time budget)
+MYOPIC_RUNS = ("policy adam", "policy adam density", "policy adam log")  # at depth 1 (a CPU-time budget)
 MAX_EPOCHS, PATIENCE = 15, 3
 
 
@@ -94,6 +95,7 @@ def train_one(data_file: Path, depth: int, name: str, fraction: float, epochs: i
         "train_s": round(summary["train_s"], 1),
         "validation": {k: round(summary[k], 4) for k in ("top1_agreement", "top3_agreement", "regret")},
         "test": {k: round(v, 4) for k, v in test.items() if k != "loss"},
+        "test_seeds": model.metadata["test_seeds"],
         "cnn_ms": round(inference_ms(checkpoint, dataset.beliefs[trainer.test_idx]), 3),
         "checkpoint": str(checkpoint.relative_to(ROOT)),
         "checkpoint_mb": round(checkpoint.stat().st_size / 2**20, 2),
@@ -153,8 +155,8 @@ def run(quick: bool = False, data: str | None = None) -> dict:
     for d in plan:
         mine = [r for r in rows if r["depth"] == d]
         best[d] = min(mine, key=lambda r: r["validation"]["regret"])["run"]  # chosen on validation
-    # the data-size study: the best run at depth T on 0.4 .. 0.8 of the training and validation data
-    rows += [train_one(data_file, deep, best[deep], f, epochs) for f in FRACTIONS[:-1]]
+    # the data-size study: each depth's best run on 0.4 .. 0.8 of the training and validation data
+    rows += [train_one(data_file, d, best[d], f, epochs) for d in plan for f in FRACTIONS[:-1]]
     if not quick:
         plot(rows, ROOT / "docs" / "datasize.png")
     return {"data": str(data_file), "depths": sorted(plan), "best_on_validation": best, "runs": rows}

@@ -149,6 +149,12 @@ def _even_floor(x: int) -> int:
     return x - x % 2
 
 
+def _relu_pool(x: torch.Tensor) -> torch.Tensor:
+    """ReLU then 2 x 2 max-pooling, in channels-last memory: CPU max-pooling is several times faster
+    there (a one-channel convolution's output comes out in the ordinary layout)."""
+    return F.max_pool2d(F.relu(x).contiguous(memory_format=torch.channels_last), POOL)
+
+
 class VOINet(nn.Module):
     """The network of one formulation; `forward(images, questions)` scores questions of beliefs."""
 
@@ -200,9 +206,7 @@ class VOINet(nn.Module):
         return s1, s2
 
     def trunk(self, x: torch.Tensor) -> torch.Tensor:
-        x = x.contiguous(memory_format=torch.channels_last)  # CPU max-pooling is several times faster
-        x = F.max_pool2d(F.relu(self.conv1(x)), POOL)
-        return F.max_pool2d(F.relu(self.conv2(x)), POOL)
+        return _relu_pool(self.conv2(_relu_pool(self.conv1(x))))
 
     def forward_images(self, images: torch.Tensor) -> torch.Tensor:
         """The plain network on whole images (N, 1, H, W) -> (N, outputs): the oracle of `forward`."""
@@ -228,9 +232,9 @@ class VOINet(nn.Module):
     def _shared(self, x: torch.Tensor, questions: torch.Tensor) -> torch.Tensor:
         s1, s2 = self._split
         b, k = questions.shape
-        padded = F.pad(x, (0, 0, 0, PADDING_ROWS)).contiguous(memory_format=torch.channels_last)
-        top = F.max_pool2d(F.relu(self.conv1(padded)), POOL)[:, :, : s1 // POOL]  # conv1 rows below s1
-        shared = F.max_pool2d(F.relu(self.conv2(top)), POOL)[:, :, : s2 // POOL]
+        padded = F.pad(x, (0, 0, 0, PADDING_ROWS))
+        top = _relu_pool(self.conv1(padded))[:, :, : s1 // POOL]  # conv1 rows below s1
+        shared = _relu_pool(self.conv2(top))[:, :, : s2 // POOL]
         # conv2 rows from s2 on: the belief's pooled rows and the question's are summed after the
         # convolution (it is linear), so each side is convolved once, not once per pair
         lower = top[:, :, s2:]
@@ -239,7 +243,7 @@ class VOINet(nn.Module):
             F.pad(lower, (0, 0, 0, action_side.shape[2] + CONV2[1] - 1 - lower.shape[2]))
         )
         mixed = belief_side.unsqueeze(1) + action_side[questions]  # (b, k, C, ., W)
-        tail = F.max_pool2d(F.relu(mixed.flatten(0, 1)), POOL)  # (b k, C, rows, W)
+        tail = _relu_pool(mixed.flatten(0, 1))  # (b k, C, rows, W)
         hidden = self.first(shared.flatten(1)).unsqueeze(1) + self.first_question(tail.flatten(1)).view(
             b, k, -1
         )
@@ -256,7 +260,7 @@ class VOINet(nn.Module):
         tail_rows = rows + PADDING_ROWS + ACTION_ROWS - s1
         images = torch.zeros(self.config.n_questions, 1, tail_rows, cols, device=self.actions.device)
         images[:, :, tail_rows - ACTION_ROWS :] = self.actions.unsqueeze(1)
-        bottom = F.max_pool2d(F.relu(self.conv1(images.contiguous(memory_format=torch.channels_last))), POOL)
+        bottom = _relu_pool(self.conv1(images))
         belief_rows = s1 // POOL - s2
         side = F.conv2d(F.pad(bottom, (0, 0, belief_rows, 0)), self.conv2.weight)
         if not torch.is_grad_enabled():
