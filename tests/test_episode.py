@@ -52,7 +52,7 @@ def test_resets_of_one_environment_match_fresh_builds() -> None:
 
 
 def test_questions_follow_the_period_and_carry_their_voi() -> None:
-    settings = EpisodeSettings(steps=12, question_period=3, continue_after_capture=True)
+    settings = EpisodeSettings(steps=12, scheduler="exact", question_period=3, continue_after_capture=True)
     result = run_episode("fleming", 4, settings)
     assert [q.step for q in result.questions] == [0, 3, 6, 9]
     assert all(q.voi > 0.0 for q in result.questions)

@@ -94,7 +94,7 @@ def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
     assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "cnn"
     assert data["steps"] == steps and len(data["entropy"]) == steps and len(data["map_error_m"]) == steps
     assert [q["step"] for q in data["questions"]] == [0, 5, 10]
-    assert all(q["voi"] >= 0.0 for q in data["questions"])
+    assert all(q["voi"] is None for q in data["questions"])  # the shipped policy network estimates no VOI
     assert set(data["timing"]) == {"wall_s", "steps_per_s"}
     frames, width, height, codec = read_video_info(video)
     assert frames == steps
