@@ -119,7 +119,8 @@ def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
     for data, name in zip(datasets[1:], names[1:], strict=True):
         wrong = [k for k in FITTING_KEYS if data.metadata.get(k) != first.get(k)]
         if wrong:
-            raise DatasetError(f"dataset file {name} does not fit {names[0]}: its {', '.join(wrong)} differ")
+            verb = "differs" if len(wrong) == 1 else "differ"
+            raise DatasetError(f"dataset file {name} does not fit {names[0]}: its {', '.join(wrong)} {verb}")
     offsets = np.cumsum([0] + [len(d.episode_seeds()) for d in datasets[:-1]])
     seeds = [s for d in datasets for s in d.episode_seeds()]
     if len(set(seeds)) != len(seeds):
