@@ -1,4 +1,5 @@
-"""Closed-loop speed: 400 decision steps of the Fleming search, with and without video."""
+"""Closed-loop speed: 400 decision steps of the Fleming search, with and without video (exact
+myopic VOI), and without video for the main command's default (the shipped network at depth 3)."""
 
 from __future__ import annotations
 
@@ -40,6 +41,9 @@ def run(quick: bool = False) -> dict:
         wall_video, n_video = _timed_run(settings, path)
         frames, width, height, codec = read_video_info(path)
         size_mb = path.stat().st_size / 2**20
+    # the main command's own default: the shipped network at depth 3
+    default = EpisodeSettings(steps=steps, scheduler="cnn", voi_depth=3, continue_after_capture=True)
+    wall_default, n_default = _timed_run(default, None)
     return {
         "steps": steps,
         "scheduler": settings.scheduler,
@@ -48,6 +52,7 @@ def run(quick: bool = False) -> dict:
             "with_video": round(n_video / wall_video, 2),
         },
         "wall_s": {"without_video": round(wall_plain, 2), "with_video": round(wall_video, 2)},
+        "cnn_depth3_steps_per_s": round(n_default / wall_default, 2),
         "video": {"frames": frames, "size": f"{width}x{height}", "codec": codec, "mb": round(size_mb, 2)},
         "target_video_wall_s": TARGET_VIDEO_WALL_S * steps / 400,
         "target_met": wall_video <= TARGET_VIDEO_WALL_S * steps / 400,
