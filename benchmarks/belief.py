@@ -25,7 +25,8 @@ PLOT = Path(__file__).resolve().parent.parent / "docs" / "reliability.png"
 def _episode(job: tuple[str, int, int]) -> dict:
     """One episode's per-step randomised truth levels, log p(true cell) and MAP errors."""
     scheduler, seed, steps = job
-    env = episode(EpisodeSettings(steps=steps, scheduler=scheduler, continue_after_capture=True))
+    settings = EpisodeSettings(steps=steps, scheduler=scheduler, voi_depth=1, continue_after_capture=True)
+    env = episode(settings)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 2016]))  # ties only; one per episode
     levels: list[float] = []
     log_p: list[float] = []

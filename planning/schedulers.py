@@ -158,14 +158,12 @@ class CNNScheduler:
     queries: QuerySet
     estimator: CNNVOI
     cost: float = 0.0
-    last_scores: np.ndarray | None = field(default=None, init=False, repr=False)
 
     def reset(self, rng: np.random.Generator) -> None:
         pass
 
     def select(self, belief: np.ndarray) -> Decision | None:
         scores = self.estimator.scores(belief)
-        self.last_scores = scores
         index = int(np.argmax(scores))
         policy = self.estimator.model.config.formulation == "policy"
         if not policy and not scores[index] > self.cost:

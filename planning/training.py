@@ -191,8 +191,7 @@ class Trainer:
         out = []
         with torch.inference_mode():
             for start in range(0, len(idx), batch):
-                o = self.net(self.images[idx[start : start + batch]])
-                out.append(torch.softmax(o, -1) if self.settings.formulation == "policy" else self.net.voi(o))
+                out.append(self.net.scores(self.net(self.images[idx[start : start + batch]])))
         return torch.cat(out).double().numpy()
 
     def validate(self, idx: np.ndarray | None = None) -> dict[str, float]:

@@ -118,12 +118,7 @@ class CNNVOI:
             torch.set_num_threads(self.threads)
         try:
             with torch.inference_mode():
-                out = self.model.net(images)
-                values = (
-                    torch.softmax(out, -1)
-                    if self.model.config.formulation == "policy"
-                    else self.model.net.voi(out)
-                )
+                values = self.model.net.scores(self.model.net(images))
         finally:
             if self.threads is not None:
                 torch.set_num_threads(previous)

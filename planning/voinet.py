@@ -267,6 +267,10 @@ class VOINet(nn.Module):
             self._action_cache = (key, side)
         return side
 
+    def scores(self, outputs: torch.Tensor) -> torch.Tensor:
+        """What a choice is made on: estimated VOI (nats), or the policy's probabilities, (B, K)."""
+        return torch.softmax(outputs, -1) if self.config.formulation == "policy" else self.voi(outputs)
+
     def voi(self, outputs: torch.Tensor) -> torch.Tensor:
         """Estimated VOI (nats) from the outputs of `forward` (reward, regression, vector), (B, K)."""
         if self.config.formulation == "reward":

@@ -38,21 +38,16 @@ class Job:
     steps: int
     depth: int
     model: str | None = None  # the cnn scheduler's checkpoint, when it drives
+    drive_depth: int = 1  # the depth the driving scheduler runs at (the model's, for cnn)
 
 
 def drive_settings(job: Job) -> EpisodeSettings:
     """How the episode is driven: exact VOI at depth 1 (cheap; the labels are exact at both depths
     whoever drives), the cnn scheduler at its model's depth, random and none as they are."""
-    depth = 1
-    if job.scheduler == "cnn":
-        from planning.voimodel import load_checkpoint
-
-        assert job.model is not None
-        depth = load_checkpoint(job.model).config.depth
     return EpisodeSettings(
         steps=job.steps,
         scheduler=job.scheduler,
-        voi_depth=depth,
+        voi_depth=job.drive_depth if job.scheduler == "cnn" else 1,
         model=job.model,
         continue_after_capture=True,
     )
@@ -151,10 +146,15 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
         raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
     if ("cnn" in names) != (args.model is not None):
         raise UsageError("--model goes with the cnn scheduler in --schedulers, and it needs one")
-    model = None if args.model is None else str(args.model)
+    model, drive_depth = None, 1
+    if args.model is not None:
+        from planning.voimodel import load_checkpoint
+
+        model, drive_depth = str(args.model), load_checkpoint(args.model).config.depth  # read once
     seeds = range(args.seed, args.seed + args.episodes)
     return [
-        Job(args.scene, s, names[i % len(names)], args.steps, args.depth, model) for i, s in enumerate(seeds)
+        Job(args.scene, s, names[i % len(names)], args.steps, args.depth, model, drive_depth)
+        for i, s in enumerate(seeds)
     ], names
 
 

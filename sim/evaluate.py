@@ -7,6 +7,7 @@ choice is compared with exact VOI of depth T on the same belief, and both are ti
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
@@ -14,6 +15,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +28,9 @@ from sim.workers import episode, run_all
 from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import write_json_atomic
+
+if TYPE_CHECKING:
+    from planning.voimodel import CNNVOI
 
 
 @dataclass(frozen=True)
@@ -45,12 +50,18 @@ def _settings(trial: Trial) -> EpisodeSettings:
     return EpisodeSettings(steps=trial.steps, scheduler=trial.scheduler, voi_depth=trial.depth, model=model)
 
 
-def run_trial(trial: Trial) -> dict:
-    """Run one episode; per decision the CNN's scores, the exact VOI and the time each took."""
+@functools.cache
+def _comparer(path: str) -> CNNVOI:
+    """This process's network from `path`, read once for all its trials."""
     from planning.voimodel import CNNVOI, load_checkpoint
 
+    return CNNVOI(load_checkpoint(path))
+
+
+def run_trial(trial: Trial) -> dict:
+    """Run one episode; per decision the CNN's scores, the exact VOI and the time each took."""
     env = episode(_settings(trial), trial.scene)
-    cnn = CNNVOI(load_checkpoint(trial.model))
+    cnn = _comparer(trial.model)
     exact = ExactVOI(env.queries, env.predict_period, trial.depth)
     env.reset(trial.seed)
     scores, voi, cnn_s, exact_s = [], [], [], []
