@@ -84,7 +84,7 @@ def sample_placements(
     (retried up to 20 times, then taken as drawn), the rest anywhere."""
     cells = np.argwhere(grid.feasible)
     assert grid.layout is not None
-    geometry = CameraGeometry.of(grid.layout.cop_camera)
+    geometry = CameraGeometry.of(grid.layout.mounted_camera())
     out: list[Placement] = []
 
     def random_point() -> np.ndarray:
@@ -119,7 +119,7 @@ def sample_placements(
 def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> dict:
     """Recall and false-positive rate of the detector against MuJoCo's ground truth, plus the
     bearing and range errors of its true detections (from the camera, as the likelihood uses them)."""
-    geometry = CameraGeometry.of(scene.layout.cop_camera)
+    geometry = CameraGeometry.of(scene.layout.mounted_camera())
     detector = DetectorSettings.for_layout(scene.layout)
     hfov = geometry.hfov
     frames = Frames(scene)

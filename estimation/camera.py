@@ -92,7 +92,7 @@ class CameraSensor:
         if layout is None:
             raise ValueError("a camera sensor needs the layout's walls and landmarks")
         if model is None:
-            model = CameraModel(geometry=CameraGeometry.of(layout.cop_camera, *frame_size))
+            model = CameraModel(geometry=CameraGeometry.of(layout.mounted_camera(), *frame_size))
         return cls(grid=grid, blocked=occupancy(grid, layout), model=model)
 
     @cached_property

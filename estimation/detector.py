@@ -35,7 +35,9 @@ class DetectorSettings:
     @classmethod
     def for_layout(cls, layout: Layout, width: int = 320, height: int = 240) -> DetectorSettings:
         """The detector for a scene's cop camera (frames of width x height) and robber."""
-        return cls(geometry=CameraGeometry.of(layout.cop_camera, width, height), shape=layout.robber_shape)
+        return cls(
+            geometry=CameraGeometry.of(layout.mounted_camera(), width, height), shape=layout.robber_shape
+        )
 
 
 @dataclass(frozen=True)
@@ -60,12 +62,36 @@ class Detection:
 
 NO_DETECTION = Detection(detected=False)
 
+
+@dataclass(frozen=True)
+class ColourSettings:
+    """The robber's colour thresholds alone, for a camera that only needs to know whether it is in view
+    (the grid world's cameras looking straight down); the same values as DetectorSettings'."""
+
+    hue_low: int = 138
+    hue_high: int = 168
+    min_saturation: int = 120
+    min_value: int = 40
+    min_pixels: int = 12
+
+
+def detect_in_view(rgb: np.ndarray, settings: ColourSettings | None = None) -> Detection:
+    """Whether the robber-coloured target is in an RGB frame: its box and pixel count, no range."""
+    found = _robber_blob(rgb, settings or ColourSettings())
+    if found is None:
+        return NO_DETECTION
+    blob, box = found
+    height, width = rgb.shape[:2]
+    cut = box[0] == 0 or box[1] == 0 or box[2] == width - 1 or box[3] == height - 1
+    return Detection(detected=True, box=box, pixels=int(np.count_nonzero(blob)), clipped=cut)
+
+
 # Camera-to-centre range assumed when nothing in the frame tells it: the tower is cut at the top,
 # the bottom and a side, which happens from about 0.7 m down to 0.22 m, where the robots touch.
 FALLBACK_RANGE = 0.55
 
 
-def robber_mask(rgb: np.ndarray, settings: DetectorSettings) -> np.ndarray:
+def robber_mask(rgb: np.ndarray, settings: DetectorSettings | ColourSettings) -> np.ndarray:
     """uint8 mask (255 where the pixel has the robber's colour), small specks removed."""
     hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
     low = np.array([settings.hue_low, settings.min_saturation, settings.min_value], dtype=np.uint8)
@@ -80,7 +106,7 @@ def _centre_from_rim(rim: np.ndarray, origin: np.ndarray, radius: float) -> np.n
 
 
 def _robber_blob(
-    rgb: np.ndarray, settings: DetectorSettings
+    rgb: np.ndarray, settings: DetectorSettings | ColourSettings
 ) -> tuple[np.ndarray, tuple[int, int, int, int]] | None:
     """The robber-coloured blob (uint8 mask of the kept contours) and its bounding box (x0, y0, x1, y1)."""
     mask = robber_mask(rgb, settings)

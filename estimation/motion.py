@@ -116,6 +116,20 @@ class MotionModel:
     def _transition32(self) -> sp.csr_matrix:
         return self.transition.astype(np.float32)
 
+    @cached_property
+    def _columns(self) -> sp.csc_matrix:
+        return self.transition.tocsc()
+
+    def draw_next(self, cell: int, rng: np.random.Generator) -> int:
+        """A draw of the next cell (row-major index) from the walk's column for `cell`: the Markov
+        chain itself, for a target that moves as the filter assumes."""
+        t = self._columns
+        lo, hi = t.indptr[cell], t.indptr[cell + 1]
+        if hi <= lo:
+            raise ValueError(f"cell {cell} is not feasible: the walk never leaves or enters it")
+        weights = t.data[lo:hi]
+        return int(t.indices[lo + int(rng.choice(hi - lo, p=weights / weights.sum()))])
+
     def predict(self, belief: np.ndarray, steps: int = 1) -> np.ndarray:
         """The belief(s) after `steps` steps of the walk; float32 input stays float32.
 

@@ -14,6 +14,7 @@ from planning.errors import ModelError
 from planning.voi import ExactVOI, Predict, VOIResult
 
 if TYPE_CHECKING:
+    from planning.amdp import AMDPPolicy
     from planning.voimodel import CNNVOI
 
 
@@ -189,6 +190,39 @@ def _cnn(inputs: SchedulerInputs) -> Scheduler:
     return CNNScheduler(inputs.queries, CNNVOI(model), float(inputs.cost))
 
 
+@dataclass(eq=False)
+class AMDPScheduler:
+    """Asks the camera (question) the AMDP's stationary policy gives the belief's feature state."""
+
+    queries: QuerySet
+    policy: AMDPPolicy
+
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        index = self.policy.action(belief)
+        return Decision(query=self.queries[index], index=index, sequence=(index,))
+
+
+def _amdp(inputs: SchedulerInputs) -> Scheduler:
+    from planning.amdp import PolicyError, load_policy
+
+    if inputs.model is None:
+        raise ModelError("the amdp scheduler needs a policy file (SchedulerInputs.model)")
+    n_cells = int(inputs.queries.p_yes.shape[1] * inputs.queries.p_yes.shape[2])
+    try:
+        policy = load_policy(inputs.model, n_cells, len(inputs.queries))
+    except PolicyError as err:
+        raise ModelError(str(err)) from None
+    made_for = policy.metadata.get("scene")
+    if inputs.scene and made_for != inputs.scene:
+        raise ModelError(
+            f"the AMDP policy {inputs.model} was made for scene {made_for!r}, not {inputs.scene!r}"
+        )
+    return AMDPScheduler(inputs.queries, policy)
+
+
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
 
 SCHEDULERS: dict[str, SchedulerFactory] = {
@@ -196,6 +230,7 @@ SCHEDULERS: dict[str, SchedulerFactory] = {
     "random": _random,
     "none": _none,
     "cnn": _cnn,
+    "amdp": _amdp,
 }
 
 

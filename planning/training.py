@@ -12,7 +12,7 @@ from torch.nn import functional as F
 
 from planning.voi_data import VOIDataset
 from planning.voimodel import TrainedModel
-from planning.voinet import ENCODINGS, FORMULATIONS, NetConfig, VOINet, belief_images, voi_classes
+from planning.voinet import ENCODINGS, FORMULATIONS, NetConfig, VOINet, belief_images, trunk_for, voi_classes
 
 OPTIMISERS = ("sgd", "adam")
 TIE_TOLERANCE = 1e-6  # relative: a pick within this of the best VOI is the best (ties count)
@@ -129,17 +129,22 @@ class Trainer:
         self.train_idx, self.val_idx, self.test_idx = split_episodes(dataset, settings)
         if settings.formulation == "policy":  # a belief with no informative question teaches no choice
             self.train_idx = self.train_idx[self.labels[self.train_idx].max(axis=1) > 0.0]
+        grid_shape = tuple(dataset.metadata["grid_shape"])
+        conv1, conv2 = trunk_for(grid_shape)  # type: ignore[arg-type]
         config = NetConfig(
             formulation=settings.formulation,
-            grid_shape=tuple(dataset.metadata["grid_shape"]),
+            grid_shape=grid_shape,  # type: ignore[arg-type]
             n_questions=len(dataset.metadata["questions"]),
             depth=depth,
             hidden=settings.hidden,
             encoding=settings.encoding,
+            conv1=conv1,
+            conv2=conv2,
+            action_map="nodes" if dataset.question_maps is None else "sensor",  # the dataset's sensor maps
         )
         with torch.random.fork_rng(devices=[]):  # seeded initial weights, the global generator untouched
             torch.manual_seed(settings.seed)
-            self.net = VOINet(config)
+            self.net = VOINet(config, dataset.question_maps)
         params = self.net.parameters()
         self.optimiser = (
             torch.optim.SGD(params, lr=settings.lr)

@@ -34,6 +34,7 @@ class VOIDataset:
     step: np.ndarray
     scheduler: np.ndarray
     metadata: dict
+    question_maps: np.ndarray | None = None  # (n, rows, cols): each question's sensor map, where it has one
 
     def __post_init__(self) -> None:
         n = len(self.beliefs)
@@ -47,6 +48,10 @@ class VOIDataset:
         for name in ("episode", "step", "scheduler"):
             if getattr(self, name).shape != (n,):
                 raise DatasetError(f"{name} must hold one entry per belief ({n})")
+        if self.question_maps is not None and self.question_maps.shape != (questions, *shape):
+            raise DatasetError(
+                f"question maps must be ({questions}, *{shape}), got {self.question_maps.shape}"
+            )
 
     def __len__(self) -> int:
         return len(self.beliefs)
@@ -75,6 +80,8 @@ class VOIDataset:
     def write(self, stream: BinaryIO) -> None:
         """The compressed file: the arrays plus the metadata as JSON."""
         arrays = {name: getattr(self, name) for name in ARRAYS}
+        if self.question_maps is not None:
+            arrays["question_maps"] = self.question_maps
         np.savez_compressed(stream, metadata=np.array(json.dumps(self.metadata)), **arrays)
 
 
@@ -92,6 +99,8 @@ def load_dataset(path: Path | str) -> VOIDataset:
                     f"(it says {metadata.get('format')!r}, version {metadata.get('format_version')!r})"
                 )
             arrays = {name: np.asarray(data[name]) for name in ARRAYS}
+            if "question_maps" in data.files:
+                arrays["question_maps"] = np.asarray(data["question_maps"], dtype=np.float32)
     except DatasetError:
         raise
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
@@ -150,4 +159,5 @@ def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
         step=np.concatenate([d.step for d in datasets]),
         scheduler=np.concatenate(schedulers),
         metadata=metadata,
+        question_maps=datasets[0].question_maps,
     )

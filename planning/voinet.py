@@ -11,6 +11,11 @@ max-pool, 25 filters of 5 x 5, 2 x 2 max-pool):
 - `policy`: belief alone -> 16-way best question, one hidden layer;
 - `vector`: belief alone -> the VOI of all 16 questions at once (regression), two hidden layers.
 
+The action map is either `nodes` (Fleming's 16 questions: `ACTION_ROWS` rows with the question's node
+lit) or `sensor` (the grid world's cameras: a map as large as the belief with the camera's patch lit,
+the paper's sensor map, 15 + 10 + 15 = 40 rows). Grids too small for the paper's 7 x 9 and 5 x 5
+filters (the grid world's 15 x 18) use 3 x 3 filters in both layers (`SMALL_CONV1`, `SMALL_CONV2`).
+
 The padding is as tall as the first filter, so the first layer never mixes belief and action rows;
 the rows that do mix are a few at the bottom of the second layer. `VOINet.forward` computes the
 belief's part once and only those bottom rows per question, which is exactly the network applied to
@@ -35,7 +40,24 @@ NODE_WIDTH = 6  # columns lit per question node in the action map
 N_CLASSES = 62  # the paper's discretisation of VOI for reward learning
 CONV1 = (10, 7, 9)  # filters, height, width
 CONV2 = (25, 5, 5)
+SMALL_CONV1 = (10, 3, 3)  # for grids too small for the paper's filters (the grid world's 15 x 18)
+SMALL_CONV2 = (25, 3, 3)
 POOL = 2
+ACTION_MAPS = ("nodes", "sensor")
+
+
+def trunk_for(grid_shape: tuple[int, int]) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+    """The paper's filters where the belief image is large enough for them, else 3 x 3 ones."""
+    rows, cols = grid_shape
+    return (CONV1, CONV2) if rows >= 24 and cols >= 24 else (SMALL_CONV1, SMALL_CONV2)
+
+
+def _trunk_shape(
+    height: int, width: int, conv1: tuple[int, int, int], conv2: tuple[int, int, int]
+) -> tuple[int, int, int]:
+    h = ((height - conv1[1] + 1) // POOL - conv2[1] + 1) // POOL
+    w = ((width - conv1[2] + 1) // POOL - conv2[2] + 1) // POOL
+    return conv2[0], h, w
 
 
 @dataclass(frozen=True)
@@ -48,14 +70,23 @@ class NetConfig:
     depth: int
     hidden: int = 64
     encoding: str = "max"
+    conv1: tuple[int, int, int] = CONV1
+    conv2: tuple[int, int, int] = CONV2
+    action_map: str = "nodes"
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
             raise ValueError(f"unknown formulation {self.formulation!r}; known: {', '.join(FORMULATIONS)}")
+        if self.action_map not in ACTION_MAPS:
+            raise ValueError(f"unknown action map {self.action_map!r}; known: {', '.join(ACTION_MAPS)}")
         rows, cols = self.grid_shape
-        if rows < 24 or cols < 24:
+        if min(_trunk_shape(rows, cols, self.conv1, self.conv2)[1:]) < 1:
             raise ValueError(f"the grid {self.grid_shape} is too small for the network's filters")
-        if self.n_questions < 2 or self.n_questions * NODE_WIDTH > cols:
+        if self.conv1[1] > PADDING_ROWS:
+            raise ValueError(f"the first filter may be at most {PADDING_ROWS} rows tall (the padding)")
+        if self.n_questions < 2:
+            raise ValueError("a network chooses among at least 2 questions")
+        if self.action_map == "nodes" and self.n_questions * NODE_WIDTH > cols:
             raise ValueError(f"{self.n_questions} question nodes do not fit an action map {cols} wide")
         if self.encoding not in ENCODINGS:
             raise ValueError(f"unknown encoding {self.encoding!r}; known: {', '.join(ENCODINGS)}")
@@ -67,9 +98,15 @@ class NetConfig:
         """The largest VOI of `depth` yes/no questions (nats): depth * ln 2."""
         return self.depth * math.log(2.0)
 
+    @property
+    def action_rows(self) -> int:
+        """Rows of the action map: ACTION_ROWS for nodes, the grid's rows for a sensor map."""
+        return ACTION_ROWS if self.action_map == "nodes" else self.grid_shape[0]
+
     def as_dict(self) -> dict:
         d = asdict(self)
-        d["grid_shape"] = list(self.grid_shape)
+        for key in ("grid_shape", "conv1", "conv2"):
+            d[key] = list(getattr(self, key))
         return d
 
     @classmethod
@@ -81,6 +118,9 @@ class NetConfig:
             depth=int(d["depth"]),
             hidden=int(d["hidden"]),
             encoding=str(d.get("encoding", "max")),
+            conv1=tuple(int(v) for v in d.get("conv1", CONV1)),  # type: ignore[arg-type]
+            conv2=tuple(int(v) for v in d.get("conv2", CONV2)),  # type: ignore[arg-type]
+            action_map=str(d.get("action_map", "nodes")),
         )
 
 
@@ -135,13 +175,16 @@ def action_maps(n_questions: int, cols: int) -> np.ndarray:
     return maps
 
 
-def question_images(beliefs: np.ndarray, n_questions: int, encoding: str = "max") -> np.ndarray:
-    """The paper's input: (B, n, rows + PADDING_ROWS + ACTION_ROWS, cols), one image per question."""
+def question_images(beliefs: np.ndarray, actions: int | np.ndarray, encoding: str = "max") -> np.ndarray:
+    """The paper's input: (B, n, rows + PADDING_ROWS + action rows, cols), one image per question.
+    `actions` is the number of questions (node maps) or the (n, rows', cols) action maps themselves."""
     images = belief_images(beliefs, encoding)
     b, rows, cols = images.shape
-    out = np.zeros((b, n_questions, rows + PADDING_ROWS + ACTION_ROWS, cols), dtype=np.float32)
+    maps = action_maps(actions, cols) if isinstance(actions, int) else np.asarray(actions, dtype=np.float32)
+    n, action_rows = maps.shape[:2]
+    out = np.zeros((b, n, rows + PADDING_ROWS + action_rows, cols), dtype=np.float32)
     out[:, :, :rows] = images[:, None]
-    out[:, :, rows + PADDING_ROWS :] = action_maps(n_questions, cols)[None]
+    out[:, :, rows + PADDING_ROWS :] = maps[None]
     return out
 
 
@@ -158,14 +201,17 @@ def _relu_pool(x: torch.Tensor) -> torch.Tensor:
 class VOINet(nn.Module):
     """The network of one formulation; `forward(images, questions)` scores questions of beliefs."""
 
-    actions: torch.Tensor  # (n, ACTION_ROWS, cols): the action maps, a buffer
+    actions: torch.Tensor  # (n, action rows, cols): the action maps, a buffer (saved with the weights)
 
-    def __init__(self, config: NetConfig) -> None:
+    def __init__(self, config: NetConfig, actions: np.ndarray | None = None) -> None:
+        """`actions`: the sensor maps (n, rows, cols) of a `sensor` network (zeros until a checkpoint's
+        state fills them); node maps are drawn from the configuration."""
         super().__init__()
         self.config = config
         rows, cols = config.grid_shape
-        self.conv1 = nn.Conv2d(1, CONV1[0], CONV1[1:])
-        self.conv2 = nn.Conv2d(CONV1[0], CONV2[0], CONV2[1:])
+        c1, c2 = config.conv1, config.conv2
+        self.conv1 = nn.Conv2d(1, c1[0], c1[1:])
+        self.conv2 = nn.Conv2d(c1[0], c2[0], c2[1:])
         h = config.hidden
         if config.formulation in BELIEF_ONLY:
             self.feature_shape = self._trunk_shape(rows, cols)
@@ -177,7 +223,7 @@ class VOINet(nn.Module):
             else:
                 self.head = nn.Sequential(nn.ReLU(), nn.Linear(h, h), nn.ReLU(), nn.Linear(h, n))
             return
-        self.feature_shape = self._trunk_shape(rows + PADDING_ROWS + ACTION_ROWS, cols)
+        self.feature_shape = self._trunk_shape(rows + PADDING_ROWS + config.action_rows, cols)
         self._split = self._sharing_rows(rows)
         c, fh, fw = self.feature_shape
         shared_rows = self._split[1] // POOL  # feature rows that see the belief only
@@ -186,23 +232,26 @@ class VOINet(nn.Module):
         self.first_question = nn.Linear(c * (fh - shared_rows) * fw, h, bias=False)
         outputs = N_CLASSES if config.formulation == "reward" else 1
         self.head = nn.Sequential(nn.ReLU(), nn.Linear(h, h), nn.ReLU(), nn.Linear(h, outputs))
-        self.register_buffer("actions", torch.from_numpy(action_maps(config.n_questions, cols)))
+        if config.action_map == "nodes":
+            maps = action_maps(config.n_questions, cols)
+        else:
+            shape = (config.n_questions, rows, cols)
+            maps = np.zeros(shape, np.float32) if actions is None else np.asarray(actions, dtype=np.float32)
+            if maps.shape != shape:
+                raise ValueError(f"sensor maps must be {shape}, got {maps.shape}")
+        self.register_buffer("actions", torch.from_numpy(maps.copy()))
         self._action_cache: tuple[tuple[int, ...], torch.Tensor] | None = None
 
-    @staticmethod
-    def _trunk_shape(height: int, width: int) -> tuple[int, int, int]:
-        h = ((height - CONV1[1] + 1) // POOL - CONV2[1] + 1) // POOL
-        w = ((width - CONV1[2] + 1) // POOL - CONV2[2] + 1) // POOL
-        return CONV2[0], h, w
+    def _trunk_shape(self, height: int, width: int) -> tuple[int, int, int]:
+        return _trunk_shape(height, width, self.config.conv1, self.config.conv2)
 
-    @staticmethod
-    def _sharing_rows(rows: int) -> tuple[int, int]:
+    def _sharing_rows(self, rows: int) -> tuple[int, int]:
         """(s1, s2): conv1 rows below s1 see no action row and rows from s1 on see no belief row; conv2
         rows below s2 see only pooled rows below s1 / 2. Both even, so pooling windows do not straddle."""
-        s1 = _even_floor(rows + PADDING_ROWS - CONV1[1] + 1)
+        s1 = _even_floor(rows + PADDING_ROWS - self.config.conv1[1] + 1)
         if s1 < rows:
             raise ValueError("the padding must be at least as tall as the first filter")
-        s2 = _even_floor(s1 // POOL - CONV2[1] + 1)
+        s2 = _even_floor(s1 // POOL - self.config.conv2[1] + 1)
         return s1, s2
 
     def trunk(self, x: torch.Tensor) -> torch.Tensor:
@@ -240,7 +289,7 @@ class VOINet(nn.Module):
         lower = top[:, :, s2:]
         action_side = self._action_side(x.shape[2], x.shape[3])  # (n, C, ., W), no bias
         belief_side = self.conv2(
-            F.pad(lower, (0, 0, 0, action_side.shape[2] + CONV2[1] - 1 - lower.shape[2]))
+            F.pad(lower, (0, 0, 0, action_side.shape[2] + self.config.conv2[1] - 1 - lower.shape[2]))
         )
         mixed = belief_side.unsqueeze(1) + action_side[questions]  # (b, k, C, ., W)
         tail = _relu_pool(mixed.flatten(0, 1))  # (b k, C, rows, W)
@@ -252,14 +301,15 @@ class VOINet(nn.Module):
     def _action_side(self, rows: int, cols: int) -> torch.Tensor:
         """conv2 (without bias) of each question's pooled conv1 rows from s1 on, which see padding and
         action rows only: independent of the belief, so kept while the weights do not change."""
-        weights = (self.conv1.weight, self.conv1.bias, self.conv2.weight)
+        weights = (self.conv1.weight, self.conv1.bias, self.conv2.weight, self.actions)
         key = tuple(t._version for t in weights if t is not None) + tuple(id(t) for t in weights)
         if not torch.is_grad_enabled() and self._action_cache is not None and self._action_cache[0] == key:
             return self._action_cache[1]
         s1, s2 = self._split
-        tail_rows = rows + PADDING_ROWS + ACTION_ROWS - s1
+        action_rows = self.config.action_rows
+        tail_rows = rows + PADDING_ROWS + action_rows - s1
         images = torch.zeros(self.config.n_questions, 1, tail_rows, cols, device=self.actions.device)
-        images[:, :, tail_rows - ACTION_ROWS :] = self.actions.unsqueeze(1)
+        images[:, :, tail_rows - action_rows :] = self.actions.unsqueeze(1)
         bottom = _relu_pool(self.conv1(images))
         belief_rows = s1 // POOL - s2
         side = F.conv2d(F.pad(bottom, (0, 0, belief_rows, 0)), self.conv2.weight)

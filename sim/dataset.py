@@ -176,7 +176,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "grid_shape": list(env.grid.shape),
         "questions": list(env.queries.texts),
         "depth": args.depth,
-        "question_period": env.settings.question_period,
+        "question_period": env.question_period,
         "steps": args.steps,
         "seeds": [args.seed, args.seed + args.episodes - 1],
         "schedulers": list(names),

@@ -35,11 +35,12 @@ SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth s
 
 @dataclass(frozen=True, eq=False)
 class Observation:
-    """What the cop knows after a decision step: the belief (read-only), its own pose, the step count."""
+    """What the cop knows after a decision step: the belief (read-only), its own pose (None in a
+    scenario without a cop), the step count."""
 
     step: int  # decision steps run so far
     time: float  # simulated seconds since the reset
-    cop_pose: Pose
+    cop_pose: Pose | None
     belief: np.ndarray = field(repr=False)
 
 
@@ -92,6 +93,8 @@ class Episode:
         self.task = SearchTask(grid, layout, prior, s)
         self.scheduler_name = s.scheduler or self.scenario.scheduler
         self.voi_depth = s.voi_depth or self.scenario.horizon
+        self.scenario.check_horizon(self.voi_depth)
+        self.question_period = s.question_period or self.scenario.question_period
         model = s.model or (
             str(self.scenario.model_for(self.voi_depth)) if self.scheduler_name == "cnn" else None
         )
@@ -116,7 +119,7 @@ class Episode:
 
     def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
         """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
-        return self.motion.predict(beliefs, self.settings.question_period)
+        return self.motion.predict(beliefs, self.question_period)
 
     def _spread(self, belief: np.ndarray) -> np.ndarray:
         return self.spread_motion.predict(belief, SPREAD_STEPS)
@@ -234,7 +237,7 @@ class Episode:
     def period(self, question: Decision | int | None) -> Iterator[tuple[Observation, StepRecord]]:
         """One question period: up to n_q decision steps, `question` asked at the first; it ends
         early when the episode does."""
-        for i in range(self.settings.question_period):
+        for i in range(self.question_period):
             if self.done:
                 return
             yield self.step(question if i == 0 else None)

@@ -89,6 +89,26 @@ def draw_pose(
     cv2.line(image, c, tuple(round(v) for v in tip), colour, 2, cv2.LINE_AA)
 
 
+def draw_patch(
+    image: np.ndarray, projection: OverheadProjection, corners: np.ndarray, label: str, lit: bool
+) -> None:
+    """A camera's patch as an outline with its number; the queried one bright."""
+    pts = np.round(projection.to_pixel(corners)).astype(np.int32)
+    colour = (255, 230, 60) if lit else (150, 190, 235)
+    cv2.polylines(image, [pts.reshape(-1, 1, 2)], True, colour, 3 if lit else 1, cv2.LINE_AA)
+    corner = pts.min(axis=0)
+    cv2.putText(
+        image,
+        label,
+        (int(corner[0]) + 4, int(corner[1]) + 16),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        0.5,
+        colour,
+        1,
+        cv2.LINE_AA,
+    )
+
+
 def draw_path(image: np.ndarray, projection: OverheadProjection, points: np.ndarray | None) -> None:
     if points is None or len(points) < 2:
         return
@@ -124,9 +144,13 @@ def _wrap(line: str, limit: int) -> list[str]:
 
 
 def camera_panel(
-    view: np.ndarray, box: tuple[int, int, int, int] | None, width: int, height: int
+    view: np.ndarray,
+    box: tuple[int, int, int, int] | None,
+    width: int,
+    height: int,
+    label: str = "cop camera",
 ) -> np.ndarray:
-    """The cop's camera frame scaled to (width, height), with the detector's box if it saw the robber."""
+    """A camera frame scaled to (width, height), with the detector's box if it saw the robber."""
     sy, sx = height / view.shape[0], width / view.shape[1]
     out = cv2.resize(view, (width, height), interpolation=cv2.INTER_LINEAR)
     if box is not None:
@@ -134,5 +158,5 @@ def camera_panel(
         p0 = (round(x * sx), round(y * sy))
         p1 = (round((x + w) * sx), round((y + h) * sy))
         cv2.rectangle(out, p0, p1, (40, 255, 40), 2, cv2.LINE_AA)
-    cv2.putText(out, "cop camera", (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    cv2.putText(out, label, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
     return out

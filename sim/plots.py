@@ -21,8 +21,8 @@ class Snapshot:
 
     step: int
     belief: np.ndarray
-    cop_xy: tuple[float, float]
-    robber_xy: tuple[float, float]
+    cop_xy: tuple[float, float] | None  # None in a scenario without a cop
+    robber_xy: tuple[float, float]  # whatever is searched for (the grid world's target)
 
 
 def _mark_events(ax: plt.Axes, question_steps: Sequence[int], capture_step: int | None) -> None:
@@ -59,6 +59,8 @@ def draw_layout(ax: plt.Axes, layout: Layout) -> None:
     """Walls and landmarks as outlines on map axes."""
     for wall in layout.walls:
         ax.fill(*wall.footprint.corners().T, color="0.25", lw=0)
+    for camera in layout.patch_cameras:
+        ax.fill(*camera.patch.corners().T, facecolor="none", edgecolor="tab:cyan", lw=0.8, ls="--")
     for landmark in layout.landmarks:
         ax.fill(*landmark.footprint.corners().T, facecolor="none", edgecolor="tab:cyan", lw=0.8)
 
@@ -78,8 +80,10 @@ def save_snapshots(path: Path, snapshots: Sequence[Snapshot], layout: Layout, re
         shown = np.log10(np.maximum(b, 1e-8))
         ax.imshow(shown, origin="lower", extent=extent, cmap="inferno", vmin=-6, vmax=max(-1.0, shown.max()))
         draw_layout(ax, layout)
-        ax.plot(*snap.cop_xy, "o", color="tab:blue", ms=7, mec="white", label="cop")
-        ax.plot(*snap.robber_xy, "o", color="magenta", ms=7, mec="white", label="robber")
+        if snap.cop_xy is not None:
+            ax.plot(*snap.cop_xy, "o", color="tab:blue", ms=7, mec="white", label="cop")
+        target = "robber" if snap.cop_xy is not None else "target"
+        ax.plot(*snap.robber_xy, "o", color="magenta", ms=7, mec="white", label=target)
         ax.set_title(f"step {snap.step}", fontsize=10)
         ax.set_axis_on()
         ax.set_aspect("equal")

@@ -5,16 +5,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim.episode import Episode
+from estimation.patches import camera_label
 from sim.overlay import (
     COP_COLOUR,
     ROBBER_COLOUR,
     OverheadProjection,
     belief_overlay,
     camera_panel,
+    draw_patch,
     draw_path,
     draw_pose,
     text_panel,
@@ -24,6 +26,9 @@ from sim.task import EpisodeResult, StepRecord
 from sim.video import VideoWriter
 from world import names
 from world.layout import CameraSpec, Layout
+
+if TYPE_CHECKING:
+    from sim.environments import Environment
 
 OVERHEAD_SIZE = (960, 512)  # width, height of the overhead view in a video frame
 PANEL_HEIGHT = 240
@@ -49,7 +54,7 @@ class FrameContext:
     voi_depth: int
 
     @classmethod
-    def of(cls, episode: Episode) -> FrameContext:
+    def of(cls, episode: Environment) -> FrameContext:
         grid = episode.grid
         s = episode.settings
         return cls(
@@ -85,21 +90,30 @@ def compose_frame(record: StepRecord, context: FrameContext, question: str) -> n
         record.overhead, record.belief, context.grid_origin, context.grid_resolution, projection
     )
     radius = context.layout.robot_radius
+    asked = record.question.question if record.question is not None else None
+    patches = context.layout.patch_cameras
+    for i, camera in enumerate(patches):
+        draw_patch(top, projection, camera.patch.corners(), str(i + 1), lit=asked == camera_label(i))
     draw_path(top, projection, record.path)
     draw_pose(top, projection, record.robber_pose, ROBBER_COLOUR, radius)
-    draw_pose(top, projection, record.cop_pose, COP_COLOUR, radius)
+    if record.cop_pose is not None:
+        draw_pose(top, projection, record.cop_pose, COP_COLOUR, radius)
     cam_w = PANEL_HEIGHT * 4 // 3
     det = record.detection
     box = None
     if det.detected and det.box is not None:
         x0, y0, x1, y1 = det.box
         box = (x0, y0, x1 - x0 + 1, y1 - y0 + 1)
-    cam = camera_panel(record.camera, box, cam_w, PANEL_HEIGHT)
-    seen = (
-        f"robber seen at {det.range:.2f} m"
-        if det.detected and det.range is not None
-        else "robber not in view"
-    )
+    if patches:  # the grid world: the frame of the camera asked, if one was
+        cam = camera_panel(record.camera, box, cam_w, PANEL_HEIGHT, label=(asked or "no camera").lower())
+        seen = "target in the camera's view" if det.detected else "target not in the camera's view"
+    else:
+        cam = camera_panel(record.camera, box, cam_w, PANEL_HEIGHT)
+        seen = (
+            f"robber seen at {det.range:.2f} m"
+            if det.detected and det.range is not None
+            else "robber not in view"
+        )
     lines = [
         f"step {record.step} / {context.steps}   t = {record.time:.0f} s   "
         f"scheduler {context.scheduler} (T={context.voi_depth})",
@@ -128,7 +142,8 @@ class Recorder:
         self.last_question = question_line(record, self.last_question)
         if self.plots is not None:
             belief = record.belief.astype(np.float32)
-            self._history.append(Snapshot(record.step, belief, record.cop_pose[:2], record.robber_pose[:2]))
+            cop = None if record.cop_pose is None else record.cop_pose[:2]
+            self._history.append(Snapshot(record.step, belief, cop, record.robber_pose[:2]))
         if self.video is not None:
             self.video.write(compose_frame(record, self.context, self.last_question))
 

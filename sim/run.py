@@ -12,7 +12,7 @@ from pathlib import Path
 
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
-from sim.episode import Episode
+from sim.environments import Environment, open_episode
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
 from sim.task import EpisodeResult, StepRecord
@@ -99,9 +99,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--model",
         type=Path,
-        help="checkpoint of the cnn scheduler (default: the scene's shipped model for the horizon)",
+        help="checkpoint of the cnn scheduler, or policy file of the amdp scheduler (default: the scene's "
+        "shipped one, for the horizon)",
     )
-    p.add_argument("--question-period", type=_positive_int, default=5, help="ask every n_q steps (default 5)")
+    p.add_argument(
+        "--question-period",
+        type=_positive_int,
+        default=None,
+        help="ask every n_q steps (default: the scene's, 5 for fleming, 1 for gridworld)",
+    )
     p.add_argument("--question-cost", type=_cost, default=0.0, help="cost of a question in nats (default 0)")
     p.add_argument(
         "--prior",
@@ -158,9 +164,12 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
         raise UsageError(str(err)) from None
 
 
-def summary(result: EpisodeResult) -> str:
+def summary(result: EpisodeResult, tracking: bool = False) -> str:
+    """The one-line summary; `tracking`: a scenario with nothing to capture (the grid world)."""
     n = max(1, len(result.entropy))
     caught = f"captured at step {result.capture_step}" if result.captured else "not captured"
+    if tracking:
+        caught = "tracking"
     entropy = sum(result.entropy) / n
     error = sum(result.map_error_m) / n
     return (
@@ -194,16 +203,20 @@ class _StopOnInterrupt:
         signal.signal(signal.SIGINT, self._previous)  # type: ignore[arg-type]
 
 
-def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Episode:
+def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Environment:
     """The episode of the command line's scenario; a scene that cannot be loaded is a usage error."""
     from sim.recording import OVERHEAD_SIZE
 
     try:
         chosen: Scenario = scenario(args.scene)
-        if args.model is not None and (settings.scheduler or chosen.scheduler) != "cnn":
-            raise UsageError("--model is the cnn scheduler's checkpoint; it needs --scheduler cnn")
-        return Episode(chosen, settings, overhead_size=OVERHEAD_SIZE if args.video is not None else None)
-    except (SceneError, ModelError) as err:
+        if args.model is not None and (settings.scheduler or chosen.scheduler) not in ("cnn", "amdp"):
+            raise UsageError(
+                "--model is the cnn scheduler's checkpoint or the amdp scheduler's policy; it needs "
+                "--scheduler cnn or amdp"
+            )
+        overhead = OVERHEAD_SIZE if args.video is not None else None
+        return open_episode(chosen, settings, overhead_size=overhead)
+    except (SceneError, ModelError, ValueError) as err:
         raise UsageError(str(err)) from None
 
 
@@ -243,7 +256,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         episode.close()
     if not args.quiet:
-        print(summary(result) + (" (interrupted)" if interrupted else ""))
+        tracking = episode.scenario.kind == "gridworld"
+        print(summary(result, tracking) + (" (interrupted)" if interrupted else ""))
     return 130 if interrupted else 0
 
 

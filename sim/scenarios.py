@@ -7,9 +7,10 @@ from pathlib import Path
 
 from world.errors import SceneError
 from world.layout import Layout
-from world.scenes import Scene, load_scene_file, scene_path
+from world.scenes import SCENES_DIR, Scene, load_scene_file, scene_path
 
 PRIORS = ("mixture", "uniform")
+KINDS = ("search", "gridworld")  # a cop searching for a robber; cameras watching a random walk
 MODELS = Path(__file__).resolve().parent.parent / "assets" / "models"  # the shipped cnn checkpoints
 
 
@@ -19,7 +20,10 @@ class Scenario:
     and defaults. `prior` is the default belief over the robber's start: 'mixture' (the scene's
     Gaussian mixture), 'uniform', or None for the scene's mixture when it has one, else uniform.
     `scheduler` is the default question scheduler and `horizon` its default look-ahead depth T;
-    `models` maps a depth to the shipped checkpoint of the cnn scheduler for it."""
+    `models` maps a depth to the shipped checkpoint of the cnn scheduler for it, `amdp` is the shipped
+    policy of the amdp scheduler. `kind` says which environment runs it: 'search' (sim.episode: the
+    cop, the robber, the human) or 'gridworld' (sim.gridworld: a target watched by cameras, no cop).
+    `question_period` is the default n_q and `max_horizon` the deepest exact VOI it allows."""
 
     name: str
     scene_file: Path
@@ -27,6 +31,10 @@ class Scenario:
     scheduler: str = "exact"
     horizon: int = 1
     models: tuple[tuple[int, Path], ...] = ()
+    amdp: Path | None = None
+    kind: str = "search"
+    question_period: int = 5
+    max_horizon: int = 3
 
     def model_for(self, depth: int) -> Path:
         """The shipped cnn checkpoint for `depth`; SceneError when there is none."""
@@ -39,11 +47,24 @@ class Scenario:
         )
 
     def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown scenario kind {self.kind!r}; known: {', '.join(KINDS)}")
         if self.prior is not None and self.prior not in PRIORS:
             raise ValueError(f"unknown prior {self.prior!r}; known: {', '.join(PRIORS)}")
 
     def load(self) -> Scene:
+        if self.kind == "gridworld":
+            from world.field import load_field_scene
+
+            return load_field_scene(self.scene_file, name=self.name)
         return load_scene_file(self.scene_file, name=self.name)
+
+    def check_horizon(self, depth: int) -> None:
+        """ValueError unless 1 <= depth <= max_horizon."""
+        if not 1 <= depth <= self.max_horizon:
+            raise ValueError(
+                f"the horizon of {self.name!r} must be between 1 and {self.max_horizon}, got {depth}"
+            )
 
     def prior_for(self, layout: Layout, requested: str | None = None) -> str:
         """The prior a search uses: the one requested, else the scenario's, else the scene's own."""
@@ -62,6 +83,19 @@ SCENARIOS: dict[str, Scenario] = {
         scheduler="cnn",
         horizon=3,
         models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
+    ),
+    # The paper's grid world (section 2, figure 1): a camera every step, exact VOI four steps ahead.
+    "gridworld": Scenario(
+        name="gridworld",
+        scene_file=SCENES_DIR / "gridworld.xml",  # a field scene (world.field), not a search scene
+        prior="uniform",
+        scheduler="cnn",
+        horizon=4,
+        models=((4, MODELS / "gridworld_depth4.pt"),),
+        amdp=MODELS / "gridworld_amdp.npz",
+        kind="gridworld",
+        question_period=1,
+        max_horizon=4,
     ),
 }
 

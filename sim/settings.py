@@ -15,7 +15,7 @@ from planning.search import SearchSettings
 from sim.scenarios import PRIORS
 from world.simulation import WorldSettings
 
-MAX_VOI_DEPTH = 3  # exact VOI of depth 4 needs 16^4 sequences per decision: minutes, not milliseconds
+MAX_VOI_DEPTH = 4  # the deepest look-ahead of any scenario (each scenario has its own limit, `max_horizon`)
 
 
 @dataclass(frozen=True)
@@ -31,12 +31,16 @@ class EpisodeSettings:
     scheduler: str | None = None
     voi_depth: int | None = None  # look-ahead depth T of VOI (the CLI's --horizon); None: the scenario's
     model: str | None = None  # the cnn scheduler's checkpoint; None: the scenario's shipped one for T
-    question_period: int = 5  # n_q: one question every this many steps (the first at step 0)
+    question_period: int | None = None  # n_q: one question every this many steps (the first at step 0);
+    # None: the scenario's (5 in Fleming, the paper's; 1 in the grid world, a camera every step)
     question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
     prior: str | None = None
     camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
     capture_range: float = 1.0  # m: a detection this close is a capture
     continue_after_capture: bool = False
+    # the grid world: each camera's false-alarm rate drawn uniformly from [low, high] at every reset (the
+    # paper's data-generation runs, 15 +/- 5 %); None: the scene's rates
+    false_alarm_range: tuple[float, float] | None = None
     human: HumanErrorModel = field(default_factory=HumanErrorModel)  # how the simulated person errs
     filter_human: HumanErrorModel | None = None  # what the filter assumes; None: the same model
     world: WorldSettings = field(default_factory=WorldSettings)
@@ -55,7 +59,7 @@ class EpisodeSettings:
             raise ValueError(
                 f"voi depth (--horizon) must be between 1 and {MAX_VOI_DEPTH}, got {self.voi_depth}"
             )
-        if self.question_period < 1:
+        if self.question_period is not None and self.question_period < 1:
             raise ValueError(f"question period must be at least 1, got {self.question_period}")
         if not (math.isfinite(self.question_cost) and self.question_cost >= 0.0):
             raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
@@ -63,5 +67,11 @@ class EpisodeSettings:
             raise ValueError(f"unknown prior {self.prior!r}; known: {', '.join(PRIORS)}")
         if self.capture_range <= 0.0:
             raise ValueError(f"capture range must be positive, got {self.capture_range}")
+        if self.false_alarm_range is not None:
+            low, high = self.false_alarm_range
+            if not 0.0 <= low <= high <= 1.0:
+                raise ValueError(
+                    f"false-alarm range must satisfy 0 <= low <= high <= 1, got {self.false_alarm_range}"
+                )
         if min(self.camera_size) < 16:
             raise ValueError(f"camera size must be at least 16 x 16 pixels, got {self.camera_size}")

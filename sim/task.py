@@ -30,12 +30,14 @@ class QuestionRecord:
 class StepRecord:
     """What one decision step saw and did: everything a video frame, a plot or the metrics need.
 
-    `camera` is the cop camera's frame; `overhead` the overhead view (rendered only when the episode
-    records frames, else None)."""
+    `camera` is the cop camera's frame (in the grid world: the frame of the camera asked, `detection`
+    what the detector made of it); `overhead` the overhead view (rendered only when the episode
+    records frames, else None). `cop_pose` is None in a scenario without a cop; `robber_pose` is the
+    pose of whatever is searched for (the grid world's target)."""
 
     step: int
     time: float
-    cop_pose: Pose
+    cop_pose: Pose | None
     robber_pose: Pose
     detection: Detection
     question: QuestionRecord | None
@@ -165,14 +167,19 @@ class SearchTask:
         return true_cell(self.grid, robber_xy)
 
     def measure(self, belief: np.ndarray, robber_xy: tuple[float, float]) -> Measures:
-        mx, my = map_point(belief, self.grid)
-        cell = self.true_cell(robber_xy)
-        return Measures(
-            entropy=float(entropy(belief)),
-            map_error=math.hypot(mx - robber_xy[0], my - robber_xy[1]),
-            truth_level=truth_level(belief, cell),
-            truth_log_p=truth_log_p(belief, cell),
-        )
+        return measure(self.grid, belief, robber_xy)
+
+
+def measure(grid: Grid, belief: np.ndarray, truth_xy: tuple[float, float]) -> Measures:
+    """Entropy, MAP error and the calibration figures of a belief against the true position."""
+    mx, my = map_point(belief, grid)
+    cell = true_cell(grid, truth_xy)
+    return Measures(
+        entropy=float(entropy(belief)),
+        map_error=math.hypot(mx - truth_xy[0], my - truth_xy[1]),
+        truth_level=truth_level(belief, cell),
+        truth_log_p=truth_log_p(belief, cell),
+    )
 
 
 class EpisodeLog:

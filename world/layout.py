@@ -93,6 +93,18 @@ class CameraSpec:
 
 
 @dataclass(frozen=True)
+class PatchCamera:
+    """A fixed camera looking straight down on its own patch of the floor (the grid world's sensors):
+    it reports the target with probability `detection_rate` when the target is in the patch, and with
+    `false_alarm_rate` when it is not."""
+
+    name: str  # the MJCF camera
+    patch: Footprint
+    detection_rate: float
+    false_alarm_rate: float
+
+
+@dataclass(frozen=True)
 class GaussianComponent:
     """One component of a Gaussian-mixture prior: weight, mean (x, y), diagonal variances (m^2)."""
 
@@ -144,13 +156,20 @@ class Layout:
     walls: tuple[Wall, ...]
     cameras: tuple[CameraSpec, ...]
     robot_radius: float
-    cop_camera: CameraMount
+    cop_camera: CameraMount | None  # None in a scene without a cop (the grid world)
     robber_shape: RobberShape
     questions: tuple[Question, ...]  # the question dictionary, in the order the schedulers index it
     cop_start: tuple[float, float, float]  # where the cop starts: x, y (m), yaw (rad)
     prior: tuple[GaussianComponent, ...] | None = None  # the scene's prior over the robber, if it has one
     grid_shape: tuple[int, int] | None = None  # the scene's belief grid (rows, cols), if it names one
     grid_resolution: float | None = None  # ... and its cell size (m)
+    patch_cameras: tuple[PatchCamera, ...] = ()  # the grid world's cameras, in the order queries index them
+
+    def mounted_camera(self) -> CameraMount:
+        """The cop's camera; ValueError in a scene without a cop."""
+        if self.cop_camera is None:
+            raise ValueError(f"scene {self.scene!r} has no cop camera")
+        return self.cop_camera
 
     def room(self, name: str) -> Room:
         for room in self.rooms:

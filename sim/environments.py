@@ -1,0 +1,23 @@
+"""The environment of a scenario: the search episode, or the grid world's, by the scenario's kind."""
+
+from __future__ import annotations
+
+from sim.episode import Episode
+from sim.gridworld import GridworldEpisode
+from sim.scenarios import Scenario, scenario
+from sim.settings import EpisodeSettings
+
+Environment = Episode | GridworldEpisode
+
+
+def open_episode(
+    scenario_: Scenario | str,
+    settings: EpisodeSettings | None = None,
+    *,
+    overhead_size: tuple[int, int] | None = None,
+) -> Environment:
+    """The environment that runs `scenario_` (built once; `reset(seed)` per episode)."""
+    chosen = scenario(scenario_) if isinstance(scenario_, str) else scenario_
+    if chosen.kind == "gridworld":
+        return GridworldEpisode(chosen, settings, overhead_size=overhead_size)
+    return Episode(chosen, settings, overhead_size=overhead_size)
