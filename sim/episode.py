@@ -27,6 +27,7 @@ from sim.scenarios import Scenario, scenario
 from sim.settings import EpisodeSettings
 from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StepRecord
 from world import names
+from world.errors import SceneError
 from world.geometry import Point, Pose
 from world.simulation import World
 
@@ -75,6 +76,11 @@ class Episode:
         overhead_size: tuple[int, int] | None = None,
     ) -> None:
         self.scenario = scenario(scenario_) if isinstance(scenario_, str) else scenario_
+        if self.scenario.kind != "search":
+            raise SceneError(
+                f"scenario {self.scenario.name!r} runs in the grid-world environment (sim.gridworld), not "
+                f"in the search episode; its study is python -m sim.experiments {self.scenario.name}"
+            )
         self.settings = s = settings or EpisodeSettings()
         self.scene = self.scenario.load()
         self.overhead_size = overhead_size

@@ -13,7 +13,8 @@ from gymnasium import spaces
 
 from estimation.belief import entropy
 from planning.voi import ExactVOI
-from sim.episode import Episode, Observation
+from sim.environments import open_episode
+from sim.episode import Observation
 from sim.recording import OVERHEAD_SIZE, FrameContext, compose_frame, question_line
 from sim.scenarios import SCENARIOS, Scenario
 from sim.settings import EpisodeSettings
@@ -34,6 +35,7 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
     at the step limit. `info` holds the question asked, the answer and the capture flag, and with
     `info_voi=True` the exact VOI (the episode's depth `voi_depth`) of every question on the belief the
     action was chosen on. A seed given to `reset` is the episode seed of `python -m sim.run --seed`.
+    In the grid world (no cop) the observation has no `cop` and a question is a camera.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012 (Gymnasium's API)
@@ -55,22 +57,23 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
         self.info_voi = info_voi
         self.render_mode = render_mode
         overhead = OVERHEAD_SIZE if render_mode == "rgb_array" else None
-        self.episode = episode = Episode(scenario, settings, overhead_size=overhead)
+        self.episode = episode = open_episode(scenario, settings, overhead_size=overhead)
+        self.has_cop = episode.scenario.kind == "search"
         self._voi = ExactVOI(episode.queries, episode.predict_period, episode.voi_depth) if info_voi else None
         self.n_questions = len(episode.queries)
         self.action_space: spaces.Discrete = spaces.Discrete(self.n_questions + 1)
         xmin, xmax, ymin, ymax = episode.scene.layout.bounds
-        self.observation_space = spaces.Dict(
-            {
-                "belief": spaces.Box(0.0, 1.0, shape=episode.grid.shape, dtype=np.float32),
-                "cop": spaces.Box(
-                    np.array([xmin, ymin, -math.pi], dtype=np.float32),
-                    np.array([xmax, ymax, math.pi], dtype=np.float32),
-                    dtype=np.float32,
-                ),
-                "step": spaces.Discrete(settings.steps + 1),
-            }
-        )
+        parts: dict[str, spaces.Space] = {
+            "belief": spaces.Box(0.0, 1.0, shape=episode.grid.shape, dtype=np.float32),
+            "step": spaces.Discrete(settings.steps + 1),
+        }
+        if self.has_cop:
+            parts["cop"] = spaces.Box(
+                np.array([xmin, ymin, -math.pi], dtype=np.float32),
+                np.array([xmax, ymax, math.pi], dtype=np.float32),
+                dtype=np.float32,
+            )
+        self.observation_space = spaces.Dict(parts)
         context = FrameContext.of(episode) if render_mode is not None else None
         # the frame's header names who chose the questions: the agent stepping this environment
         self._context = dataclasses.replace(context, scheduler="agent") if context is not None else None
@@ -78,11 +81,10 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
         self._question = "(no question yet)"
 
     def _observation(self, observation: Observation) -> dict[str, Any]:
-        return {
-            "belief": observation.belief.astype(np.float32),
-            "cop": np.array(observation.cop_pose, dtype=np.float32),
-            "step": int(observation.step),
-        }
+        out = {"belief": observation.belief.astype(np.float32), "step": int(observation.step)}
+        if self.has_cop:
+            out["cop"] = np.array(observation.cop_pose, dtype=np.float32)
+        return out
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -1,0 +1,545 @@
+"""`python -m sim.experiments gridworld --json`: the paper's grid-world study, end to end.
+
+1. Data (section 4): episodes of the grid world with each camera's false-alarm rate drawn from
+   15 +/- 5 % per episode, driven in turn by exact VOI (4 steps ahead) and by random cameras; at every
+   step the belief and the exact VOI of all six cameras, myopic and 4 steps ahead.
+2. Policy and reward learning (section 5.1): the CNN trained on half of the episodes, early stopping
+   on a quarter, best-camera accuracy against exact VOI on the last quarter (held out); the
+   confusions between cameras; the same for 0.4, 0.6, 0.8 and 1.0 of the training and validation data.
+3. The AMDP (section 5.2): an MDP over (MAP cell, entropy bin) learned from random-camera episodes
+   under the scene's rates, solved by value iteration (discount 0.1).
+4. Closed loop: 500-step runs with the CNN (policy and reward), AMDP, exact VOI and random
+   schedulers on the scene's rates, the same seeds for each: mean entropy and MAP error with 95 %
+   intervals over seeds, their course over time and the MAP error's distribution (PNG figures).
+
+Everything is a pure function of the seeds. `--quick` is a smoke run of every stage at a small size.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sim.environments import Environment, open_episode
+from sim.settings import EpisodeSettings
+from sim.workers import run_all
+from world.cli import Parser, UsageError
+from world.files import write_atomic, write_json_atomic
+
+DEPTH = 4  # the paper's look-ahead: VOI 4 time steps ahead
+FALSE_ALARM_RANGE = (0.10, 0.20)  # the data runs' false-alarm rates: 15 +/- 5 %
+FRACTIONS = (0.4, 0.6, 0.8, 1.0)
+DATA_SEEDS_FROM = 1000  # dataset episodes
+AMDP_SEEDS_FROM = 2000  # AMDP exploration episodes
+# closed-loop runs use seeds 0, 1, ...: never used for data or for the AMDP
+SCHEDULERS = ("cnn_policy", "cnn_reward", "amdp", "exact", "random")
+PAPER = {
+    "policy_accuracy": "policy learning slightly better than reward learning (figure 'degrade')",
+    "confusions": "most errors confuse camera 5 and camera 6",
+    "degradation": "accuracy decreases slightly with less data; policy learning degrades less",
+    "closed_loop": "the CNN's entropy and MAP error are lower than the AMDP's over 500 steps",
+}
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """How big each stage is: the full study, or the quick smoke run."""
+
+    data_episodes: int = 20
+    data_steps: int = 500  # 20 x 500 = the paper's 10,000 time steps
+    amdp_episodes: int = 100
+    amdp_steps: int = 500
+    loop_seeds: int = 20
+    loop_steps: int = 500
+    max_epochs: int = 40
+    patience: int = 6
+
+
+QUICK = Sizes(
+    data_episodes=4,
+    data_steps=40,
+    amdp_episodes=3,
+    amdp_steps=60,
+    loop_seeds=2,
+    loop_steps=30,
+    max_epochs=2,
+    patience=1,
+)
+
+
+# --- stage jobs (module level: they run in worker processes) ----------------------------------------------
+_ENVIRONMENTS: dict[tuple[str, EpisodeSettings], Environment] = {}
+
+
+def _environment(scene: str, settings: EpisodeSettings) -> Environment:
+    env = _ENVIRONMENTS.get((scene, settings))
+    if env is None:
+        env = _ENVIRONMENTS[scene, settings] = open_episode(scene, settings)
+    return env
+
+
+@dataclass(frozen=True)
+class DataJob:
+    scene: str
+    seed: int
+    scheduler: str
+    steps: int
+
+
+def record_data(job: DataJob) -> dict[str, np.ndarray]:
+    """One data episode: at each step, the belief and the exact VOI of every camera at depths 1 and 4,
+    on this episode's drawn false-alarm rates."""
+    from planning.voi import ExactVOI
+
+    settings = EpisodeSettings(
+        steps=job.steps, scheduler=job.scheduler, voi_depth=DEPTH, false_alarm_range=FALSE_ALARM_RANGE
+    )
+    env = _environment(job.scene, settings)
+    env.reset(job.seed)
+    myopic, deep = ExactVOI(env.queries), ExactVOI(env.queries, env.predict_period, DEPTH)
+    beliefs, voi1, voi4, steps = [], [], [], []
+    while not env.done:
+        belief = env.observation().belief
+        beliefs.append(belief.astype(np.float32))
+        voi1.append(myopic(belief).per_question)
+        voi4.append(deep(belief).per_question)
+        steps.append(env.step_index)
+        for _ in env.period(env.scheduler.select(belief)):
+            pass
+    return {
+        "beliefs": np.stack(beliefs),
+        "voi_myopic": np.stack(voi1).astype(np.float32),
+        "voi_deep": np.stack(voi4).astype(np.float32),
+        "step": np.asarray(steps, dtype=np.int32),
+        "false_alarm": np.asarray(getattr(env, "false_alarm", ()), dtype=np.float64),
+    }
+
+
+def record_transitions(job: DataJob) -> dict[str, np.ndarray]:
+    """One AMDP exploration episode (random cameras, the scene's rates): the feature state of the belief
+    each camera was chosen on, the camera, and the feature state after the step."""
+    from planning.amdp import BeliefFeatures
+
+    env = _environment(job.scene, EpisodeSettings(steps=job.steps, scheduler=job.scheduler))
+    features = BeliefFeatures(env.grid.size)
+    env.reset(job.seed)
+    states, actions = [features.state(env.observation().belief)], []
+    while not env.done:
+        decision = env.scheduler.select(env.observation().belief)
+        assert decision is not None
+        actions.append(decision.index)
+        for _ in env.period(decision):
+            pass
+        states.append(features.state(env.observation().belief))
+    s = np.asarray(states, dtype=np.int64)
+    return {"states": s[:-1], "actions": np.asarray(actions, dtype=np.int64), "next": s[1:]}
+
+
+@dataclass(frozen=True)
+class LoopJob:
+    scene: str
+    seed: int
+    name: str  # the row of the results: cnn_policy, cnn_reward, amdp, exact, random
+    scheduler: str
+    model: str | None
+    steps: int
+
+
+def closed_loop(job: LoopJob) -> dict[str, np.ndarray | float]:
+    """One closed-loop run on the scene's rates: entropy and MAP error per step, and the scheduler's
+    time per decision (ms)."""
+    settings = EpisodeSettings(steps=job.steps, scheduler=job.scheduler, voi_depth=DEPTH, model=job.model)
+    env = _environment(job.scene, settings)
+    env.reset(job.seed)
+    spent = []
+    while not env.done:
+        belief = env.observation().belief
+        started = time.perf_counter()
+        decision = env.scheduler.select(belief)
+        spent.append(time.perf_counter() - started)
+        for _ in env.period(decision):
+            pass
+    result = env.result()
+    return {
+        "entropy": np.asarray(result.entropy),
+        "map_error": np.asarray(result.map_error_m),
+        "decision_ms": 1e3 * float(np.median(spent)),
+    }
+
+
+# --- statistics --------------------------------------------------------------------------------------------
+def interval(values: Sequence[float]) -> dict[str, float | list[float]]:
+    """Mean and its 95 % t interval over independent runs (seeds)."""
+    from scipy import stats
+
+    x = np.asarray(values, dtype=np.float64)
+    mean = float(x.mean())
+    if len(x) < 2:
+        return {"mean": mean, "ci95": [mean, mean], "n": len(x)}
+    half = float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+    return {"mean": mean, "ci95": [mean - half, mean + half], "n": len(x)}
+
+
+def confusions(scores: np.ndarray, exact: np.ndarray) -> dict[str, object]:
+    """Where the picks go wrong: counts of (best camera, picked camera) pairs over the wrong picks
+    (cameras numbered from 1), and the share of them between cameras 5 and 6."""
+    from planning.training import TIE_TOLERANCE
+
+    best = exact.max(axis=1)
+    pick = scores.argmax(axis=1)
+    wrong = exact[np.arange(len(exact)), pick] < best - TIE_TOLERANCE * np.abs(best)
+    pairs: dict[str, int] = {}
+    for truth, picked in zip(exact[wrong].argmax(axis=1), pick[wrong], strict=True):
+        key = f"{truth + 1}->{picked + 1}"
+        pairs[key] = pairs.get(key, 0) + 1
+    between = sum(n for k, n in pairs.items() if set(k.split("->")) == {"5", "6"})
+    errors = int(wrong.sum())
+    return {
+        "errors": errors,
+        "pairs": dict(sorted(pairs.items(), key=lambda kv: -kv[1])),
+        "share_5_6": between / errors if errors else 0.0,
+    }
+
+
+def _save_figure(fig, path: Path) -> None:  # type: ignore[no-untyped-def]
+    write_atomic(path, functools.partial(fig.savefig, format="png"))
+
+
+# --- the study ---------------------------------------------------------------------------------------------
+class Study:
+    def __init__(self, scene: str, sizes: Sizes, work: Path, out: Path, workers: int, progress: bool) -> None:
+        self.scene, self.sizes, self.work, self.out = scene, sizes, work, out
+        self.workers, self.progress = workers, progress
+        self.timing: dict[str, float] = {}
+
+    def _log(self, message: str) -> None:
+        if self.progress:
+            print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
+
+    def _run(self, job, jobs: Sequence, what: str) -> list:  # type: ignore[no-untyped-def]
+        from tqdm import tqdm
+
+        started = time.perf_counter()
+        with tqdm(total=len(jobs), desc=what, unit="episode", disable=not self.progress) as bar:
+            out = run_all(job, jobs, self.workers, on_done=lambda: bar.update(1))
+        self.timing[what] = round(time.perf_counter() - started, 1)
+        return out
+
+    def dataset(self):  # type: ignore[no-untyped-def]
+        from estimation.patches import patch_maps
+        from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+        from sim.dataset import assemble
+
+        s = self.sizes
+        drivers = ("exact", "random")
+        jobs = [
+            DataJob(self.scene, DATA_SEEDS_FROM + i, drivers[i % 2], s.data_steps)
+            for i in range(s.data_episodes)
+        ]
+        records = self._run(record_data, jobs, "data")
+        env = open_episode(self.scene, EpisodeSettings(steps=1, scheduler="random"))
+        metadata = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "scene": env.scenario.name,
+            "grid_shape": list(env.grid.shape),
+            "questions": list(env.queries.texts),
+            "depth": DEPTH,
+            "question_period": env.question_period,
+            "steps": s.data_steps,
+            "seeds": [jobs[0].seed, jobs[-1].seed],
+            "schedulers": list(drivers),
+            "model": None,
+            "false_alarm_range": list(FALSE_ALARM_RANGE),
+            "false_alarms": [r["false_alarm"].tolist() for r in records],
+        }
+        maps = patch_maps(env.queries)
+        env.close()
+        data = assemble(jobs, records, metadata)  # type: ignore[arg-type]
+        data = VOIDataset(
+            beliefs=data.beliefs,
+            voi_myopic=data.voi_myopic,
+            voi_deep=data.voi_deep,
+            episode=data.episode,
+            step=data.step,
+            scheduler=data.scheduler,
+            metadata=metadata,
+            question_maps=maps,
+        )
+        write_atomic(self.work / "gridworld_data.npz", data.write)
+        return data
+
+    def train(self, data, formulation: str, fraction: float):  # type: ignore[no-untyped-def]
+        from planning.training import Trainer, TrainSettings
+
+        settings = TrainSettings(
+            formulation=formulation,
+            optimiser="adam",
+            validation=0.25,
+            test=0.25,
+            fraction=fraction,
+            max_epochs=self.sizes.max_epochs,
+            patience=self.sizes.patience,
+            seed=0,
+        )
+        trainer = Trainer(data, settings)
+        summary = trainer.fit()
+        return trainer, summary
+
+    def learning(self, data) -> dict:  # type: ignore[no-untyped-def]
+        from planning.voimodel import save_checkpoint
+
+        started = time.perf_counter()
+        results: dict = {"degradation": {"policy": {}, "reward": {}}}
+        for formulation in ("policy", "reward"):
+            for fraction in FRACTIONS:
+                trainer, summary = self.train(data, formulation, fraction)
+                test = trainer.test()
+                results["degradation"][formulation][str(fraction)] = {
+                    "accuracy": test["top1_agreement"],
+                    "within_1pct": test["within_1pct"],
+                    "regret": test["regret"],
+                    "training_beliefs": len(trainer.train_idx),
+                    "epochs": summary["epochs_run"],
+                }
+                self._log(f"{formulation} {fraction}: held-out accuracy {test['top1_agreement']:.3f}")
+                if fraction == 1.0:
+                    path = self.work / f"gridworld_{formulation}.pt"
+                    model = trainer.model(summary, "gridworld_data.npz")
+                    write_atomic(path, functools.partial(save_checkpoint, model=model))
+                    scores = trainer.scores(trainer.test_idx)
+                    results[f"{formulation}_accuracy"] = test["top1_agreement"]
+                    results[f"{formulation}_test"] = {
+                        "decisions": int(test["decisions"]),
+                        "accuracy": test["top1_agreement"],
+                        "top3": test["top3_agreement"],
+                        "within_1pct": test["within_1pct"],
+                        "regret": test["regret"],
+                        "confusions": confusions(scores, trainer.labels[trainer.test_idx]),
+                        "split_beliefs": {
+                            "train": len(trainer.train_idx),
+                            "validation": len(trainer.val_idx),
+                            "test": len(trainer.test_idx),
+                        },
+                    }
+        self.timing["training"] = round(time.perf_counter() - started, 1)
+        return results
+
+    def amdp(self) -> dict:
+        from planning.amdp import BeliefFeatures, solve
+
+        s = self.sizes
+        jobs = [
+            DataJob(self.scene, AMDP_SEEDS_FROM + i, "random", s.amdp_steps) for i in range(s.amdp_episodes)
+        ]
+        records = self._run(record_transitions, jobs, "amdp")
+        started = time.perf_counter()
+        env = open_episode(self.scene, EpisodeSettings(steps=1, scheduler="random"))
+        features = BeliefFeatures(env.grid.size)
+        n_actions = len(env.queries)
+        env.close()
+        policy = solve(
+            np.concatenate([r["states"] for r in records]),
+            np.concatenate([r["actions"] for r in records]),
+            np.concatenate([r["next"] for r in records]),
+            features,
+            n_actions,
+            metadata={"scene": self.scene, "seeds": [jobs[0].seed, jobs[-1].seed], "steps": s.amdp_steps},
+        )
+        write_atomic(self.work / "gridworld_amdp.npz", policy.write)
+        self.timing["amdp_solve"] = round(time.perf_counter() - started, 1)
+        meta = policy.metadata
+        return {
+            "feature_states": features.n_states,
+            "transitions": meta["transitions"],
+            "learned_states": meta["learned_states"],
+            "value_iterations": meta["iterations"],
+            "discount": meta["settings"]["discount"],
+        }
+
+    def closed_loop(self) -> dict:
+        s = self.sizes
+        rows = {
+            "cnn_policy": ("cnn", str(self.work / "gridworld_policy.pt")),
+            "cnn_reward": ("cnn", str(self.work / "gridworld_reward.pt")),
+            "amdp": ("amdp", str(self.work / "gridworld_amdp.npz")),
+            "exact": ("exact", None),
+            "random": ("random", None),
+        }
+        jobs = [
+            LoopJob(self.scene, seed, name, scheduler, model, s.loop_steps)
+            for name, (scheduler, model) in rows.items()
+            for seed in range(s.loop_seeds)
+        ]
+        runs = self._run(closed_loop, jobs, "closed loop")
+        by_name: dict[str, list[dict]] = {name: [] for name in rows}
+        for job, run in zip(jobs, runs, strict=True):
+            by_name[job.name].append(run)
+        self.curves = {
+            name: {k: np.stack([r[k] for r in rs]) for k in ("entropy", "map_error")}
+            for name, rs in by_name.items()
+        }
+        out = {}
+        for name, rs in by_name.items():
+            out[name] = {
+                "mean_entropy": interval([float(np.mean(r["entropy"])) for r in rs]),
+                "mean_map_error": interval([float(np.mean(r["map_error"])) for r in rs]),
+                "decision_ms": float(np.median([r["decision_ms"] for r in rs])),
+            }
+        return out
+
+    def figures(self, results: dict) -> list[str]:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        self.out.mkdir(parents=True, exist_ok=True)
+        written = []
+        colours = {
+            "cnn_policy": "tab:blue",
+            "cnn_reward": "tab:cyan",
+            "amdp": "tab:red",
+            "exact": "black",
+            "random": "0.6",
+        }
+        for key, label, name in (
+            ("entropy", "entropy (nats)", "gridworld_entropy.png"),
+            ("map_error", "MAP error (m)", "gridworld_map_error.png"),
+        ):
+            fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=110)
+            for scheduler, curves in self.curves.items():
+                ax.plot(curves[key].mean(axis=0), color=colours[scheduler], lw=1.0, label=scheduler)
+            ax.set_xlabel("time step")
+            ax.set_ylabel(f"{label}, mean over {self.sizes.loop_seeds} seeds")
+            ax.legend(fontsize=8, ncol=5, loc="upper right")
+            ax.grid(alpha=0.3)
+            fig.tight_layout()
+            _save_figure(fig, self.out / name)
+            plt.close(fig)
+            written.append(name)
+        fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
+        edges = [0.25 * k for k in range(33)]
+        for scheduler in ("cnn_policy", "amdp", "exact"):
+            errors = self.curves[scheduler]["map_error"].ravel()
+            ax.hist(
+                errors,
+                bins=edges,
+                density=True,
+                histtype="step",
+                lw=1.5,
+                color=colours[scheduler],
+                label=scheduler,
+            )
+        ax.set_xlabel("MAP error (m)")
+        ax.set_ylabel("density over steps and seeds")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        write_atomic(
+            self.out / "gridworld_map_error_distribution.png", lambda f: fig.savefig(f, format="png")
+        )
+        plt.close(fig)
+        written.append("gridworld_map_error_distribution.png")
+        fig, ax = plt.subplots(figsize=(5.5, 3.6), dpi=110)
+        for formulation, colour in (("policy", "tab:blue"), ("reward", "tab:cyan")):
+            points = results["degradation"][formulation]
+            ax.plot(
+                [float(f) for f in points],
+                [v["accuracy"] for v in points.values()],
+                "o-",
+                color=colour,
+                label=f"{formulation} learning",
+            )
+        ax.set_xlabel("fraction of the training and validation data")
+        ax.set_ylabel("held-out best-camera accuracy")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        _save_figure(fig, self.out / "gridworld_degradation.png")
+        plt.close(fig)
+        written.append("gridworld_degradation.png")
+        return written
+
+    def run(self) -> dict:
+        started = time.perf_counter()
+        self.work.mkdir(parents=True, exist_ok=True)
+        data = self.dataset()
+        self._log(f"dataset: {len(data)} beliefs")
+        results: dict = {"scene": self.scene, "depth": DEPTH, "sizes": self.sizes.__dict__.copy()}
+        results |= self.learning(data)
+        results["amdp"] = self.amdp()
+        results["schedulers"] = self.closed_loop()
+        s = results["schedulers"]
+        results["cnn_ms"] = s["cnn_policy"]["decision_ms"]
+        results["exact_ms"] = s["exact"]["decision_ms"]
+        results["figures"] = self.figures(results)
+        results["paper"] = PAPER
+        self.timing["total"] = round(time.perf_counter() - started, 1)
+        results["timing_s"] = self.timing
+        return results
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = Parser(prog="python -m sim.experiments", description=__doc__.split("\n\n")[0])
+    p.add_argument("study", choices=("gridworld",), help="the study to run (the paper's grid world)")
+    p.add_argument("--quick", action="store_true", help="a smoke run of every stage at a small size")
+    p.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
+    p.add_argument(
+        "--work",
+        type=Path,
+        help="folder for the dataset, the models and the AMDP policy (default build/<study>)",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        help="folder for the figures and results.json (default docs/<study>; quick: the work folder)",
+    )
+    p.add_argument(
+        "--ship", action="store_true", help="copy the trained policy CNN and AMDP policy to assets/models"
+    )
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if args.workers < 1:
+            raise UsageError(f"--workers must be at least 1, got {args.workers}")
+        work = args.work or Path("build") / (args.study + ("_quick" if args.quick else ""))
+        out = args.out or (work if args.quick else Path("docs") / args.study)
+        for folder, flag in ((work, "--work"), (out, "--out")):
+            if folder.exists() and not folder.is_dir():
+                raise UsageError(f"{flag} {folder} exists and is not a folder")
+    except UsageError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+    study = Study(args.study, QUICK if args.quick else Sizes(), work, out, args.workers, sys.stderr.isatty())
+    results = study.run()
+    write_json_atomic(out / "results.json", results)
+    if args.ship:
+        from sim.scenarios import SCENARIOS
+
+        scenario = SCENARIOS[args.study]
+        shutil.copyfile(work / "gridworld_policy.pt", scenario.model_for(DEPTH))
+        assert scenario.amdp is not None
+        shutil.copyfile(work / "gridworld_amdp.npz", scenario.amdp)
+    if args.json:
+        print(json.dumps(results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
