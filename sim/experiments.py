@@ -44,6 +44,13 @@ DATA_SEEDS_FROM = 1000  # dataset episodes
 AMDP_SEEDS_FROM = 2000  # AMDP exploration episodes
 # closed-loop runs use seeds 0, 1, ...: never used for data or for the AMDP
 SCHEDULERS = ("cnn_policy", "cnn_reward", "amdp", "exact", "random")
+COLOURS = {
+    "cnn_policy": "tab:blue",
+    "cnn_reward": "tab:cyan",
+    "amdp": "tab:red",
+    "exact": "black",
+    "random": "0.6",
+}
 PAPER = {
     "policy_accuracy": "policy learning slightly better than reward learning (figure 'degrade')",
     "confusions": "most errors confuse camera 5 and camera 6",
@@ -178,6 +185,64 @@ def closed_loop(job: LoopJob) -> dict[str, np.ndarray | float]:
     }
 
 
+@dataclass(frozen=True)
+class TrainJob:
+    data: str
+    formulation: str
+    fraction: float
+    max_epochs: int
+    patience: int
+    checkpoint: str | None  # where the model goes (the whole data's models only)
+
+
+def train_model(job: TrainJob) -> dict:
+    """Train one network on half of the episodes (early stopping on a quarter) and score it on the last
+    quarter, with one torch thread: on a busy 2-core machine more threads wait on each other."""
+    import torch
+
+    from planning.training import Trainer, TrainSettings
+    from planning.voi_data import load_dataset
+    from planning.voimodel import save_checkpoint
+
+    torch.set_num_threads(1)
+    data = load_dataset(job.data)
+    settings = TrainSettings(
+        formulation=job.formulation,
+        optimiser="adam",
+        validation=0.25,
+        test=0.25,
+        fraction=job.fraction,
+        max_epochs=job.max_epochs,
+        patience=job.patience,
+        seed=0,
+    )
+    trainer = Trainer(data, settings)
+    fitted = trainer.fit()
+    test = trainer.test()
+    summary = {
+        "accuracy": test["top1_agreement"],
+        "within_1pct": test["within_1pct"],
+        "regret": test["regret"],
+        "training_beliefs": len(trainer.train_idx),
+        "epochs": fitted["epochs_run"],
+    }
+    if job.checkpoint is not None:
+        model = trainer.model(fitted, Path(job.data).name)
+        write_atomic(Path(job.checkpoint), functools.partial(save_checkpoint, model=model))
+    scores = trainer.scores(trainer.test_idx)
+    details = {
+        "decisions": int(test["decisions"]),
+        "accuracy": test["top1_agreement"],
+        "top3": test["top3_agreement"],
+        "within_1pct": test["within_1pct"],
+        "regret": test["regret"],
+        "confusions": confusions(scores, trainer.labels[trainer.test_idx]),
+        "split_beliefs": {"train": len(trainer.train_idx), "validation": len(trainer.val_idx),
+                          "test": len(trainer.test_idx)},
+    }  # fmt: skip
+    return {"summary": summary, "test": details}
+
+
 # --- statistics --------------------------------------------------------------------------------------------
 def interval(values: Sequence[float]) -> dict[str, float | list[float]]:
     """Mean and its 95 % t interval over independent runs (seeds)."""
@@ -218,9 +283,18 @@ def _save_figure(fig, path: Path) -> None:  # type: ignore[no-untyped-def]
 
 # --- the study ---------------------------------------------------------------------------------------------
 class Study:
-    def __init__(self, scene: str, sizes: Sizes, work: Path, out: Path, workers: int, progress: bool) -> None:
+    def __init__(
+        self,
+        scene: str,
+        sizes: Sizes,
+        work: Path,
+        out: Path,
+        workers: int,
+        progress: bool,
+        reuse: bool = True,
+    ) -> None:
         self.scene, self.sizes, self.work, self.out = scene, sizes, work, out
-        self.workers, self.progress = workers, progress
+        self.workers, self.progress, self.reuse = workers, progress, reuse
         self.timing: dict[str, float] = {}
 
     def _log(self, message: str) -> None:
@@ -238,7 +312,7 @@ class Study:
 
     def dataset(self):  # type: ignore[no-untyped-def]
         from estimation.patches import patch_maps
-        from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+        from planning.voi_data import FORMAT, FORMAT_VERSION, DatasetError, VOIDataset, load_dataset
         from sim.dataset import assemble
 
         s = self.sizes
@@ -247,6 +321,16 @@ class Study:
             DataJob(self.scene, DATA_SEEDS_FROM + i, drivers[i % 2], s.data_steps)
             for i in range(s.data_episodes)
         ]
+        path = self.work / "gridworld_data.npz"
+        wanted = {"seeds": [jobs[0].seed, jobs[-1].seed], "steps": s.data_steps, "depth": DEPTH}
+        if self.reuse and path.is_file():  # the same seeds, steps and depth give the same file
+            try:
+                data = load_dataset(path)
+                if all(data.metadata.get(k) == v for k, v in wanted.items()):
+                    self._log(f"reusing {path} (made for the same seeds, steps and depth)")
+                    return data
+            except DatasetError:
+                pass
         records = self._run(record_data, jobs, "data")
         env = open_episode(self.scene, EpisodeSettings(steps=1, scheduler="random"))
         metadata = {
@@ -280,60 +364,34 @@ class Study:
         write_atomic(self.work / "gridworld_data.npz", data.write)
         return data
 
-    def train(self, data, formulation: str, fraction: float):  # type: ignore[no-untyped-def]
-        from planning.training import Trainer, TrainSettings
-
-        settings = TrainSettings(
-            formulation=formulation,
-            optimiser="adam",
-            validation=0.25,
-            test=0.25,
-            fraction=fraction,
-            max_epochs=self.sizes.max_epochs,
-            patience=self.sizes.patience,
-            seed=0,
-        )
-        trainer = Trainer(data, settings)
-        summary = trainer.fit()
-        return trainer, summary
+    def _checkpoint(self, formulation: str, fraction: float) -> str | None:
+        return str(self.work / f"gridworld_{formulation}.pt") if fraction == 1.0 else None
 
     def learning(self, data) -> dict:  # type: ignore[no-untyped-def]
-        from planning.voimodel import save_checkpoint
-
+        """Policy and reward learning at every data fraction, one training per worker process."""
+        data_file, s = str(self.work / "gridworld_data.npz"), self.sizes
+        jobs = [
+            TrainJob(
+                data_file,
+                formulation,
+                fraction,
+                s.max_epochs,
+                s.patience,
+                self._checkpoint(formulation, fraction),
+            )
+            for formulation in ("policy", "reward")
+            for fraction in FRACTIONS
+        ]
         started = time.perf_counter()
-        results: dict = {"degradation": {"policy": {}, "reward": {}}}
-        for formulation in ("policy", "reward"):
-            for fraction in FRACTIONS:
-                trainer, summary = self.train(data, formulation, fraction)
-                test = trainer.test()
-                results["degradation"][formulation][str(fraction)] = {
-                    "accuracy": test["top1_agreement"],
-                    "within_1pct": test["within_1pct"],
-                    "regret": test["regret"],
-                    "training_beliefs": len(trainer.train_idx),
-                    "epochs": summary["epochs_run"],
-                }
-                self._log(f"{formulation} {fraction}: held-out accuracy {test['top1_agreement']:.3f}")
-                if fraction == 1.0:
-                    path = self.work / f"gridworld_{formulation}.pt"
-                    model = trainer.model(summary, "gridworld_data.npz")
-                    write_atomic(path, functools.partial(save_checkpoint, model=model))
-                    scores = trainer.scores(trainer.test_idx)
-                    results[f"{formulation}_accuracy"] = test["top1_agreement"]
-                    results[f"{formulation}_test"] = {
-                        "decisions": int(test["decisions"]),
-                        "accuracy": test["top1_agreement"],
-                        "top3": test["top3_agreement"],
-                        "within_1pct": test["within_1pct"],
-                        "regret": test["regret"],
-                        "confusions": confusions(scores, trainer.labels[trainer.test_idx]),
-                        "split_beliefs": {
-                            "train": len(trainer.train_idx),
-                            "validation": len(trainer.val_idx),
-                            "test": len(trainer.test_idx),
-                        },
-                    }
+        trained = run_all(train_model, jobs, self.workers)
         self.timing["training"] = round(time.perf_counter() - started, 1)
+        results: dict = {"degradation": {"policy": {}, "reward": {}}}
+        for job, row in zip(jobs, trained, strict=True):
+            results["degradation"][job.formulation][str(job.fraction)] = row["summary"]
+            self._log(f"{job.formulation} {job.fraction}: held-out accuracy {row['summary']['accuracy']:.3f}")
+            if job.fraction == 1.0:
+                results[f"{job.formulation}_accuracy"] = row["summary"]["accuracy"]
+                results[f"{job.formulation}_test"] = row["test"]
         return results
 
     def amdp(self) -> dict:
@@ -400,27 +458,24 @@ class Study:
         return out
 
     def figures(self, results: dict) -> list[str]:
+        """The PNG figures of the closed loop and of the data-size study; their file names."""
         import matplotlib
 
         matplotlib.use("Agg")
+        self.out.mkdir(parents=True, exist_ok=True)
+        return [*self._curves(), self._distribution(), self._degradation(results)]
+
+    def _curves(self) -> list[str]:
         import matplotlib.pyplot as plt
 
-        self.out.mkdir(parents=True, exist_ok=True)
         written = []
-        colours = {
-            "cnn_policy": "tab:blue",
-            "cnn_reward": "tab:cyan",
-            "amdp": "tab:red",
-            "exact": "black",
-            "random": "0.6",
-        }
         for key, label, name in (
             ("entropy", "entropy (nats)", "gridworld_entropy.png"),
             ("map_error", "MAP error (m)", "gridworld_map_error.png"),
         ):
             fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=110)
             for scheduler, curves in self.curves.items():
-                ax.plot(curves[key].mean(axis=0), color=colours[scheduler], lw=1.0, label=scheduler)
+                ax.plot(curves[key].mean(axis=0), color=COLOURS[scheduler], lw=1.0, label=scheduler)
             ax.set_xlabel("time step")
             ax.set_ylabel(f"{label}, mean over {self.sizes.loop_seeds} seeds")
             ax.legend(fontsize=8, ncol=5, loc="upper right")
@@ -429,47 +484,43 @@ class Study:
             _save_figure(fig, self.out / name)
             plt.close(fig)
             written.append(name)
+        return written
+
+    def _distribution(self) -> str:
+        import matplotlib.pyplot as plt
+
         fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
         edges = [0.25 * k for k in range(33)]
         for scheduler in ("cnn_policy", "amdp", "exact"):
             errors = self.curves[scheduler]["map_error"].ravel()
-            ax.hist(
-                errors,
-                bins=edges,
-                density=True,
-                histtype="step",
-                lw=1.5,
-                color=colours[scheduler],
-                label=scheduler,
-            )
+            ax.hist(errors, bins=edges, density=True, histtype="step", lw=1.5, color=COLOURS[scheduler],
+                    label=scheduler)  # fmt: skip
         ax.set_xlabel("MAP error (m)")
         ax.set_ylabel("density over steps and seeds")
         ax.legend(fontsize=8)
         fig.tight_layout()
-        write_atomic(
-            self.out / "gridworld_map_error_distribution.png", lambda f: fig.savefig(f, format="png")
-        )
+        name = "gridworld_map_error_distribution.png"
+        _save_figure(fig, self.out / name)
         plt.close(fig)
-        written.append("gridworld_map_error_distribution.png")
+        return name
+
+    def _degradation(self, results: dict) -> str:
+        import matplotlib.pyplot as plt
+
         fig, ax = plt.subplots(figsize=(5.5, 3.6), dpi=110)
-        for formulation, colour in (("policy", "tab:blue"), ("reward", "tab:cyan")):
+        for formulation in ("policy", "reward"):
             points = results["degradation"][formulation]
-            ax.plot(
-                [float(f) for f in points],
-                [v["accuracy"] for v in points.values()],
-                "o-",
-                color=colour,
-                label=f"{formulation} learning",
-            )
+            ax.plot([float(f) for f in points], [v["accuracy"] for v in points.values()], "o-",
+                    color=COLOURS[f"cnn_{formulation}"], label=f"{formulation} learning")  # fmt: skip
         ax.set_xlabel("fraction of the training and validation data")
         ax.set_ylabel("held-out best-camera accuracy")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        _save_figure(fig, self.out / "gridworld_degradation.png")
+        name = "gridworld_degradation.png"
+        _save_figure(fig, self.out / name)
         plt.close(fig)
-        written.append("gridworld_degradation.png")
-        return written
+        return name
 
     def run(self) -> dict:
         started = time.perf_counter()
@@ -507,6 +558,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="folder for the figures and results.json (default docs/<study>; quick: the work folder)",
     )
     p.add_argument(
+        "--fresh", action="store_true", help="generate the dataset again even if the work folder holds one"
+    )
+    p.add_argument(
         "--ship", action="store_true", help="copy the trained policy CNN and AMDP policy to assets/models"
     )
     return p
@@ -526,7 +580,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
-    study = Study(args.study, QUICK if args.quick else Sizes(), work, out, args.workers, sys.stderr.isatty())
+    sizes = QUICK if args.quick else Sizes()
+    study = Study(args.study, sizes, work, out, args.workers, sys.stderr.isatty(), reuse=not args.fresh)
     results = study.run()
     write_json_atomic(out / "results.json", results)
     if args.ship:
