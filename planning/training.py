@@ -39,6 +39,7 @@ class TrainSettings:
     rank_weight: float = 0.0  # weight of the listwise ranking term (regression and vector)
     rank_temperature: float = 0.02  # its softmax temperature, in units of depth ln 2
     label_temperature: float = 0.0  # policy: 0 for the best question as the label, else softmax(VOI / t)
+    voi_top: float | None = None  # reward: the top class edge in nats (None: depth ln 2)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -141,6 +142,7 @@ class Trainer:
             conv1=conv1,
             conv2=conv2,
             action_map="nodes" if dataset.question_maps is None else "sensor",  # the dataset's sensor maps
+            voi_top=settings.voi_top,
         )
         with torch.random.fork_rng(devices=[]):  # seeded initial weights, the global generator untouched
             torch.manual_seed(settings.seed)
@@ -165,7 +167,9 @@ class Trainer:
                 return F.cross_entropy(out, torch.softmax(scaled, -1))
             return F.cross_entropy(out, torch.from_numpy(labels.argmax(axis=1)))
         if formulation == "reward":
-            classes = torch.from_numpy(voi_classes(labels, self.depth).astype(np.int64))
+            classes = torch.from_numpy(
+                voi_classes(labels, self.depth, self.net.config.voi_top).astype(np.int64)
+            )
             return F.cross_entropy(out.flatten(0, 1), classes.flatten())
         target = torch.from_numpy((labels / self.net.config.voi_scale).astype(np.float32))
         predicted = out.squeeze(-1) if formulation == "regression" else out

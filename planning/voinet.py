@@ -14,7 +14,7 @@ max-pool, 25 filters of 5 x 5, 2 x 2 max-pool):
 The action map is either `nodes` (Fleming's 16 questions: `ACTION_ROWS` rows with the question's node
 lit) or `sensor` (the grid world's cameras: a map as large as the belief with the camera's patch lit,
 the paper's sensor map, 15 + 10 + 15 = 40 rows). Grids too small for the paper's 7 x 9 and 5 x 5
-filters (the grid world's 15 x 18) use 3 x 3 filters in both layers (`SMALL_CONV1`, `SMALL_CONV2`).
+filters (the grid world's 15 x 18) use 32 and 64 filters of 3 x 3 (`SMALL_CONV1`, `SMALL_CONV2`).
 
 The padding is as tall as the first filter, so the first layer never mixes belief and action rows;
 the rows that do mix are a few at the bottom of the second layer. `VOINet.forward` computes the
@@ -40,8 +40,8 @@ NODE_WIDTH = 6  # columns lit per question node in the action map
 N_CLASSES = 62  # the paper's discretisation of VOI for reward learning
 CONV1 = (10, 7, 9)  # filters, height, width
 CONV2 = (25, 5, 5)
-SMALL_CONV1 = (10, 3, 3)  # for grids too small for the paper's filters (the grid world's 15 x 18)
-SMALL_CONV2 = (25, 3, 3)
+SMALL_CONV1 = (32, 3, 3)  # for grids too small for the paper's filters (the grid world's 15 x 18),
+SMALL_CONV2 = (64, 3, 3)  # with more filters: measured better on the grid world's held-out steps
 POOL = 2
 ACTION_MAPS = ("nodes", "sensor")
 
@@ -73,6 +73,7 @@ class NetConfig:
     conv1: tuple[int, int, int] = CONV1
     conv2: tuple[int, int, int] = CONV2
     action_map: str = "nodes"
+    voi_top: float | None = None  # the reward classes' top edge (nats); None: depth ln 2
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
@@ -90,6 +91,8 @@ class NetConfig:
             raise ValueError(f"{self.n_questions} question nodes do not fit an action map {cols} wide")
         if self.encoding not in ENCODINGS:
             raise ValueError(f"unknown encoding {self.encoding!r}; known: {', '.join(ENCODINGS)}")
+        if self.voi_top is not None and not self.voi_top > 0.0:
+            raise ValueError(f"the top VOI class edge must be positive, got {self.voi_top}")
         if self.depth < 1 or self.hidden < 1:
             raise ValueError("depth and hidden size must be positive")
 
@@ -121,18 +124,21 @@ class NetConfig:
             conv1=tuple(int(v) for v in d.get("conv1", CONV1)),  # type: ignore[arg-type]
             conv2=tuple(int(v) for v in d.get("conv2", CONV2)),  # type: ignore[arg-type]
             action_map=str(d.get("action_map", "nodes")),
+            voi_top=None if d.get("voi_top") is None else float(d["voi_top"]),
         )
 
 
-def voi_bin_edges(depth: int, n_classes: int = N_CLASSES) -> np.ndarray:
-    """The reward formulation's class edges (nats): depth ln 2 (k / n)^2 for k = 0..n, finer near zero,
-    where most VOI lies. Class k holds VOI in [edge k, edge k+1); the top class also holds the maximum."""
-    return depth * math.log(2.0) * (np.arange(n_classes + 1) / n_classes) ** 2
+def voi_bin_edges(depth: int, n_classes: int = N_CLASSES, top: float | None = None) -> np.ndarray:
+    """The reward formulation's class edges (nats): top (k / n)^2 for k = 0..n, finer near zero, where
+    most VOI lies; `top` is the largest VOI of `depth` yes/no questions, depth ln 2, unless a tighter
+    bound is given. Class k holds VOI in [edge k, edge k+1); the top class also holds all above."""
+    scale = depth * math.log(2.0) if top is None else top
+    return scale * (np.arange(n_classes + 1) / n_classes) ** 2
 
 
-def voi_classes(voi: np.ndarray, depth: int) -> np.ndarray:
+def voi_classes(voi: np.ndarray, depth: int, top: float | None = None) -> np.ndarray:
     """The class index of each VOI value."""
-    edges = voi_bin_edges(depth)
+    edges = voi_bin_edges(depth, top=top)
     return np.clip(np.searchsorted(edges, voi, side="right") - 1, 0, N_CLASSES - 1)
 
 
@@ -324,7 +330,9 @@ class VOINet(nn.Module):
     def voi(self, outputs: torch.Tensor) -> torch.Tensor:
         """Estimated VOI (nats) from the outputs of `forward` (reward, regression, vector), (B, K)."""
         if self.config.formulation == "reward":
-            edges = torch.as_tensor(voi_bin_edges(self.config.depth), dtype=outputs.dtype)
+            edges = torch.as_tensor(
+                voi_bin_edges(self.config.depth, top=self.config.voi_top), dtype=outputs.dtype
+            )
             centres = (edges[1:] + edges[:-1]) / 2
             return torch.softmax(outputs, dim=-1) @ centres.to(outputs.device)
         if self.config.formulation == "regression":

@@ -40,6 +40,11 @@ from world.files import write_atomic, write_json_atomic
 DEPTH = 4  # the paper's look-ahead: VOI 4 time steps ahead
 FALSE_ALARM_RANGE = (0.10, 0.20)  # the data runs' false-alarm rates: 15 +/- 5 %
 FRACTIONS = (0.4, 0.6, 0.8, 1.0)
+# chosen on the validation episodes of the data (docs/RESULTS.md): 128 hidden units, soft policy labels
+# (near-ties share the label), reward classes over [0, 1 nat] (the largest depth-4 VOI seen is 0.84)
+HIDDEN = 128
+LABEL_TEMPERATURE = 0.02
+VOI_TOP = 1.0
 DATA_SEEDS_FROM = 1000  # dataset episodes
 AMDP_SEEDS_FROM = 2000  # AMDP exploration episodes
 # closed-loop runs use seeds 0, 1, ...: never used for data or for the AMDP
@@ -65,7 +70,7 @@ class Sizes:
 
     data_episodes: int = 20
     data_steps: int = 500  # 20 x 500 = the paper's 10,000 time steps
-    amdp_episodes: int = 100
+    amdp_episodes: int = 200
     amdp_steps: int = 500
     loop_seeds: int = 20
     loop_steps: int = 500
@@ -214,6 +219,9 @@ def train_model(job: TrainJob) -> dict:
         fraction=job.fraction,
         max_epochs=job.max_epochs,
         patience=job.patience,
+        hidden=HIDDEN,
+        label_temperature=LABEL_TEMPERATURE if job.formulation == "policy" else 0.0,
+        voi_top=VOI_TOP if job.formulation == "reward" else None,
         seed=0,
     )
     trainer = Trainer(data, settings)
