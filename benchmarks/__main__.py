@@ -8,44 +8,82 @@ import inspect
 import json
 import pkgutil
 import sys
+from pathlib import Path
 
 import benchmarks
+from sim.results import ResultsError
+from sim.sweep import EpisodeFailed, SweepError, add_backend_arguments, backend_from
+from world.cli import Parser, UsageError
 
 
 def available() -> list[str]:
     return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
 
 
-def main(argv: list[str] | None = None) -> int:
-    names = available()
-    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+def build_parser(names: list[str]) -> argparse.ArgumentParser:
+    parser = Parser(prog="python -m benchmarks", description=__doc__)
     parser.add_argument("name", help=f"one of: {', '.join(names)}")
     parser.add_argument("--json", action="store_true", help="print one JSON object of figures")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
     parser.add_argument(
         "--episodes", type=int, help="episodes per scheduler, for benchmarks that run episodes"
     )
+    parser.add_argument("--seeds", type=int, help="seeds 0..N-1 per scheduler (search; default 100)")
+    parser.add_argument("--schedulers", help="comma-separated table rows to run (search)")
+    parser.add_argument(
+        "--results", type=Path, help="keep each finished episode in this folder; a rerun resumes (sweeps)"
+    )
+    add_backend_arguments(parser)
     parser.add_argument("--data", help="a dataset file, for benchmarks that train on one (cnn)")
-    args = parser.parse_args(argv)
-    if args.name not in names:
-        print(f"error: unknown benchmark {args.name!r}; known: {', '.join(names)}", file=sys.stderr)
+    return parser
+
+
+def options_from(args: argparse.Namespace, module: object) -> dict:
+    """The keyword arguments of the module's `run`; UsageError for an option it does not take."""
+    takes = inspect.signature(module.run).parameters  # type: ignore[attr-defined]
+    options: dict = {"quick": args.quick}
+    given = {
+        "episodes": args.episodes,
+        "seeds": args.seeds,
+        "schedulers": args.schedulers,
+        "results": args.results,
+        "data": args.data,
+    }
+    for name, value in given.items():
+        if value is None:
+            continue
+        if name not in takes:
+            raise UsageError(f"benchmark {args.name!r} takes no --{name}")
+        if name in ("episodes", "seeds") and value < 2:
+            raise UsageError(f"--{name} must be at least 2")
+        options[name] = value
+    backend = backend_from(args)
+    if "backend" in takes:
+        options["backend"] = backend
+    elif args.workers is not None or args.ray is not None:
+        raise UsageError(f"benchmark {args.name!r} runs no sweep: it takes no --workers or --ray")
+    return options
+
+
+def main(argv: list[str] | None = None) -> int:
+    names = available()
+    parser = build_parser(names)
+    try:
+        args = parser.parse_args(argv)
+        if args.name not in names:
+            raise UsageError(f"unknown benchmark {args.name!r}; known: {', '.join(names)}")
+        module = importlib.import_module(f"benchmarks.{args.name}")
+        figures = module.run(**options_from(args, module))
+    except (UsageError, ResultsError, SweepError) as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
-    module = importlib.import_module(f"benchmarks.{args.name}")
-    options = {"quick": args.quick}
-    if args.episodes is not None:
-        if "episodes" not in inspect.signature(module.run).parameters:
-            print(f"error: benchmark {args.name!r} takes no --episodes", file=sys.stderr)
-            return 2
-        if args.episodes < 2:
-            print("error: --episodes must be at least 2", file=sys.stderr)
-            return 2
-        options["episodes"] = args.episodes
-    if args.data is not None:
-        if "data" not in inspect.signature(module.run).parameters:
-            print(f"error: benchmark {args.name!r} takes no --data", file=sys.stderr)
-            return 2
-        options["data"] = args.data
-    figures = module.run(**options)
+    except EpisodeFailed as err:
+        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        kept = f"; finished episodes are kept in {args.results}" if args.results is not None else ""
+        print(f"{parser.prog}: interrupted{kept}", file=sys.stderr)
+        return 130
     if args.json:
         print(json.dumps(figures))
     else:

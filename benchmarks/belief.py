@@ -5,14 +5,15 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from estimation.calibration import coverage, randomised_level, reliability, true_cell, truth_log_p
 from sim.settings import EpisodeSettings
+from sim.sweep import Backend, episode, run_sweep
 from sim.task import StepRecord
-from sim.workers import episode, run_all
 
 SCHEDULERS = ("exact", "none")  # the default (exact VOI, depth 1) and the lone robot
 STEPS = 200
@@ -22,9 +23,18 @@ NOMINALS = np.linspace(0.0, 1.0, 21)
 PLOT = Path(__file__).resolve().parent.parent / "docs" / "reliability.png"
 
 
-def _episode(job: tuple[str, int, int]) -> dict:
+@dataclass(frozen=True)
+class BeliefJob:
+    """One calibration episode: a scheduler (exact VOI at depth 1, or none) on one seed."""
+
+    scheduler: str
+    seed: int
+    steps: int
+
+
+def _episode(job: BeliefJob) -> dict:
     """One episode's per-step randomised truth levels, log p(true cell) and MAP errors."""
-    scheduler, seed, steps = job
+    scheduler, seed, steps = job.scheduler, job.seed, job.steps
     settings = EpisodeSettings(steps=steps, scheduler=scheduler, voi_depth=1, continue_after_capture=True)
     env = episode(settings)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 2016]))  # ties only; one per episode
@@ -119,11 +129,18 @@ def plot(table: dict, path: Path) -> None:
     tmp.replace(path)
 
 
-def run(quick: bool = False, episodes: int | None = None) -> dict:
+def run(
+    quick: bool = False,
+    episodes: int | None = None,
+    backend: Backend | None = None,
+    results: Path | None = None,
+) -> dict:
     episodes = episodes or (2 if quick else EPISODES)
     steps = 40 if quick else STEPS
-    jobs = [(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
-    rows = run_all(_episode, jobs)
+    jobs = [BeliefJob(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
+    rows = run_sweep(
+        _episode, jobs, backend, results=results, settings={"benchmark": "belief", "steps": steps}
+    )
     table = summarise(rows, steps)
     if not quick:
         plot(table, PLOT)

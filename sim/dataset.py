@@ -4,7 +4,7 @@ the exact VOI of every question at depth 1 and at depth T: the learned estimator
 from __future__ import annotations
 
 import argparse
-import os
+import shutil
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -17,9 +17,18 @@ from planning.schedulers import SCHEDULERS
 from planning.voi import ExactVOI
 from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
 from sim.episode import Episode
+from sim.results import ResultsError
 from sim.scenarios import scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
-from sim.workers import episode, run_all
+from sim.sweep import (
+    Backend,
+    EpisodeFailed,
+    SweepError,
+    add_backend_arguments,
+    backend_from,
+    episode,
+    run_sweep,
+)
 from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import write_atomic
@@ -77,12 +86,15 @@ def record_episode(job: Job) -> dict[str, np.ndarray]:
     }
 
 
-def generate(jobs: Sequence[Job], workers: int, progress: bool) -> list[dict[str, np.ndarray]]:
-    """Every job's records, in job order, from `workers` processes (1: in this process)."""
-    from tqdm import tqdm
-
-    with tqdm(total=len(jobs), unit="episode", disable=not progress, dynamic_ncols=True) as bar:
-        return run_all(record_episode, jobs, workers, on_done=lambda: bar.update(1))
+def generate(
+    jobs: Sequence[Job],
+    backend: Backend,
+    progress: bool,
+    results: Path | None = None,
+    settings: dict | None = None,
+) -> list[dict[str, np.ndarray]]:
+    """Every job's records, in job order, from the backend; each finished episode kept in `results`."""
+    return run_sweep(record_episode, jobs, backend, results=results, settings=settings, progress=progress)
 
 
 def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], metadata: dict) -> VOIDataset:
@@ -117,8 +129,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--model", type=Path, help="checkpoint for the cnn scheduler among --schedulers (dataset aggregation)"
     )
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
+    add_backend_arguments(p)
     p.add_argument("--out", type=Path, required=True, help="the dataset file to write (.npz)")
+    p.add_argument(
+        "--results",
+        type=Path,
+        help="keep each finished episode in this folder, and keep the folder (default: OUT.episodes/, "
+        "removed once the dataset is written); a rerun resumes from it",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     return p
 
@@ -131,11 +149,7 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
             f"--schedulers: unknown {', '.join(unknown) or '(none given)'}; "
             f"known: {', '.join(sorted(SCHEDULERS))}"
         )
-    for flag, value, low in (
-        ("--episodes", args.episodes, 1),
-        ("--steps", args.steps, 1),
-        ("--workers", args.workers, 1),
-    ):
+    for flag, value, low in (("--episodes", args.episodes, 1), ("--steps", args.steps, 1)):
         if value < low:
             raise UsageError(f"{flag} must be at least {low}, got {value}")
     if not 1 <= args.depth <= MAX_VOI_DEPTH:
@@ -163,6 +177,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         jobs, names = jobs_from(args)
+        backend = backend_from(args)
         env = Episode(scenario(args.scene), EpisodeSettings(steps=1, scheduler="none"))
         if args.model is not None:
             Episode(scenario(args.scene), drive_settings(replace(jobs[0], scheduler="cnn"))).close()
@@ -183,13 +198,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         "model": None if args.model is None else str(args.model),
     }
     env.close()
-    records = generate(jobs, args.workers, progress=not args.quiet and sys.stderr.isatty())
-    dataset = assemble(jobs, records, metadata)
+    folder = args.results or args.out.with_name(args.out.name + ".episodes")
+    try:
+        dataset = make(jobs, metadata, backend, folder, progress=not args.quiet and sys.stderr.isatty())
+    except (ResultsError, SweepError) as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+    except EpisodeFailed as err:
+        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted; finished episodes are kept in {folder}", file=sys.stderr)
+        return 130
     write_atomic(args.out, dataset.write)
+    if args.results is None:
+        shutil.rmtree(folder, ignore_errors=True)
     if not args.quiet:
         seeds = metadata["seeds"]
         print(f"{args.out}: {len(dataset)} beliefs, {len(jobs)} episodes (seeds {seeds}), depth {args.depth}")
     return 0
+
+
+def make(jobs: Sequence[Job], metadata: dict, backend: Backend, folder: Path, progress: bool) -> VOIDataset:
+    """The dataset of `jobs`, each finished episode kept in `folder` (a rerun resumes from it)."""
+    settings = {"command": "sim.dataset", **{k: v for k, v in metadata.items() if k != "seeds"}}
+    return assemble(jobs, generate(jobs, backend, progress, folder, settings), metadata)
 
 
 if __name__ == "__main__":

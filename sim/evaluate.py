@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import functools
 import json
-import os
 import sys
 import time
 from collections.abc import Sequence
@@ -22,9 +21,10 @@ import numpy as np
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
 from planning.voi import ExactVOI
+from sim.results import ResultsError
 from sim.scenarios import scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
-from sim.workers import episode, run_all
+from sim.sweep import EpisodeFailed, SweepError, add_backend_arguments, backend_from, episode, run_sweep
 from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import write_json_atomic
@@ -127,7 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default="cnn", help="who drives the episodes (default cnn)")
     p.add_argument("--model", type=Path, help="the checkpoint (default: the scene's shipped one for T)")
     p.add_argument("--steps", type=int, default=400, help="decision steps per episode at most (default 400)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1: timings unshared)")
+    add_backend_arguments(p, workers=1)  # one worker by default: timings unshared
+    p.add_argument("--results", type=Path, help="keep each finished episode in this folder; a rerun resumes")
     p.add_argument("--json", action="store_true", help="print the evaluation JSON (else a summary line)")
     p.add_argument("--out", type=Path, help="also write the JSON to this file")
     return p
@@ -136,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
 def trials_from(args: argparse.Namespace) -> list[Trial]:
     if args.scheduler not in SCHEDULERS:
         raise UsageError(f"unknown scheduler {args.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
-    for flag, value in (("--trials", args.trials), ("--steps", args.steps), ("--workers", args.workers)):
+    for flag, value in (("--trials", args.trials), ("--steps", args.steps)):
         if value < 1:
             raise UsageError(f"{flag} must be at least 1, got {value}")
     if not 0 <= args.seed < 2**62:
@@ -169,17 +170,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         trials = trials_from(args)
+        backend = backend_from(args)
         check_model(trials[0])
-    except (UsageError, SceneError, ModelError) as err:
+        first = trials[0]
+        settings = {
+            "command": "sim.evaluate",
+            "scene": first.scene,
+            "steps": first.steps,
+            "model": first.model,
+        }
+        rows = run_sweep(run_trial, trials, backend, results=args.results, settings=settings)
+    except (UsageError, SceneError, ModelError, ResultsError, SweepError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
-    from tqdm import tqdm
-
-    progress = sys.stderr.isatty()
-    with tqdm(total=len(trials), unit="episode", disable=not progress, dynamic_ncols=True) as bar:
-        rows = run_all(
-            run_trial, trials, min(args.workers, os.cpu_count() or 1), on_done=lambda: bar.update(1)
-        )
+    except EpisodeFailed as err:
+        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        kept = f"; finished episodes are kept in {args.results}" if args.results is not None else ""
+        print(f"{parser.prog}: interrupted{kept}", file=sys.stderr)
+        return 130
     report = summarise(trials, rows)
     if args.out is not None:
         write_json_atomic(args.out, report)

@@ -1,0 +1,93 @@
+"""Statistics of a sweep's captures: bootstrap intervals per scheduler, and seed-paired sign tests.
+
+A capture step counts steps from 1 (a capture in the first step takes 1 step); None is an episode
+that ended uncaptured. Intervals are seeded percentile bootstraps over episodes (the episode is the
+independent unit), so the same sweep gives the same interval; an uncaptured episode is worse than any
+capture when two schedulers are compared on one seed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from scipy import stats
+
+BOOTSTRAP_SEED = 2016
+RESAMPLES = 10_000
+LEVEL = 0.95
+
+
+def bootstrap_interval(
+    values: Sequence[float],
+    statistic: Callable[..., np.ndarray],
+    *,
+    seed: int = BOOTSTRAP_SEED,
+    resamples: int = RESAMPLES,
+    level: float = LEVEL,
+) -> tuple[float, float] | None:
+    """The `level` percentile bootstrap interval of `statistic` (vectorised, taking `axis`) over
+    `values`; None for fewer than two values. Identical values give the degenerate interval."""
+    data = np.asarray(values, dtype=np.float64)
+    if data.size < 2:
+        return None
+    if np.all(data == data[0]):
+        value = float(statistic(data, axis=-1))
+        return value, value
+    result = stats.bootstrap(
+        (data,),
+        statistic,
+        n_resamples=resamples,
+        confidence_level=level,
+        method="percentile",
+        vectorized=True,
+        rng=np.random.default_rng(seed),
+    )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def _rounded(interval: tuple[float, float] | None, digits: int) -> list[float] | None:
+    return None if interval is None else [round(interval[0], digits), round(interval[1], digits)]
+
+
+def capture_statistics(capture_steps: Sequence[int | None]) -> dict:
+    """Capture rate (all episodes) and the mean and median capture step (captured episodes), each
+    with its 95% bootstrap interval; `capture_steps` as given, in seed order."""
+    if not capture_steps:
+        raise ValueError("no episodes")
+    caught = [s for s in capture_steps if s is not None]
+    indicator = [0.0 if s is None else 1.0 for s in capture_steps]
+    return {
+        "episodes": len(capture_steps),
+        "capture_rate": round(len(caught) / len(capture_steps), 3),
+        "capture_rate_ci95": _rounded(bootstrap_interval(indicator, np.mean), 3),
+        "mean_capture_step": round(float(np.mean(caught)), 2) if caught else None,
+        "mean_capture_step_ci95": _rounded(bootstrap_interval(caught, np.mean), 2),
+        "median_capture_step": round(float(np.median(caught)), 2) if caught else None,
+        "median_capture_step_ci95": _rounded(bootstrap_interval(caught, np.median), 2),
+        "capture_steps": list(capture_steps),
+    }
+
+
+def _cost(step: int | None) -> float:
+    return math.inf if step is None else float(step)
+
+
+def paired_comparison(first: Sequence[int | None], second: Sequence[int | None]) -> dict:
+    """Seed by seed (the same robber start and route): `wins` where the first scheduler captured
+    sooner, `losses` later, `ties` the same step (or neither captured), and the two-sided sign
+    test's p-value over the untied seeds (1.0 when all tie)."""
+    if len(first) != len(second):
+        raise ValueError(f"paired comparison needs the same seeds: {len(first)} against {len(second)}")
+    wins = sum(_cost(a) < _cost(b) for a, b in zip(first, second, strict=True))
+    losses = sum(_cost(a) > _cost(b) for a, b in zip(first, second, strict=True))
+    untied = wins + losses
+    p = float(stats.binomtest(wins, untied, 0.5).pvalue) if untied else 1.0
+    return {
+        "seeds": len(first),
+        "wins": wins,
+        "losses": losses,
+        "ties": len(first) - untied,
+        "sign_test_p": p,
+    }

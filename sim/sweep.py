@@ -1,0 +1,322 @@
+"""The sweep runner: many episodes, each a pure function of its job, on local worker processes or Ray.
+
+`run_sweep(fn, jobs, backend, results=...)` returns `fn(job)` for every job, in job order. With a
+results folder (sim/results.py) every finished episode is written at once, a rerun skips what is
+there, and Ctrl-C keeps it. A local worker that dies (killed, out of memory) loses only the episode
+it was running, which runs again in a fresh worker; Ray retries a lost task itself.
+
+Backends: local worker processes (`--workers N`, spawned, one BLAS/torch thread each; 1: in this
+process) or Ray (`--ray auto` to start or join a local Ray, `--ray ADDRESS` for a cluster); Ray is the
+optional extra `pip install -e ".[ray]"`, imported only when asked for.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import multiprocessing as mp
+import os
+import signal
+import sys
+import traceback
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from sim.results import ResultsFolder, normalised
+from world.cli import UsageError
+
+if TYPE_CHECKING:
+    from multiprocessing.process import BaseProcess
+
+    from sim.episode import Episode
+    from sim.settings import EpisodeSettings
+
+ROOT = Path(__file__).resolve().parent.parent  # the project: what a Ray cluster's workers run
+MAX_TRIES = 3  # an episode whose worker dies this many times stops the sweep
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+Fn = Callable[[Any], dict]
+Dispatched = Callable[[int, int], None]  # (job index, worker pid), when a job goes to a local worker
+
+
+class SweepError(Exception):
+    """A sweep that cannot run (a backend that cannot start, an episode that keeps killing its
+    worker): reported in one line, exit status 2."""
+
+
+class EpisodeFailed(Exception):
+    """An episode raised in a worker; the message carries the worker's traceback."""
+
+
+@dataclass(frozen=True)
+class Backend:
+    """Where the episodes run: `workers` local processes (0: one per core, at most two), or Ray at
+    `ray` ('auto' or a cluster address)."""
+
+    workers: int = 0
+    ray: str | None = None
+
+    @property
+    def processes(self) -> int:
+        return self.workers or min(2, os.cpu_count() or 1)
+
+
+def add_backend_arguments(parser: argparse.ArgumentParser, workers: int | None = None) -> None:
+    default = f"default {workers}" if workers else "default: one per core, at most two"
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=workers,
+        help=f"local worker processes ({default}; 1: in this process)",
+    )
+    parser.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run the episodes on Ray: 'auto' starts or joins a local Ray, else a cluster's address",
+    )
+
+
+def backend_from(args: argparse.Namespace) -> Backend:
+    """The backend the command line names; UsageError (one line) for nonsense."""
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.ray is not None and not args.ray.strip():
+        raise UsageError("--ray needs 'auto' or a cluster address")
+    return Backend(args.workers or 0, args.ray)
+
+
+# --- per worker process: environments built once, reset per job ---------------------------------
+_EPISODES: dict[tuple[str, EpisodeSettings], Episode] = {}
+
+
+def episode(settings: EpisodeSettings, scenario: str = "fleming") -> Episode:
+    """This process's environment of `scenario` with `settings` (built on its first job)."""
+    from sim.episode import Episode
+
+    env = _EPISODES.get((scenario, settings))
+    if env is None:
+        env = _EPISODES[scenario, settings] = Episode(scenario, settings)
+    return env
+
+
+def run_sweep(
+    fn: Fn,
+    jobs: Sequence[Any],
+    backend: Backend | None = None,
+    *,
+    results: Path | None = None,
+    settings: dict | None = None,
+    progress: bool | None = None,
+    on_dispatch: Dispatched | None = None,
+) -> list[dict]:
+    """`fn(job)` for every job, in job order (jobs: frozen dataclasses; results: dicts of JSON values
+    and top-level numpy arrays). `results`: the folder that keeps them, for the sweep's `settings`.
+    `progress`: a progress bar (default: when stderr is a terminal)."""
+    from tqdm import tqdm
+
+    backend = backend or Backend()
+    folder = ResultsFolder(results, settings or {}) if results is not None else None
+    out: list[dict | None] = [folder.load(job) if folder else None for job in jobs]
+    todo = [i for i, r in enumerate(out) if r is None]
+    show = sys.stderr.isatty() if progress is None else progress
+    with tqdm(
+        total=len(jobs), initial=len(jobs) - len(todo), unit="episode", disable=not show, dynamic_ncols=True
+    ) as bar:
+
+        def done(index: int, result: dict) -> None:
+            if folder is not None:
+                folder.save(jobs[index], result)
+            out[index] = normalised(result)
+            bar.update(1)
+
+        if todo and backend.ray is not None:
+            _run_ray(fn, jobs, todo, backend.ray, done)
+        elif todo and backend.processes == 1:
+            for i in todo:
+                done(i, fn(jobs[i]))
+        elif todo:
+            _run_local(fn, jobs, todo, min(backend.processes, len(todo)), done, bar.write, on_dispatch)
+    return [r for r in out if r is not None]
+
+
+# --- local worker processes ------------------------------------------------------------------------
+def _worker(conn: Connection) -> None:
+    """A worker process: one BLAS/torch thread, Ctrl-C left to the parent; jobs in, results out."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ.update(ONE_THREAD)
+    while True:
+        message = conn.recv()
+        if message is None:
+            return
+        fn, job = message
+        try:
+            conn.send(("ok", fn(job)))
+        except Exception as err:
+            conn.send(("error", f"{err!r}\n{traceback.format_exc()}"))
+
+
+class _Pool:
+    """Spawned worker processes, one job at a time each; a dead worker is replaced."""
+
+    def __init__(self, size: int) -> None:
+        self.context = mp.get_context("spawn")
+        self.workers: dict[Connection, tuple[BaseProcess, int | None]] = {}
+        for _ in range(size):
+            self.add()
+
+    def add(self) -> None:
+        parent, child = self.context.Pipe()
+        process = self.context.Process(target=_worker, args=(child,), daemon=True)
+        process.start()
+        child.close()
+        self.workers[parent] = (process, None)
+
+    def idle(self) -> list[Connection]:
+        return [c for c, (_, job) in self.workers.items() if job is None]
+
+    def send(self, conn: Connection, fn: Fn, job: Any, index: int) -> int:
+        process, _ = self.workers[conn]
+        conn.send((fn, job))
+        self.workers[conn] = (process, index)
+        return process.pid or 0
+
+    def drop(self, conn: Connection) -> int | None:
+        """Forget a dead worker; the index of the job it held."""
+        process, index = self.workers.pop(conn)
+        conn.close()
+        process.join(timeout=5)
+        return index
+
+    def close(self, kill: bool) -> None:
+        for conn, (process, _) in list(self.workers.items()):
+            if kill:
+                process.kill()
+            else:
+                try:
+                    conn.send(None)
+                except OSError:
+                    process.kill()
+        for conn, (process, _) in list(self.workers.items()):
+            process.join(timeout=10)
+            if process.is_alive():
+                process.kill()
+                process.join()
+            conn.close()
+        self.workers.clear()
+
+
+def _run_local(
+    fn: Fn,
+    jobs: Sequence[Any],
+    todo: list[int],
+    size: int,
+    done: Callable[[int, dict], None],
+    say: Callable[[str], None],
+    on_dispatch: Dispatched | None,
+) -> None:
+    pending, tries = deque(todo), dict.fromkeys(todo, 0)
+    pool = _Pool(size)
+    clean = False
+    try:
+        while pending or any(job is not None for _, job in pool.workers.values()):
+            for conn in pool.idle():
+                if pending:
+                    index = pending.popleft()
+                    pid = pool.send(conn, fn, jobs[index], index)
+                    if on_dispatch is not None:
+                        on_dispatch(index, pid)
+            for ready in wait(list(pool.workers)):
+                assert isinstance(ready, Connection)
+                _receive(pool, ready, jobs, pending, tries, done, say)
+        clean = True
+    finally:
+        pool.close(kill=not clean)
+
+
+def _receive(
+    pool: _Pool,
+    conn: Connection,
+    jobs: Sequence[Any],
+    pending: deque[int],
+    tries: dict[int, int],
+    done: Callable[[int, dict], None],
+    say: Callable[[str], None],
+) -> None:
+    """Take a worker's message, or replace it when it died and run its episode again."""
+    try:
+        status, payload = conn.recv()
+    except (EOFError, OSError):
+        index = pool.drop(conn)
+        pool.add()
+        if index is None:
+            return
+        tries[index] += 1
+        if tries[index] >= MAX_TRIES:
+            raise SweepError(f"episode {jobs[index]} killed its worker {MAX_TRIES} times") from None
+        say(f"a worker died during episode {jobs[index]}; running that episode again")
+        pending.appendleft(index)
+        return
+    process, index = pool.workers[conn]
+    pool.workers[conn] = (process, None)
+    assert index is not None
+    if status == "error":
+        raise EpisodeFailed(f"episode {jobs[index]} failed in a worker: {payload}")
+    done(index, payload)
+
+
+# --- Ray -------------------------------------------------------------------------------------------
+def _ray_call(fn: Fn, job: Any) -> dict:
+    return fn(job)
+
+
+def _start_ray(address: str) -> Any:
+    """The ray module, connected: to the Ray this process already joined, else `address`."""
+    try:
+        import ray
+    except ImportError:
+        raise SweepError('--ray needs Ray: pip install -e ".[ray]"') from None
+    if not ray.is_initialized():
+        excludes = [".venv", "docs", "tests", "*.npz", "*.mp4", "*.part"]
+        try:
+            ray.init(
+                address=None if address == "auto" else address,
+                runtime_env={"working_dir": str(ROOT), "excludes": excludes, "env_vars": ONE_THREAD},
+                include_dashboard=False,
+                logging_level=logging.WARNING,
+                log_to_driver=False,
+            )
+        except (ConnectionError, ValueError, RuntimeError) as err:
+            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+            raise SweepError(f"cannot join Ray at {address}: {first}") from None
+    return ray
+
+
+def _run_ray(
+    fn: Fn,
+    jobs: Sequence[Any],
+    todo: list[int],
+    address: str,
+    done: Callable[[int, dict], None],
+) -> None:
+    ray = _start_ray(address)
+    call = ray.remote(num_cpus=1, max_retries=MAX_TRIES)(_ray_call)
+    refs = {call.remote(fn, jobs[i]): i for i in todo}
+    try:
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1)
+            for ref in ready:
+                index = refs.pop(ref)
+                try:
+                    result = ray.get(ref)
+                except ray.exceptions.RayTaskError as err:
+                    raise EpisodeFailed(f"episode {jobs[index]} failed on Ray: {err}") from None
+                except ray.exceptions.RayError as err:
+                    raise SweepError(f"episode {jobs[index]} was lost on Ray: {type(err).__name__}") from None
+                done(index, result)
+    finally:
+        for ref in refs:
+            ray.cancel(ref, force=True)
