@@ -13,6 +13,7 @@ optional extra `pip install -e ".[ray]"`, imported only when asked for.
 from __future__ import annotations
 
 import argparse
+import functools
 import logging
 import multiprocessing as mp
 import os
@@ -133,13 +134,15 @@ def run_sweep(
             out[index] = normalised(result)
             bar.update(1)
 
+        size = min(backend.processes, len(todo))
         if todo and backend.ray is not None:
             _run_ray(fn, jobs, todo, backend.ray, done)
-        elif todo and backend.processes == 1:
+        elif size == 1:
             for i in todo:
                 done(i, fn(jobs[i]))
         elif todo:
-            _run_local(fn, jobs, todo, min(backend.processes, len(todo)), done, bar.write, on_dispatch)
+            say = functools.partial(tqdm.write, file=sys.stderr)
+            _run_local(fn, jobs, todo, size, done, say, on_dispatch)
     return [r for r in out if r is not None]
 
 

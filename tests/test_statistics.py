@@ -1,0 +1,106 @@
+"""The search statistics against hand computations: the sign test, the paired counts with uncaptured
+episodes, capture figures, and the bootstrap interval against the exact bootstrap distribution."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from benchmarks.search import capture_steps, parse_schedulers, statistics
+from sim.statistics import bootstrap_interval, capture_statistics, paired_comparison
+from world.cli import UsageError
+
+
+def test_sign_test_against_the_binomial_by_hand() -> None:
+    # 8 wins, 2 losses, 3 ties: p = 2 * (C(10,8) + C(10,9) + C(10,10)) / 2^10 = 2 * 56 / 1024.
+    first = [1] * 8 + [9] * 2 + [5] * 3
+    second = [2] * 8 + [3] * 2 + [5] * 3
+    out = paired_comparison(first, second)
+    assert (out["wins"], out["losses"], out["ties"], out["seeds"]) == (8, 2, 3, 13)
+    assert out["sign_test_p"] == pytest.approx(112 / 1024, rel=1e-12)
+    assert paired_comparison(second, first)["sign_test_p"] == pytest.approx(112 / 1024, rel=1e-12)
+    assert paired_comparison([3, 4], [3, 4]) == {
+        "seeds": 2,
+        "wins": 0,
+        "losses": 0,
+        "ties": 2,
+        "sign_test_p": 1.0,
+    }
+
+
+def test_an_uncaptured_episode_loses_to_any_capture_and_ties_another() -> None:
+    out = paired_comparison([None, 400, None, 7], [399, None, None, 7])
+    assert (out["wins"], out["losses"], out["ties"]) == (1, 1, 2)
+    assert out["sign_test_p"] == 1.0  # one win, one loss: P(X <= 1 or X >= 1) under Bin(2, 1/2)
+    with pytest.raises(ValueError, match="same seeds"):
+        paired_comparison([1], [1, 2])
+
+
+def test_capture_statistics_by_hand() -> None:
+    out = capture_statistics([3, None, 5, 4])
+    assert out["episodes"] == 4 and out["capture_rate"] == 0.75
+    assert out["mean_capture_step"] == 4.0 and out["median_capture_step"] == 4.0
+    assert out["capture_steps"] == [3, None, 5, 4]
+    lo, hi = out["mean_capture_step_ci95"]
+    assert 3.0 <= lo <= 4.0 <= hi <= 5.0
+    lo, hi = out["capture_rate_ci95"]
+    assert 0.0 <= lo < 0.75 < hi <= 1.0
+    caught_all = capture_statistics([10, 10, 10])
+    assert caught_all["capture_rate_ci95"] == [1.0, 1.0] and caught_all["mean_capture_step_ci95"] == [
+        10.0,
+        10.0,
+    ]
+    none_caught = capture_statistics([None, None])
+    assert none_caught["capture_rate"] == 0.0 and none_caught["mean_capture_step"] is None
+    assert none_caught["mean_capture_step_ci95"] is None and none_caught["capture_rate_ci95"] == [0.0, 0.0]
+
+
+def _exact_percentiles(data: list[float], statistic, level: float = 0.95) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """The percentile interval of the exact bootstrap distribution: every one of the n^n ordered
+    resamples, equally likely (a plain loop)."""
+    values = sorted(float(statistic(np.array(r))) for r in itertools.product(data, repeat=len(data)))
+    tail = (1 - level) / 2
+    return values[math.floor(tail * len(values))], values[math.ceil((1 - tail) * len(values)) - 1]
+
+
+@pytest.mark.parametrize(
+    ("data", "statistic"),
+    [
+        ([1.0, 2.0, 6.0], np.mean),
+        ([1.0, 2.0, 3.0, 10.0, 4.0], np.mean),
+        ([1.0, 2.0, 3.0, 10.0, 4.0], np.median),
+    ],
+    ids=["mean-3", "mean-5", "median-5"],
+)
+def test_bootstrap_interval_against_the_exact_bootstrap_distribution(data: list[float], statistic) -> None:  # type: ignore[no-untyped-def]
+    lo, hi = _exact_percentiles(data, statistic)
+    interval = bootstrap_interval(data, statistic, resamples=40_000)
+    assert interval is not None
+    spread = max(data) - min(data)
+    assert interval[0] == pytest.approx(lo, abs=0.03 * spread) and interval[1] == pytest.approx(
+        hi, abs=0.03 * spread
+    )
+    assert bootstrap_interval(data, statistic, resamples=40_000) == interval  # seeded
+    if data == [1.0, 2.0, 6.0]:
+        assert interval == (1.0, 6.0)  # each extreme has probability 1/27 > 2.5 %
+    assert bootstrap_interval([5.0], np.mean) is None
+
+
+def test_search_statistics_of_rows() -> None:
+    rows = [
+        {"scheduler": "none", "seed": 1, "captured": False, "capture_step": None},
+        {"scheduler": "none", "seed": 0, "captured": True, "capture_step": 9},
+        {"scheduler": "cnn T=3", "seed": 0, "captured": True, "capture_step": 4},
+        {"scheduler": "cnn T=3", "seed": 1, "captured": True, "capture_step": 30},
+    ]
+    assert capture_steps(rows, "none") == [10, None]  # in seed order, counted from 1
+    per, paired = statistics(rows, ["cnn T=3", "none"])
+    assert per["cnn T=3"]["capture_steps"] == [5, 31] and per["none"]["capture_rate"] == 0.5
+    assert paired["cnn T=3 vs none"] == {"first": "cnn T=3", "second": "none", "seeds": 2, "wins": 2,
+                                         "losses": 0, "ties": 0, "sign_test_p": 0.5}  # fmt: skip
+    assert parse_schedulers("none, cnn T=3") == ["cnn T=3", "none"]
+    with pytest.raises(UsageError, match="unknown 'oracle'"):
+        parse_schedulers("none,oracle")

@@ -1,0 +1,166 @@
+"""The sweep runner: the same episodes in this process, in local workers and on a real local Ray; a
+killed worker loses only its episode; a rerun resumes; Ctrl-C keeps what finished; a bad results
+folder gives one line and exit 2."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.__main__ import main as benchmarks_main
+from benchmarks.search import SearchJob, _episode
+from sim.results import FORMAT, ResultsError, ResultsFolder
+from sim.sweep import Backend, run_sweep
+
+ROOT = Path(__file__).resolve().parent.parent
+STEPS = 25
+JOBS = [SearchJob("none", 0, STEPS), SearchJob("random", 0, STEPS), SearchJob("none", 1, STEPS)]
+SETTINGS = {"test": "sweep", "steps": STEPS}
+CALLS: list[SearchJob] = []
+
+
+def counted(job: SearchJob) -> dict:
+    CALLS.append(job)
+    return _episode(job)
+
+
+@pytest.fixture(scope="module")
+def reference() -> list[dict]:
+    """The episodes run one after another in this process."""
+    return run_sweep(_episode, JOBS, Backend(workers=1))
+
+
+def test_results_are_per_job_and_in_job_order(reference: list[dict]) -> None:
+    assert [(r["scheduler"], r["seed"], r["steps"] <= STEPS) for r in reference] == [
+        ("none", 0, True),
+        ("random", 0, True),
+        ("none", 1, True),
+    ]
+    assert reference[1]["questions"] > 0 and reference[0]["questions"] == 0
+
+
+def test_ray_and_local_processes_give_identical_results(reference: list[dict]) -> None:
+    ray = pytest.importorskip("ray")
+    local = run_sweep(_episode, JOBS, Backend(workers=2))
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        on_ray = run_sweep(_episode, JOBS, Backend(ray="auto"))
+    finally:
+        ray.shutdown()
+    assert local == reference
+    assert on_ray == reference
+
+
+def test_a_killed_worker_loses_only_its_episode(
+    reference: list[dict], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    dispatched: list[tuple[int, int]] = []
+    killed: list[int] = []
+
+    def on_dispatch(index: int, pid: int) -> None:
+        dispatched.append((index, pid))
+        if index == 1 and not killed:  # mid-episode: the worker is still building its environment
+            killed.append(pid)
+            threading.Timer(1.0, os.kill, (pid, signal.SIGKILL)).start()
+
+    results = run_sweep(
+        _episode, JOBS, Backend(workers=2), results=tmp_path, settings=SETTINGS, on_dispatch=on_dispatch
+    )
+    assert results == reference
+    assert [i for i, _ in dispatched].count(1) == 2  # job 1 ran again, in another worker
+    assert [pid for i, pid in dispatched if i == 1][1] != killed[0]
+    assert "a worker died during episode" in capsys.readouterr().err
+    assert len(list((tmp_path / "episodes").glob("*.npz"))) == len(JOBS)
+
+
+def test_a_rerun_skips_what_is_finished(reference: list[dict], tmp_path: Path) -> None:
+    CALLS.clear()
+    first = run_sweep(counted, JOBS[:2], Backend(workers=1), results=tmp_path, settings=SETTINGS)
+    assert first == reference[:2] and len(CALLS) == 2
+    again = run_sweep(counted, JOBS, Backend(workers=1), results=tmp_path, settings=SETTINGS)
+    assert again == reference and CALLS[2:] == [JOBS[2]]  # only the new episode ran
+    arrays = run_sweep(lambda job: {"a": np.arange(3.0)}, JOBS[:1], results=tmp_path / "arrays")
+    assert np.array_equal(arrays[0]["a"], np.arange(3.0))
+
+
+def _episode_file(folder: Path) -> Path:
+    return sorted((folder / "episodes").glob("*.npz"))[0]
+
+
+def test_bad_results_folders_are_refused(tmp_path: Path) -> None:
+    folder = tmp_path / "sweep"
+    run_sweep(_episode, JOBS[:1], Backend(workers=1), results=folder, settings=SETTINGS)
+    with pytest.raises(ResultsError, match=r"other settings \(differing: steps\)"):
+        ResultsFolder(folder, {**SETTINGS, "steps": 26})
+    header = json.loads((folder / "sweep.json").read_text())
+    (folder / "sweep.json").write_text(json.dumps({**header, "format_version": 99}))
+    with pytest.raises(ResultsError, match="format version 99; this program reads version 1"):
+        ResultsFolder(folder, SETTINGS)
+    (folder / "sweep.json").write_text(json.dumps({**header, "format": "something else"}))
+    with pytest.raises(ResultsError, match=f"is not a {FORMAT} file"):
+        ResultsFolder(folder, SETTINGS)
+    (folder / "sweep.json").write_text('{"format": "deepvoi-sw')
+    with pytest.raises(ResultsError, match="is corrupted"):
+        ResultsFolder(folder, SETTINGS)
+    (folder / "sweep.json").write_text(json.dumps(header))
+    good = _episode_file(folder).read_bytes()
+    _episode_file(folder).write_bytes(good[: len(good) // 2])
+    with pytest.raises(ResultsError, match="is corrupted; remove it"):
+        run_sweep(_episode, JOBS[:1], results=folder, settings=SETTINGS)
+    (tmp_path / "mine.txt").write_text("not a sweep")
+    with pytest.raises(ResultsError, match="nor a sweep's results folder"):
+        ResultsFolder(tmp_path, SETTINGS)
+
+
+def test_an_episode_file_of_another_sweep_is_refused(tmp_path: Path) -> None:
+    run_sweep(_episode, JOBS[:1], Backend(workers=1), results=tmp_path / "a", settings=SETTINGS)
+    other = ResultsFolder(tmp_path / "b", {**SETTINGS, "steps": 99})
+    other.path(JOBS[0]).write_bytes(_episode_file(tmp_path / "a").read_bytes())
+    with pytest.raises(ResultsError, match="belongs to another sweep"):
+        other.load(JOBS[0])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--results", "{tmp}/missing/sweep"], "does not exist"), (["--results", "/proc/sweep"], "not writable"),
+     (["--results", "{tmp}/file.txt/sub"], "does not exist"), (["--workers", "0"], "--workers must be"),
+     (["--schedulers", "oracle"], "unknown 'oracle'"), (["--ray", ""], "--ray needs")],
+    ids=["missing", "unwritable", "file-parent", "workers", "scheduler", "ray"],
+)  # fmt: skip
+def test_bad_sweep_input_exits_2_with_one_line(
+    args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "file.txt").write_text("a file")
+    full = ["search", "--seeds", "2", "--quick", *[a.format(tmp=tmp_path) for a in args]]
+    assert benchmarks_main(full) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("python -m benchmarks: error: ") and message in err[0]
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_what_finished(tmp_path: Path) -> None:
+    folder = tmp_path / "sweep"
+    command = [sys.executable, "-m", "benchmarks", "search", "--quick", "--seeds", "12"]
+    command += ["--schedulers", "none", "--workers", "2", "--results", str(folder)]
+    proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list((folder / "episodes").glob("*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == [
+        f"python -m benchmarks: interrupted; finished episodes are kept in {folder}"
+    ]
+    kept = list((folder / "episodes").glob("*.npz"))
+    assert 1 <= len(kept) < 12 and not list((folder / "episodes").glob(".*"))
+    folder_results = ResultsFolder(folder, {"benchmark": "search", "steps": 100})
+    assert sum(folder_results.load(SearchJob("none", s, 100)) is not None for s in range(12)) == len(kept)
