@@ -150,7 +150,6 @@ def run_sweep(
 def _worker(conn: Connection) -> None:
     """A worker process: one BLAS/torch thread, Ctrl-C left to the parent; jobs in, results out."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    os.environ.update(ONE_THREAD)
     while True:
         message = conn.recv()
         if message is None:
@@ -174,7 +173,16 @@ class _Pool:
     def add(self) -> None:
         parent, child = self.context.Pipe()
         process = self.context.Process(target=_worker, args=(child,), daemon=True)
-        process.start()
+        saved = {k: os.environ.get(k) for k in ONE_THREAD}
+        os.environ.update(ONE_THREAD)  # inherited at the start, before the worker imports numpy
+        try:
+            process.start()
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
         child.close()
         self.workers[parent] = (process, None)
 

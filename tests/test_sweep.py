@@ -164,3 +164,16 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_finished(tmp_path: Path) -> None:
     assert 1 <= len(kept) < 12 and not list((folder / "episodes").glob(".*"))
     folder_results = ResultsFolder(folder, {"benchmark": "search", "steps": 100})
     assert sum(folder_results.load(SearchJob("none", s, 100)) is not None for s in range(12)) == len(kept)
+
+
+def threads(job: SearchJob) -> dict:
+    import torch
+
+    return {"omp": os.environ.get("OMP_NUM_THREADS"), "torch": torch.get_num_threads(), "pid": os.getpid()}
+
+
+def test_local_workers_run_one_thread_each() -> None:
+    jobs = [SearchJob("none", s, 1) for s in range(4)]
+    out = run_sweep(threads, jobs, Backend(workers=2))
+    assert {(r["omp"], r["torch"]) for r in out} == {("1", 1)}
+    assert os.getpid() not in {r["pid"] for r in out}
