@@ -77,17 +77,22 @@ def _cost(step: int | None) -> float:
 def paired_comparison(first: Sequence[int | None], second: Sequence[int | None]) -> dict:
     """Seed by seed (the same robber start and route): `wins` where the first scheduler captured
     sooner, `losses` later, `ties` the same step (or neither captured), and the two-sided sign
-    test's p-value over the untied seeds (1.0 when all tie)."""
+    test's p-value over the untied seeds (1.0 when all tie); over the seeds both captured, the mean
+    of the first's capture step minus the second's, with its bootstrap interval (paired)."""
     if len(first) != len(second):
         raise ValueError(f"paired comparison needs the same seeds: {len(first)} against {len(second)}")
     wins = sum(_cost(a) < _cost(b) for a, b in zip(first, second, strict=True))
     losses = sum(_cost(a) > _cost(b) for a, b in zip(first, second, strict=True))
     untied = wins + losses
     p = float(stats.binomtest(wins, untied, 0.5).pvalue) if untied else 1.0
+    both = [a - b for a, b in zip(first, second, strict=True) if a is not None and b is not None]
     return {
         "seeds": len(first),
         "wins": wins,
         "losses": losses,
         "ties": len(first) - untied,
         "sign_test_p": p,
+        "both_captured": len(both),
+        "mean_difference": round(float(np.mean(both)), 2) if both else None,
+        "mean_difference_ci95": _rounded(bootstrap_interval(both, np.mean), 2),
     }

@@ -237,7 +237,13 @@ def _run_local(
             for conn in pool.idle():
                 if pending:
                     index = pending.popleft()
-                    pid = pool.send(conn, fn, jobs[index], index)
+                    try:
+                        pid = pool.send(conn, fn, jobs[index], index)
+                    except OSError:  # the worker died idle: replace it, keep the job
+                        pool.drop(conn)
+                        pool.add()
+                        pending.appendleft(index)
+                        continue
                     if on_dispatch is not None:
                         on_dispatch(index, pid)
             for ready in wait(list(pool.workers)):

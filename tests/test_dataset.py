@@ -53,7 +53,11 @@ def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
     again = tmp_path / "again.npz"
     assert main([*ARGS, "--out", str(again), "--quiet"]) == 0
     a, b = load_dataset(dataset_file), load_dataset(again)
-    assert a.metadata == b.metadata
+    assert not (tmp_path / "again.npz.episodes").exists()  # the episodes' folder goes once it is written
+    kept = tmp_path / "kept"
+    assert main([*ARGS, "--out", str(tmp_path / "third.npz"), "--results", str(kept), "--quiet"]) == 0
+    assert len(list((kept / "episodes").glob("*.npz"))) == 2  # kept when named; a rerun would resume
+    assert a.metadata == b.metadata == load_dataset(tmp_path / "third.npz").metadata
     for name in ("beliefs", "voi_myopic", "voi_deep", "episode", "step", "scheduler"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
 

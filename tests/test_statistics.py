@@ -22,18 +22,19 @@ def test_sign_test_against_the_binomial_by_hand() -> None:
     assert (out["wins"], out["losses"], out["ties"], out["seeds"]) == (8, 2, 3, 13)
     assert out["sign_test_p"] == pytest.approx(112 / 1024, rel=1e-12)
     assert paired_comparison(second, first)["sign_test_p"] == pytest.approx(112 / 1024, rel=1e-12)
-    assert paired_comparison([3, 4], [3, 4]) == {
-        "seeds": 2,
-        "wins": 0,
-        "losses": 0,
-        "ties": 2,
-        "sign_test_p": 1.0,
-    }
+    # The mean of first - second over the 13 seeds: (8 * (1 - 2) + 2 * (9 - 3) + 3 * 0) / 13.
+    assert out["both_captured"] == 13 and out["mean_difference"] == round(4 / 13, 2)
+    lo, hi = out["mean_difference_ci95"]
+    assert -1.0 <= lo < out["mean_difference"] < hi <= 6.0
+    same = paired_comparison([3, 4], [3, 4])
+    assert (same["wins"], same["losses"], same["ties"], same["sign_test_p"]) == (0, 0, 2, 1.0)
+    assert same["mean_difference"] == 0.0 and same["mean_difference_ci95"] == [0.0, 0.0]
 
 
 def test_an_uncaptured_episode_loses_to_any_capture_and_ties_another() -> None:
     out = paired_comparison([None, 400, None, 7], [399, None, None, 7])
     assert (out["wins"], out["losses"], out["ties"]) == (1, 1, 2)
+    assert out["both_captured"] == 1 and out["mean_difference"] == 0.0 and out["mean_difference_ci95"] is None
     assert out["sign_test_p"] == 1.0  # one win, one loss: P(X <= 1 or X >= 1) under Bin(2, 1/2)
     with pytest.raises(ValueError, match="same seeds"):
         paired_comparison([1], [1, 2])
@@ -99,8 +100,15 @@ def test_search_statistics_of_rows() -> None:
     assert capture_steps(rows, "none") == [10, None]  # in seed order, counted from 1
     per, paired = statistics(rows, ["cnn T=3", "none"])
     assert per["cnn T=3"]["capture_steps"] == [5, 31] and per["none"]["capture_rate"] == 0.5
-    assert paired["cnn T=3 vs none"] == {"first": "cnn T=3", "second": "none", "seeds": 2, "wins": 2,
-                                         "losses": 0, "ties": 0, "sign_test_p": 0.5}  # fmt: skip
+    pair = paired["cnn T=3 vs none"]
+    assert (pair["first"], pair["second"], pair["wins"], pair["losses"], pair["ties"]) == (
+        "cnn T=3",
+        "none",
+        2,
+        0,
+        0,
+    )
+    assert pair["sign_test_p"] == 0.5 and pair["both_captured"] == 1 and pair["mean_difference"] == -5.0
     assert parse_schedulers("none, cnn T=3") == ["cnn T=3", "none"]
     with pytest.raises(UsageError, match="unknown 'oracle'"):
         parse_schedulers("none,oracle")
