@@ -87,6 +87,12 @@ class ResultsFolder:
             raise ResultsError(f"results folder {folder}: its parent folder {parent} does not exist")
         if folder.exists() and not folder.is_dir():
             raise ResultsError(f"results folder {folder} is a file, not a folder")
+        if (folder / HEADER).exists():
+            self._check_header(folder / HEADER)
+        elif folder.is_dir() and any(
+            p.name != EPISODES or not p.is_dir() or any(p.iterdir()) for p in folder.iterdir()
+        ):
+            raise ResultsError(f"{folder} is not an empty folder nor a sweep's results folder")
         try:
             self.episodes.mkdir(parents=True, exist_ok=True)
             with tempfile.TemporaryFile(dir=self.episodes):
@@ -95,15 +101,10 @@ class ResultsFolder:
             raise ResultsError(f"results folder {folder} is not writable: {err.strerror or err}") from None
         for stale in self.episodes.glob(".*.npz.*"):  # temporary files of a killed run
             stale.unlink(missing_ok=True)
-        self._check_header()
+        if not (folder / HEADER).exists():
+            write_json_atomic(folder / HEADER, self.header)
 
-    def _check_header(self) -> None:
-        path = self.folder / HEADER
-        if not path.exists():
-            if any(p for p in self.folder.iterdir() if p.name != EPISODES) or any(self.episodes.iterdir()):
-                raise ResultsError(f"{self.folder} is not an empty folder nor a sweep's results folder")
-            write_json_atomic(path, self.header)
-            return
+    def _check_header(self, path: Path) -> None:
         try:
             found = json.loads(path.read_text())
         except (OSError, UnicodeDecodeError, json.JSONDecodeError):
@@ -115,7 +116,7 @@ class ResultsFolder:
                 f"{path} is sweep format version {found.get('format_version')}; this program reads "
                 f"version {FORMAT_VERSION}: use another folder"
             )
-        if found.get("settings") != self.header["settings"]:
+        if found.get("settings") != self.settings:
             other = found.get("settings")
             theirs: dict = other if isinstance(other, dict) else {}
             mine = self.settings

@@ -19,6 +19,7 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import threading
 import traceback
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -173,11 +174,17 @@ class _Pool:
     def add(self) -> None:
         parent, child = self.context.Pipe()
         process = self.context.Process(target=_worker, args=(child,), daemon=True)
+        # Inherited at the start: one thread before the worker imports numpy, and Ctrl-C ignored from
+        # its first instruction (the parent stops the workers itself).
         saved = {k: os.environ.get(k) for k in ONE_THREAD}
-        os.environ.update(ONE_THREAD)  # inherited at the start, before the worker imports numpy
+        os.environ.update(ONE_THREAD)
+        main = threading.current_thread() is threading.main_thread()
+        interrupt = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
         try:
             process.start()
         finally:
+            if main:
+                signal.signal(signal.SIGINT, interrupt)
             for k, v in saved.items():
                 if v is None:
                     os.environ.pop(k, None)

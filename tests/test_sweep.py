@@ -51,7 +51,7 @@ def test_results_are_per_job_and_in_job_order(reference: list[dict]) -> None:
 def test_ray_and_local_processes_give_identical_results(reference: list[dict]) -> None:
     ray = pytest.importorskip("ray")
     local = run_sweep(_episode, JOBS, Backend(workers=2))
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)  # a new local Ray
     try:
         on_ray = run_sweep(_episode, JOBS, Backend(ray="auto"))
     finally:
@@ -119,6 +119,7 @@ def test_bad_results_folders_are_refused(tmp_path: Path) -> None:
     (tmp_path / "mine.txt").write_text("not a sweep")
     with pytest.raises(ResultsError, match="nor a sweep's results folder"):
         ResultsFolder(tmp_path, SETTINGS)
+    assert not (tmp_path / "episodes").exists() and not (tmp_path / "sweep.json").exists()  # untouched
 
 
 def test_an_episode_file_of_another_sweep_is_refused(tmp_path: Path) -> None:
@@ -150,11 +151,13 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_finished(tmp_path: Path) -> None:
     folder = tmp_path / "sweep"
     command = [sys.executable, "-m", "benchmarks", "search", "--quick", "--seeds", "12"]
     command += ["--schedulers", "none", "--workers", "2", "--results", str(folder)]
-    proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     deadline = time.monotonic() + 120
     while not list((folder / "episodes").glob("*.npz")) and time.monotonic() < deadline:
         time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the command and its workers
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.strip().splitlines() == [
