@@ -13,6 +13,7 @@
    intervals over seeds, their course over time and the MAP error's distribution (PNG figures).
 
 Everything is a pure function of the seeds. `--quick` is a smoke run of every stage at a small size.
+Every stage's episodes go through the sweep runner: local workers (`--workers`) or Ray (`--ray`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import argparse
 import functools
 import json
 import math
-import os
 import shutil
 import sys
 import time
@@ -33,7 +33,7 @@ import numpy as np
 
 from sim.environments import Environment, open_episode
 from sim.settings import EpisodeSettings
-from sim.workers import run_all
+from sim.sweep import Backend, SweepError, add_backend_arguments, backend_from, run_sweep
 from world.cli import Parser, UsageError
 from world.files import write_atomic, write_json_atomic
 
@@ -297,12 +297,12 @@ class Study:
         sizes: Sizes,
         work: Path,
         out: Path,
-        workers: int,
+        backend: Backend,
         progress: bool,
         reuse: bool = True,
     ) -> None:
         self.scene, self.sizes, self.work, self.out = scene, sizes, work, out
-        self.workers, self.progress, self.reuse = workers, progress, reuse
+        self.backend, self.progress, self.reuse = backend, progress, reuse
         self.timing: dict[str, float] = {}
 
     def _log(self, message: str) -> None:
@@ -310,11 +310,10 @@ class Study:
             print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
 
     def _run(self, job, jobs: Sequence, what: str) -> list:  # type: ignore[no-untyped-def]
-        from tqdm import tqdm
-
+        """The stage's jobs through the sweep runner (local workers or Ray), results in job order."""
         started = time.perf_counter()
-        with tqdm(total=len(jobs), desc=what, unit="episode", disable=not self.progress) as bar:
-            out = run_all(job, jobs, self.workers, on_done=lambda: bar.update(1))
+        self._log(f"{what}: {len(jobs)} jobs")
+        out = run_sweep(job, jobs, self.backend, progress=self.progress)
         self.timing[what] = round(time.perf_counter() - started, 1)
         return out
 
@@ -391,7 +390,7 @@ class Study:
             for fraction in FRACTIONS
         ]
         started = time.perf_counter()
-        trained = run_all(train_model, jobs, self.workers)
+        trained = run_sweep(train_model, jobs, self.backend, progress=self.progress)
         self.timing["training"] = round(time.perf_counter() - started, 1)
         results: dict = {"degradation": {"policy": {}, "reward": {}}}
         for job, row in zip(jobs, trained, strict=True):
@@ -554,7 +553,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study", choices=("gridworld",), help="the study to run (the paper's grid world)")
     p.add_argument("--quick", action="store_true", help="a smoke run of every stage at a small size")
     p.add_argument("--json", action="store_true", help="print the results as one JSON object")
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
+    add_backend_arguments(p)
     p.add_argument(
         "--work",
         type=Path,
@@ -578,8 +577,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        if args.workers < 1:
-            raise UsageError(f"--workers must be at least 1, got {args.workers}")
+        backend = backend_from(args)
         work = args.work or Path("build") / (args.study + ("_quick" if args.quick else ""))
         out = args.out or (work if args.quick else Path("docs") / args.study)
         for folder, flag in ((work, "--work"), (out, "--out")):
@@ -589,8 +587,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
     sizes = QUICK if args.quick else Sizes()
-    study = Study(args.study, sizes, work, out, args.workers, sys.stderr.isatty(), reuse=not args.fresh)
-    results = study.run()
+    study = Study(args.study, sizes, work, out, backend, sys.stderr.isatty(), reuse=not args.fresh)
+    try:
+        results = study.run()
+    except SweepError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
     write_json_atomic(out / "results.json", results)
     if args.ship:
         from sim.scenarios import SCENARIOS
