@@ -27,6 +27,7 @@ from sim.scenarios import Scenario, scenario
 from sim.settings import EpisodeSettings
 from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StepRecord
 from world import names
+from world.errors import SceneError
 from world.geometry import Point, Pose
 from world.simulation import World
 
@@ -78,6 +79,11 @@ class Episode:
         self.scene = self.scenario.load()
         self.overhead_size = overhead_size
         layout = self.scene.layout
+        if overhead_size is not None and all(c.name != names.OVERHEAD_CAMERA for c in layout.cameras):
+            raise SceneError(
+                f"scene file {self.scene.path} has no camera named {names.OVERHEAD_CAMERA!r}, which "
+                "the video's overhead view needs"
+            )
         self.grid = grid = Grid.for_layout(layout)
         self.motion = motion_model(grid)
         self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing

@@ -11,8 +11,12 @@ import matplotlib
 matplotlib.use("Agg")  # files only; no display on this machine
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
+from world.files import OutputError, PendingFile, reason, write_atomic
 from world.layout import Layout
+
+PLOT_NAMES = ("entropy.png", "map_error.png", "belief_snapshots.png")
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,8 +36,18 @@ def _mark_events(ax: plt.Axes, question_steps: Sequence[int], capture_step: int 
         ax.axvline(capture_step, color="tab:green", lw=1.5, label=f"capture (step {capture_step})")
 
 
+def _save(fig: Figure, target: Path | PendingFile) -> Path:
+    """Write the figure as PNG through a temporary file (a reserved one, or one made now)."""
+    try:
+        if isinstance(target, PendingFile):
+            return target.commit(lambda f: fig.savefig(f, format="png"))
+        return write_atomic(target, lambda f: fig.savefig(f, format="png"))
+    finally:
+        plt.close(fig)
+
+
 def save_series(
-    path: Path,
+    path: Path | PendingFile,
     values: Sequence[float],
     ylabel: str,
     title: str,
@@ -50,9 +64,7 @@ def save_series(
     if question_steps or capture_step is not None:
         ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def draw_layout(ax: plt.Axes, layout: Layout) -> None:
@@ -63,7 +75,9 @@ def draw_layout(ax: plt.Axes, layout: Layout) -> None:
         ax.fill(*landmark.footprint.corners().T, facecolor="none", edgecolor="tab:cyan", lw=0.8)
 
 
-def save_snapshots(path: Path, snapshots: Sequence[Snapshot], layout: Layout, resolution: float) -> Path:
+def save_snapshots(
+    path: Path | PendingFile, snapshots: Sequence[Snapshot], layout: Layout, resolution: float
+) -> Path:
     """A row of belief maps (log scale) with the cop (blue) and the robber (magenta)."""
     count = max(1, len(snapshots))
     cols = min(count, 3)
@@ -87,6 +101,36 @@ def save_snapshots(path: Path, snapshots: Sequence[Snapshot], layout: Layout, re
     axes.ravel()[0].legend(loc="lower left", fontsize=7)
     fig.suptitle("belief over the robber's position (log10 probability)", fontsize=11)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
+
+
+class PlotFolder:
+    """Where a run's plots go: the folder is made now (with missing parents) and each plot's
+    temporary file reserved, so an unusable folder fails before the run, with OutputError.
+    `discard()` removes the reservations and the folders this made, if still empty."""
+
+    def __init__(self, folder: Path | str) -> None:
+        self.folder = Path(folder)
+        missing = [p for p in (self.folder, *self.folder.parents) if not p.exists()]  # deepest first
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise OutputError(f"cannot make the plots folder {self.folder}: {reason(err)}") from None
+        self._made = missing
+        self.files: dict[str, PendingFile] = {}
+        try:
+            for name in PLOT_NAMES:
+                self.files[name] = PendingFile(self.folder / name)
+        except OutputError:
+            self.discard()
+            raise
+
+    def discard(self) -> None:
+        for pending in self.files.values():
+            pending.discard()
+        for made in self._made:
+            try:
+                made.rmdir()
+            except OSError:
+                break
+        self._made = []

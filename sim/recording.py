@@ -19,10 +19,11 @@ from sim.overlay import (
     draw_pose,
     text_panel,
 )
-from sim.plots import Snapshot, save_series, save_snapshots
+from sim.plots import PlotFolder, Snapshot, save_series, save_snapshots
 from sim.task import EpisodeResult, StepRecord
 from sim.video import VideoWriter
 from world import names
+from world.errors import SceneError
 from world.layout import CameraSpec, Layout
 
 OVERHEAD_SIZE = (960, 512)  # width, height of the overhead view in a video frame
@@ -34,7 +35,9 @@ def _overhead_camera(layout: Layout) -> CameraSpec:
     for camera in layout.cameras:
         if camera.name == names.OVERHEAD_CAMERA:
             return camera
-    raise ValueError(f"scene {layout.scene!r} has no {names.OVERHEAD_CAMERA!r} camera")
+    raise SceneError(
+        f"scene {layout.scene!r} has no camera named {names.OVERHEAD_CAMERA!r}; a video needs one"
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,15 +115,28 @@ def compose_frame(record: StepRecord, context: FrameContext, question: str) -> n
 
 
 class Recorder:
-    """Turns step records into video frames (when a video path is given) and keeps what the plots
-    need (when a plots folder is given). Needs nothing of the live episode."""
+    """Turns step records into video frames (when a video is given) and keeps what the plots need
+    (when a plots folder is given). Needs nothing of the live episode. `video` and `plots` may be
+    paths, or a VideoWriter and a PlotFolder already made (their temporary files reserved, so an
+    unusable path failed before the run)."""
 
     def __init__(
-        self, context: FrameContext, video: Path | None = None, fps: float = 4.0, plots: Path | None = None
+        self,
+        context: FrameContext,
+        video: Path | VideoWriter | None = None,
+        fps: float = 4.0,
+        plots: Path | PlotFolder | None = None,
     ) -> None:
         self.context = context
-        self.video = VideoWriter(video, fps=fps) if video is not None else None
-        self.plots = plots
+        if video is not None:
+            _overhead_camera(context.layout)  # a scene without one fails now, not at the first frame
+        self.video = VideoWriter(video, fps=fps) if isinstance(video, Path | str) else video
+        try:
+            self.plots = PlotFolder(plots) if isinstance(plots, Path | str) else plots
+        except BaseException:
+            if self.video is not None:
+                self.video.abort()
+            raise
         self.last_question = "(no question yet)"
         self._history: list[Snapshot] = []  # every step's belief (float32), for the snapshot figure
 
@@ -140,34 +156,46 @@ class Recorder:
         return [self._history[i] for i in picks]
 
     def close(self) -> None:
-        """Finish the video file (called on every way out of the run, Ctrl-C included)."""
+        """Finish the video file (called on every way out of the run, Ctrl-C included); VideoError
+        when it could not be finished (the old file is then untouched)."""
         if self.video is not None:
             self.video.close()
 
+    def abort(self) -> None:
+        """Write nothing: drop the video and the plots' reservations (a run that failed)."""
+        if self.video is not None:
+            self.video.abort()
+        if self.plots is not None:
+            self.plots.discard()
+
     def finish(self, result: EpisodeResult) -> list[Path]:
-        """Write the plots, if a folder was given; returns the files written."""
+        """Write the plots, if a folder was given; returns the files written. OutputError when one
+        cannot be written (the ones before it stay written, the others are not)."""
         if self.plots is None:
             return []
-        self.plots.mkdir(parents=True, exist_ok=True)
+        files = self.plots.files
         asked = [q.step for q in result.questions]
         entropy_title, error_title = "belief entropy", "distance from the MAP cell to the robber"
         layout, resolution = self.context.layout, self.context.grid_resolution
-        return [
-            save_series(
-                self.plots / "entropy.png",
-                result.entropy,
-                "entropy (nats)",
-                entropy_title,
-                asked,
-                result.capture_step,
-            ),
-            save_series(
-                self.plots / "map_error.png",
-                result.map_error_m,
-                "MAP error (m)",
-                error_title,
-                asked,
-                result.capture_step,
-            ),
-            save_snapshots(self.plots / "belief_snapshots.png", self.snapshots(), layout, resolution),
-        ]
+        try:
+            return [
+                save_series(
+                    files["entropy.png"],
+                    result.entropy,
+                    "entropy (nats)",
+                    entropy_title,
+                    asked,
+                    result.capture_step,
+                ),
+                save_series(
+                    files["map_error.png"],
+                    result.map_error_m,
+                    "MAP error (m)",
+                    error_title,
+                    asked,
+                    result.capture_step,
+                ),
+                save_snapshots(files["belief_snapshots.png"], self.snapshots(), layout, resolution),
+            ]
+        finally:
+            self.plots.discard()  # whatever was not written

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
@@ -16,9 +17,14 @@ from sim.episode import Episode
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
 from sim.task import EpisodeResult, StepRecord
+from world import names
 from world.cli import Parser, UsageError
-from world.errors import SceneError
-from world.files import write_json_atomic
+from world.errors import RenderingError, SceneError
+from world.files import OutputError, PendingFile, json_writer
+
+if TYPE_CHECKING:
+    from sim.plots import PlotFolder
+    from sim.video import VideoWriter
 
 DEFAULT_SCENARIO = "fleming"
 
@@ -128,8 +134,6 @@ def _check_output_file(path: Path | None, what: str, suffix: str) -> None:
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise UsageError(f"{what} {path}: folder {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise UsageError(f"{what} {path}: folder {parent} is not writable")
 
 
 def settings_from(args: argparse.Namespace) -> EpisodeSettings:
@@ -195,28 +199,87 @@ class _StopOnInterrupt:
 
 
 def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Episode:
-    """The episode of the command line's scenario; a scene that cannot be loaded is a usage error."""
+    """The episode of the command line's scenario, its renderer tried once; a scene that cannot be
+    loaded, or a MuJoCo that cannot render here, is a usage error."""
     from sim.recording import OVERHEAD_SIZE
 
     try:
         chosen: Scenario = scenario(args.scene)
         if args.model is not None and (settings.scheduler or chosen.scheduler) != "cnn":
             raise UsageError("--model is the cnn scheduler's checkpoint; it needs --scheduler cnn")
-        return Episode(chosen, settings, overhead_size=OVERHEAD_SIZE if args.video is not None else None)
-    except (SceneError, ModelError) as err:
+        episode = Episode(chosen, settings, overhead_size=OVERHEAD_SIZE if args.video is not None else None)
+    except (SceneError, ModelError, RenderingError) as err:
         raise UsageError(str(err)) from None
+    try:
+        episode.world.render(names.COP_CAMERA, *settings.camera_size)
+    except RenderingError as err:
+        episode.close()
+        raise UsageError(str(err)) from None
+    return episode
+
+
+@dataclass
+class Outputs:
+    """The run's output files, their temporary files already created (so an unusable path fails
+    before the run) and replaced only by finished ones."""
+
+    video: VideoWriter | None = None
+    metrics: PendingFile | None = None
+    plots: PlotFolder | None = None
+
+    @classmethod
+    def reserve(cls, args: argparse.Namespace) -> Outputs:
+        """Create each output's temporary file; UsageError naming the path that cannot be written."""
+        from sim.plots import PlotFolder
+        from sim.video import VideoWriter
+
+        out = cls()
+        try:
+            if args.metrics is not None:
+                out.metrics = PendingFile(args.metrics)
+            if args.video is not None:
+                out.video = VideoWriter(args.video, fps=args.fps)
+            if args.plots is not None:
+                out.plots = PlotFolder(args.plots)
+        except OutputError as err:
+            out.discard()
+            raise UsageError(str(err)) from None
+        return out
+
+    def discard(self) -> None:
+        """Write nothing more: every temporary file not yet moved into place is removed."""
+        if self.video is not None:
+            self.video.abort()
+        if self.metrics is not None:
+            self.metrics.discard()
+        if self.plots is not None:
+            self.plots.discard()
 
 
 def run(args: argparse.Namespace) -> int:
     settings = settings_from(args)
-    episode = build_episode(args, settings)
+    outputs = Outputs.reserve(args)
+    try:
+        episode = build_episode(args, settings)
+        try:
+            return _run_episode(args, episode, outputs)
+        finally:
+            episode.close()
+    finally:
+        outputs.discard()  # what was not finished (nothing, after a whole run)
+
+
+def _run_episode(args: argparse.Namespace, episode: Episode, outputs: Outputs) -> int:
+    """Run the episode, then write the video, the metrics and the plots, in that order. A fault
+    during the run (a video that cannot be written) stops it and writes nothing; one while
+    writing leaves the files before it written. Either is one line and exit status 1."""
     from tqdm import tqdm
 
     from sim.recording import FrameContext, Recorder
 
     show_progress = not args.quiet and sys.stderr.isatty()
-    bar = tqdm(total=settings.steps, unit="step", disable=not show_progress, dynamic_ncols=True)
-    recorder = Recorder(FrameContext.of(episode), video=args.video, fps=args.fps, plots=args.plots)
+    bar = tqdm(total=episode.settings.steps, unit="step", disable=not show_progress, dynamic_ncols=True)
+    recorder = Recorder(FrameContext.of(episode), video=outputs.video, plots=outputs.plots)
 
     def on_step(record: StepRecord) -> None:
         recorder.add(record)
@@ -228,23 +291,40 @@ def run(args: argparse.Namespace) -> int:
 
     stop = _StopOnInterrupt()
     try:
-        try:
-            with stop:
-                result = episode.run(args.seed, on_step, stop=stop)
-        except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
-            result = episode.result()
-        finally:
-            bar.close()
-            recorder.close()
-        interrupted = stop.requested
-        recorder.finish(result)
-        if args.metrics is not None:
-            write_json_atomic(args.metrics, result.metrics())
+        with stop:
+            result = episode.run(args.seed, on_step, stop=stop)
+    except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
+        result = episode.result()
+    except OutputError as err:
+        raise RunFault(str(err)) from None
     finally:
-        episode.close()
+        bar.close()
+    interrupted = stop.requested
+    failures = []
+    writes: list[Callable[[], object]] = [recorder.close]
+    if outputs.metrics is not None:
+        metrics = outputs.metrics
+        writes.append(lambda: metrics.commit(json_writer(result.metrics())))
+    writes.append(lambda: recorder.finish(result))
+    for write in writes:
+        try:
+            write()
+        except OutputError as err:
+            failures.append(str(err))
     if not args.quiet:
         print(summary(result) + (" (interrupted)" if interrupted else ""))
+    if failures:
+        raise RunFault("; ".join(failures), 130 if interrupted else 1)
     return 130 if interrupted else 0
+
+
+class RunFault(Exception):
+    """A fault during or after the run (a full disk, a failed encoder): one line, a non-zero exit
+    status that is not 2, and no file half-written."""
+
+    def __init__(self, message: str, status: int = 1) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -255,6 +335,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
+    except RenderingError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+    except RunFault as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return err.status
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted; no file was half-written", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -2,20 +2,89 @@
 
 from __future__ import annotations
 
+import functools
 import os
+import subprocess
 import sys
+import warnings
 from types import ModuleType
+from typing import TYPE_CHECKING
+
+from world.errors import RenderingError
+
+if TYPE_CHECKING:
+    import mujoco
 
 GL_VARIABLE = "MUJOCO_GL"
 HEADLESS_GL = "egl"
+BACKENDS = ("egl", "osmesa", "glfw")  # the OpenGL backends of MuJoCo on Linux, tried in this order
+
+# Renders one frame of an empty model with the backend named by MUJOCO_GL; exits 0 when it works.
+_PROBE = (
+    "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); "
+    "r = mujoco.Renderer(m, 16, 16); r.update_scene(mujoco.MjData(m)); r.render(); r.close()"
+)
 
 
 def load_mujoco() -> ModuleType:
     """The `mujoco` module. MuJoCo picks its OpenGL backend when it is first imported, so the first
     call sets MUJOCO_GL to EGL (headless: no display needed) unless it is already set or MuJoCo was
-    already imported by someone else."""
+    already imported by someone else. RenderingError (one line, naming the backends that work
+    here) when MUJOCO_GL names no backend MuJoCo knows."""
     if "mujoco" not in sys.modules:
         os.environ.setdefault(GL_VARIABLE, HEADLESS_GL)
-    import mujoco
-
+    try:
+        import mujoco
+    except Exception as err:  # an unknown MUJOCO_GL, or a backend whose libraries are missing (osmesa)
+        raise RenderingError(_cannot_render(f"{type(err).__name__}: {err}")) from None
     return mujoco
+
+
+@functools.cache
+def working_backends() -> tuple[str, ...]:
+    """The backends that render on this machine, each tried in a fresh Python process (a process
+    cannot switch backends once MuJoCo is imported)."""
+    works = []
+    for backend in BACKENDS:
+        # Each backend sets PyOpenGL's platform itself (MuJoCo's osmesa and egl modules do, in the
+        # process that imported them): the probe starts without it.
+        env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"} | {GL_VARIABLE: backend}
+        try:
+            probe = subprocess.run(
+                [sys.executable, "-c", _PROBE], env=env, capture_output=True, timeout=60, check=False
+            )
+        except (OSError, subprocess.TimeoutExpired):
+            continue
+        if probe.returncode == 0:
+            works.append(backend)
+    return tuple(works)
+
+
+def _cannot_render(why: str) -> str:
+    chosen = os.environ.get(GL_VARIABLE)
+    setting = "unset" if chosen is None else repr(chosen)
+    works = working_backends()
+    advice = (
+        f"backends that work here: {', '.join(works)} (set MUJOCO_GL to one of them"
+        + (", or unset it for egl)" if HEADLESS_GL in works else ")")
+        if works
+        else f"no backend works here (tried {', '.join(BACKENDS)})"
+    )
+    first = " ".join(why.split())[:200]
+    display = "" if os.environ.get("DISPLAY") else ", no DISPLAY"
+    return f"MuJoCo cannot render with MUJOCO_GL {setting}{display}: {first}; {advice}"
+
+
+def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """An offscreen renderer; RenderingError in one line when the OpenGL backend does not work
+    (MuJoCo's own errors differ by backend: a FatalError, an AttributeError, an ImportError)."""
+    mj = load_mujoco()
+    with warnings.catch_warnings(record=True) as said:  # glfw warns before it fails: its reason
+        warnings.simplefilter("always")
+        try:
+            return mj.Renderer(model, height=height, width=width)
+        except ValueError:  # a size beyond the model's offscreen buffer: the caller's mistake
+            raise
+        except Exception as err:
+            why = str(said[0].message) if said else f"{type(err).__name__}: {err}"
+            raise RenderingError(_cannot_render(why)) from None

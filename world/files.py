@@ -1,31 +1,130 @@
-"""Output files replaced only by finished ones: written to a temporary name in the same folder, then moved."""
+"""Output files replaced only by finished ones: written to `<name>.part` beside them, then moved."""
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import BinaryIO
 
-
-def write_atomic(path: Path, write: Callable[[BinaryIO], object]) -> None:
-    """Write `path` through a temporary file beside it, so it is never half-written: an existing
-    file is replaced only once `write` has finished (whatever fails, the temporary file goes)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent if str(path.parent) else ".")
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)  # the permissions an ordinary new file would get
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+PART_SUFFIX = ".part"
 
 
-def write_json_atomic(path: Path, payload: dict) -> None:
+class OutputError(OSError):
+    """An output file that cannot be written (an unusable path, a full disk, a failed encoder);
+    the message is one line for the user. An older file of that name is left as it was."""
+
+
+def part_path(path: Path) -> Path:
+    """The temporary name an output is written under: `<name>.part` in the same folder."""
+    return path.with_name(path.name + PART_SUFFIX)
+
+
+def reason(err: OSError) -> str:
+    """The operating system's words for an error ('No space left on device')."""
+    return err.strerror or str(err)
+
+
+class PendingFile:
+    """An output on its way to `path`. Creating one creates `<name>.part` (replacing a stale one
+    left by a killed run) and locks it, so an unusable path fails before any work and two runs
+    cannot write the same file at once. `commit()` flushes the part to disk and moves
+    it onto `path`; `discard()` removes it. Whatever fails while committing, the part is removed
+    and `path` keeps its old content."""
+
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        self.part = part_path(self.path)
+        if self.path.is_dir():
+            raise OutputError(f"cannot write {self.path}: it is a folder")
+        try:
+            # A part left by a killed run is taken over only when no live process holds its lock,
+            # and then replaced by a new file: an encoder that outlived its run may still write
+            # into the old one.
+            stale = self._locked(os.open(self.part, os.O_WRONLY | os.O_CREAT | os.O_CLOEXEC, 0o666))
+            try:
+                self.part.unlink()
+                fd = os.open(self.part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+            finally:
+                os.close(stale)
+            self._fd: int | None = self._locked(fd)
+        except OutputError:
+            raise
+        except FileExistsError:
+            raise OutputError(f"cannot write {self.path}: another process is writing it") from None
+        except OSError as err:
+            raise OutputError(f"cannot write {self.path}: {reason(err)}") from None
+
+    def _locked(self, fd: int) -> int:
+        """`fd`, locked for this process; OutputError (fd closed) when another process holds it."""
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as err:
+            os.close(fd)
+            if err.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
+                raise OutputError(f"cannot write {self.path}: another process is writing it") from None
+            raise
+        return fd
+
+    @property
+    def open(self) -> bool:
+        """True until the file is committed or discarded."""
+        return self._fd is not None
+
+    def commit(self, write: Callable[[BinaryIO], object] | None = None) -> Path:
+        """Fill the part with `write` (None: someone else, such as an encoder, already wrote it),
+        flush it to disk and move it onto `path`. OutputError (part removed) when that fails."""
+        if self._fd is None:
+            raise RuntimeError(f"{self.part} was already committed or discarded")
+        fd = self._fd
+        try:
+            if write is not None:
+                os.ftruncate(fd, 0)
+                with os.fdopen(os.dup(fd), "wb") as f:
+                    write(f)
+            os.fsync(fd)  # a full disk may only say so now
+            os.replace(self.part, self.path)
+        except OSError as err:
+            self.discard()
+            raise OutputError(f"cannot write {self.path}: {reason(err)}") from None
+        except BaseException:
+            self.discard()
+            raise
+        self._fd = None
+        os.close(fd)
+        return self.path
+
+    def discard(self) -> None:
+        """Remove the part (idempotent); `path` keeps whatever it held."""
+        if self._fd is None:
+            return
+        fd, self._fd = self._fd, None
+        try:
+            self.part.unlink(missing_ok=True)
+        finally:
+            os.close(fd)
+
+    def __enter__(self) -> PendingFile:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.discard()
+
+
+def write_atomic(path: Path, write: Callable[[BinaryIO], object]) -> Path:
+    """Write `path` through `<name>.part`, so it is never half-written: an existing file is
+    replaced only once `write` has finished and the data is on disk. OutputError otherwise."""
+    return PendingFile(path).commit(write)
+
+
+def json_writer(payload: dict) -> Callable[[BinaryIO], object]:
+    """What writes `payload` as JSON (one object, a newline after it) into a file."""
+    return lambda f: f.write((json.dumps(payload) + "\n").encode())
+
+
+def write_json_atomic(path: Path, payload: dict) -> Path:
     """Write JSON (one object, a newline after it) through a temporary file."""
-    write_atomic(path, lambda f: f.write((json.dumps(payload) + "\n").encode()))
+    return write_atomic(path, json_writer(payload))

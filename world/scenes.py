@@ -280,13 +280,24 @@ def _cop_start(r: _ModelReader) -> tuple[float, float, float]:
     return float(data[0]), float(data[1]), math.radians(float(data[2]))
 
 
-def _grid(r: _ModelReader) -> tuple[tuple[int, int] | None, float | None]:
+def _grid(
+    r: _ModelReader, bounds: tuple[float, float, float, float]
+) -> tuple[tuple[int, int] | None, float | None]:
+    """The scene's belief grid; it starts at the south-west corner of the map bounds and must cover
+    them (a robber outside every cell would make the filter wrong without a sign, so it is refused)."""
     data = r.numeric(names.BELIEF_GRID_NUMERIC)
     if data is None:
         return None, None
-    if len(data) != 3 or min(data) <= 0:
+    if len(data) != 3 or not np.all(np.isfinite(data)) or min(data) <= 0 or np.any(data[:2] % 1):
         raise r.fail(f"{names.BELIEF_GRID_NUMERIC} must be 'rows cols cell_size'")
-    return (int(data[0]), int(data[1])), float(data[2])
+    rows, cols, size = int(data[0]), int(data[1]), float(data[2])
+    xmin, xmax, ymin, ymax = bounds
+    if cols * size < xmax - xmin - 1e-6 or rows * size < ymax - ymin - 1e-6:
+        raise r.fail(
+            f"{names.BELIEF_GRID_NUMERIC} {rows} x {cols} cells of {size:g} m covers {cols * size:g} x "
+            f"{rows * size:g} m, less than the map bounds' {xmax - xmin:g} x {ymax - ymin:g} m"
+        )
+    return (rows, cols), size
 
 
 def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>") -> Layout:
@@ -301,10 +312,11 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
         for i, n in r.world_geoms(names.WALL_GEOM_PREFIX, names.OUTER_WALL_GEOM_PREFIX)
     )
     base = r.require("geom", names.COP_BASE_GEOM, r.geoms)
-    grid_shape, grid_resolution = _grid(r)
+    bounds = (cx - hx, cx + hx, cy - hy, cy + hy)
+    grid_shape, grid_resolution = _grid(r, bounds)
     return Layout(
         scene=scene,
-        bounds=(cx - hx, cx + hx, cy - hy, cy + hy),
+        bounds=bounds,
         rooms=rooms,
         landmarks=landmarks,
         walls=walls,

@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from world import names
-from world.backend import load_mujoco
+from world.backend import load_mujoco, make_renderer
+from world.errors import SceneError
 from world.geometry import Pose
 from world.physics import Physics
 from world.scenes import Scene, load_scene
@@ -69,6 +70,14 @@ class StepReport:
     robot_contacts: int  # substeps in which the cop and the robber touched
 
 
+def _check_command(command: Command) -> None:
+    """A drive command must be two finite numbers: NaN or infinity would be clamped silently by the
+    actuators, or make the robot coast."""
+    v, w = command
+    if not (math.isfinite(v) and math.isfinite(w)):
+        raise ValueError(f"a drive command (v, w) must be finite, got ({v}, {w})")
+
+
 def _generator(seed: Seed) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
@@ -103,9 +112,9 @@ class World:
             abs(self.substeps * dt - s.control_dt) > 1e-9
             or abs(self.controls_per_step * s.control_dt - s.decision_dt) > 1e-9
         ):
-            raise ValueError(
-                f"decision_dt {s.decision_dt} must be a multiple of control_dt {s.control_dt}, "
-                f"itself a multiple of the physics timestep {dt}"
+            raise SceneError(
+                f"scene file {self.scene.path}: the physics timestep {dt:g} s must divide the control "
+                f"period {s.control_dt:g} s, itself a divisor of the decision step {s.decision_dt:g} s"
             )
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         mj = load_mujoco()
@@ -162,10 +171,14 @@ class World:
         controller called at the control rate with the cop's true pose."""
         physics = self.physics
         controller = cop_command if callable(cop_command) else None
+        if controller is None:
+            _check_command(cop_command)  # type: ignore[arg-type]
         counts = [0, 0, 0, 0, 0]  # cop contacts, robber contacts, cop onsets, robber onsets, robots
         was_cop, was_robber, _ = self._touching
         for _ in range(self.controls_per_step):
             v, w = controller(self.cop_pose()) if controller is not None else cop_command  # type: ignore[misc]
+            if controller is not None:
+                _check_command((v, w))
             physics.drive(names.COP_BODY, float(v), float(w))
             rv, rw = self.robber.command(self.robber_pose(), self.time)
             physics.drive(names.ROBBER_BODY, float(rv), float(rw))
@@ -197,9 +210,11 @@ class World:
         if camera not in self._cameras:
             raise ValueError(f"unknown camera {camera!r}; cameras: {', '.join(self.camera_names)}")
         key = (int(width), int(height))
+        if key != (width, height) or min(key) < 1:
+            raise ValueError(f"a frame needs whole numbers of pixels, at least 1 x 1; got {width} x {height}")
         renderer = self._renderers.get(key)
         if renderer is None:
-            renderer = load_mujoco().Renderer(self.scene.model, height=key[1], width=key[0])
+            renderer = make_renderer(self.scene.model, *key)
             self._renderers[key] = renderer
             self.physics.forward()  # frames are black until the derived quantities exist
         renderer.update_scene(self.physics.data, camera=camera)

@@ -1,0 +1,380 @@
+"""Faults and bad input, tried for real: unusable output paths, a full disk (a tmpfs filled with dd,
+in a private mount namespace), a crashed or interrupted encoder, runs killed with SIGKILL, broken
+scenes, OpenGL backends that do not work here, and nonsense commands to the world."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.video import VideoError, VideoWriter, read_video_info, verify_video
+from world import names
+from world.errors import SceneError
+from world.files import OutputError, PendingFile, write_json_atomic
+from world.scenes import load_scene_file
+from world.simulation import World
+
+ROOT = Path(__file__).resolve().parent.parent
+PROG = "python -m sim.run: error: "
+
+
+def run_cli(
+    *args: str, env: dict[str, str] | None = None, timeout: float = 300
+) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "sim.run", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
+
+
+def one_line(result: subprocess.CompletedProcess[str]) -> str:
+    """The single stderr line of a failed command (and no traceback)."""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith(PROG), result.stderr
+    assert "Traceback" not in result.stderr
+    return lines[0]
+
+
+def no_parts(folder: Path) -> list[Path]:
+    return sorted(folder.rglob("*.part"))
+
+
+def old_video(path: Path, frames: int = 3) -> bytes:
+    """A small good MP4 at `path`; returns its bytes."""
+    with VideoWriter(path, fps=2) as video:
+        for i in range(frames):
+            video.write(np.full((32, 48, 3), 60 * i, np.uint8))
+    return path.read_bytes()
+
+
+# --- unusable output paths: one line, exit 2, before the run --------------------------------------
+
+
+@pytest.fixture
+def a_file(tmp_path: Path) -> Path:
+    path = tmp_path / "a_file"
+    path.write_text("not a folder\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("option", "target", "expected"),
+    [
+        ("--video", "/proc/x.mp4", "cannot write /proc/x.mp4"),
+        ("--metrics", "/proc/x.json", "cannot write /proc/x.json"),
+        ("--plots", "/proc/plots", "cannot make the plots folder /proc/plots"),
+        ("--plots", "FILE/sub", "Not a directory"),
+    ],
+    ids=["video-proc", "metrics-proc", "plots-proc", "plots-under-a-file"],
+)
+def test_unusable_output_paths_exit_2_before_the_run(
+    tmp_path: Path, a_file: Path, option: str, target: str, expected: str
+) -> None:
+    metrics = tmp_path / "kept.json"
+    metrics.write_text('{"kept": true}\n')
+    target = target.replace("FILE", str(a_file))
+    args = [option, target] if option == "--metrics" else [option, target, "--metrics", str(metrics)]
+    start = time.monotonic()
+    result = run_cli("--steps", "3", *args, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert expected in one_line(result)
+    assert time.monotonic() - start < 60  # refused up front, not after the run (a generous bound)
+    assert metrics.read_text() == '{"kept": true}\n'
+    assert no_parts(tmp_path) == []
+    assert a_file.read_text() == "not a folder\n"
+
+
+def test_a_second_writer_of_the_same_file_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "m.json"
+    with PendingFile(path), pytest.raises(OutputError, match="another process is writing it"):
+        PendingFile(path)
+    with pytest.raises(OutputError, match="is a folder"):
+        PendingFile(tmp_path)
+
+
+# --- a full disk ----------------------------------------------------------------------------------
+
+
+def _private_tmpfs_works() -> bool:
+    if shutil.which("unshare") is None:
+        return False
+    probe = subprocess.run(
+        ["unshare", "-rm", "sh", "-c", "mount -t tmpfs -o size=1m tmpfs /mnt && touch /mnt/x"],
+        capture_output=True,
+        timeout=30,
+        check=False,
+    )
+    return probe.returncode == 0
+
+
+needs_tmpfs = pytest.mark.skipif(
+    not _private_tmpfs_works(), reason="needs unshare -rm and mount -t tmpfs (a private mount namespace)"
+)
+
+
+def on_full_disk(tmp_path: Path, setup: str, command: str) -> None:
+    """Run `command` (a shell line) with `tmp_path/disk` a 4 MB tmpfs, filled with dd after `setup`
+    ran, in a private mount namespace; afterwards tmp_path/after holds a copy of the disk, and
+    tmp_path/rc, tmp_path/stderr the command's exit status and error output."""
+    disk, after = tmp_path / "disk", tmp_path / "after"
+    disk.mkdir()
+    script = (
+        f"set -e; mount -t tmpfs -o size=4m tmpfs {disk}; cd {disk}; {setup}; "
+        f"dd if=/dev/zero of={disk}/fill bs=64k 2>/dev/null || true; "
+        f"set +e; (cd {ROOT} && {command}) 2> {tmp_path}/stderr; echo $? > {tmp_path}/rc; "
+        f"rm -f {disk}/fill; cp -a {disk} {after}"
+    )
+    subprocess.run(["unshare", "-rm", "sh", "-c", script], check=True, timeout=300)
+
+
+@needs_tmpfs
+def test_a_full_disk_leaves_the_old_video_and_metrics_untouched(tmp_path: Path) -> None:
+    good = old_video(tmp_path / "good.mp4")
+    (tmp_path / "good.json").write_text('{"old": true}\n')
+    python = f"{sys.executable} -m sim.run --steps 3 --quiet"
+    on_full_disk(
+        tmp_path,
+        f"cp {tmp_path}/good.mp4 run.mp4; cp {tmp_path}/good.json run.json",
+        f"{python} --video {tmp_path}/disk/run.mp4 --metrics {tmp_path}/disk/run.json",
+    )
+    status = int((tmp_path / "rc").read_text())
+    lines = (tmp_path / "stderr").read_text().strip().splitlines()
+    assert status == 1, lines  # a fault during the run, not bad input
+    assert len(lines) == 1 and lines[0].startswith(PROG) and "No space left on device" in lines[0], lines
+    after = tmp_path / "after"
+    assert (after / "run.mp4").read_bytes() == good
+    assert (after / "run.json").read_text() == '{"old": true}\n'
+    assert no_parts(after) == []
+
+
+@needs_tmpfs
+def test_metrics_are_written_before_the_plots_fail_on_a_full_disk(tmp_path: Path) -> None:
+    metrics = tmp_path / "run.json"
+    python = f"{sys.executable} -m sim.run --steps 3 --quiet"
+    on_full_disk(tmp_path, "mkdir plots", f"{python} --metrics {metrics} --plots {tmp_path}/disk/plots")
+    lines = (tmp_path / "stderr").read_text().strip().splitlines()
+    assert int((tmp_path / "rc").read_text()) == 1, lines
+    assert len(lines) == 1 and "entropy.png" in lines[0] and "No space left on device" in lines[0], lines
+    assert json.loads(metrics.read_text())["steps"] == 3  # written first, so the late failure lost nothing
+    assert list((tmp_path / "after" / "plots").iterdir()) == []
+
+
+def test_a_write_error_leaves_the_old_file_and_no_part(tmp_path: Path) -> None:
+    """Without root: the file size limit (RLIMIT_FSIZE) makes the write fail, as a full disk would."""
+    path = tmp_path / "m.json"
+    path.write_text('{"old": true}\n')
+    code = (
+        "import resource, signal, sys\n"
+        "from pathlib import Path\n"
+        "from world.files import OutputError, write_json_atomic\n"
+        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))\n"
+        "try:\n"
+        f"    write_json_atomic(Path({str(path)!r}), {{'data': [0.5] * 10000}})\n"
+        "except OutputError as err:\n"
+        "    print(err)\n"
+        "    sys.exit(3)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 3, result.stderr
+    assert result.stdout.strip() == f"cannot write {path}: File too large"
+    assert path.read_text() == '{"old": true}\n'
+    assert no_parts(tmp_path) == []
+    write_json_atomic(path, {"new": True})
+    assert json.loads(path.read_text()) == {"new": True}
+
+
+# --- the video writer: only a finished, verified file replaces the old one ------------------------
+
+
+def test_a_crashed_encoder_leaves_the_old_video(tmp_path: Path) -> None:
+    path = tmp_path / "keep.mp4"
+    good = old_video(path)
+    video = VideoWriter(path)
+    video.write(np.zeros((64, 64, 3), np.uint8))
+    assert video.ffmpeg_pid is not None
+    os.kill(video.ffmpeg_pid, signal.SIGKILL)
+    errors = []
+    for _ in range(200):  # the broken pipe shows at a write, or at the latest when closing
+        try:
+            video.write(np.zeros((64, 64, 3), np.uint8))
+        except VideoError as err:
+            errors.append(err)
+            break
+    try:
+        video.close()
+    except VideoError as err:
+        errors.append(err)
+    assert errors and all("ffmpeg stopped" in str(e) or "ffmpeg failed" in str(e) for e in errors), errors
+    video.close()  # idempotent
+    assert path.read_bytes() == good
+    assert no_parts(tmp_path) == []
+
+
+class _Interrupt(BaseException):
+    """What our SIGINT handler raises in the test (a stand-in for KeyboardInterrupt)."""
+
+
+def test_an_interrupt_while_a_frame_is_piped_leaves_the_old_video(tmp_path: Path) -> None:
+    """A second Ctrl-C lands while a frame is half-way down the pipe (ffmpeg is stopped, so the
+    write blocks until the signal comes): the stream is spoiled, so the old file stays."""
+    path = tmp_path / "keep.mp4"
+    good = old_video(path)
+    frame = np.zeros((1024, 1024, 3), np.uint8)  # far more than a pipe holds
+
+    def interrupt(signum: int, stack: object) -> None:
+        raise _Interrupt
+
+    previous = signal.signal(signal.SIGINT, interrupt)
+    video = VideoWriter(path)
+    try:
+        video.write(frame)
+        assert video.ffmpeg_pid is not None
+        os.kill(video.ffmpeg_pid, signal.SIGSTOP)
+        timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+        timer.start()
+        with pytest.raises(_Interrupt):
+            video.write(frame)
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    with pytest.raises(VideoError, match="cut short"):
+        video.close()
+    assert path.read_bytes() == good
+    assert no_parts(tmp_path) == []
+
+
+def test_verification_refuses_a_file_with_missing_frames(tmp_path: Path) -> None:
+    path = tmp_path / "clip.mp4"
+    old_video(path, frames=4)
+    assert verify_video(path, 4) is None
+    assert verify_video(path, 5) == "the encoded file holds 4 frames, not 5"
+    (tmp_path / "junk.mp4").write_bytes(b"\0" * 4096)
+    assert verify_video(tmp_path / "junk.mp4", 4) == "the encoded file does not open"
+
+
+# --- stale temporary files from runs killed with SIGKILL --------------------------------------------
+
+
+def test_parts_left_by_a_killed_run_are_replaced_by_the_next_run(tmp_path: Path) -> None:
+    video, metrics, plots = tmp_path / "run.mp4", tmp_path / "run.json", tmp_path / "plots"
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "sim.run", "--scheduler", "none", "--steps", "400",
+            "--continue-after-capture", "--video", str(video), "--metrics", str(metrics),
+            "--plots", str(plots), "--quiet",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    part = tmp_path / "run.mp4.part"
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and not (part.exists() and part.stat().st_size > 20_000):
+        time.sleep(0.2)
+    proc.kill()
+    proc.wait(timeout=60)
+    stale = no_parts(tmp_path)
+    assert part in stale and tmp_path / "run.json.part" in stale and plots / "entropy.png.part" in stale
+    assert not video.exists() and not metrics.exists()
+    result = run_cli(
+        "--steps", "3", "--video", str(video), "--metrics", str(metrics), "--plots", str(plots), "--quiet"
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert no_parts(tmp_path) == []
+    assert read_video_info(video)[0] == 3
+    assert json.loads(metrics.read_text())["steps"] == 3
+    assert sorted(p.name for p in plots.iterdir()) == ["belief_snapshots.png", "entropy.png", "map_error.png"]
+
+
+# --- broken scenes: one line, exit 2 --------------------------------------------------------------
+
+
+def test_a_video_of_a_scene_without_an_overhead_camera_is_refused(tmp_path: Path, scene_variant) -> None:  # type: ignore[no-untyped-def]
+    path = scene_variant('<camera name="overhead"', '<camera name="ceiling"')
+    video = tmp_path / "run.mp4"
+    result = run_cli("--scene", str(path), "--steps", "3", "--video", str(video), timeout=120)
+    assert result.returncode == 2
+    assert "has no camera named 'overhead'" in one_line(result)
+    assert not video.exists() and no_parts(tmp_path) == []
+    assert run_cli("--scene", str(path), "--steps", "3", "--quiet", timeout=120).returncode == 0
+
+
+def test_a_timestep_that_does_not_divide_the_control_period_is_a_scene_error(scene_variant) -> None:  # type: ignore[no-untyped-def]
+    path = scene_variant('timestep="0.01"', 'timestep="0.03"')
+    with pytest.raises(SceneError, match=r"timestep 0.03 s must divide the control period 0.1 s"):
+        World(load_scene_file(path))
+    result = run_cli("--scene", str(path), "--steps", "3", timeout=120)
+    assert result.returncode == 2
+    assert str(path) in one_line(result)
+
+
+def test_a_belief_grid_that_covers_only_part_of_the_map_is_refused(scene_variant) -> None:  # type: ignore[no-untyped-def]
+    path = scene_variant('data="72 136 0.1"', 'data="60 136 0.1"')
+    with pytest.raises(SceneError, match=r"covers 13.6 x 6 m, less than the map bounds' 13.5 x 7.01 m"):
+        load_scene_file(path)
+    assert load_scene_file(scene_variant('data="72 136 0.1"', 'data="80 140 0.1"')).layout.grid_shape == (
+        80,
+        140,
+    )
+
+
+# --- OpenGL backends that do not work here --------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "backend", ["glfw", "osmesa", "", "bogus"], ids=["glfw", "osmesa", "empty", "unknown"]
+)
+def test_a_backend_that_cannot_render_here_is_named_with_those_that_can(backend: str) -> None:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["MUJOCO_GL"] = backend
+    result = run_cli("--steps", "3", env=env, timeout=300)
+    assert result.returncode == 2, result.stderr
+    line = one_line(result)
+    assert f"MuJoCo cannot render with MUJOCO_GL {backend!r}" in line
+    assert "backends that work here: egl" in line  # EGL is how this project renders headless
+
+
+# --- nonsense commands to the world -----------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def world() -> World:
+    w = World("fleming", seed=0)
+    yield w
+    w.close()
+
+
+@pytest.mark.parametrize("size", [(0, 0), (320, 0), (-4, 240), (32.5, 24)], ids=str)
+def test_a_frame_of_no_pixels_is_refused(world: World, size: tuple[float, float]) -> None:
+    with pytest.raises(ValueError, match="whole numbers of pixels"):
+        world.render(names.COP_CAMERA, *size)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("command", [(math.nan, 0.0), (0.2, math.inf), (-math.inf, math.nan)], ids=str)
+def test_a_drive_command_that_is_not_finite_is_refused(world: World, command: tuple[float, float]) -> None:
+    world.reset(cop_pose=(0.0, 0.0, 0.0), robber_pose=(-8.5, 0.0, 0.0))
+    before = world.cop_pose()
+    with pytest.raises(ValueError, match="must be finite"):
+        world.step(command)
+    assert world.cop_pose() == before and world.time == 0.0
+    with pytest.raises(ValueError, match="must be finite"):
+        world.step(lambda pose: command)
