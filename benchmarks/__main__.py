@@ -26,6 +26,7 @@ def main(argv: list[str] | None = None) -> int:
         "--episodes", type=int, help="episodes per scheduler, for benchmarks that run episodes"
     )
     parser.add_argument("--data", help="a dataset file, for benchmarks that train on one (cnn)")
+    parser.add_argument("--steps", type=int, help="decision steps, for benchmarks that run one long episode")
     args = parser.parse_args(argv)
     if args.name not in names:
         print(f"error: unknown benchmark {args.name!r}; known: {', '.join(names)}", file=sys.stderr)
@@ -45,6 +46,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: benchmark {args.name!r} takes no --data", file=sys.stderr)
             return 2
         options["data"] = args.data
+    if args.steps is not None:
+        if "steps" not in inspect.signature(module.run).parameters:
+            print(f"error: benchmark {args.name!r} takes no --steps", file=sys.stderr)
+            return 2
+        if args.steps < 2:
+            print("error: --steps must be at least 2", file=sys.stderr)
+            return 2
+        options["steps"] = args.steps
     figures = module.run(**options)
     if args.json:
         print(json.dumps(figures))

@@ -22,10 +22,17 @@ class CopSettings:
     look_max_rate: float = 1.5  # rad/s
     look_done: float = 0.2  # rad: close enough to the look heading
     repursue: float = 0.25  # m: a pursued robber seen this close to the pursued point keeps the path
+    # Keeping clear of the robber: while the robber was seen within the last `sighting_memory`
+    # decision steps, the cop does not drive forward toward where it was seen once within
+    # `keep_clear` m of it (centre to centre); it may still turn, or back away.
+    keep_clear: float = 0.6  # m
+    sighting_memory: int = 2  # decision steps
 
     def __post_init__(self) -> None:
         if self.look_steps < 0:
             raise ValueError(f"look steps must be non-negative, got {self.look_steps}")
+        if self.keep_clear < 0 or self.sighting_memory < 0:
+            raise ValueError("keep_clear and sighting_memory must be non-negative")
 
 
 class CopAgent:
@@ -42,11 +49,15 @@ class CopAgent:
         self.goal: Goal | None = None
         self._look_left = 0
         self._look_heading: float | None = None
+        self._seen: Point | None = None  # where the robber was last seen
+        self._seen_age = 0  # decision steps since
+        self.held_back = 0  # control periods in which a forward command was held back
 
     def reset(self, pose: Pose, belief: np.ndarray) -> None:
         """A new episode: forget every goal and plan, then choose the first goal on `belief`."""
         self.navigator.reset()
         self.goal, self._look_heading, self._look_left = None, None, 0
+        self._seen, self._seen_age, self.held_back = None, 0, 0
         self.observe(belief, pose)
 
     @property
@@ -57,12 +68,25 @@ class CopAgent:
         )
 
     def command(self, pose: Pose) -> tuple[float, float]:
-        """The cop's (v, w) at the control rate: look round, or follow the navigator."""
+        """The cop's (v, w) at the control rate: look round, or follow the navigator, never driving
+        forward into a robber it has just seen close by."""
         if self._look_heading is not None:
             s = self.settings
             error = math.remainder(self._look_heading - pose[2], 2 * math.pi)
             return 0.0, clamp(s.look_gain * error, -s.look_max_rate, s.look_max_rate)
-        return self.navigator.command(pose)
+        v, w = self.navigator.command(pose)
+        if v > 0.0 and self._closing_in(pose):
+            self.held_back += 1
+            return 0.0, w
+        return v, w
+
+    def _closing_in(self, pose: Pose) -> bool:
+        """Driving forward would bring the cop closer to the robber it saw within `keep_clear`."""
+        if self._seen is None:
+            return False
+        dx, dy = self._seen[0] - pose[0], self._seen[1] - pose[1]
+        ahead = dx * math.cos(pose[2]) + dy * math.sin(pose[2]) > 0.0
+        return ahead and math.hypot(dx, dy) < self.settings.keep_clear
 
     def _set_goal(self, goal: Goal, pose: Pose) -> None:
         self.goal = goal
@@ -95,6 +119,12 @@ class CopAgent:
         else the belief's best goal when there is none, it was reached (after a look round), an
         answer arrived, or a much better one appeared."""
         xy = (pose[0], pose[1])
+        if sighting is not None:
+            self._seen, self._seen_age = sighting, 0
+        elif self._seen is not None and not answered:
+            self._seen_age += 1
+            if self._seen_age > self.settings.sighting_memory:
+                self._seen = None
         if sighting is not None:
             goal = self.chooser.pursuit(xy, sighting)
             if not self._on_course(goal):

@@ -131,6 +131,9 @@ class MPC:
         self._plan_age = 0
         self._u_last = np.zeros(2)
         self.failures = {"sqpmethod": 0, "ipopt": 0}
+        # Solves that did not come from the fast solver, by what stood in: IPOPT, the rest of the
+        # previous plan, or a stop.
+        self.fallbacks = {"ipopt": 0, "previous_plan": 0, "stop": 0}
 
     def _initial_guess(self, state: np.ndarray, reference: np.ndarray) -> np.ndarray:
         n = self.settings.intervals
@@ -187,6 +190,8 @@ class MPC:
                 controls[:, 0] = np.clip(controls[:, 0], s.v_min, s.v_max)
                 controls[:, 1] = np.clip(controls[:, 1], -s.w_max, s.w_max)
                 self._plan, self._plan_age = controls, 0
+                if name == "ipopt":
+                    self.fallbacks["ipopt"] += 1
                 return self._finish(controls, sol[: self._n_x].reshape(n + 1, 3), name, start)
             self.failures[name] += 1
         # Both solvers failed: the rest of the previous plan, else stop; drop the warm start.
@@ -194,8 +199,10 @@ class MPC:
         self._plan_age += 1
         if self._plan is not None and self._plan_age < n:
             controls = np.vstack([self._plan[self._plan_age :], np.zeros((self._plan_age, 2))])
+            self.fallbacks["previous_plan"] += 1
         else:
             controls = np.zeros((n, 2))
+            self.fallbacks["stop"] += 1
         return self._finish(controls, self.rollout(x0, controls), "fallback", start)
 
     def _finish(self, controls: np.ndarray, states: np.ndarray, solver: str, start: float) -> MPCSolution:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from estimation.grid import Grid
 from planning.paths import PathPlanner, Polyline
-from world.geometry import Pose, clamp, wrap_angle
+from world.geometry import Point, Pose, clamp, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -33,12 +34,17 @@ class RobberSettings:
     stall_time: float = 5.0  # s with no progress along the path: a new goal
     off_path: float = 0.3  # m: replan to the same goal
     sharp_turn: float = 0.5  # rad: at a path vertex turning more, stop at the vertex and turn there
+    # Giving way: the robber does not drive on while the cop stands this close (centre to centre)
+    # within this angle of its heading; blocked for `stall_time`, it picks another goal.
+    give_way: float = 0.8  # m
+    give_way_angle: float = 1.3  # rad
 
 
 class RandomGoalRobber:
     """Implements world.simulation.RobberDriver: picks a uniformly random feasible cell (with some room
     around it) as its goal, from its own generator; plans a path to it, drives there by pure
-    pursuit, and repeats."""
+    pursuit, and repeats. Given `cop` (where the robber senses the cop, at the control rate), it
+    gives way: it does not drive into the cop."""
 
     def __init__(
         self,
@@ -46,7 +52,9 @@ class RandomGoalRobber:
         rng: np.random.Generator,
         settings: RobberSettings | None = None,
         planner: PathPlanner | None = None,
+        cop: Callable[[], Point] | None = None,
     ) -> None:
+        self.cop = cop
         self.grid = grid
         self.rng = rng
         self.settings = settings or RobberSettings()
@@ -93,6 +101,17 @@ class RandomGoalRobber:
         self.path = Polyline(points)
         self._set_off(time)
 
+    def _cop_ahead(self, pose: Pose) -> bool:
+        """The cop stands in the way: within `give_way` m, within `give_way_angle` of the heading."""
+        if self.cop is None:
+            return False
+        cx, cy = self.cop()
+        dx, dy = cx - pose[0], cy - pose[1]
+        cfg = self.settings
+        if math.hypot(dx, dy) >= cfg.give_way:
+            return False
+        return abs(wrap_angle(math.atan2(dy, dx) - pose[2])) < cfg.give_way_angle
+
     def command(self, pose: Pose, time: float) -> tuple[float, float]:
         cfg = self.settings
         if self.path is None:
@@ -132,6 +151,8 @@ class RandomGoalRobber:
             self._turning = False
         if self._turning:
             return 0.0, clamp(cfg.turn_gain * alpha, -cfg.max_turn, cfg.max_turn)
+        if self._cop_ahead(pose):
+            return 0.0, 0.0
         curvature = 2.0 * math.sin(alpha) / max(dist, 1e-3)
         v = cfg.speed if abs(curvature) < 1e-9 else min(cfg.speed, cfg.max_turn / abs(curvature))
         v = min(v, dist * 2.0 + 0.05) if dist < cfg.lookahead * 0.99 else v  # slow down at a stop

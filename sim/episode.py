@@ -124,6 +124,11 @@ class Episode:
         """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
         return self.motion.predict(beliefs, self.settings.question_period)
 
+    def _cop_xy(self) -> Point:
+        """Where the robber senses the cop (it gives way to it)."""
+        x, y, _ = self.world.cop_pose()
+        return x, y
+
     def _spread(self, belief: np.ndarray) -> np.ndarray:
         return self.spread_motion.predict(belief, SPREAD_STEPS)
 
@@ -136,7 +141,7 @@ class Episode:
         self.seed = seed
         s = self.settings
         self.world.robber = RandomGoalRobber(
-            self.grid, np.random.default_rng(robber_seed), s.robber, self.planner
+            self.grid, np.random.default_rng(robber_seed), s.robber, self.planner, cop=self._cop_xy
         )
         self.world.reset(self.task.cop_start, self.task.robber_start(np.random.default_rng(placement)))
         self.human = SimulatedHuman(self.dictionary, np.random.default_rng(human_seed), s.human)
@@ -179,7 +184,7 @@ class Episode:
         if self.task.is_capture(detection) and not self.captured:
             self.captured, self.capture_step = True, k
         self.cop.observe(self.belief.p, cop, sighting(cop, detection))
-        record = self._record(k, asked, detection, frame, report.cop_collisions)
+        record = self._record(k, asked, detection, frame, report.cop_touches)
         self.log.add(record)
         self.step_index += 1
         return self.observation(), record

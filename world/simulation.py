@@ -60,7 +60,8 @@ class WorldSettings:
 @dataclass(frozen=True)
 class StepReport:
     """What happened during one decision step. Contacts are counted in physics substeps;
-    collisions are new touches (a contact that was not there the substep before)."""
+    collisions are new touches (a contact that was not there the substep before): of a robot with a
+    wall or furniture, and (`robot_collisions`) of the two robots with each other."""
 
     time: float
     cop_contacts: int
@@ -68,6 +69,12 @@ class StepReport:
     cop_collisions: int
     robber_collisions: int
     robot_contacts: int  # substeps in which the cop and the robber touched
+    robot_collisions: int = 0  # new touches of the cop and the robber
+
+    @property
+    def cop_touches(self) -> int:
+        """New touches of the cop with anything: an obstacle or the robber."""
+        return self.cop_collisions + self.robot_collisions
 
 
 def _check_command(command: Command) -> None:
@@ -173,8 +180,8 @@ class World:
         controller = cop_command if callable(cop_command) else None
         if controller is None:
             _check_command(cop_command)  # type: ignore[arg-type]
-        counts = [0, 0, 0, 0, 0]  # cop contacts, robber contacts, cop onsets, robber onsets, robots
-        was_cop, was_robber, _ = self._touching
+        counts = [0, 0, 0, 0, 0, 0]  # contacts: cop, robber; onsets: cop, robber; robots: contacts, onsets
+        was_cop, was_robber, were_robots = self._touching
         for _ in range(self.controls_per_step):
             v, w = controller(self.cop_pose()) if controller is not None else cop_command  # type: ignore[misc]
             if controller is not None:
@@ -192,7 +199,8 @@ class World:
                     counts[1] += 1
                     counts[3] += not was_robber
                 counts[4] += robots
-                was_cop, was_robber = cop, robber
+                counts[5] += robots and not were_robots
+                was_cop, was_robber, were_robots = cop, robber, robots
                 self._touching = touching
         # Derived quantities (body poses, cameras) for the state reached, so a render shows it as it
         # is now, whether or not a renderer was made just before (which runs mj_forward too).
