@@ -76,7 +76,8 @@ def run(quick: bool = False, steps: int | None = None) -> dict:
     t = np.asarray(clock)
     first = float(window / (t[window] - t[0]))
     last = float(window / (t[-1] - t[-1 - window]))
-    figures = {
+    growth, collisions = rss_end - rss_at_window, obstacle + robber
+    figures: dict[str, Any] = {
         "steps": result.steps,
         "seed": SEED,
         "scheduler": scheduler,
@@ -87,21 +88,21 @@ def run(quick: bool = False, steps: int | None = None) -> dict:
         "window_steps": window,
         f"rss_mb_at_{window}": round(rss_at_window, 1),
         f"rss_mb_at_{result.steps}": round(rss_end, 1),
-        "rss_growth_mb": round(rss_end - rss_at_window, 1),
+        "rss_growth_mb": round(growth, 1),
         f"steps_per_s_first_{window}": round(first, 2),
         f"steps_per_s_last_{window}": round(last, 2),
         "speed_ratio_last_to_first": round(last / first, 3),
         "mpc_fallbacks": fallbacks,
         "replans": replans,
         "forward_commands_held_back": held_back,
-        "collisions": obstacle + robber,
+        "collisions": collisions,
         "collisions_by_kind": {"obstacle": obstacle, "robber": robber},
         "wall_s": round(float(t[-1] - t[0]), 1),
     }
     figures["targets_met"] = {
-        "nan_count_0": figures["nan_count"] == 0,
-        f"rss_growth_at_most_{TARGET_RSS_GROWTH_MB:g}_mb": figures["rss_growth_mb"] <= TARGET_RSS_GROWTH_MB,
+        "nan_count_0": sum(nan.values()) == 0,
+        f"rss_growth_at_most_{TARGET_RSS_GROWTH_MB:g}_mb": growth <= TARGET_RSS_GROWTH_MB,
         "last_speed_within_20_percent": last >= TARGET_SPEED_RATIO * first,
-        "zero_collisions": figures["collisions"] == 0,
+        "zero_collisions": collisions == 0,
     }
     return figures

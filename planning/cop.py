@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,42 +23,46 @@ class CopSettings:
     look_max_rate: float = 1.5  # rad/s
     look_done: float = 0.2  # rad: close enough to the look heading
     repursue: float = 0.25  # m: a pursued robber seen this close to the pursued point keeps the path
-    # Keeping clear of the robber: while the robber was seen within the last `sighting_memory`
-    # decision steps, the cop does not drive forward toward where it was seen once within
-    # `keep_clear` m of it (centre to centre); it may still turn, or back away.
+    # Keeping clear of the robber: the cop does not drive forward while its short-range sensor
+    # finds the robber within `keep_clear` m (centre to centre) ahead of it; it may still turn.
     keep_clear: float = 0.6  # m
-    sighting_memory: int = 2  # decision steps
 
     def __post_init__(self) -> None:
         if self.look_steps < 0:
             raise ValueError(f"look steps must be non-negative, got {self.look_steps}")
-        if self.keep_clear < 0 or self.sighting_memory < 0:
-            raise ValueError("keep_clear and sighting_memory must be non-negative")
+        if self.keep_clear < 0:
+            raise ValueError(f"keep_clear must be non-negative, got {self.keep_clear}")
 
 
 class CopAgent:
     """The cop as an agent with a narrow interface: `reset(pose, belief)` at the start,
     `observe(belief, pose, sighting, answered)` after each decision step's evidence, and
-    `command(pose)` at the control rate. `goal` and `path` say where it is heading."""
+    `command(pose)` at the control rate. `goal` and `path` say where it is heading. `proximity` is
+    its short-range sensor (a sonar ring): where the robber is when it is near and in line of
+    sight, else None; it only keeps the cop from driving into the robber and never enters the
+    belief."""
 
     def __init__(
-        self, navigator: Navigator, chooser: GoalChooser, settings: CopSettings | None = None
+        self,
+        navigator: Navigator,
+        chooser: GoalChooser,
+        settings: CopSettings | None = None,
+        proximity: Callable[[], Point | None] | None = None,
     ) -> None:
+        self.proximity = proximity
         self.navigator = navigator
         self.chooser = chooser
         self.settings = settings or CopSettings()
         self.goal: Goal | None = None
         self._look_left = 0
         self._look_heading: float | None = None
-        self._seen: Point | None = None  # where the robber was last seen
-        self._seen_age = 0  # decision steps since
         self.held_back = 0  # control periods in which a forward command was held back
 
     def reset(self, pose: Pose, belief: np.ndarray) -> None:
         """A new episode: forget every goal and plan, then choose the first goal on `belief`."""
         self.navigator.reset()
         self.goal, self._look_heading, self._look_left = None, None, 0
-        self._seen, self._seen_age, self.held_back = None, 0, 0
+        self.held_back = 0
         self.observe(belief, pose)
 
     @property
@@ -81,10 +86,11 @@ class CopAgent:
         return v, w
 
     def _closing_in(self, pose: Pose) -> bool:
-        """Driving forward would bring the cop closer to the robber it saw within `keep_clear`."""
-        if self._seen is None:
+        """Driving forward would bring the cop closer to a robber its sensor finds within `keep_clear`."""
+        near = None if self.proximity is None else self.proximity()
+        if near is None:
             return False
-        dx, dy = self._seen[0] - pose[0], self._seen[1] - pose[1]
+        dx, dy = near[0] - pose[0], near[1] - pose[1]
         ahead = dx * math.cos(pose[2]) + dy * math.sin(pose[2]) > 0.0
         return ahead and math.hypot(dx, dy) < self.settings.keep_clear
 
@@ -119,12 +125,6 @@ class CopAgent:
         else the belief's best goal when there is none, it was reached (after a look round), an
         answer arrived, or a much better one appeared."""
         xy = (pose[0], pose[1])
-        if sighting is not None:
-            self._seen, self._seen_age = sighting, 0
-        elif self._seen is not None and not answered:
-            self._seen_age += 1
-            if self._seen_age > self.settings.sighting_memory:
-                self._seen = None
         if sighting is not None:
             goal = self.chooser.pursuit(xy, sighting)
             if not self._on_course(goal):

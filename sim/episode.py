@@ -32,6 +32,7 @@ from world.geometry import Point, Pose
 from world.simulation import World
 
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
+PROXIMITY_RANGE = 1.0  # m: the cop's short-range sensor (a sonar ring) finds the robber this close
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,7 +116,8 @@ class Episode:
         )
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
-        self.cop = CopAgent(Navigator(grid, MPC(s.mpc), s.navigator, self.planner), chooser, s.cop)
+        navigator = Navigator(grid, MPC(s.mpc), s.navigator, self.planner)
+        self.cop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
         self.seed: int | None = None
         self.wall_s = 0.0
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
@@ -128,6 +130,16 @@ class Episode:
         """Where the robber senses the cop (it gives way to it)."""
         x, y, _ = self.world.cop_pose()
         return x, y
+
+    def _robber_near(self) -> Point | None:
+        """The cop's short-range sensor: the robber's position when it is within PROXIMITY_RANGE
+        and no wall or furniture stands between the two, else None."""
+        cx, cy, _ = self.world.cop_pose()
+        rx, ry, _ = self.world.robber_pose()
+        if math.hypot(rx - cx, ry - cy) > PROXIMITY_RANGE:
+            return None
+        between = np.linspace((cx, cy), (rx, ry), 9)[1:-1]
+        return (rx, ry) if bool(np.all(self.scene.layout.is_clear(between, 0.0))) else None
 
     def _spread(self, belief: np.ndarray) -> np.ndarray:
         return self.spread_motion.predict(belief, SPREAD_STEPS)
