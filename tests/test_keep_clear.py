@@ -1,5 +1,5 @@
 """No collisions in long runs: touches of the two robots count, the robber gives way to a cop in its
-path, and the cop keeps clear of a robber it has seen, also after the capture."""
+path, and the cop keeps clear of a robber its short-range sensor finds, also after the capture."""
 
 from __future__ import annotations
 
