@@ -86,16 +86,16 @@ def a_file(tmp_path: Path) -> Path:
 def test_unusable_output_paths_exit_2_before_the_run(
     tmp_path: Path, a_file: Path, option: str, target: str, expected: str
 ) -> None:
-    metrics = tmp_path / "kept.json"
+    metrics, plots = tmp_path / "kept.json", tmp_path / "plots"
     metrics.write_text('{"kept": true}\n')
     target = target.replace("FILE", str(a_file))
-    args = [option, target] if option == "--metrics" else [option, target, "--metrics", str(metrics)]
-    start = time.monotonic()
-    result = run_cli("--steps", "3", *args, timeout=120)
+    # The other outputs show that the refusal came before the run: a run would have written them.
+    others = ["--plots", str(plots)] if option == "--metrics" else ["--metrics", str(metrics)]
+    result = run_cli("--steps", "3", option, target, *others, timeout=120)
     assert result.returncode == 2, result.stderr
     assert expected in one_line(result)
-    assert time.monotonic() - start < 60  # refused up front, not after the run (a generous bound)
     assert metrics.read_text() == '{"kept": true}\n'
+    assert not plots.exists()
     assert no_parts(tmp_path) == []
     assert a_file.read_text() == "not a folder\n"
 
