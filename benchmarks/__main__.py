@@ -35,6 +35,7 @@ def build_parser(names: list[str]) -> argparse.ArgumentParser:
     )
     add_backend_arguments(parser)
     parser.add_argument("--data", help="a dataset file, for benchmarks that train on one (cnn)")
+    parser.add_argument("--steps", type=int, help="decision steps, for benchmarks that run one long episode")
     return parser
 
 
@@ -48,13 +49,14 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
         "schedulers": args.schedulers,
         "results": args.results,
         "data": args.data,
+        "steps": args.steps,
     }
     for name, value in given.items():
         if value is None:
             continue
         if name not in takes:
             raise UsageError(f"benchmark {args.name!r} takes no --{name}")
-        if name in ("episodes", "seeds") and value < 2:
+        if name in ("episodes", "seeds", "steps") and value < 2:
             raise UsageError(f"--{name} must be at least 2")
         options[name] = value
     backend = backend_from(args)

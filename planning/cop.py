@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,31 +23,46 @@ class CopSettings:
     look_max_rate: float = 1.5  # rad/s
     look_done: float = 0.2  # rad: close enough to the look heading
     repursue: float = 0.25  # m: a pursued robber seen this close to the pursued point keeps the path
+    # Keeping clear of the robber: the cop does not drive forward while its short-range sensor
+    # finds the robber within `keep_clear` m (centre to centre) ahead of it; it may still turn.
+    keep_clear: float = 0.6  # m
 
     def __post_init__(self) -> None:
         if self.look_steps < 0:
             raise ValueError(f"look steps must be non-negative, got {self.look_steps}")
+        if self.keep_clear < 0:
+            raise ValueError(f"keep_clear must be non-negative, got {self.keep_clear}")
 
 
 class CopAgent:
     """The cop as an agent with a narrow interface: `reset(pose, belief)` at the start,
     `observe(belief, pose, sighting, answered)` after each decision step's evidence, and
-    `command(pose)` at the control rate. `goal` and `path` say where it is heading."""
+    `command(pose)` at the control rate. `goal` and `path` say where it is heading. `proximity` is
+    its short-range sensor (a sonar ring): where the robber is when it is near and in line of
+    sight, else None; it only keeps the cop from driving into the robber and never enters the
+    belief."""
 
     def __init__(
-        self, navigator: Navigator, chooser: GoalChooser, settings: CopSettings | None = None
+        self,
+        navigator: Navigator,
+        chooser: GoalChooser,
+        settings: CopSettings | None = None,
+        proximity: Callable[[], Point | None] | None = None,
     ) -> None:
+        self.proximity = proximity
         self.navigator = navigator
         self.chooser = chooser
         self.settings = settings or CopSettings()
         self.goal: Goal | None = None
         self._look_left = 0
         self._look_heading: float | None = None
+        self.held_back = 0  # control periods in which a forward command was held back
 
     def reset(self, pose: Pose, belief: np.ndarray) -> None:
         """A new episode: forget every goal and plan, then choose the first goal on `belief`."""
         self.navigator.reset()
         self.goal, self._look_heading, self._look_left = None, None, 0
+        self.held_back = 0
         self.observe(belief, pose)
 
     @property
@@ -57,12 +73,26 @@ class CopAgent:
         )
 
     def command(self, pose: Pose) -> tuple[float, float]:
-        """The cop's (v, w) at the control rate: look round, or follow the navigator."""
+        """The cop's (v, w) at the control rate: look round, or follow the navigator, never driving
+        forward into a robber it has just seen close by."""
         if self._look_heading is not None:
             s = self.settings
             error = math.remainder(self._look_heading - pose[2], 2 * math.pi)
             return 0.0, clamp(s.look_gain * error, -s.look_max_rate, s.look_max_rate)
-        return self.navigator.command(pose)
+        v, w = self.navigator.command(pose)
+        if v > 0.0 and self._closing_in(pose):
+            self.held_back += 1
+            return 0.0, w
+        return v, w
+
+    def _closing_in(self, pose: Pose) -> bool:
+        """Driving forward would bring the cop closer to a robber its sensor finds within `keep_clear`."""
+        near = None if self.proximity is None else self.proximity()
+        if near is None:
+            return False
+        dx, dy = near[0] - pose[0], near[1] - pose[1]
+        ahead = dx * math.cos(pose[2]) + dy * math.sin(pose[2]) > 0.0
+        return ahead and math.hypot(dx, dy) < self.settings.keep_clear
 
     def _set_goal(self, goal: Goal, pose: Pose) -> None:
         self.goal = goal

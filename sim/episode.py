@@ -32,6 +32,7 @@ from world.geometry import Point, Pose
 from world.simulation import World
 
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
+PROXIMITY_RANGE = 1.0  # m: the cop's short-range sensor (a sonar ring) finds the robber this close
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,6 +86,11 @@ class Episode:
         self.scene = self.scenario.load()
         self.overhead_size = overhead_size
         layout = self.scene.layout
+        if overhead_size is not None and all(c.name != names.OVERHEAD_CAMERA for c in layout.cameras):
+            raise SceneError(
+                f"scene file {self.scene.path} has no camera named {names.OVERHEAD_CAMERA!r}, which "
+                "the video's overhead view needs"
+            )
         self.grid = grid = Grid.for_layout(layout)
         self.motion = motion_model(grid)
         self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing
@@ -118,7 +124,8 @@ class Episode:
         )
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
-        self.cop = CopAgent(Navigator(grid, MPC(s.mpc), s.navigator, self.planner), chooser, s.cop)
+        navigator = Navigator(grid, MPC(s.mpc), s.navigator, self.planner)
+        self.cop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
         self.seed: int | None = None
         self.wall_s = 0.0
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
@@ -126,6 +133,21 @@ class Episode:
     def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
         """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
         return self.motion.predict(beliefs, self.question_period)
+
+    def _cop_xy(self) -> Point:
+        """Where the robber senses the cop (it gives way to it)."""
+        x, y, _ = self.world.cop_pose()
+        return x, y
+
+    def _robber_near(self) -> Point | None:
+        """The cop's short-range sensor: the robber's position when it is within PROXIMITY_RANGE
+        and no wall or furniture stands between the two, else None."""
+        cx, cy, _ = self.world.cop_pose()
+        rx, ry, _ = self.world.robber_pose()
+        if math.hypot(rx - cx, ry - cy) > PROXIMITY_RANGE:
+            return None
+        between = np.linspace((cx, cy), (rx, ry), 9)[1:-1]
+        return (rx, ry) if bool(np.all(self.scene.layout.is_clear(between, 0.0))) else None
 
     def _spread(self, belief: np.ndarray) -> np.ndarray:
         return self.spread_motion.predict(belief, SPREAD_STEPS)
@@ -139,7 +161,7 @@ class Episode:
         self.seed = seed
         s = self.settings
         self.world.robber = RandomGoalRobber(
-            self.grid, np.random.default_rng(robber_seed), s.robber, self.planner
+            self.grid, np.random.default_rng(robber_seed), s.robber, self.planner, cop=self._cop_xy
         )
         self.world.reset(self.task.cop_start, self.task.robber_start(np.random.default_rng(placement)))
         self.human = SimulatedHuman(self.dictionary, np.random.default_rng(human_seed), s.human)
@@ -182,7 +204,7 @@ class Episode:
         if self.task.is_capture(detection) and not self.captured:
             self.captured, self.capture_step = True, k
         self.cop.observe(self.belief.p, cop, sighting(cop, detection))
-        record = self._record(k, asked, detection, frame, report.cop_collisions)
+        record = self._record(k, asked, detection, frame, report.cop_touches)
         self.log.add(record)
         self.step_index += 1
         return self.observation(), record

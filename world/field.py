@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from world import names
-from world.backend import load_mujoco
+from world.backend import load_mujoco, make_renderer
 from world.errors import SceneError
 from world.layout import Layout, PatchCamera, RobberShape, Wall
 from world.scenes import Scene, _cameras, _grid, _ModelReader, _rooms, compile_model
@@ -99,7 +99,8 @@ def read_field_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<
         Wall(name=n, footprint=r.geom_footprint(i), height=2.0 * float(model.geom_size[i, 2]))
         for i, n in r.world_geoms(names.WALL_GEOM_PREFIX, names.OUTER_WALL_GEOM_PREFIX)
     )
-    grid_shape, grid_resolution = _grid(r)
+    bounds = (cx - hx, cx + hx, cy - hy, cy + hy)
+    grid_shape, grid_resolution = _grid(r, bounds)
     if grid_shape is None or grid_resolution is None:
         raise r.fail(f"the grid world needs a {names.BELIEF_GRID_NUMERIC!r} numeric")
     shape = _target_shape(r)
@@ -222,12 +223,12 @@ class FieldWorld:
         """An offscreen RGB frame (height, width, 3) uint8 of a named camera."""
         if camera not in self._cameras:
             raise ValueError(f"unknown camera {camera!r}; cameras: {', '.join(self.camera_names)}")
-        if width < 1 or height < 1:
-            raise ValueError(f"a frame needs at least one pixel each way, got {width} x {height}")
         key = (int(width), int(height))
+        if key != (width, height) or min(key) < 1:
+            raise ValueError(f"a frame needs whole numbers of pixels, at least 1 x 1; got {width} x {height}")
         renderer = self._renderers.get(key)
         if renderer is None:
-            renderer = self._renderers[key] = self.mj.Renderer(self.model, height=key[1], width=key[0])
+            renderer = self._renderers[key] = make_renderer(self.model, *key)
         renderer.update_scene(self.data, camera=camera)
         return renderer.render()
 
