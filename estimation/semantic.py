@@ -172,6 +172,10 @@ class Dictionary:
         relation, phrase = match.groups()
         return relation.lower(), self._subject(relation, phrase, text)
 
+    def sentences(self) -> tuple[str, ...]:
+        """Every statement the dictionary knows, positive form (each may also be said with 'not')."""
+        return tuple(Statement(rel, subj).text for rel, subj in self.subjects)
+
     def likelihood(self, sentence: str, human: HumanErrorModel = HumanErrorModel()) -> np.ndarray:
         """P(this statement is made | cell): a statement is the human's yes (or, negated, no) answer."""
         statement = self.parse(sentence)
@@ -184,9 +188,10 @@ def statement_of(query: Query, answer: bool) -> Statement:
 
 
 class Human(Protocol):
-    """Anyone who answers the cop's questions; a real person may ignore `robber_xy`."""
+    """Anyone who answers the cop's questions; a real person may ignore `robber_xy`. None means no
+    answer ("I can't tell", or none in time): no measurement."""
 
-    def answer(self, query: Query, robber_xy: tuple[float, float]) -> bool: ...
+    def answer(self, query: Query, robber_xy: tuple[float, float]) -> bool | None: ...
 
 
 class SimulatedHuman:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -15,7 +16,7 @@ from estimation.camera import CameraSensor
 from estimation.detector import Detection, DetectorSettings, detect
 from estimation.grid import Grid
 from estimation.motion import LOCAL_SPREAD, motion_model
-from estimation.semantic import Dictionary, SimulatedHuman
+from estimation.semantic import Dictionary, Human, SimulatedHuman
 from planning.cop import CopAgent
 from planning.mpc import MPC
 from planning.navigation import Navigator
@@ -25,7 +26,7 @@ from planning.schedulers import Decision, SchedulerInputs, make_scheduler
 from planning.search import GoalChooser
 from sim.scenarios import Scenario, scenario
 from sim.settings import EpisodeSettings
-from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StepRecord
+from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StatementRecord, StepRecord
 from world import names
 from world.geometry import Point, Pose
 from world.simulation import World
@@ -112,6 +113,7 @@ class Episode:
         self.cop = CopAgent(Navigator(grid, MPC(s.mpc), s.navigator, self.planner), chooser, s.cop)
         self.seed: int | None = None
         self.wall_s = 0.0
+        self._heard: list[QuestionRecord | StatementRecord] = []
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
@@ -133,7 +135,8 @@ class Episode:
             self.grid, np.random.default_rng(robber_seed), s.robber, self.planner
         )
         self.world.reset(self.task.cop_start, self.task.robber_start(np.random.default_rng(placement)))
-        self.human = SimulatedHuman(self.dictionary, np.random.default_rng(human_seed), s.human)
+        self.human: Human = SimulatedHuman(self.dictionary, np.random.default_rng(human_seed), s.human)
+        self._heard = []
         self.scheduler.reset(np.random.default_rng(scheduler_seed))
         self.belief = Belief.start(self.grid, self.motion, self.task.start_distribution)
         self.cop.reset(self.world.cop_pose(), self.belief.p)
@@ -174,6 +177,7 @@ class Episode:
             self.captured, self.capture_step = True, k
         self.cop.observe(self.belief.p, cop, sighting(cop, detection))
         record = self._record(k, asked, detection, frame, report.cop_collisions)
+        self._heard.clear()
         self.log.add(record)
         self.step_index += 1
         return self.observation(), record
@@ -210,6 +214,7 @@ class Episode:
             overhead=overhead,
             goal=self.cop.goal,
             path=self.cop.path,
+            heard=tuple(self._heard),
         )
 
     def current_record(self) -> StepRecord:
@@ -227,9 +232,46 @@ class Episode:
         query = self.queries[index]
         robber = self.world.robber_pose()
         answer = self.human.answer(query, (robber[0], robber[1]))
-        self.belief = self.belief.update(query.likelihood(answer))
+        if answer is not None:  # "can't tell" is no measurement
+            self._answered(query.likelihood(answer))
+        return QuestionRecord(step, query.text, answer, voi, cant_tell=answer is None)
+
+    def _answered(self, likelihood: np.ndarray) -> None:
+        self.belief = self.belief.update(likelihood)
         self.cop.observe(self.belief.p, self.world.cop_pose(), answered=True)
-        return QuestionRecord(step, query.text, answer, voi)
+
+    # --- a person's replies, which come between steps ------------------------------------------
+    def hear_answer(self, asked: QuestionRecord) -> QuestionRecord:
+        """A person's answer to a question asked earlier (`asked.step`, its text one of the scene's
+        questions), applied now, between steps, exactly as a simulated human's answer: the query's
+        likelihood under the filter's human error model. None (can't tell, no answer in time)
+        changes nothing. Returns the record as logged, with `answer_step` set."""
+        if self.seed is None:
+            raise RuntimeError("reset the episode before answering")
+        record = dataclasses.replace(asked, answer_step=self.step_index)
+        if record.answer is not None:
+            self._answered(self.queries[self.queries.index(record.question)].likelihood(record.answer))
+        self._heard.append(record)
+        self.log.hear(record)
+        return record
+
+    def hear_statement(self, text: str, source: str) -> StatementRecord:
+        """A free statement ("The robber is not inside the kitchen"), parsed by the scene's
+        dictionary and applied now as the answer it amounts to; UnknownStatement for a sentence
+        outside the dictionary (the belief is then untouched)."""
+        if self.seed is None:
+            raise RuntimeError("reset the episode before telling it anything")
+        parsed = self.dictionary.parse(text)
+        query = self.dictionary.query(
+            parsed.relation, parsed.subject, self.settings.filter_human or self.settings.human
+        )
+        self._answered(query.likelihood(parsed.positive))
+        record = StatementRecord(
+            self.step_index, text, parsed.relation, parsed.subject, parsed.positive, parsed.text, source
+        )
+        self._heard.append(record)
+        self.log.hear(record)
+        return record
 
     def period(self, question: Decision | int | None) -> Iterator[tuple[Observation, StepRecord]]:
         """One question period: up to n_q decision steps, `question` asked at the first; it ends
@@ -282,6 +324,7 @@ class Episode:
             truth_level=tuple(log.truth_level),
             truth_log_p=tuple(log.truth_log_p),
             questions=tuple(log.questions),
+            statements=tuple(log.statements),
             detections=log.detections,
             collisions=log.collisions,
             wall_s=self.wall_s,

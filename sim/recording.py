@@ -20,7 +20,7 @@ from sim.overlay import (
     text_panel,
 )
 from sim.plots import Snapshot, save_series, save_snapshots
-from sim.task import EpisodeResult, StepRecord
+from sim.task import EpisodeResult, QuestionRecord, StatementRecord, StepRecord
 from sim.video import VideoWriter
 from world import names
 from world.layout import CameraSpec, Layout
@@ -66,13 +66,24 @@ class FrameContext:
         return OverheadProjection.of(_overhead_camera(self.layout), *OVERHEAD_SIZE)
 
 
+def answer_word(record: QuestionRecord) -> str:
+    """'yes', 'no', "can't tell" or 'no answer in time' (the last two left the belief as it was)."""
+    if record.answer is not None:
+        return "yes" if record.answer else "no"
+    return "can't tell" if record.cant_tell else "no answer in time"
+
+
 def question_line(record: StepRecord, previous: str) -> str:
-    """The text panel's question line: this step's question, else the last one shown."""
-    if record.question is None:
-        return previous
-    q = record.question
-    voi = f"{q.voi:.3f} nats" if np.isfinite(q.voi) else "n/a"
-    return f"step {q.step}: {q.question} -> {'yes' if q.answer else 'no'} (VOI {voi})"
+    """The text panel's question line: this step's question or a person's latest reply, else the
+    last one shown."""
+    line = previous
+    for reply in (*record.heard, record.question):
+        if isinstance(reply, StatementRecord):
+            line = f"step {reply.step}: told '{reply.statement}'"
+        elif reply is not None:
+            voi = f"{reply.voi:.3f} nats" if np.isfinite(reply.voi) else "n/a"
+            line = f"step {reply.step}: {reply.question} -> {answer_word(reply)} (VOI {voi})"
+    return line
 
 
 def compose_frame(record: StepRecord, context: FrameContext, question: str) -> np.ndarray:

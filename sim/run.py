@@ -12,6 +12,7 @@ from pathlib import Path
 
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
+from sim import live
 from sim.episode import Episode
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
@@ -115,6 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", type=Path, help="write PNG plots into this folder")
     p.add_argument("--continue-after-capture", action="store_true", help="keep searching after the capture")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    live.add_options(p)
     return p
 
 
@@ -143,6 +145,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     _check_output_file(args.metrics, "--metrics", ".json")
     if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
         raise UsageError(f"--plots {args.plots} exists and is not a folder")
+    live.guard_settings(args)
     try:
         return EpisodeSettings(
             steps=args.steps,
@@ -202,7 +205,8 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Episod
         chosen: Scenario = scenario(args.scene)
         if args.model is not None and (settings.scheduler or chosen.scheduler) != "cnn":
             raise UsageError("--model is the cnn scheduler's checkpoint; it needs --scheduler cnn")
-        return Episode(chosen, settings, overhead_size=OVERHEAD_SIZE if args.video is not None else None)
+        overhead = args.video is not None or args.human == "web"  # the web page's supervisor view needs it
+        return Episode(chosen, settings, overhead_size=OVERHEAD_SIZE if overhead else None)
     except (SceneError, ModelError) as err:
         raise UsageError(str(err)) from None
 
@@ -212,9 +216,9 @@ def run(args: argparse.Namespace) -> int:
     episode = build_episode(args, settings)
     from tqdm import tqdm
 
-    from sim.recording import FrameContext, Recorder
+    from sim.recording import FrameContext, Recorder, answer_word
 
-    show_progress = not args.quiet and sys.stderr.isatty()
+    show_progress = not args.quiet and sys.stderr.isatty() and args.human != "terminal"
     bar = tqdm(total=settings.steps, unit="step", disable=not show_progress, dynamic_ncols=True)
     recorder = Recorder(FrameContext.of(episode), video=args.video, fps=args.fps, plots=args.plots)
 
@@ -222,15 +226,17 @@ def run(args: argparse.Namespace) -> int:
         recorder.add(record)
         bar.update(1)
         if record.question is not None:
-            bar.set_postfix_str(
-                f"asked: {record.question.question} -> {'yes' if record.question.answer else 'no'}"
-            )
+            bar.set_postfix_str(f"asked: {record.question.question} -> {answer_word(record.question)}")
 
     stop = _StopOnInterrupt()
+    extra: dict = {}
     try:
         try:
             with stop:
-                result = episode.run(args.seed, on_step, stop=stop)
+                if args.human == "simulated":
+                    result = episode.run(args.seed, on_step, stop=stop)
+                else:
+                    result, extra = live.run_with_person(args, episode, on_step, stop)
         except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
             result = episode.result()
         finally:
@@ -239,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
         interrupted = stop.requested
         recorder.finish(result)
         if args.metrics is not None:
-            write_json_atomic(args.metrics, result.metrics())
+            write_json_atomic(args.metrics, result.metrics() | extra)
     finally:
         episode.close()
     if not args.quiet:

@@ -17,13 +17,61 @@ from sim.settings import EpisodeSettings
 from world.geometry import Pose
 from world.layout import Layout
 
+ANSWER_SOURCES = ("simulated", "terminal", "web")
+
 
 @dataclass(frozen=True)
 class QuestionRecord:
+    """A question and what came of it. `answer` is None when none came: the person could not tell
+    (`cant_tell`) or the time ran out (`timed_out`); then the belief was not updated. `answer_step`
+    is the number of steps run when the answer reached the belief (a simulated human answers at
+    once: `step`; a person later), `latency_s` the wall-clock seconds the answer took."""
+
     step: int
     question: str
-    answer: bool
+    answer: bool | None
     voi: float
+    source: str = "simulated"
+    latency_s: float = 0.0
+    cant_tell: bool = False
+    timed_out: bool = False
+    answer_step: int | None = None
+
+    def metrics(self) -> dict:
+        return {
+            "step": self.step,
+            "question": self.question,
+            "answer": self.answer,
+            "voi": _rounded((self.voi,), 6)[0],
+            "source": self.source,
+            "latency_s": round(self.latency_s, 4),
+            "cant_tell": self.cant_tell,
+            "timed_out": self.timed_out,
+            "answer_step": self.step if self.answer_step is None else self.answer_step,
+        }
+
+
+@dataclass(frozen=True)
+class StatementRecord:
+    """A free statement a person made ("The robber is not inside the kitchen"), as typed and as
+    parsed; it updated the belief when `step` steps had run."""
+
+    step: int
+    text: str
+    relation: str
+    subject: str
+    positive: bool
+    statement: str  # the parsed statement in the dictionary's words
+    source: str
+
+    def metrics(self) -> dict:
+        parsed = {
+            "relation": self.relation,
+            "subject": self.subject,
+            "positive": self.positive,
+            "statement": self.statement,
+        }
+        return {"step": self.step, "text": self.text, "parsed": parsed, "source": self.source}
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,6 +99,7 @@ class StepRecord:
     overhead: np.ndarray | None = field(default=None, repr=False)
     goal: Goal | None = None
     path: np.ndarray | None = field(default=None, repr=False)
+    heard: tuple[QuestionRecord | StatementRecord, ...] = ()  # a person's replies since the last step
 
 
 def _rounded(values: tuple[float, ...], digits: int) -> list[float | None]:
@@ -78,6 +127,7 @@ class EpisodeResult:
     detections: int
     collisions: int
     wall_s: float
+    statements: tuple[StatementRecord, ...] = ()
 
     @property
     def steps_per_s(self) -> float:
@@ -98,10 +148,8 @@ class EpisodeResult:
             "map_error_m": _rounded(self.map_error_m, 4),
             "truth_level": _rounded(self.truth_level, 6),
             "truth_log_p": _rounded(self.truth_log_p, 4),
-            "questions": [
-                {"step": q.step, "question": q.question, "answer": q.answer, "voi": _rounded((q.voi,), 6)[0]}
-                for q in self.questions
-            ],
+            "questions": [q.metrics() for q in self.questions],
+            "statements": [s.metrics() for s in self.statements],
             "detections": self.detections,
             "collisions": self.collisions,
             "timing": {"wall_s": round(self.wall_s, 3), "steps_per_s": round(self.steps_per_s, 3)},
@@ -184,6 +232,7 @@ class EpisodeLog:
         self.truth_level: list[float] = []
         self.truth_log_p: list[float] = []
         self.questions: list[QuestionRecord] = []
+        self.statements: list[StatementRecord] = []
         self.detections = 0
         self.collisions = 0
 
@@ -196,3 +245,10 @@ class EpisodeLog:
             self.questions.append(record.question)
         self.detections += record.detection.detected
         self.collisions += record.collisions
+
+    def hear(self, reply: QuestionRecord | StatementRecord) -> None:
+        """A person's reply that came between two steps."""
+        if isinstance(reply, QuestionRecord):
+            self.questions.append(reply)
+        else:
+            self.statements.append(reply)
