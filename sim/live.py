@@ -116,7 +116,10 @@ def open_guard(
         terminal.start()
         yield terminal, desk
         return
-    from sim.web.server import Hub, WebGuard, WebServer
+    try:
+        from sim.web.server import Hub, WebGuard, WebServer
+    except ImportError as err:
+        raise UsageError(f"--human web needs the web extra (pip install -e '.[web]'): {err}") from None
 
     hub = Hub(cameras, supervisor=True)
     try:

@@ -1,0 +1,140 @@
+"""A person plays the guard in a real headless Chromium (Playwright): the page shows the question and
+the security cameras, a click on Yes updates the belief as the simulated human's yes would, a free
+statement is parsed, a question times out, and requests without the token are refused."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from sim.episode import Episode
+from sim.settings import EpisodeSettings
+from sim.video import read_video_info
+from tests.replay import replay
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+pytestmark = pytest.mark.skipif(
+    not Path(CHROMIUM).exists(), reason="needs Debian's chromium (.ci/run installs it)"
+)
+playwright = pytest.importorskip("playwright.sync_api")
+
+STEPS = 60
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    with playwright.sync_playwright() as p:
+        chromium = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield chromium
+        chromium.close()
+
+
+def start_run(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
+    """`python -m sim.run --human web` in real time (4x); returns the process and its page address."""
+    command = [
+        sys.executable, "-m", "sim.run", "--scene", "fleming", "--human", "web", "--seed", "5",
+        "--steps", str(STEPS), "--continue-after-capture", "--realtime-factor", "4",
+        "--answer-timeout", "4", "--metrics", str(tmp_path / "run.json"), "--video", str(tmp_path / "run.mp4"),
+        *extra,
+    ]  # fmt: skip
+    proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if line.startswith("security desk ("):
+            return proc, line.split(": ", 1)[1].strip()
+    proc.kill()
+    raise AssertionError(f"no address printed: {proc.communicate()[1]}")
+
+
+def status_of(url: str, body: bytes | None = None, headers: dict | None = None) -> int:
+    request = urllib.request.Request(url, data=body, headers=headers or {}, method="POST" if body else "GET")
+    try:
+        with urllib.request.urlopen(request, timeout=10) as response:
+            return response.status
+    except urllib.error.HTTPError as err:
+        return err.code
+
+
+def check_refusals(url: str) -> None:
+    base, token = url.split("/?")[0], url.split("token=")[1].split("&")[0]
+    assert status_of(base + "/") == 403  # no token
+    assert status_of(base + "/?token=" + "x" * len(token)) == 403
+    assert status_of(base + f"/frames/security_kitchen.jpg?token={token}") == 200
+    assert status_of(base + "/frames/security_kitchen.jpg") == 403
+    assert status_of(base + f"/frames/cop_camera.jpg?token={token}") == 404  # only the guard's frames
+    assert status_of(base + f"/run.json?token={token}") == 404
+    json_headers = {"Content-Type": "application/json"}
+    statement = json.dumps({"statement": "The robber is inside the study"}).encode()
+    evil = {**json_headers, "Origin": "http://example.com"}
+    assert status_of(base + f"/answer?token={token}", statement, evil) == 403
+    big = json.dumps({"statement": "The robber is inside the study" + " " * 2000}).encode()
+    assert status_of(base + f"/answer?token={token}", big, json_headers) == 413
+    assert status_of(base + f"/answer?token={token}", b'{"question": 1}', json_headers) == 400
+    assert status_of(base + "/answer", statement, json_headers) == 403
+
+
+def test_a_person_plays_the_guard_in_a_real_browser(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    proc, url = start_run(tmp_path, "--view", "supervisor")
+    try:
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        page.goto(url)
+        page.wait_for_function("() => guard.state && guard.state.question && guard.frameVersion > 0")
+        question = page.evaluate("() => guard.state.question")
+        assert page.inner_text("#question") == question["text"]
+        assert page.locator("figure.asked").get_attribute("data-camera") == question["camera"]
+        loaded = "() => [...document.querySelectorAll('#cameras img')].map(i => i.complete && i.naturalWidth)"
+        assert page.evaluate(loaded) == [320] * 6
+        page.click("#yes")
+        page.wait_for_function("() => guard.latencies.length === 1")  # the overhead belief frame came back
+        assert "yes" in page.inner_text("#said")
+        answered = page.evaluate("() => guard.state.steps_run")
+        page.wait_for_function(
+            f"() => guard.state.steps_run > {answered}"
+        )  # one reply per step, for the oracle
+        page.fill("#statement", "The robber is not inside the kitchen")
+        page.click("#tell button")
+        page.wait_for_function("() => document.getElementById('told').textContent.startsWith('heard')")
+        page.fill("#statement", "The robber is on the roof")
+        page.click("#tell button")
+        page.wait_for_function("() => document.getElementById('told').classList.contains('error')")
+        assert "The robber is inside the kitchen" in page.inner_text("#told")  # the known statements
+        page.wait_for_function("() => guard.state.question && guard.state.question.id === 2")
+        page.wait_for_function("() => !guard.state.question || guard.state.question.id !== 2", timeout=30_000)
+        guard_page = browser.new_page()  # the guard's own view: the cameras, no belief
+        guard_page.goto(url.replace("&view=supervisor", ""))
+        guard_page.wait_for_function("() => guard.frameVersion > 0")
+        assert not guard_page.locator("#supervisor").is_visible()
+        assert browser.new_page().goto(url.split("?")[0]).status == 403
+        check_refusals(url)
+        page.close()  # the person leaves; the search goes on, and a Ctrl-C still finishes the files
+        guard_page.close()
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    metrics = json.loads((tmp_path / "run.json").read_text())
+    first, second = metrics["questions"][:2]
+    assert first["answer"] is True and first["source"] == "web" and first["latency_s"] > 0.0
+    assert second["answer"] is None and second["timed_out"] and not second["cant_tell"]
+    (told,) = metrics["statements"]
+    assert told["parsed"]["subject"] == "Kitchen" and told["parsed"]["positive"] is False
+    assert metrics["pace"]["realtime_factor"] == 4.0 and metrics["human"] == "web"
+    assert read_video_info(tmp_path / "run.mp4")[0] == metrics["steps"]
+    # the oracle: the same seed offline, the replies given as the simulated human's answers
+    with Episode("fleming", EpisodeSettings(steps=STEPS, continue_after_capture=True)) as episode:
+        again = replay(episode, metrics)
+    assert again["entropy"] == metrics["entropy"] and again["map_error_m"] == metrics["map_error_m"]
