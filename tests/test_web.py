@@ -45,7 +45,8 @@ def start_run(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     command = [
         sys.executable, "-m", "sim.run", "--scene", "fleming", "--human", "web", "--seed", "5",
         "--steps", str(STEPS), "--continue-after-capture", "--realtime-factor", "4",
-        "--answer-timeout", "4", "--metrics", str(tmp_path / "run.json"), "--video", str(tmp_path / "run.mp4"),
+        "--answer-timeout", "4", "--metrics", str(tmp_path / "run.json"),
+        "--video", str(tmp_path / "run.mp4"),
         *extra,
     ]  # fmt: skip
     proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
