@@ -1,0 +1,103 @@
+"""A person's page, driven by headless Chromium: from a click on an answer to the belief update and
+the next overhead frame on the page (median, p95), and the real-time pace of the decision steps
+while the answers come; writes the page's screenshot to docs/web_page.png."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+SCREENSHOT = ROOT / "docs" / "web_page.png"
+LATENCY_TARGET_MS = 200.0
+PACE_TARGET = 0.05
+THINK_S = 0.4  # the person looks at the cameras this long before answering
+SEED = 11
+
+
+def _start(metrics: Path, steps: int) -> tuple[subprocess.Popen, str]:
+    command = [
+        sys.executable, "-m", "sim.run", "--scene", "fleming", "--human", "web", "--view", "supervisor",
+        "--seed", str(SEED), "--steps", str(steps), "--continue-after-capture", "--question-period", "2",
+        "--realtime-factor", "1", "--metrics", str(metrics), "--quiet",
+    ]  # fmt: skip
+    proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if line.startswith("security desk ("):
+            return proc, line.split(": ", 1)[1].strip()
+    raise RuntimeError(f"the run printed no address: {proc.communicate()[1]}")
+
+
+def _play(page: object, answers: int) -> None:
+    """Answer `answers` questions as they come (yes, no in turn), a screenshot at the third."""
+    seen = 0
+    while seen < answers:
+        page.wait_for_function(  # type: ignore[attr-defined]
+            f"() => guard.state && ((guard.state.question && guard.state.question.id > {seen}) || guard.state.done)",
+            timeout=60_000,
+        )
+        state = page.evaluate("() => guard.state")  # type: ignore[attr-defined]
+        if state["done"]:
+            return
+        seen = state["question"]["id"]
+        time.sleep(THINK_S)
+        if seen == 3:
+            page.fill("#statement", "The robber is inside the kitchen")  # type: ignore[attr-defined]
+            page.wait_for_function("() => guard.supervisorVersion >= guard.state.version")  # type: ignore[attr-defined]
+            SCREENSHOT.parent.mkdir(exist_ok=True)
+            page.screenshot(path=str(SCREENSHOT), full_page=True)  # type: ignore[attr-defined]
+            page.fill("#statement", "")  # type: ignore[attr-defined]
+        before = page.evaluate("() => guard.latencies.length")  # type: ignore[attr-defined]
+        page.click("#yes" if seen % 2 else "#no")  # type: ignore[attr-defined]
+        page.wait_for_function(f"() => guard.latencies.length > {before} || guard.pending === null")  # type: ignore[attr-defined]
+
+
+def run(quick: bool = False) -> dict:
+    from playwright.sync_api import sync_playwright
+
+    chromium = shutil.which("chromium") or "/usr/bin/chromium"
+    steps, answers = (16, 5) if quick else (60, 25)
+    with tempfile.TemporaryDirectory() as folder:
+        metrics_path = Path(folder) / "run.json"
+        proc, url = _start(metrics_path, steps)
+        try:
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+                page = browser.new_page(viewport={"width": 1440, "height": 900})
+                page.goto(url)
+                _play(page, answers)
+                latencies = np.asarray(page.evaluate("() => guard.latencies"), dtype=float)
+                browser.close()
+            proc.communicate(timeout=steps + 60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        metrics = json.loads(metrics_path.read_text())
+    pace = metrics["pace"]
+    answered = [q for q in metrics["questions"] if q["answer"] is not None]
+    return {
+        "seed": SEED,
+        "steps": metrics["steps"],
+        "answers": len(latencies),
+        "answers_in_metrics": len(answered),
+        "click_to_frame_ms_median": round(float(np.median(latencies)), 1) if len(latencies) else None,
+        "click_to_frame_ms_p95": round(float(np.percentile(latencies, 95)), 1) if len(latencies) else None,
+        "click_to_frame_ms_max": round(float(latencies.max()), 1) if len(latencies) else None,
+        "latency_target_ms": LATENCY_TARGET_MS,
+        "realtime_factor": pace["realtime_factor"],
+        "target_step_s": pace["target_step_s"],
+        "mean_step_s": pace["mean_step_s"],
+        "max_step_s": pace["max_step_s"],
+        "max_late_s": pace["max_late_s"],
+        "pace_error": pace["pace_error"],
+        "pace_target": PACE_TARGET,
+        "screenshot": str(SCREENSHOT.relative_to(ROOT)),
+    }
