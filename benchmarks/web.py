@@ -11,8 +11,12 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Page
 
 ROOT = Path(__file__).resolve().parent.parent
 SCREENSHOT = ROOT / "docs" / "web_page.png"
@@ -36,28 +40,26 @@ def _start(metrics: Path, steps: int) -> tuple[subprocess.Popen, str]:
     raise RuntimeError(f"the run printed no address: {proc.communicate()[1]}")
 
 
-def _play(page: object, answers: int) -> None:
+def _play(page: Page, answers: int) -> None:
     """Answer `answers` questions as they come (yes, no in turn), a screenshot at the third."""
     seen = 0
     while seen < answers:
-        page.wait_for_function(  # type: ignore[attr-defined]
-            f"() => guard.state && ((guard.state.question && guard.state.question.id > {seen}) || guard.state.done)",
-            timeout=60_000,
-        )
-        state = page.evaluate("() => guard.state")  # type: ignore[attr-defined]
+        asked = f"guard.state.question && guard.state.question.id > {seen}"
+        page.wait_for_function(f"() => guard.state && (({asked}) || guard.state.done)", timeout=60_000)
+        state = page.evaluate("() => guard.state")
         if state["done"]:
             return
         seen = state["question"]["id"]
         time.sleep(THINK_S)
         if seen == 3:
-            page.fill("#statement", "The robber is inside the kitchen")  # type: ignore[attr-defined]
-            page.wait_for_function("() => guard.supervisorVersion >= guard.state.version")  # type: ignore[attr-defined]
+            page.fill("#statement", "The robber is inside the kitchen")
+            page.wait_for_function("() => guard.supervisorVersion >= guard.state.version")
             SCREENSHOT.parent.mkdir(exist_ok=True)
-            page.screenshot(path=str(SCREENSHOT), full_page=True)  # type: ignore[attr-defined]
-            page.fill("#statement", "")  # type: ignore[attr-defined]
-        before = page.evaluate("() => guard.latencies.length")  # type: ignore[attr-defined]
-        page.click("#yes" if seen % 2 else "#no")  # type: ignore[attr-defined]
-        page.wait_for_function(f"() => guard.latencies.length > {before} || guard.pending === null")  # type: ignore[attr-defined]
+            page.screenshot(path=str(SCREENSHOT), full_page=True)
+            page.fill("#statement", "")
+        before = page.evaluate("() => guard.latencies.length")
+        page.click("#yes" if seen % 2 else "#no")
+        page.wait_for_function(f"() => guard.latencies.length > {before} || guard.pending === null")
 
 
 def run(quick: bool = False) -> dict:

@@ -14,6 +14,7 @@ import urllib.error
 import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 
@@ -21,6 +22,9 @@ from sim.episode import Episode
 from sim.settings import EpisodeSettings
 from sim.video import read_video_info
 from tests.replay import replay
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Browser
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -33,7 +37,7 @@ STEPS = 60
 
 
 @pytest.fixture(scope="module")
-def browser() -> Iterator[object]:
+def browser() -> Iterator[Browser]:
     with playwright.sync_playwright() as p:
         chromium = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
         yield chromium
@@ -85,7 +89,7 @@ def check_refusals(url: str) -> None:
     assert status_of(base + "/answer", statement, json_headers) == 403
 
 
-def test_a_person_plays_the_guard_in_a_real_browser(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_a_person_plays_the_guard_in_a_real_browser(browser: Browser, tmp_path: Path) -> None:
     proc, url = start_run(tmp_path, "--view", "supervisor")
     try:
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
