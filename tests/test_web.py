@@ -98,8 +98,9 @@ def test_a_person_plays_the_guard_in_a_real_browser(browser: Browser, tmp_path: 
         question = page.evaluate("() => guard.state.question")
         assert page.inner_text("#question") == question["text"]
         assert page.locator("figure.asked").get_attribute("data-camera") == question["camera"]
-        loaded = "() => [...document.querySelectorAll('#cameras img')].map(i => i.complete && i.naturalWidth)"
-        assert page.evaluate(loaded) == [320] * 6
+        cameras = "[...document.querySelectorAll('#cameras img')]"
+        assert page.evaluate(f"() => {cameras}.length") == 6
+        page.wait_for_function(f"() => {cameras}.every(i => i.complete && i.naturalWidth === 320)")
         page.click("#yes")
         page.wait_for_function("() => guard.latencies.length === 1")  # the overhead belief frame came back
         assert "yes" in page.inner_text("#said")
