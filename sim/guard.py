@@ -227,7 +227,7 @@ class GuardLoop:
                 if stopped():
                     break
                 self.step_starts.append(time.monotonic())
-                if k % ep.settings.question_period == 0 and self.open is None:
+                if k % ep.question_period == 0 and self.open is None:
                     self._ask(ep.scheduler.select(ep.observation().belief), k)
                 _, self._last = ep.step(None)
                 self._line = question_line(self._last, self._line)

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, TextIO
 from world.cli import UsageError
 
 if TYPE_CHECKING:  # the person's modules load only when a person takes part
+    from sim.environments import Environment
     from sim.episode import Episode
     from sim.guard import Desk, Guard, GuardSettings
     from sim.task import EpisodeResult, StepRecord
@@ -142,14 +143,17 @@ def open_guard(
 
 def run_with_person(
     args: argparse.Namespace,
-    episode: Episode,
+    episode: Environment,
     on_step: Callable[[StepRecord], None],
     stop: Callable[[], bool],
 ) -> tuple[EpisodeResult, dict]:
     """The episode with a person answering, in real time; the result and the metrics it adds (the
     person's interface and the real-time pace)."""
+    from sim.episode import Episode
     from sim.guard import GuardLoop
 
+    if not isinstance(episode, Episode):
+        raise UsageError(f"--human {args.human} needs a search scenario, not {episode.scenario.name!r}")
     settings = guard_settings(args)
     assert settings is not None
     with open_guard(args, episode, sys.stdin, sys.stdout, stop) as (guard, desk):

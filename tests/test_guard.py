@@ -6,12 +6,13 @@ from __future__ import annotations
 from collections.abc import Iterator
 from concurrent.futures import Future
 
+import numpy as np
 import pytest
 
 from sim.episode import Episode
 from sim.guard import Desk, GuardLoop, GuardSettings, GuardView, Outcome, Reply, room_of_question
 from sim.settings import EpisodeSettings
-from tests.replay import replay
+from tests.replay import FixedHuman, replay
 
 STEPS = 15
 FAST = 200.0  # simulated seconds per wall second: the loop runs flat out
@@ -117,3 +118,14 @@ def test_a_closed_desk_refuses_replies_and_rooms_of_questions(episode: Episode) 
         GuardSettings(realtime_factor=0.0)
     with pytest.raises(ValueError):
         GuardSettings(answer_timeout_s=-1.0)
+
+
+def test_a_simulated_human_who_cannot_tell_leaves_the_belief_alone(episode: Episode) -> None:
+    episode.reset(3)
+    episode.human = FixedHuman(None)
+    _, asked = episode.step(0)
+    episode.reset(3)
+    _, silent = episode.step(None)
+    assert asked.question is not None and asked.question.answer is None and asked.question.cant_tell
+    assert np.array_equal(asked.belief, silent.belief)
+    assert episode.result().metrics()["questions"] == []
