@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
+from sim import live
 from sim.environments import Environment, open_episode
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
@@ -127,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", type=Path, help="write PNG plots into this folder")
     p.add_argument("--continue-after-capture", action="store_true", help="keep searching after the capture")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    live.add_options(p)
     return p
 
 
@@ -153,6 +155,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     _check_output_file(args.metrics, "--metrics", ".json")
     if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
         raise UsageError(f"--plots {args.plots} exists and is not a folder")
+    live.guard_settings(args)
     try:
         return EpisodeSettings(
             steps=args.steps,
@@ -219,7 +222,8 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Enviro
                 "--model is the cnn scheduler's checkpoint or the amdp scheduler's policy; it needs "
                 "--scheduler cnn or amdp"
             )
-        overhead = OVERHEAD_SIZE if args.video is not None else None
+        web = args.human == "web"  # the web page's supervisor view needs the overhead render
+        overhead = OVERHEAD_SIZE if args.video is not None or web else None
         episode = open_episode(chosen, settings, overhead_size=overhead)
     except (SceneError, ModelError, RenderingError, ValueError) as err:
         raise UsageError(str(err)) from None
@@ -289,9 +293,9 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
     writing leaves the files before it written. Either is one line and exit status 1."""
     from tqdm import tqdm
 
-    from sim.recording import FrameContext, Recorder
+    from sim.recording import FrameContext, Recorder, answer_word
 
-    show_progress = not args.quiet and sys.stderr.isatty()
+    show_progress = not args.quiet and sys.stderr.isatty() and args.human != "terminal"
     bar = tqdm(total=episode.settings.steps, unit="step", disable=not show_progress, dynamic_ncols=True)
     recorder = Recorder(FrameContext.of(episode), video=outputs.video, plots=outputs.plots)
 
@@ -299,14 +303,16 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
         recorder.add(record)
         bar.update(1)
         if record.question is not None:
-            bar.set_postfix_str(
-                f"asked: {record.question.question} -> {'yes' if record.question.answer else 'no'}"
-            )
+            bar.set_postfix_str(f"asked: {record.question.question} -> {answer_word(record.question)}")
 
     stop = _StopOnInterrupt()
+    extra: dict = {}
     try:
         with stop:
-            result = episode.run(args.seed, on_step, stop=stop)
+            if args.human == "simulated":
+                result = episode.run(args.seed, on_step, stop=stop)
+            else:
+                result, extra = live.run_with_person(args, episode, on_step, stop)
     except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
         result = episode.result()
     except OutputError as err:
@@ -318,7 +324,7 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
     writes: list[Callable[[], object]] = [recorder.close]
     if outputs.metrics is not None:
         metrics = outputs.metrics
-        writes.append(lambda: metrics.commit(json_writer(result.metrics())))
+        writes.append(lambda: metrics.commit(json_writer(result.metrics() | extra)))
     writes.append(lambda: recorder.finish(result))
     for write in writes:
         try:
