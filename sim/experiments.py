@@ -49,6 +49,7 @@ DATA_SEEDS_FROM = 1000  # dataset episodes
 AMDP_SEEDS_FROM = 2000  # AMDP exploration episodes
 # closed-loop runs use seeds 0, 1, ...: never used for data or for the AMDP
 SCHEDULERS = ("cnn_policy", "cnn_reward", "amdp", "exact", "random")
+PAIRS = (("cnn_policy", "exact"), ("cnn_policy", "amdp"), ("cnn_reward", "amdp"), ("amdp", "random"))
 COLOURS = {
     "cnn_policy": "tab:blue",
     "cnn_reward": "tab:cyan",
@@ -72,7 +73,7 @@ class Sizes:
     data_steps: int = 500  # 20 x 500 = the paper's 10,000 time steps
     amdp_episodes: int = 200
     amdp_steps: int = 500
-    loop_seeds: int = 20
+    loop_seeds: int = 40
     loop_steps: int = 500
     max_epochs: int = 40
     patience: int = 6
@@ -464,6 +465,21 @@ class Study:
             }
         return out
 
+    def paired(self) -> dict:
+        """Scheduler against scheduler on the same seeds (the same target walk): the per-seed
+        difference of the mean entropy and MAP error, its 95 % interval, and the difference relative
+        to the second scheduler's mean."""
+        out = {}
+        for a, b in PAIRS:
+            row = {}
+            for key in ("entropy", "map_error"):
+                first, second = self.curves[a][key].mean(axis=1), self.curves[b][key].mean(axis=1)
+                diff = interval(first - second)
+                row[key] = {"difference": diff, "relative": float((first - second).mean() / second.mean())}
+                row[key]["wins"] = int((first < second).sum())  # seeds where the first is lower
+            out[f"{a} - {b}"] = row
+        return out
+
     def figures(self, results: dict) -> list[str]:
         """The PNG figures of the closed loop and of the data-size study; their file names."""
         import matplotlib
@@ -538,6 +554,7 @@ class Study:
         results |= self.learning(data)
         results["amdp"] = self.amdp()
         results["schedulers"] = self.closed_loop()
+        results["paired"] = self.paired()
         s = results["schedulers"]
         results["cnn_ms"] = s["cnn_policy"]["decision_ms"]
         results["exact_ms"] = s["exact"]["decision_ms"]

@@ -141,9 +141,17 @@ def test_a_scene_without_a_prior_gets_the_uniform_prior(scene_variant: SceneVari
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("steps", 0), ("scheduler", "oracle"), ("voi_depth", 0), ("voi_depth", 4), ("question_period", 0),
+    [("steps", 0), ("scheduler", "oracle"), ("voi_depth", 0), ("voi_depth", 5), ("question_period", 0),
      ("question_cost", -0.5), ("question_cost", math.nan), ("prior", "flat"), ("capture_range", 0.0)],
 )  # fmt: skip
 def test_nonsense_settings_are_refused(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field.split("_")[0].replace("voi", "voi depth")):
         EpisodeSettings(**{field: value})  # type: ignore[arg-type]
+
+
+def test_each_scenario_limits_its_horizon() -> None:
+    SCENARIOS["gridworld"].check_horizon(4)  # the grid world's 6^4 sequences are cheap
+    with pytest.raises(ValueError, match="between 1 and 3"):
+        SCENARIOS["fleming"].check_horizon(4)  # 16^4 sequences a decision: minutes
+    with pytest.raises(ValueError, match="between 1 and 3"):
+        Episode("fleming", EpisodeSettings(steps=1, voi_depth=4, scheduler="exact"))
