@@ -118,7 +118,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=100, help="episodes (default 100, the paper's)")
     p.add_argument("--steps", type=int, default=400, help="decision steps per episode (default 400)")
     p.add_argument(
-        "--depth", type=int, default=3, help=f"depth T of the deep labels, 1-{MAX_VOI_DEPTH} (default 3)"
+        "--depth",
+        type=int,
+        default=3,
+        help="depth T of the deep labels, 1 up to the scene's limit (Fleming 3; default 3)",
     )
     p.add_argument("--seed", type=int, default=TRAINING_SEEDS_FROM, help="first episode seed (default 1000)")
     p.add_argument(
@@ -152,8 +155,9 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
     for flag, value, low in (("--episodes", args.episodes, 1), ("--steps", args.steps, 1)):
         if value < low:
             raise UsageError(f"{flag} must be at least {low}, got {value}")
-    if not 1 <= args.depth <= MAX_VOI_DEPTH:
-        raise UsageError(f"--depth must be between 1 and {MAX_VOI_DEPTH}, got {args.depth}")
+    limit = min(MAX_VOI_DEPTH, scenario(args.scene).max_horizon)  # the scene's own limit (Fleming: 3)
+    if not 1 <= args.depth <= limit:
+        raise UsageError(f"--depth must be between 1 and {limit} for scene {args.scene}, got {args.depth}")
     if not 0 <= args.seed < 2**62:
         raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.out.suffix != ".npz" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():

@@ -146,8 +146,9 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
         raise UsageError(f"--out {args.out} must be a .json file in an existing folder")
     chosen = scenario(args.scene)
     depth = args.horizon or chosen.horizon
-    if not 1 <= depth <= MAX_VOI_DEPTH:
-        raise UsageError(f"--horizon must be between 1 and {MAX_VOI_DEPTH}, got {depth}")
+    limit = min(MAX_VOI_DEPTH, chosen.max_horizon)  # the scene's own limit (Fleming: 3)
+    if not 1 <= depth <= limit:
+        raise UsageError(f"--horizon must be between 1 and {limit} for scene {args.scene}, got {depth}")
     model = str(args.model) if args.model is not None else str(chosen.model_for(depth))
     return [
         Trial(args.scene, s, args.scheduler, depth, args.steps, model)
