@@ -18,9 +18,10 @@ def _blocks(language: str) -> list[str]:
 def test_setup_commands_install_then_run_main_job_and_tests() -> None:
     commands = [line for block in _blocks("bash") for line in block.splitlines() if "pip install" in line]
     assert any("pip install -e ." in c and "python -m sim.run --scene fleming" in c for c in commands)
-    assert any('pip install -e ".[test]"' in c and "python -m pytest" in c for c in commands)
+    tests = [c for c in commands if "python -m pytest" in c]
+    assert any('pip install -e ".[test,ray]"' in c for c in tests)  # the sweep tests run a real local Ray
     ci = (README.parent / ".ci" / "run").read_text()
-    assert 'pip install --quiet -e ".[test]"' in ci and "python -m pytest" in ci
+    assert 'pip install --quiet -e ".[test,ray]"' in ci and "python -m pytest" in ci
 
 
 def test_render_snippet_writes_a_frame(tmp_path: Path) -> None:
