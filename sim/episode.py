@@ -56,6 +56,16 @@ def sighting(cop: Pose, detection: Detection) -> Point | None:
     return cop[0] + c * fx - s * fy, cop[1] + s * fx + c * fy
 
 
+def _search_scenario(chosen: Scenario) -> Scenario:
+    """The scenario, if it is a search; SceneError (one line) for one that runs in another environment."""
+    if chosen.kind != "search":
+        raise SceneError(
+            f"scenario {chosen.name!r} runs in the grid-world environment (sim.gridworld), not in the "
+            f"search episode; its study is python -m sim.experiments {chosen.name}"
+        )
+    return chosen
+
+
 class Episode:
     """A cop searching a scenario for the robber, as an environment.
 
@@ -77,12 +87,7 @@ class Episode:
         *,
         overhead_size: tuple[int, int] | None = None,
     ) -> None:
-        self.scenario = scenario(scenario_) if isinstance(scenario_, str) else scenario_
-        if self.scenario.kind != "search":
-            raise SceneError(
-                f"scenario {self.scenario.name!r} runs in the grid-world environment (sim.gridworld), not "
-                f"in the search episode; its study is python -m sim.experiments {self.scenario.name}"
-            )
+        self.scenario = _search_scenario(scenario(scenario_) if isinstance(scenario_, str) else scenario_)
         self.settings = s = settings or EpisodeSettings()
         self.scene = self.scenario.load()
         self.overhead_size = overhead_size

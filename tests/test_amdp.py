@@ -105,3 +105,26 @@ def test_the_policy_file_round_trips_and_refuses_what_does_not_fit(tmp_path: Pat
         load_policy(junk, 6, 4)
     with pytest.raises(PolicyError, match="does not exist"):
         load_policy(tmp_path / "none.npz", 6, 4)
+
+
+def test_the_amdp_scheduler_asks_the_policys_camera(tmp_path: Path) -> None:
+    from estimation.queries import Query, QuerySet
+    from planning.errors import ModelError
+    from planning.schedulers import SchedulerInputs, make_scheduler
+
+    f = BeliefFeatures(n_cells=6, entropy_bins=3)
+    rng = np.random.default_rng(1)
+    policy = solve(rng.integers(0, 18, 300), rng.integers(0, 2, 300), rng.integers(0, 18, 300), f, 2,
+                   metadata={"scene": "field"})  # fmt: skip
+    path = tmp_path / "p.npz"
+    with path.open("wb") as out:
+        policy.write(out)
+    queries = QuerySet.of([Query(f"camera {k}", np.full((2, 3), 0.5)) for k in range(2)])
+    scheduler = make_scheduler("amdp", SchedulerInputs(queries, scene="field", model=str(path)))
+    for _ in range(5):
+        belief = rng.random((2, 3))
+        belief /= belief.sum()
+        decision = scheduler.select(belief)
+        assert decision is not None and decision.index == policy.actions[f.state(belief)]
+    with pytest.raises(ModelError, match="made for scene 'field'"):
+        make_scheduler("amdp", SchedulerInputs(queries, scene="fleming", model=str(path)))

@@ -115,7 +115,8 @@ def test_none_never_asks() -> None:
     assert NoneScheduler().select(belief) is None
 
 
-@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn"}))  # cnn needs a model: test_voinet.py
+# cnn needs a model (test_voinet.py), amdp a policy file (test_amdp.py)
+@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn", "amdp"}))
 def test_registry_builds_every_scheduler(name: str) -> None:
     feasible, belief, p_yes = small_world(8)
     inputs = SchedulerInputs(query_set(p_yes), lazy_walk(feasible), np.random.default_rng(0), depth=2)
@@ -127,10 +128,12 @@ def test_registry_builds_every_scheduler(name: str) -> None:
 
 def test_registry_refuses_unknown_names_and_missing_inputs() -> None:
     _, _, p_yes = small_world(0)
-    with pytest.raises(ValueError, match="unknown scheduler 'oracle'; known: cnn, exact, none, random"):
+    with pytest.raises(ValueError, match="unknown scheduler 'oracle'; known: amdp, cnn, exact, none, random"):
         make_scheduler("oracle", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="needs a model file"):
         make_scheduler("cnn", SchedulerInputs(query_set(p_yes)))
+    with pytest.raises(ValueError, match="needs a policy file"):
+        make_scheduler("amdp", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="generator"):
         make_scheduler("random", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="costs"):
