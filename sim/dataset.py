@@ -16,6 +16,7 @@ from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
 from planning.voi import ExactVOI
 from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+from sim.environments import Environment
 from sim.episode import Episode
 from sim.results import ResultsError
 from sim.scenarios import scenario, scenario_names
@@ -66,15 +67,21 @@ def record_episode(job: Job) -> dict[str, np.ndarray]:
     """Run one episode; at each question time, the belief and both VOI labels of every question.
     The episode goes on after the capture, so every episode gives steps / n_q beliefs."""
     env = episode(drive_settings(job), job.scene)
-    myopic = ExactVOI(env.queries)
-    deep = ExactVOI(env.queries, env.predict_period, job.depth)
     env.reset(job.seed)
+    return record_labels(env, job.depth)
+
+
+def record_labels(env: Environment, depth: int) -> dict[str, np.ndarray]:
+    """The rest of a reset episode driven by its own scheduler: at each question time, the belief and
+    the exact VOI of every question at depth 1 and at `depth` (on the episode's own question set)."""
+    myopic = ExactVOI(env.queries)
+    deep = ExactVOI(env.queries, env.predict_period, depth)
     beliefs, voi1, voi_t, steps = [], [], [], []
     while not env.done:
         belief = env.observation().belief
         beliefs.append(belief.astype(np.float32))
         voi1.append(myopic(belief).per_question)
-        voi_t.append(deep(belief).per_question if job.depth > 1 else voi1[-1])
+        voi_t.append(deep(belief).per_question if depth > 1 else voi1[-1])
         steps.append(env.step_index)
         for _ in env.period(env.scheduler.select(belief)):
             pass

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -22,7 +23,7 @@ from planning.mpc import MPC
 from planning.navigation import Navigator
 from planning.paths import PathPlanner
 from planning.robber import RandomGoalRobber
-from planning.schedulers import Decision, SchedulerInputs, make_scheduler
+from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
 from planning.search import GoalChooser
 from sim.scenarios import Scenario, scenario
 from sim.settings import EpisodeSettings
@@ -56,6 +57,61 @@ def sighting(cop: Pose, detection: Detection) -> Point | None:
     return cop[0] + c * fx - s * fy, cop[1] + s * fx + c * fy
 
 
+class QuestionLoop(ABC):
+    """The closed loop every environment shares (the search episode, the grid world's): one question
+    period after another, the scheduler choosing on the observed belief."""
+
+    question_period: int
+    scheduler: Scheduler
+    wall_s: float
+
+    @abstractmethod
+    def reset(self, seed: int) -> Observation: ...
+
+    @abstractmethod
+    def observation(self) -> Observation: ...
+
+    @property
+    @abstractmethod
+    def done(self) -> bool: ...
+
+    @abstractmethod
+    def step(self, question: Decision | int | None = None) -> tuple[Observation, StepRecord]: ...
+
+    @abstractmethod
+    def result(self) -> EpisodeResult: ...
+
+    def period(self, question: Decision | int | None) -> Iterator[tuple[Observation, StepRecord]]:
+        """One question period: up to n_q decision steps, `question` asked at the first; it ends
+        early when the episode does."""
+        for i in range(self.question_period):
+            if self.done:
+                return
+            yield self.step(question if i == 0 else None)
+
+    def run(
+        self,
+        seed: int,
+        on_step: Callable[[StepRecord], None] | None = None,
+        stop: Callable[[], bool] | None = None,
+    ) -> EpisodeResult:
+        """Reset with `seed`, then one question period after another (the scheduler choosing on the
+        observed belief) until the episode is done or `stop()` says so between two steps."""
+        self.reset(seed)
+        start = time.perf_counter()
+        try:
+            while not self.done and not (stop is not None and stop()):
+                decision = self.scheduler.select(self.observation().belief)
+                for _, record in self.period(decision):
+                    if on_step is not None:
+                        on_step(record)
+                    if stop is not None and stop():
+                        break
+        finally:
+            self.wall_s = time.perf_counter() - start
+        return self.result()
+
+
 def _search_scenario(chosen: Scenario) -> Scenario:
     """The scenario, if it is a search; SceneError (one line) for one that runs in another environment."""
     if chosen.kind != "search":
@@ -66,7 +122,7 @@ def _search_scenario(chosen: Scenario) -> Scenario:
     return chosen
 
 
-class Episode:
+class Episode(QuestionLoop):
     """A cop searching a scenario for the robber, as an environment.
 
     Built once per scenario (the scene, the grid, the motion model, the path graph, the question
@@ -308,37 +364,6 @@ class Episode:
         self._heard.append(record)
         self.log.hear(record)
         return record
-
-    def period(self, question: Decision | int | None) -> Iterator[tuple[Observation, StepRecord]]:
-        """One question period: up to n_q decision steps, `question` asked at the first; it ends
-        early when the episode does."""
-        for i in range(self.question_period):
-            if self.done:
-                return
-            yield self.step(question if i == 0 else None)
-
-    # --- the closed loop ---------------------------------------------------------------------
-    def run(
-        self,
-        seed: int,
-        on_step: Callable[[StepRecord], None] | None = None,
-        stop: Callable[[], bool] | None = None,
-    ) -> EpisodeResult:
-        """Reset with `seed`, then one question period after another (the scheduler choosing on the
-        observed belief) until the episode is done or `stop()` says so between two steps."""
-        self.reset(seed)
-        start = time.perf_counter()
-        try:
-            while not self.done and not (stop is not None and stop()):
-                decision = self.scheduler.select(self.observation().belief)
-                for _, record in self.period(decision):
-                    if on_step is not None:
-                        on_step(record)
-                    if stop is not None and stop():
-                        break
-        finally:
-            self.wall_s = time.perf_counter() - start
-        return self.result()
 
     def result(self) -> EpisodeResult:
         """The figures of the steps run so far."""

@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.environments import Environment, open_episode
+from sim.environments import open_episode
 from sim.settings import EpisodeSettings
-from sim.sweep import Backend, SweepError, add_backend_arguments, backend_from, run_sweep
+from sim.sweep import Backend, SweepError, add_backend_arguments, backend_from, episode, run_sweep
 from world.cli import Parser, UsageError
 from world.files import write_atomic, write_json_atomic
 
@@ -92,16 +92,6 @@ QUICK = Sizes(
 
 
 # --- stage jobs (module level: they run in worker processes) ----------------------------------------------
-_ENVIRONMENTS: dict[tuple[str, EpisodeSettings], Environment] = {}
-
-
-def _environment(scene: str, settings: EpisodeSettings) -> Environment:
-    env = _ENVIRONMENTS.get((scene, settings))
-    if env is None:
-        env = _ENVIRONMENTS[scene, settings] = open_episode(scene, settings)
-    return env
-
-
 @dataclass(frozen=True)
 class DataJob:
     scene: str
@@ -113,30 +103,15 @@ class DataJob:
 def record_data(job: DataJob) -> dict[str, np.ndarray]:
     """One data episode: at each step, the belief and the exact VOI of every camera at depths 1 and 4,
     on this episode's drawn false-alarm rates."""
-    from planning.voi import ExactVOI
+    from sim.dataset import record_labels
 
     settings = EpisodeSettings(
         steps=job.steps, scheduler=job.scheduler, voi_depth=DEPTH, false_alarm_range=FALSE_ALARM_RANGE
     )
-    env = _environment(job.scene, settings)
-    env.reset(job.seed)
-    myopic, deep = ExactVOI(env.queries), ExactVOI(env.queries, env.predict_period, DEPTH)
-    beliefs, voi1, voi4, steps = [], [], [], []
-    while not env.done:
-        belief = env.observation().belief
-        beliefs.append(belief.astype(np.float32))
-        voi1.append(myopic(belief).per_question)
-        voi4.append(deep(belief).per_question)
-        steps.append(env.step_index)
-        for _ in env.period(env.scheduler.select(belief)):
-            pass
-    return {
-        "beliefs": np.stack(beliefs),
-        "voi_myopic": np.stack(voi1).astype(np.float32),
-        "voi_deep": np.stack(voi4).astype(np.float32),
-        "step": np.asarray(steps, dtype=np.int32),
-        "false_alarm": np.asarray(getattr(env, "false_alarm", ()), dtype=np.float64),
-    }
+    env = episode(settings, job.scene)
+    env.reset(job.seed)  # draws the episode's false-alarm rates: the labels are exact on them
+    labels = record_labels(env, DEPTH)
+    return labels | {"false_alarm": np.asarray(getattr(env, "false_alarm", ()), dtype=np.float64)}
 
 
 def record_transitions(job: DataJob) -> dict[str, np.ndarray]:
@@ -144,7 +119,7 @@ def record_transitions(job: DataJob) -> dict[str, np.ndarray]:
     each camera was chosen on, the camera, and the feature state after the step."""
     from planning.amdp import BeliefFeatures
 
-    env = _environment(job.scene, EpisodeSettings(steps=job.steps, scheduler=job.scheduler))
+    env = episode(EpisodeSettings(steps=job.steps, scheduler=job.scheduler), job.scene)
     features = BeliefFeatures(env.grid.size)
     env.reset(job.seed)
     states, actions = [features.state(env.observation().belief)], []
@@ -173,7 +148,7 @@ def closed_loop(job: LoopJob) -> dict[str, np.ndarray | float]:
     """One closed-loop run on the scene's rates: entropy and MAP error per step, and the scheduler's
     time per decision (ms)."""
     settings = EpisodeSettings(steps=job.steps, scheduler=job.scheduler, voi_depth=DEPTH, model=job.model)
-    env = _environment(job.scene, settings)
+    env = episode(settings, job.scene)
     env.reset(job.seed)
     spent = []
     while not env.done:

@@ -16,8 +16,6 @@ the belief is predicted one step: b_{k+1}, the belief the next camera is chosen 
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -28,7 +26,7 @@ from estimation.motion import RandomWalk, motion_model
 from estimation.patches import CameraReports, camera_queries
 from estimation.queries import QuerySet
 from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
-from sim.episode import Observation
+from sim.episode import Observation, QuestionLoop
 from sim.scenarios import Scenario, scenario
 from sim.settings import EpisodeSettings
 from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, StepRecord, measure
@@ -45,7 +43,7 @@ def camera_frame_size(camera: PatchCamera) -> tuple[int, int]:
     return max(1, round(2 * hx * PIXELS_PER_M)), max(1, round(2 * hy * PIXELS_PER_M))
 
 
-class GridworldEpisode:
+class GridworldEpisode(QuestionLoop):
     """The grid world as an environment; built once per scenario, `reset(seed)` per episode.
 
     Randomness: SeedSequence(seed) spawns a generator for the target's start, its walk, the cameras'
@@ -224,34 +222,6 @@ class GridworldEpisode:
     def current_record(self) -> StepRecord:
         """A record of the state as it is (after a reset: before any step), for a first frame."""
         return self._record(self.step_index, None, NO_DETECTION, None)
-
-    def period(self, question: Decision | int | None) -> Iterator[tuple[Observation, StepRecord]]:
-        for i in range(self.question_period):
-            if self.done:
-                return
-            yield self.step(question if i == 0 else None)
-
-    def run(
-        self,
-        seed: int,
-        on_step: Callable[[StepRecord], None] | None = None,
-        stop: Callable[[], bool] | None = None,
-    ) -> EpisodeResult:
-        """Reset with `seed`, then the scheduler picks a camera at every question time until the step
-        limit or `stop()`."""
-        self.reset(seed)
-        start = time.perf_counter()
-        try:
-            while not self.done and not (stop is not None and stop()):
-                decision = self.scheduler.select(self.observation().belief)
-                for _, record in self.period(decision):
-                    if on_step is not None:
-                        on_step(record)
-                    if stop is not None and stop():
-                        break
-        finally:
-            self.wall_s = time.perf_counter() - start
-        return self.result()
 
     def result(self) -> EpisodeResult:
         if self.seed is None:

@@ -34,7 +34,7 @@ from world.cli import UsageError
 if TYPE_CHECKING:
     from multiprocessing.process import BaseProcess
 
-    from sim.episode import Episode
+    from sim.environments import Environment
     from sim.settings import EpisodeSettings
 
 ROOT = Path(__file__).resolve().parent.parent  # the project: what a Ray cluster's workers run
@@ -92,16 +92,17 @@ def backend_from(args: argparse.Namespace) -> Backend:
 
 
 # --- per worker process: environments built once, reset per job ---------------------------------
-_EPISODES: dict[tuple[str, EpisodeSettings], Episode] = {}
+_EPISODES: dict[tuple[str, EpisodeSettings], Environment] = {}
 
 
-def episode(settings: EpisodeSettings, scenario: str = "fleming") -> Episode:
-    """This process's environment of `scenario` with `settings` (built on its first job)."""
-    from sim.episode import Episode
+def episode(settings: EpisodeSettings, scenario: str = "fleming") -> Environment:
+    """This process's environment of `scenario` with `settings` (built on its first job): the search
+    episode, or the grid world's for a grid-world scenario."""
+    from sim.environments import open_episode
 
     env = _EPISODES.get((scenario, settings))
     if env is None:
-        env = _EPISODES[scenario, settings] = Episode(scenario, settings)
+        env = _EPISODES[scenario, settings] = open_episode(scenario, settings)
     return env
 
 

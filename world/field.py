@@ -19,8 +19,8 @@ import numpy as np
 from world import names
 from world.backend import load_mujoco, make_renderer
 from world.errors import SceneError
-from world.layout import Layout, PatchCamera, RobberShape, Wall
-from world.scenes import Scene, _cameras, _grid, _ModelReader, _rooms, compile_model
+from world.layout import Layout, PatchCamera, Wall
+from world.scenes import Scene, _cameras, _grid, _ModelReader, _robber_shape, _rooms, compile_model
 
 if TYPE_CHECKING:
     import mujoco
@@ -34,22 +34,6 @@ PATCH_SITE_PREFIX = "patch_"
 PATCH_CAMERA_PREFIX = "camera_"
 DETECTION_NUMERIC = "camera_detection"
 FALSE_ALARM_NUMERIC = "camera_false_alarm"
-
-
-def _target_shape(r: _ModelReader) -> RobberShape:
-    m = r.model
-    base = r.require("geom", TARGET_BASE_GEOM, r.geoms)
-    tower = r.require("geom", TARGET_TOWER_GEOM, r.geoms)
-    body_z = float(m.body_pos[m.geom_bodyid[base], 2])
-    base_z, base_half = body_z + float(m.geom_pos[base, 2]), float(m.geom_size[base, 1])
-    tower_z, tower_half = body_z + float(m.geom_pos[tower, 2]), float(m.geom_size[tower, 1])
-    return RobberShape(
-        base_radius=float(m.geom_size[base, 0]),
-        base_bottom=base_z - base_half,
-        base_top=base_z + base_half,
-        tower_radius=float(m.geom_size[tower, 0]),
-        top=tower_z + tower_half,
-    )
 
 
 def _patch_cameras(r: _ModelReader) -> tuple[PatchCamera, ...]:
@@ -103,7 +87,7 @@ def read_field_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<
     grid_shape, grid_resolution = _grid(r, bounds)
     if grid_shape is None or grid_resolution is None:
         raise r.fail(f"the grid world needs a {names.BELIEF_GRID_NUMERIC!r} numeric")
-    shape = _target_shape(r)
+    shape = _robber_shape(r, TARGET_BASE_GEOM, TARGET_TOWER_GEOM)
     return Layout(
         scene=scene,
         bounds=(cx - hx, cx + hx, cy - hy, cy + hy),

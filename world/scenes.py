@@ -213,11 +213,13 @@ def _cop_camera(r: _ModelReader) -> CameraMount:
     return CameraMount(forward=x, height=z, tilt_deg=tilt, fovy_deg=float(m.cam_fovy[i]))
 
 
-def _robber_shape(r: _ModelReader) -> RobberShape:
-    """The robber's base and tower cylinders (height measured from the floor)."""
+def _robber_shape(
+    r: _ModelReader, base_geom: str = names.ROBBER_BASE_GEOM, tower_geom: str = names.ROBBER_TOWER_GEOM
+) -> RobberShape:
+    """The robber's (or the grid world's target's) base and tower cylinders, heights from the floor."""
     m = r.model
-    base = r.require("geom", names.ROBBER_BASE_GEOM, r.geoms)
-    tower = r.require("geom", names.ROBBER_TOWER_GEOM, r.geoms)
+    base = r.require("geom", base_geom, r.geoms)
+    tower = r.require("geom", tower_geom, r.geoms)
     body_z = float(m.body_pos[m.geom_bodyid[base], 2])
     base_z, base_half = body_z + float(m.geom_pos[base, 2]), float(m.geom_size[base, 1])
     tower_z, tower_half = body_z + float(m.geom_pos[tower, 2]), float(m.geom_size[tower, 1])
