@@ -123,6 +123,21 @@ class NoneScheduler:
         return None
 
 
+@dataclass(frozen=True)
+class OracleReference:
+    """Not a question scheduler but the limit of every one: it never asks, and the episode sets the
+    cop's belief to the robber's true cell at every step (`reveals_truth`), so the camera, the
+    driving and the capture rule alone decide how soon a cop that knew everything catches it."""
+
+    reveals_truth: bool = True
+
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        return None
+
+
 @dataclass(frozen=True, eq=False)
 class SchedulerInputs:
     """What a scheduler factory may use; learned schedulers add their own fields (with defaults)."""
@@ -171,6 +186,10 @@ class CNNScheduler:
             return None
         voi = math.nan if policy else float(scores[index])
         return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores)
+
+
+def _oracle(inputs: SchedulerInputs) -> Scheduler:
+    return OracleReference()
 
 
 def _cnn(inputs: SchedulerInputs) -> Scheduler:
@@ -223,14 +242,36 @@ def _amdp(inputs: SchedulerInputs) -> Scheduler:
     return AMDPScheduler(inputs.queries, policy)
 
 
+def _most_mass(inputs: SchedulerInputs) -> Scheduler:
+    from planning.baselines import MostMassScheduler
+
+    return MostMassScheduler(inputs.queries)
+
+
+def _uncertain(inputs: SchedulerInputs) -> Scheduler:
+    from planning.baselines import UncertainScheduler
+
+    return UncertainScheduler(inputs.queries)
+
+
+def _likely_room(inputs: SchedulerInputs) -> Scheduler:
+    from planning.baselines import LikelyRoomScheduler
+
+    return LikelyRoomScheduler(inputs.queries)
+
+
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
 
 SCHEDULERS: dict[str, SchedulerFactory] = {
     "exact": _exact,
     "random": _random,
     "none": _none,
+    "oracle": _oracle,
     "cnn": _cnn,
     "amdp": _amdp,
+    "most-mass": _most_mass,
+    "uncertain": _uncertain,
+    "likely-room": _likely_room,
 }
 
 

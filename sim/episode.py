@@ -212,6 +212,18 @@ class Episode(QuestionLoop):
         between = np.linspace((cx, cy), (rx, ry), 9)[1:-1]
         return (rx, ry) if bool(np.all(self.scene.layout.is_clear(between, 0.0))) else None
 
+    @property
+    def reveals_truth(self) -> bool:
+        """The reference cop (`oracle`): its belief is the robber's true cell at every step."""
+        return bool(getattr(self.scheduler, "reveals_truth", False))
+
+    def _truth(self) -> Belief:
+        """All belief mass on the robber's true cell (the nearest feasible one)."""
+        x, y, _ = self.world.robber_pose()
+        p = np.zeros(self.grid.shape)
+        p[self.task.true_cell((x, y))] = 1.0
+        return Belief(self.grid, self.motion, p, p)
+
     def _spread(self, belief: np.ndarray) -> np.ndarray:
         return self.spread_motion.predict(belief, SPREAD_STEPS)
 
@@ -231,6 +243,8 @@ class Episode(QuestionLoop):
         self._heard = []
         self.scheduler.reset(np.random.default_rng(scheduler_seed))
         self.belief = Belief.start(self.grid, self.motion, self.task.start_distribution)
+        if self.reveals_truth:
+            self.belief = self._truth()
         self.cop.reset(self.world.cop_pose(), self.belief.p)
         self.log = EpisodeLog()
         self.step_index = 0
@@ -265,6 +279,8 @@ class Episode(QuestionLoop):
         frame = self.world.render(names.COP_CAMERA, *self.settings.camera_size)
         detection = detect(frame, self.detector)
         self.belief = predicted.result().update(self.camera.likelihood(cop, detection))
+        if self.reveals_truth:
+            self.belief = self._truth()
         if self.task.is_capture(detection) and not self.captured:
             self.captured, self.capture_step = True, k
         self.cop.observe(self.belief.p, cop, sighting(cop, detection))

@@ -128,8 +128,9 @@ def test_registry_builds_every_scheduler(name: str) -> None:
 
 def test_registry_refuses_unknown_names_and_missing_inputs() -> None:
     _, _, p_yes = small_world(0)
-    with pytest.raises(ValueError, match="unknown scheduler 'oracle'; known: amdp, cnn, exact, none, random"):
-        make_scheduler("oracle", SchedulerInputs(query_set(p_yes)))
+    known = "amdp, cnn, exact, likely-room, most-mass, none, oracle, random, uncertain"
+    with pytest.raises(ValueError, match=rf"unknown scheduler 'psychic'; known: {known}"):
+        make_scheduler("psychic", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="needs a model file"):
         make_scheduler("cnn", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="needs a policy file"):
