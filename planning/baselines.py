@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimation.queries import QuerySet
-from planning.schedulers import Decision
+from planning.decisions import Decision
 
 ROOM_RELATIONS = ("inside",)  # the questions about a room; every other relation is a landmark's
 

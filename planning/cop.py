@@ -54,6 +54,7 @@ class CopAgent:
         self.chooser = chooser
         self.settings = settings or CopSettings()
         self.goal: Goal | None = None
+        self.directed = False  # the current goal was given by a planner (`direct`), not chosen here
         self._look_left = 0
         self._look_heading: float | None = None
         self.held_back = 0  # control periods in which a forward command was held back
@@ -62,7 +63,7 @@ class CopAgent:
         """A new episode: forget every goal and plan, then choose the first goal on `belief`."""
         self.navigator.reset()
         self.goal, self._look_heading, self._look_left = None, None, 0
-        self.held_back = 0
+        self.held_back, self.directed = 0, False
         self.observe(belief, pose)
 
     @property
@@ -94,7 +95,14 @@ class CopAgent:
         ahead = dx * math.cos(pose[2]) + dy * math.sin(pose[2]) > 0.0
         return ahead and math.hypot(dx, dy) < self.settings.keep_clear
 
+    def direct(self, point: Point, pose: Pose) -> None:
+        """Drive to `point`, a goal a planner chose: it is held until reached (then the cop looks
+        round as usual), found unreachable, or a sighting of the robber calls for pursuit."""
+        self._set_goal(Goal((float(point[0]), float(point[1])), math.nan), pose)
+        self.directed = self.goal is not None
+
     def _set_goal(self, goal: Goal, pose: Pose) -> None:
+        self.directed = False
         self.goal = goal
         self._look_heading, self._look_left = None, 0
         if not self.navigator.set_goal(goal.point, pose):
@@ -139,6 +147,8 @@ class CopAgent:
             self.goal = None
             return
         nav = self.navigator
+        if self.directed and self.goal is not None and not (nav.reached or nav.unreachable):
+            return
         if self.goal is None or self.goal.pursuit or nav.reached or nav.unreachable or answered:
             self._set_goal(self.chooser.choose(belief, xy), pose)
             return

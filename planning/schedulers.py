@@ -5,44 +5,19 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from estimation.queries import Query, QuerySet
+from estimation.queries import QuerySet
+from planning.decisions import Decision, Scheduler
 from planning.errors import ModelError
 from planning.voi import ExactVOI, Predict, VOIResult
 
 if TYPE_CHECKING:
     from planning.amdp import AMDPPolicy
+    from planning.context import SearchContext
     from planning.voimodel import CNNVOI
-
-
-@dataclass(frozen=True, eq=False)
-class Decision:
-    """The question to ask: the query, its index in the set and its VOI in nats (NaN if not computed).
-
-    `sequence` is the planned open-loop question sequence that starts with it (just `(index,)` at
-    depth 1); `scores` holds the VOI of every question where the scheduler computed them.
-    """
-
-    query: Query
-    index: int
-    voi: float = math.nan
-    sequence: tuple[int, ...] = ()
-    scores: np.ndarray | None = field(default=None, repr=False)
-
-
-@runtime_checkable
-class Scheduler(Protocol):
-    """Chooses the next question on a belief (rows, cols); None means 'not worth asking'.
-
-    `reset(rng)` starts a new episode with the scheduler's own generator (a scheduler without
-    randomness ignores it); it must not rebuild anything costly."""
-
-    def select(self, belief: np.ndarray) -> Decision | None: ...
-
-    def reset(self, rng: np.random.Generator) -> None: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +124,7 @@ class SchedulerInputs:
     cost: float | tuple[float, ...] = 0.0
     scene: str = ""  # the scene a learned scheduler must have been trained for
     model: str | None = None  # the learned scheduler's checkpoint file
+    search: SearchContext | None = None  # the cop's side of the search, for schedulers that plan for it
 
 
 def _exact(inputs: SchedulerInputs) -> Scheduler:

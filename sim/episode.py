@@ -18,6 +18,7 @@ from estimation.detector import Detection, DetectorSettings, detect
 from estimation.grid import Grid
 from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.semantic import Dictionary, Human, SimulatedHuman
+from planning.context import SearchContext
 from planning.cop import CopAgent
 from planning.mpc import MPC
 from planning.navigation import Navigator
@@ -169,10 +170,37 @@ class Episode(QuestionLoop):
         self.voi_depth = s.voi_depth or self.scenario.horizon
         self.scenario.check_horizon(self.voi_depth)
         self.question_period = s.question_period or self.scenario.question_period
+        self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
+        chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
+        navigator = Navigator(grid, MPC(s.mpc), s.navigator, self.planner)
+        self.cop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
+        self.search_context = SearchContext(
+            grid=grid,
+            cop_pose=self.world.cop_pose,
+            chooser=chooser,
+            planner=self.planner,
+            camera=self.camera,
+            motion=self.motion,
+            question_period=self.question_period,
+            step_s=s.world.decision_dt,
+            cop_speed=s.navigator.cruise_speed,
+            capture_range=s.capture_range,
+        )
+        try:
+            self.scheduler = self._make_scheduler(s)
+        except BaseException:
+            self.world.close()  # a scheduler that cannot be built (a bad model file) leaves nothing open
+            raise
+        self.seed: int | None = None
+        self.wall_s = 0.0
+        self._heard: list[QuestionRecord | StatementRecord] = []
+        self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
+
+    def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
         model = s.model or (
             str(self.scenario.model_for(self.voi_depth)) if self.scheduler_name == "cnn" else None
         )
-        self.scheduler = make_scheduler(
+        return make_scheduler(
             self.scheduler_name,
             SchedulerInputs(
                 queries=self.queries,
@@ -182,16 +210,9 @@ class Episode(QuestionLoop):
                 cost=s.question_cost,
                 scene=self.scenario.name,
                 model=model,
+                search=self.search_context,
             ),
         )
-        self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
-        chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
-        navigator = Navigator(grid, MPC(s.mpc), s.navigator, self.planner)
-        self.cop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
-        self.seed: int | None = None
-        self.wall_s = 0.0
-        self._heard: list[QuestionRecord | StatementRecord] = []
-        self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
         """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
@@ -271,6 +292,8 @@ class Episode(QuestionLoop):
             raise RuntimeError("the episode is over; reset it")
         k = self.step_index
         asked = None if question is None else self._ask(question, k)
+        if isinstance(question, Decision) and question.goal is not None:
+            self.cop.direct(question.goal, self.world.cop_pose())
         # The motion prediction needs nothing of this step's world: it runs on the other core (the
         # sparse product releases the GIL) while MuJoCo advances.
         predicted = self._predictor.submit(self.belief.predict)
