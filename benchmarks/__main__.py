@@ -29,6 +29,7 @@ def build_parser(names: list[str]) -> argparse.ArgumentParser:
         "--episodes", type=int, help="episodes per scheduler, for benchmarks that run episodes"
     )
     parser.add_argument("--seeds", type=int, help="seeds 0..N-1 per scheduler (search; default 100)")
+    parser.add_argument("--first-seed", type=int, help="the first seed (search; default 0)")
     parser.add_argument("--schedulers", help="comma-separated table rows to run (search)")
     parser.add_argument(
         "--results", type=Path, help="keep each finished episode in this folder; a rerun resumes (sweeps)"
@@ -50,14 +51,18 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
         "results": args.results,
         "data": args.data,
         "steps": args.steps,
+        "first_seed": args.first_seed,
     }
     for name, value in given.items():
         if value is None:
             continue
+        flag = name.replace("_", "-")
         if name not in takes:
-            raise UsageError(f"benchmark {args.name!r} takes no --{name}")
+            raise UsageError(f"benchmark {args.name!r} takes no --{flag}")
         if name in ("episodes", "seeds", "steps") and value < 2:
             raise UsageError(f"--{name} must be at least 2")
+        if name == "first_seed" and not 0 <= value < 2**63:
+            raise UsageError(f"--first-seed must be a non-negative seed, got {value}")
         options[name] = value
     backend = backend_from(args)
     if "backend" in takes:

@@ -1,5 +1,7 @@
 """Search quality: seeded Fleming episodes per scheduler; capture rate and time to capture, with 95%
-bootstrap intervals, and seed-paired comparisons (wins, losses, ties, sign test) between schedulers."""
+bootstrap intervals, each row's mean as a ratio to the perfect-information reference (`oracle`), the
+scheduler's decision time, and seed-paired comparisons (wins, losses, ties, sign test, the paired
+mean difference with its interval) against the lone robot (`none`) and the best cheap baseline."""
 
 from __future__ import annotations
 
@@ -14,19 +16,30 @@ from sim.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics,
 from sim.sweep import Backend, episode, run_sweep
 from world.cli import UsageError
 
-# Table rows: name -> (scheduler, horizon T). "cnn T=3" is the scenario's default scheduler.
-VARIANTS: dict[str, tuple[str, int]] = {
+# Table rows: name -> (scheduler, horizon T); None: the scenario's default (what python -m sim.run uses).
+VARIANTS: dict[str, tuple[str | None, int | None]] = {
+    "default": (None, None),
+    "oracle": ("oracle", 1),
+    "plan": ("plan", 1),
+    "decision": ("decision", 1),
     "exact": ("exact", 1),
     "exact T=2": ("exact", 2),
     "exact T=3": ("exact", 3),
     "cnn T=1": ("cnn", 1),
     "cnn T=3": ("cnn", 3),
+    "uncertain": ("uncertain", 1),
+    "likely-room": ("likely-room", 1),
+    "most-mass": ("most-mass", 1),
     "random": ("random", 1),
     "none": ("none", 1),
 }
-DEFAULT = "cnn T=3"
+DEFAULT = "default"
+REFERENCE = "oracle"  # the limit: a cop whose belief is the robber's true cell at every step
+BASELINES = ("random", "uncertain", "likely-room", "most-mass")  # cheap schedulers to beat
 # Run unless --schedulers says otherwise; exact T=3 (about 1.4 s a decision) only when named.
-DEFAULT_SCHEDULERS = ("exact", "exact T=2", "cnn T=1", "cnn T=3", "random", "none")
+DEFAULT_SCHEDULERS = (
+    "default", "oracle", "decision", "cnn T=1", "uncertain", "likely-room", "random", "none"
+)  # fmt: skip
 STEPS = 400
 SEEDS = 100
 
@@ -45,6 +58,7 @@ def _episode(job: SearchJob) -> dict:
     env = episode(EpisodeSettings(steps=job.steps, scheduler=scheduler, voi_depth=depth))
     result = env.run(job.seed)
     return {
+        "decision_ms": [round(t * 1000.0, 3) for t in env.decision_s],
         "scheduler": job.variant,
         "seed": job.seed,
         "captured": result.captured,
@@ -54,6 +68,8 @@ def _episode(job: SearchJob) -> dict:
         "mean_map_error_m": float(np.mean(result.map_error_m)),
         "questions": len(result.questions),
         "collisions": result.collisions,
+        "scheduler_used": env.scheduler_name,
+        "horizon": env.voi_depth,
     }
 
 
@@ -90,13 +106,50 @@ def capture_steps(rows: list[dict], name: str) -> list[int | None]:
     return [r["capture_step"] + 1 if r["captured"] else None for r in mine]
 
 
+def default_scheduler(rows: list[dict]) -> str | None:
+    """What the `default` row ran: the main command's scheduler and its horizon."""
+    for r in rows:
+        if r["scheduler"] == DEFAULT:
+            return f"{r['scheduler_used']} T={r['horizon']}"
+    return None
+
+
+def decision_times(rows: list[dict], name: str) -> dict:
+    """One scheduler's decision times over all its episodes: median, 95th percentile and maximum (ms)."""
+    times = [t for r in rows if r["scheduler"] == name for t in r.get("decision_ms", [])]
+    if not times:
+        return {"decisions": 0, "median": None, "p95": None, "max": None}
+    return {
+        "decisions": len(times),
+        "median": round(float(np.median(times)), 3),
+        "p95": round(float(np.percentile(times, 95)), 3),
+        "max": round(float(np.max(times)), 3),
+    }
+
+
+def best_baseline(per: dict) -> str | None:
+    """The cheap baseline with the lowest mean capture step (uncaptured episodes count as the worst)."""
+    ran = [n for n in BASELINES if n in per and per[n]["mean_capture_step"] is not None]
+    return min(ran, key=lambda n: (-per[n]["capture_rate"], per[n]["mean_capture_step"]), default=None)
+
+
 def statistics(rows: list[dict], names: list[str]) -> tuple[dict, dict]:
-    """Per scheduler its capture statistics with bootstrap intervals; per pair of schedulers (the
-    earlier in the table first) the seed-paired comparison."""
+    """Per scheduler its capture statistics with bootstrap intervals, its decision times, its mean as
+    a ratio to the oracle's, and its seed-paired comparison against `none` and against the best cheap
+    baseline; per pair of schedulers (the earlier in the table first) the seed-paired comparison."""
     steps = {name: capture_steps(rows, name) for name in names}
     per = {name: capture_statistics(steps[name]) for name in names}
     paired = {f"{a} vs {b}": {"first": a, "second": b, **paired_comparison(steps[a], steps[b])} for a, b in
               combinations(names, 2)}  # fmt: skip
+    best = best_baseline(per)
+    limit = per.get(REFERENCE, {}).get("mean_capture_step")
+    for name, entry in per.items():
+        entry["decision_ms"] = decision_times(rows, name)
+        mean = entry["mean_capture_step"]
+        entry["ratio_to_oracle"] = round(mean / limit, 3) if mean is not None and limit else None
+        for key, other in (("vs_none", "none"), ("vs_best_baseline", best)):
+            if other is not None and other in steps and other != name:
+                entry[key] = {"second": other, **paired_comparison(steps[name], steps[other])}
     return per, paired
 
 
@@ -114,33 +167,6 @@ def parse_schedulers(text: str | None) -> list[str]:
     return sorted(set(names), key=list(VARIANTS).index)
 
 
-# Seed-paired comparisons kept under their old keys: how often the first catches it sooner.
-PAIRS = (
-    ("exact", "random"),
-    ("exact", "none"),
-    ("cnn T=3", "exact T=3"),
-    ("cnn T=3", "exact"),
-    ("cnn T=1", "exact"),
-)
-
-
-def _legacy(table: dict, rows: list[dict], seeds: int, steps: int) -> dict:
-    """The figures of the earlier table: reductions against exact T=1 and sooner/later counts."""
-    figures: dict = {}
-    mean = {name: entry["mean_steps_to_capture_censored"] for name, entry in table.items()}
-    for a, b in (("exact", "none"), ("exact", "random"), (DEFAULT, "none")):
-        if a in mean and b in mean:
-            figures[f"{a}_vs_{b}_reduction".replace(" ", "_").replace("=", "")] = round(
-                1 - mean[a] / mean[b], 3
-            )
-    by = {(r["scheduler"], r["seed"]): r["capture_step"] if r["captured"] else steps for r in rows}
-    for a, b in PAIRS:
-        if a in table and b in table:
-            figures[f"{a} sooner than {b}"] = sum(by[a, k] < by[b, k] for k in range(seeds))
-            figures[f"{a} later than {b}"] = sum(by[a, k] > by[b, k] for k in range(seeds))
-    return figures
-
-
 def run(
     quick: bool = False,
     episodes: int | None = None,
@@ -148,12 +174,14 @@ def run(
     schedulers: str | None = None,
     backend: Backend | None = None,
     results: Path | None = None,
+    first_seed: int = 0,
 ) -> dict:
-    """`seeds` (or its old name `episodes`) seeded episodes per scheduler, seeds 0 .. seeds-1."""
+    """`seeds` (or its old name `episodes`) seeded episodes per scheduler, seeds first_seed ..
+    first_seed + seeds - 1."""
     names = parse_schedulers(schedulers)
     seeds = seeds or episodes or (4 if quick else SEEDS)
     steps = 100 if quick else STEPS
-    jobs = [SearchJob(name, seed, steps) for seed in range(seeds) for name in names]
+    jobs = [SearchJob(name, seed, steps) for seed in range(first_seed, first_seed + seeds) for name in names]
     rows = run_sweep(
         _episode, jobs, backend, results=results, settings={"benchmark": "search", "steps": steps}
     )
@@ -161,14 +189,16 @@ def run(
     per, paired = statistics(rows, names)
     figures: dict = {
         "seeds": seeds,
+        "first_seed": first_seed,
         "episodes_per_scheduler": seeds,
         "steps": steps,
-        "default_scheduler": DEFAULT,
+        "default_scheduler": default_scheduler(rows),
+        "reference": REFERENCE,
+        "best_baseline": best_baseline(per),
         "bootstrap": {"level": LEVEL, "method": "percentile", "resamples": RESAMPLES, "seed": BOOTSTRAP_SEED},
         "schedulers": per,
         "paired": paired,
         "table": table,
     }
-    figures.update(_legacy(table, rows, seeds, steps))
     figures["episodes"] = rows
     return figures

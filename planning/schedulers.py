@@ -165,6 +165,8 @@ class CNNScheduler:
 
 
 def _oracle(inputs: SchedulerInputs) -> Scheduler:
+    if inputs.search is None:
+        raise ValueError("the oracle is a reference cop: it needs a search scenario with a cop")
     return OracleReference()
 
 
@@ -236,6 +238,19 @@ def _likely_room(inputs: SchedulerInputs) -> Scheduler:
     return LikelyRoomScheduler(inputs.queries)
 
 
+def _decision(inputs: SchedulerInputs) -> Scheduler:
+    from planning.decision_voi import DecisionVOIScheduler
+
+    if inputs.search is None:
+        raise ValueError(
+            "the decision scheduler values a question by the cop's next move: it needs a search "
+            "scenario with a cop"
+        )
+    if not isinstance(inputs.cost, float | int):
+        raise ValueError("the decision scheduler takes one question cost for every question")
+    return DecisionVOIScheduler(inputs.queries, inputs.search, float(inputs.cost))
+
+
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
 
 SCHEDULERS: dict[str, SchedulerFactory] = {
@@ -248,6 +263,7 @@ SCHEDULERS: dict[str, SchedulerFactory] = {
     "most-mass": _most_mass,
     "uncertain": _uncertain,
     "likely-room": _likely_room,
+    "decision": _decision,
 }
 
 

@@ -60,12 +60,17 @@ class GoalChooser:
         if not self.goal_cells.any():
             self.goal_cells = grid.feasible
 
-    def scores(self, belief: np.ndarray, cop_xy: Point) -> np.ndarray:
-        """(rows, cols) goal scores; zero off the goal cells or where unreachable."""
-        seen = np.asarray(self.spread(np.asarray(belief, dtype=np.float64)), dtype=np.float64)
+    def reach(self, cop_xy: Point) -> np.ndarray:
+        """(rows, cols) travel discount exp(-travel / travel_scale) of every goal cell from the cop;
+        zero off the goal cells or where unreachable. A goal's score is its spread mass times this."""
         travel = self.planner.distances_from(cop_xy)
-        score = seen * np.exp(-travel / self.settings.travel_scale)  # exp(-inf) = 0 where unreachable
-        return np.where(self.goal_cells, score, 0.0)
+        return np.where(self.goal_cells, np.exp(-travel / self.settings.travel_scale), 0.0)
+
+    def scores(self, belief: np.ndarray, cop_xy: Point) -> np.ndarray:
+        """(rows, cols) goal scores; zero off the goal cells or where unreachable. Linear in the
+        belief: the score of a goal is sum_x belief(x) times a weight of (goal, x)."""
+        seen = np.asarray(self.spread(np.asarray(belief, dtype=np.float64)), dtype=np.float64)
+        return seen * self.reach(cop_xy)
 
     def choose(self, belief: np.ndarray, cop_xy: Point, current: Point | None = None) -> Goal:
         """The best-scoring cell on this belief; given the `current` goal, that goal (with its new

@@ -65,6 +65,7 @@ class QuestionLoop(ABC):
     question_period: int
     scheduler: Scheduler
     wall_s: float
+    decision_s: list[float]  # wall seconds of each scheduler decision in the last `run`
 
     @abstractmethod
     def reset(self, seed: int) -> Observation: ...
@@ -99,10 +100,13 @@ class QuestionLoop(ABC):
         """Reset with `seed`, then one question period after another (the scheduler choosing on the
         observed belief) until the episode is done or `stop()` says so between two steps."""
         self.reset(seed)
+        self.decision_s = []
         start = time.perf_counter()
         try:
             while not self.done and not (stop is not None and stop()):
+                chosen_at = time.perf_counter()
                 decision = self.scheduler.select(self.observation().belief)
+                self.decision_s.append(time.perf_counter() - chosen_at)
                 for _, record in self.period(decision):
                     if on_step is not None:
                         on_step(record)
@@ -193,6 +197,7 @@ class Episode(QuestionLoop):
             raise
         self.seed: int | None = None
         self.wall_s = 0.0
+        self.decision_s: list[float] = []
         self._heard: list[QuestionRecord | StatementRecord] = []
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 

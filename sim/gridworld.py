@@ -81,6 +81,7 @@ class GridworldEpisode(QuestionLoop):
         self.frame_sizes = {c.name: camera_frame_size(c) for c in self.cameras}
         self.seed: int | None = None
         self.wall_s = 0.0
+        self.decision_s: list[float] = []
 
     def _shipped_model(self) -> str | None:
         if self.scheduler_name == "cnn":

@@ -110,5 +110,34 @@ def test_search_statistics_of_rows() -> None:
     )
     assert pair["sign_test_p"] == 0.5 and pair["both_captured"] == 1 and pair["mean_difference"] == -5.0
     assert parse_schedulers("none, cnn T=3") == ["cnn T=3", "none"]
-    with pytest.raises(UsageError, match="unknown 'oracle'"):
-        parse_schedulers("none,oracle")
+    assert parse_schedulers("none,oracle,default") == ["default", "oracle", "none"]
+    with pytest.raises(UsageError, match="unknown 'psychic'"):
+        parse_schedulers("none,psychic")
+
+
+def test_search_rows_against_the_oracle_and_the_best_baseline() -> None:
+    def row(name: str, seed: int, step: int | None, ms: tuple[float, ...] = ()) -> dict:
+        return {
+            "scheduler": name,
+            "seed": seed,
+            "captured": step is not None,
+            "capture_step": step,
+            "decision_ms": list(ms),
+        }
+
+    rows = [
+        row("oracle", 0, 1), row("oracle", 1, 3),  # capture steps 2, 4: mean 3
+        row("decision", 0, 5, (1.0, 3.0)), row("decision", 1, 7, (2.0,)),  # 6, 8: mean 7
+        row("uncertain", 0, 8), row("uncertain", 1, 10),  # 9, 11: mean 10
+        row("random", 0, 11), row("random", 1, 13),  # 12, 14: mean 13
+        row("none", 0, 20), row("none", 1, None),
+    ]  # fmt: skip
+    per, _ = statistics(rows, ["oracle", "decision", "uncertain", "random", "none"])
+    entry = per["decision"]
+    assert entry["ratio_to_oracle"] == round(7 / 3, 3) and per["oracle"]["ratio_to_oracle"] == 1.0
+    assert entry["decision_ms"] == {"decisions": 3, "median": 2.0, "p95": 2.9, "max": 3.0}
+    assert per["none"]["decision_ms"]["decisions"] == 0
+    assert entry["vs_best_baseline"]["second"] == "uncertain"  # random's mean is 13
+    assert entry["vs_best_baseline"]["mean_difference"] == -3.0
+    assert entry["vs_none"]["wins"] == 2 and entry["vs_none"]["both_captured"] == 1
+    assert "vs_best_baseline" not in per["uncertain"]  # no comparison with itself

@@ -1,0 +1,72 @@
+"""The decision-theoretic value of a question: how much its answer improves where the cop goes next.
+
+The paper values a question by the entropy it removes from the whole belief; a question that sharpens
+the belief where it changes nothing the cop does is worth nothing to the search. Here the cop's goal
+chooser scores a goal g on a belief b as U(g; b) = sum_x b(x) w(g, x) (spread mass worth seeing
+from g, discounted by the travel to it: planning/search.py), and the cop drives to the best goal.
+The value of asking q is the expected gain of choosing the goal after hearing the answer rather than
+before:
+
+    DVOI(q) = sum_a P(a) max_g U(g; b_a) - max_g U(g; b) = sum_a max_g U(g; b * L_a) - max_g U(g; b),
+
+the second form because U is linear in the belief and P(a) b_a = b * L_a (unnormalised), with
+L_yes = p_yes(q) and L_no = 1 - p_yes(q). It is never negative (the max of a sum is at most the sum
+of the maxes) and zero exactly when no answer would move the cop's choice. By linearity one spread of
+b * p_yes(q) per question gives both answers: spread(b * L_no) = spread(b) - spread(b * L_yes).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from estimation.queries import QuerySet
+from planning.baselines import uncertain_scores
+from planning.context import SearchContext
+from planning.decisions import Decision
+
+# Where every question leaves the cop's choice unchanged (all values zero), the ranking falls back
+# to the most uncertain answer; the tie-break is scaled far below any value that moves a goal.
+TIE_BREAK = 1e-9
+
+
+def decision_values(belief: np.ndarray, queries: QuerySet, context: SearchContext) -> np.ndarray:
+    """(n_queries,) DVOI of every question on `belief` for the cop where it stands now (units of the
+    goal chooser's score: belief mass worth seeing, discounted by travel)."""
+    b = np.asarray(belief, dtype=np.float64)
+    x, y, _ = context.cop_pose()
+    reach = context.chooser.reach((x, y))
+    spread = context.chooser.spread
+    seen = np.asarray(spread(b), dtype=np.float64)
+    seen_yes = np.asarray(spread(b[None] * queries.p_yes), dtype=np.float64)
+    base = float((seen * reach).max())
+    yes = (seen_yes * reach).max(axis=(1, 2))
+    no = ((seen[None] - seen_yes) * reach).max(axis=(1, 2))
+    return np.maximum(yes + no - base, 0.0)  # >= 0 in exact arithmetic; clip rounding below zero
+
+
+@dataclass(eq=False)
+class DecisionVOIScheduler:
+    """Asks the question of highest decision VOI (see the module docstring), ties broken by the
+    most uncertain answer. With a `cost` (in the chooser's score units) nothing is asked unless
+    some question's value exceeds it; with none it always asks."""
+
+    queries: QuerySet
+    context: SearchContext
+    cost: float = 0.0
+    last_values: np.ndarray | None = field(default=None, repr=False)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.last_values = None
+
+    def select(self, belief: np.ndarray) -> Decision | None:
+        values = decision_values(belief, self.queries, self.context)
+        self.last_values = values
+        if self.cost > 0.0 and not values.max() > self.cost:
+            return None
+        ranked = values + TIE_BREAK * uncertain_scores(belief, self.queries)
+        index = int(np.argmax(ranked))
+        voi = float(values[index]) if values[index] > 0.0 else math.nan
+        return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=values)

@@ -1,0 +1,128 @@
+"""The cheap baselines, the oracle reference and the decision-theoretic VOI, against hand cases and
+plain loops; the schedulers that read the cop's side of the search run in a real Fleming episode."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from estimation.belief import update
+from estimation.queries import Query, QuerySet
+from planning.baselines import (
+    LikelyRoomScheduler,
+    UncertainScheduler,
+    most_mass_scores,
+    p_yes_under,
+    uncertain_scores,
+)
+from planning.decision_voi import DecisionVOIScheduler, decision_values
+from planning.schedulers import SchedulerInputs, make_scheduler
+from sim.episode import Episode
+from sim.settings import EpisodeSettings
+
+
+def hand_set() -> tuple[np.ndarray, QuerySet]:
+    """A 2 x 2 grid: belief 0.4, 0.3 / 0.2, 0.1; three questions with hand-computable P(yes)."""
+    belief = np.array([[0.4, 0.3], [0.2, 0.1]])
+    queries = QuerySet.of(
+        [
+            Query("Is it inside the top row?", np.array([[1.0, 1.0], [0.0, 0.0]]), "inside", "Top"),  # 0.7
+            Query("Is it near the left?", np.array([[1.0, 0.0], [1.0, 0.0]]), "near", "Left"),  # 0.6
+            Query("Is it near the corner?", np.array([[0.0, 0.0], [0.0, 1.0]]), "near", "Corner"),  # 0.1
+        ]
+    )
+    return belief, queries
+
+
+def test_p_yes_under_the_belief_against_a_plain_loop() -> None:
+    rng = np.random.default_rng(3)
+    belief = rng.random((4, 5))
+    belief /= belief.sum()
+    queries = QuerySet.of([Query(f"q{i}", rng.random((4, 5))) for i in range(6)])
+    loop = [sum(belief[r, c] * q.p_yes[r, c] for r in range(4) for c in range(5)) for q in queries]
+    assert p_yes_under(belief, queries) == pytest.approx(loop, rel=1e-12)
+
+
+def test_uncertain_and_most_mass_on_a_hand_case() -> None:
+    belief, queries = hand_set()
+    assert p_yes_under(belief, queries) == pytest.approx([0.7, 0.6, 0.1])
+    assert uncertain_scores(belief, queries) == pytest.approx([-0.2, -0.1, -0.4])
+    assert UncertainScheduler(queries).select(belief).index == 1  # type: ignore[union-attr]
+    assert int(np.argmax(most_mass_scores(belief, queries))) == 0
+
+
+def test_likely_room_takes_turns_and_rounds() -> None:
+    belief, queries = hand_set()
+    scheduler = LikelyRoomScheduler(queries)
+    scheduler.reset(np.random.default_rng(0))
+    picks = [scheduler.select(belief).index for _ in range(6)]  # type: ignore[union-attr]
+    # room, landmark, room (its round over: the only room again), the other landmark, ...
+    assert picks == [0, 1, 0, 2, 0, 1]
+    scheduler.reset(np.random.default_rng(0))
+    assert scheduler.select(belief).index == 0  # type: ignore[union-attr]
+
+
+@pytest.fixture(scope="module")
+def episode() -> Iterator[Episode]:
+    with Episode("fleming", EpisodeSettings(steps=30, scheduler="decision")) as env:
+        env.reset(4)
+        for _ in range(3):
+            env.step()
+        yield env
+
+
+def brute_force_values(env: Episode, belief: np.ndarray) -> np.ndarray:
+    """sum_a P(a) max_g U(g; b_a) - max_g U(g; b), each posterior normalised: a plain loop."""
+    chooser, (x, y, _) = env.search_context.chooser, env.world.cop_pose()
+    base = chooser.scores(belief, (x, y)).max()
+    values = []
+    for query in env.queries:
+        value = -base
+        for answer in (True, False):
+            likelihood = query.likelihood(answer)
+            p_answer = float((belief * likelihood).sum())
+            posterior = update(belief, likelihood, outlier=0.0)
+            value += p_answer * chooser.scores(posterior, (x, y)).max()
+        values.append(value)
+    return np.array(values)
+
+
+def test_decision_values_equal_the_plain_definition(episode: Episode) -> None:
+    belief = episode.belief.p
+    values = decision_values(belief, episode.queries, episode.search_context)
+    expected = brute_force_values(episode, belief)
+    assert values == pytest.approx(np.maximum(expected, 0.0), rel=1e-9, abs=1e-15)
+    assert values.max() > 0.0  # some answer moves the cop on this belief
+
+
+def test_an_answer_that_cannot_move_the_cop_is_worth_nothing(episode: Episode) -> None:
+    flat = QuerySet.of([Query("Is it anywhere?", np.full(episode.grid.shape, 0.7))])
+    assert decision_values(episode.belief.p, flat, episode.search_context) == pytest.approx([0.0], abs=1e-15)
+
+
+def test_decision_scheduler_asks_the_highest_value_and_respects_a_cost(episode: Episode) -> None:
+    context = episode.search_context
+    scheduler = DecisionVOIScheduler(episode.queries, context)
+    decision = scheduler.select(episode.belief.p)
+    assert decision is not None and scheduler.last_values is not None
+    assert decision.index == int(np.argmax(scheduler.last_values))
+    costly = DecisionVOIScheduler(episode.queries, context, cost=float(scheduler.last_values.max()) * 2)
+    assert costly.select(episode.belief.p) is None
+
+
+def test_search_schedulers_need_a_search() -> None:
+    _, queries = hand_set()
+    for name in ("oracle", "decision"):
+        with pytest.raises(ValueError, match="needs a search scenario with a cop"):
+            make_scheduler(name, SchedulerInputs(queries))
+
+
+def test_the_oracle_knows_the_robbers_cell_and_asks_nothing() -> None:
+    with Episode("fleming", EpisodeSettings(steps=12, scheduler="oracle")) as env:
+        result = env.run(2)
+        assert result.questions == () and set(result.entropy) == {0.0}
+        assert set(result.truth_level) == {0.0}  # no cell is more probable than the true one
+        x, y, _ = env.world.robber_pose()
+        assert env.belief.p[env.task.true_cell((x, y))] == 1.0
