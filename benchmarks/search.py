@@ -22,6 +22,7 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "oracle": ("oracle", 1),
     "plan": ("plan", 1),
     "decision": ("decision", 1),
+    "decision-goal": ("decision-goal", 1),
     "exact": ("exact", 1),
     "exact T=2": ("exact", 2),
     "exact T=3": ("exact", 3),

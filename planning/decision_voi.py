@@ -1,4 +1,11 @@
-"""The decision-theoretic value of a question: how much its answer improves where the cop goes next.
+"""The decision-theoretic value of a question: how much its answer improves what the cop does.
+
+Two utilities of the cop's decision, both under its own goal chooser re-planned on each answer:
+
+- `tour` (the `decision` scheduler): the expected time to find the robber along the cop's sequence
+  of goals (planning/search_tour.py); a question is worth the expected seconds its answer saves,
+  J(b) - sum_a P(a) J(b_a).
+- `goal` (the `decision-goal` scheduler): the score of the next goal alone, below.
 
 The paper values a question by the entropy it removes from the whole belief; a question that sharpens
 the belief where it changes nothing the cop does is worth nothing to the search. Here the cop's goal
@@ -26,6 +33,7 @@ from estimation.queries import QuerySet
 from planning.baselines import uncertain_scores
 from planning.context import SearchContext
 from planning.decisions import Decision
+from planning.search_tour import SearchTour, tour_values
 
 # Where every question leaves the cop's choice unchanged (all values zero), the ranking falls back
 # to the most uncertain answer; the tie-break is scaled far below any value that moves a goal.
@@ -47,22 +55,40 @@ def decision_values(belief: np.ndarray, queries: QuerySet, context: SearchContex
     return np.maximum(yes + no - base, 0.0)  # >= 0 in exact arithmetic; clip rounding below zero
 
 
+UTILITIES = ("tour", "goal")
+
+
 @dataclass(eq=False)
 class DecisionVOIScheduler:
-    """Asks the question of highest decision VOI (see the module docstring), ties broken by the
-    most uncertain answer. With a `cost` (in the chooser's score units) nothing is asked unless
-    some question's value exceeds it; with none it always asks."""
+    """Asks the question of highest decision VOI under `utility` (see the module docstring), ties
+    broken by the most uncertain answer. With a `cost` (in the utility's units: seconds for `tour`,
+    the chooser's score for `goal`) nothing is asked unless some question's value exceeds it; with
+    none it always asks."""
 
     queries: QuerySet
     context: SearchContext
     cost: float = 0.0
+    utility: str = "tour"
     last_values: np.ndarray | None = field(default=None, repr=False)
+    tour: SearchTour | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.utility not in UTILITIES:
+            raise ValueError(f"unknown decision utility {self.utility!r}; known: {', '.join(UTILITIES)}")
+        if self.utility == "tour" and self.tour is None:
+            self.tour = SearchTour(self.context)
 
     def reset(self, rng: np.random.Generator) -> None:
         self.last_values = None
 
+    def values(self, belief: np.ndarray) -> np.ndarray:
+        """(n_queries,) the decision VOI of every question on this belief."""
+        if self.tour is not None:
+            return np.maximum(tour_values(belief, self.queries.p_yes, self.tour), 0.0)
+        return decision_values(belief, self.queries, self.context)
+
     def select(self, belief: np.ndarray) -> Decision | None:
-        values = decision_values(belief, self.queries, self.context)
+        values = self.values(belief)
         self.last_values = values
         if self.cost > 0.0 and not values.max() > self.cost:
             return None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -238,7 +239,7 @@ def _likely_room(inputs: SchedulerInputs) -> Scheduler:
     return LikelyRoomScheduler(inputs.queries)
 
 
-def _decision(inputs: SchedulerInputs) -> Scheduler:
+def _decision(inputs: SchedulerInputs, utility: str = "tour") -> Scheduler:
     from planning.decision_voi import DecisionVOIScheduler
 
     if inputs.search is None:
@@ -248,7 +249,7 @@ def _decision(inputs: SchedulerInputs) -> Scheduler:
         )
     if not isinstance(inputs.cost, float | int):
         raise ValueError("the decision scheduler takes one question cost for every question")
-    return DecisionVOIScheduler(inputs.queries, inputs.search, float(inputs.cost))
+    return DecisionVOIScheduler(inputs.queries, inputs.search, float(inputs.cost), utility)
 
 
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
@@ -264,6 +265,7 @@ SCHEDULERS: dict[str, SchedulerFactory] = {
     "uncertain": _uncertain,
     "likely-room": _likely_room,
     "decision": _decision,
+    "decision-goal": functools.partial(_decision, utility="goal"),
 }
 
 

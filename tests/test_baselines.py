@@ -3,6 +3,7 @@ plain loops; the schedulers that read the cop's side of the search run in a real
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -19,6 +20,7 @@ from planning.baselines import (
 )
 from planning.decision_voi import DecisionVOIScheduler, decision_values
 from planning.schedulers import SchedulerInputs, make_scheduler
+from planning.search_tour import SearchTour, tour_values
 from sim.episode import Episode
 from sim.settings import EpisodeSettings
 
@@ -104,11 +106,13 @@ def test_an_answer_that_cannot_move_the_cop_is_worth_nothing(episode: Episode) -
 
 def test_decision_scheduler_asks_the_highest_value_and_respects_a_cost(episode: Episode) -> None:
     context = episode.search_context
-    scheduler = DecisionVOIScheduler(episode.queries, context)
+    scheduler = DecisionVOIScheduler(episode.queries, context, utility="goal")
     decision = scheduler.select(episode.belief.p)
     assert decision is not None and scheduler.last_values is not None
     assert decision.index == int(np.argmax(scheduler.last_values))
-    costly = DecisionVOIScheduler(episode.queries, context, cost=float(scheduler.last_values.max()) * 2)
+    costly = DecisionVOIScheduler(
+        episode.queries, context, cost=float(scheduler.last_values.max()) * 2, utility="goal"
+    )
     assert costly.select(episode.belief.p) is None
 
 
@@ -126,3 +130,50 @@ def test_the_oracle_knows_the_robbers_cell_and_asks_nothing() -> None:
         assert set(result.truth_level) == {0.0}  # no cell is more probable than the true one
         x, y, _ = env.world.robber_pose()
         assert env.belief.p[env.task.true_cell((x, y))] == 1.0
+
+
+def plain_tour_time(tour: SearchTour, belief: np.ndarray, cop_xy: tuple[float, float]) -> float:
+    """J(b) of one belief by plain loops over the stops and the candidates (the oracle)."""
+    context, s = tour.context, tour.settings
+    left = np.asarray(context.chooser.spread(belief), dtype=np.float64).ravel()
+    total = left.sum()
+    travel = context.planner.distances_from(cop_xy)[tour._cells]
+    clock = cost = found = 0.0
+    for _ in range(s.stops):
+        best, best_score = 0, -1.0
+        for c in range(len(tour.points)):
+            mass = float(sum(left[i] for i in np.flatnonzero(tour.seen[c])))
+            score = mass * math.exp(-travel[c] / context.chooser.settings.travel_scale)
+            if score > best_score:
+                best, best_score = c, score
+        gained = float(left[tour.seen[best] > 0].sum())
+        leg = travel[best] if math.isfinite(travel[best]) else 0.0
+        clock += leg / context.cop_speed + s.look_s
+        cost += clock * gained
+        found += gained
+        left = np.where(tour.seen[best] > 0, 0.0, left)
+        travel = tour.between[best]
+    return cost + (clock + s.tail_s) * max(total - found, 0.0)
+
+
+def test_the_search_tour_against_plain_loops(episode: Episode) -> None:
+    tour = SearchTour(episode.search_context)
+    x, y, _ = episode.world.cop_pose()
+    belief = episode.belief.p
+    beliefs = np.stack([belief, 0.5 * belief, belief * episode.queries.p_yes[3]])
+    fast = tour.expected_time(beliefs)
+    plain = [plain_tour_time(tour, b, (x, y)) for b in beliefs]
+    assert fast == pytest.approx(plain, rel=1e-4)
+    assert fast[1] == pytest.approx(0.5 * fast[0], rel=1e-5)  # homogeneous of degree one
+
+
+def test_tour_values_are_the_expected_seconds_saved(episode: Episode) -> None:
+    tour = SearchTour(episode.search_context)
+    belief, p_yes = episode.belief.p, episode.queries.p_yes
+    values = tour_values(belief, p_yes, tour)
+    j = lambda b: float(tour.expected_time(b[None])[0])  # noqa: E731
+    for q in (0, 11):
+        expected = j(belief) - j(belief * p_yes[q]) - j(belief * (1.0 - p_yes[q]))
+        assert values[q] == pytest.approx(expected, rel=1e-4, abs=1e-6)
+    flat = np.full((1, *belief.shape), 0.7)  # an answer that says nothing saves nothing
+    assert tour_values(belief, flat, tour) == pytest.approx([0.0], abs=1e-3)

@@ -117,7 +117,7 @@ def test_none_never_asks() -> None:
 
 # cnn needs a model (test_voinet.py), amdp a policy file (test_amdp.py); the schedulers that read the
 # cop's side of the search need an episode (test_baselines.py)
-SEARCH_ONLY = {"oracle", "decision", "plan"}
+SEARCH_ONLY = {"oracle", "decision", "decision-goal", "plan"}
 
 
 @pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn", "amdp", *SEARCH_ONLY}))

@@ -1,0 +1,108 @@
+"""Expected time to find the robber along the cop's own sequence of goals, for many beliefs at once.
+
+The cop's goal chooser drives to the goal of highest score (mass worth seeing there, discounted by
+the travel to it), looks round, and chooses again on what is left. `SearchTour` plays that rule
+forward on a fixed lattice of candidate goals: at each stop the mass the camera sees from there (all
+round, with occlusion) is found, the rest carries on to the next stop. The expected time to find is
+
+    J(b) = sum_k t_k m_k + (t_K + tail_s) m_rest,
+
+t_k the arrival time at stop k (travel at the cop's speed plus a look round per stop), m_k the mass
+first seen there and m_rest what no stop of the tour sees. J is homogeneous of degree one in the
+belief and the tour's choices do not depend on its scale, so an unnormalised posterior b * L_a gives
+P(a) J(b_a) directly. The robber's motion is folded in once, by the chooser's own spread of the belief.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from planning.context import SearchContext
+
+
+@dataclass(frozen=True)
+class TourSettings:
+    """The lattice of candidate goals and the tour played on it."""
+
+    spacing: float = 1.0  # m between candidate goals
+    headings: int = 6  # camera headings whose views make up a look round
+    stops: int = 6  # stops of the tour
+    look_s: float = 2.0  # s spent looking round at each stop
+    tail_s: float = 30.0  # s after the last stop charged to mass no stop sees
+
+    def __post_init__(self) -> None:
+        if not self.spacing > 0.0 or self.headings < 1 or self.stops < 1:
+            raise ValueError("a tour needs a positive spacing, at least one heading and one stop")
+        if not (self.look_s >= 0.0 and self.tail_s >= 0.0):
+            raise ValueError("look and tail times must be non-negative")
+
+
+class SearchTour:
+    """Candidate goals with what the camera sees from each and the travel between them, built once."""
+
+    def __init__(self, context: SearchContext, settings: TourSettings | None = None) -> None:
+        self.context = context
+        self.settings = s = settings or TourSettings()
+        grid, chooser = context.grid, context.chooser
+        step = max(1, round(s.spacing / grid.resolution))
+        lattice = np.zeros(grid.shape, dtype=bool)
+        lattice[step // 2 :: step, step // 2 :: step] = True
+        rows, cols = np.nonzero(lattice & chooser.goal_cells)
+        self.points = np.array([grid.centre_of(int(r), int(c)) for r, c in zip(rows, cols, strict=True)])
+        headings = np.linspace(-np.pi, np.pi, s.headings, endpoint=False)
+        seen = np.zeros((len(self.points), grid.size), dtype=np.float32)
+        for i, (x, y) in enumerate(self.points):
+            view = np.zeros(grid.shape, dtype=bool)
+            for h in headings:
+                view |= context.camera.visibility((float(x), float(y), float(h)))
+            seen[i] = view.ravel()
+        self.seen = seen  # (C, cells): 1 where the look round from candidate c sees the cell
+        # A sparse product: no BLAS threads (a dense one with two threads on a busy two-core machine
+        # ran 150 times slower than one thread).
+        self._seen_sparse = sparse.csr_array(seen)
+        self.between = np.array(
+            [context.planner.distances_from((float(x), float(y)))[rows, cols] for x, y in self.points]
+        )  # (C, C) path lengths, inf where unreachable
+        self._cells = (rows, cols)
+
+    def expected_time(self, beliefs: np.ndarray) -> np.ndarray:
+        """(B,) J of each (unnormalised) belief (B, rows, cols) for the cop where it stands now, in
+        seconds times mass."""
+        s, context = self.settings, self.context
+        x, y, _ = context.cop_pose()
+        scale = context.chooser.settings.travel_scale
+        spread = np.asarray(context.chooser.spread(np.asarray(beliefs, dtype=np.float64)), dtype=np.float32)
+        left = spread.reshape(len(beliefs), -1)
+        total = left.sum(axis=1)
+        travel = np.broadcast_to(
+            context.planner.distances_from((x, y))[self._cells], (len(beliefs), len(self.points))
+        )
+        clock = np.zeros(len(beliefs))
+        cost = np.zeros(len(beliefs))
+        found = np.zeros(len(beliefs))
+        batch = np.arange(len(beliefs))
+        for _ in range(s.stops):
+            mass = (self._seen_sparse @ left.T).T  # (B, C): what a look round from each candidate finds
+            score = mass * np.exp(-travel / scale)
+            stop = np.argmax(score, axis=1)
+            gained = mass[batch, stop].astype(np.float64)
+            leg = travel[batch, stop]
+            clock = clock + np.where(np.isfinite(leg), leg, 0.0) / context.cop_speed + s.look_s
+            cost += clock * gained
+            found += gained
+            left = left * (1.0 - self.seen[stop])
+            travel = self.between[stop]
+        return cost + (clock + s.tail_s) * np.maximum(total - found, 0.0)
+
+
+def tour_values(belief: np.ndarray, queries_p_yes: np.ndarray, tour: SearchTour) -> np.ndarray:
+    """(n_queries,) expected seconds-to-find saved by asking each question: J(b) - sum_a J(b * L_a)."""
+    b = np.asarray(belief, dtype=np.float64)
+    yes = b[None] * queries_p_yes
+    beliefs = np.concatenate([b[None], yes, b[None] - yes])
+    j = tour.expected_time(beliefs)
+    n = len(queries_p_yes)
+    return j[0] - j[1 : n + 1] - j[n + 1 :]
