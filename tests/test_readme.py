@@ -46,3 +46,14 @@ def test_environment_snippets_run(tmp_path: Path) -> None:
         )
         assert done.returncode == 0, done.stderr
         assert done.stdout.strip()
+
+
+def test_measured_tables_match_their_json() -> None:
+    from benchmarks.tables import render
+
+    text = README.read_text()
+    assert render(text) == text, "a README table differs from its JSON: run python -m benchmarks.tables"
+    start = text.index("<!-- table:search -->")
+    row = text.index("| oracle", start)
+    edited = text[:row] + text[row:].replace("| oracle", "| oracle (edited by hand)", 1)
+    assert render(edited) == text  # a figure edited by hand is put back from the JSON

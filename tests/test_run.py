@@ -34,7 +34,8 @@ BAD_INPUTS = {
     "zero-steps": (["--steps", "0"], "--steps"),
     "word-steps": (["--steps", "many"], "--steps"),
     "negative-seed": (["--seed", "-3"], "--seed"),
-    "unknown-scheduler": (["--scheduler", "oracle"], "unknown scheduler 'oracle'"),
+    "unknown-scheduler": (["--scheduler", "psychic"], "unknown scheduler 'psychic'"),
+    "oracle-without-a-cop": (["--scene", "gridworld", "--scheduler", "oracle"], "needs a search scenario"),
     "deep-horizon": (["--horizon", "9"], "--horizon"),
     "negative-cost": (["--question-cost", "-1"], "--question-cost"),
     "nan-cost": (["--question-cost", "nan"], "--question-cost"),
@@ -74,6 +75,17 @@ def test_help_documents_every_option() -> None:
         "--plots", "--continue-after-capture", "--question-period", "--question-cost",
     ):  # fmt: skip
         assert option in result.stdout
+
+
+def test_the_capture_aware_schedulers_run_with_the_same_metrics(tmp_path: Path) -> None:
+    metrics = tmp_path / "decision.json"
+    result = run_cli("--scheduler", "decision", "--seed", "1", "--steps", "7", "--metrics", str(metrics))
+    assert result.returncode == 0, result.stderr
+    assert "fleming seed 1 scheduler decision" in result.stdout
+    data = json.loads(metrics.read_text())
+    assert data["scheduler"] == "decision" and data["steps"] == 7
+    assert [q["step"] for q in data["questions"]] == [0, 5]
+    assert all(q["voi"] is None or q["voi"] >= 0.0 for q in data["questions"])  # seconds saved
 
 
 def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
