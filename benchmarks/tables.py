@@ -75,12 +75,16 @@ def _pattern(name: str) -> re.Pattern[str]:
     return re.compile(rf"(<!-- table:{name} -->\n)(.*?)(\n<!-- /table:{name} -->)", re.S)
 
 
+def _replacement(table: str) -> Callable[[re.Match[str]], str]:
+    return lambda match: match.group(1) + table + match.group(3)
+
+
 def render(text: str) -> str:
     """`text` with every table replaced by the one made from its JSON."""
     for name, (source, make) in TABLES.items():
         figures = json.loads((DOCS / source).read_text())
         table = make(figures)
-        text, count = _pattern(name).subn(lambda m, t=table: m.group(1) + t + m.group(3), text)
+        text, count = _pattern(name).subn(_replacement(table), text)
         if count != 1:
             raise ValueError(f"README.md must hold the table {name!r} once between its markers, not {count}")
     return text
