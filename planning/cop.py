@@ -81,19 +81,25 @@ class CopAgent:
             error = math.remainder(self._look_heading - pose[2], 2 * math.pi)
             return 0.0, clamp(s.look_gain * error, -s.look_max_rate, s.look_max_rate)
         v, w = self.navigator.command(pose)
-        if v > 0.0 and self._closing_in(pose):
+        near = self._closing_in(pose)
+        if v > 0.0 and near is not None:
+            # Held back: turn the camera toward the robber instead, so a robber that stands its ground
+            # beside the cop (it gives way to a cop ahead of it) is seen, not waited for forever.
             self.held_back += 1
-            return 0.0, w
+            s = self.settings
+            error = math.remainder(math.atan2(near[1] - pose[1], near[0] - pose[0]) - pose[2], 2 * math.pi)
+            return 0.0, clamp(s.look_gain * error, -s.look_max_rate, s.look_max_rate)
         return v, w
 
-    def _closing_in(self, pose: Pose) -> bool:
-        """Driving forward would bring the cop closer to a robber its sensor finds within `keep_clear`."""
+    def _closing_in(self, pose: Pose) -> Point | None:
+        """Where the robber is when driving forward would bring the cop closer to a robber its sensor
+        finds within `keep_clear` ahead; None otherwise."""
         near = None if self.proximity is None else self.proximity()
         if near is None:
-            return False
+            return None
         dx, dy = near[0] - pose[0], near[1] - pose[1]
         ahead = dx * math.cos(pose[2]) + dy * math.sin(pose[2]) > 0.0
-        return ahead and math.hypot(dx, dy) < self.settings.keep_clear
+        return near if ahead and math.hypot(dx, dy) < self.settings.keep_clear else None
 
     def direct(self, point: Point, pose: Pose) -> None:
         """Drive to `point`, a goal a planner chose: it is held until reached (then the cop looks
