@@ -177,3 +177,13 @@ def test_tour_values_are_the_expected_seconds_saved(episode: Episode) -> None:
         assert values[q] == pytest.approx(expected, rel=1e-4, abs=1e-6)
     flat = np.full((1, *belief.shape), 0.7)  # an answer that says nothing saves nothing
     assert tour_values(belief, flat, tour) == pytest.approx([0.0], abs=1e-3)
+
+
+def test_a_cop_held_back_by_the_robber_turns_to_see_it() -> None:
+    # Seed 14: the robber gives way to the cop in a doorway 0.58 m away, out of the camera's view;
+    # a cop that only stopped (the keep-clear rule) waited 330 steps for it, one that turns its
+    # camera toward what its short-range sensor finds catches it at once.
+    with Episode("fleming", EpisodeSettings(steps=40, scheduler="oracle")) as env:
+        result = env.run(14)
+    assert result.captured and result.capture_step is not None and result.capture_step < 12
+    assert result.collisions == 0
