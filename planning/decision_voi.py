@@ -9,8 +9,9 @@ Two utilities of the cop's decision, both under its own goal chooser re-planned 
 
 The paper values a question by the entropy it removes from the whole belief; a question that sharpens
 the belief where it changes nothing the cop does is worth nothing to the search. For the next goal
-alone: the cop's goal chooser scores a goal g on a belief b as U(g; b) = sum_x b(x) w(g, x) (spread mass worth seeing
-from g, discounted by the travel to it: planning/search.py), and the cop drives to the best goal.
+alone: the cop's goal chooser scores a goal g on a belief b as U(g; b) = sum_x b(x) w(g, x) (spread
+mass worth seeing from g, discounted by the travel to it: planning/search.py), and the cop drives
+to the best goal.
 The value of asking q is the expected gain of choosing the goal after hearing the answer rather than
 before:
 
