@@ -150,7 +150,8 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     if args.scheduler is not None and args.scheduler not in SCHEDULERS:
         raise UsageError(f"unknown scheduler {args.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
     if args.horizon is not None and args.horizon > MAX_VOI_DEPTH:
-        raise UsageError(f"--horizon must be between 1 and {MAX_VOI_DEPTH}, got {args.horizon}")
+        limit = SCENARIOS[args.scene].max_horizon if args.scene in SCENARIOS else MAX_VOI_DEPTH
+        raise UsageError(f"--horizon of {args.scene!r} must be between 1 and {limit}, got {args.horizon}")
     _check_output_file(args.video, "--video", ".mp4")
     _check_output_file(args.metrics, "--metrics", ".json")
     if args.plots is not None and args.plots.exists() and not args.plots.is_dir():

@@ -36,7 +36,7 @@ BAD_INPUTS = {
     "negative-seed": (["--seed", "-3"], "--seed"),
     "unknown-scheduler": (["--scheduler", "psychic"], "unknown scheduler 'psychic'"),
     "oracle-without-a-cop": (["--scene", "gridworld", "--scheduler", "oracle"], "needs a search scenario"),
-    "deep-horizon": (["--horizon", "9"], "--horizon"),
+    "deep-horizon": (["--horizon", "9"], "--horizon of 'fleming' must be between 1 and 3"),
     "negative-cost": (["--question-cost", "-1"], "--question-cost"),
     "nan-cost": (["--question-cost", "nan"], "--question-cost"),
     "video-suffix": (["--video", "out.avi"], "must end in .mp4"),
