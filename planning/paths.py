@@ -160,6 +160,16 @@ class PathPlanner:
         dist = dijkstra(self._graph, indices=row * self.grid.cols + col)
         return np.where(self.grid.feasible.ravel(), dist, np.inf).reshape(self.grid.shape)
 
+    def tree_to(self, point: Point) -> tuple[np.ndarray, np.ndarray]:
+        """The shortest-path tree toward `point` (the graph is undirected): the cost-weighted
+        distance of every cell to it, (rows, cols), inf where unreachable; and, for every cell (row-
+        major index), the next cell on its shortest path to `point` (-1 at `point` itself and where
+        unreachable)."""
+        row, col = self.nearest_feasible_cell(point)
+        dist, pred = dijkstra(self._graph, indices=row * self.grid.cols + col, return_predecessors=True)
+        dist = np.where(self.grid.feasible.ravel(), dist, np.inf).reshape(self.grid.shape)
+        return dist, np.where(pred < 0, -1, pred).astype(np.int64)
+
 
 class Polyline:
     """A path (K, 2) parametrised by arc length: projection, points and headings along it."""

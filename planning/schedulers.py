@@ -16,6 +16,7 @@ from planning.voi import ExactVOI, Predict, VOIResult
 
 if TYPE_CHECKING:
     from planning.amdp import AMDPPolicy
+    from planning.capture_planning import PlanSettings
     from planning.context import SearchContext
     from planning.voimodel import CNNVOI
 
@@ -125,6 +126,7 @@ class SchedulerInputs:
     scene: str = ""  # the scene a learned scheduler must have been trained for
     model: str | None = None  # the learned scheduler's checkpoint file
     search: SearchContext | None = None  # the cop's side of the search, for schedulers that plan for it
+    plan: PlanSettings | None = None  # the plan scheduler's settings; None: its defaults
 
 
 def _exact(inputs: SchedulerInputs) -> Scheduler:
@@ -236,6 +238,14 @@ def _likely_room(inputs: SchedulerInputs) -> Scheduler:
     return LikelyRoomScheduler(inputs.queries)
 
 
+def _plan(inputs: SchedulerInputs) -> Scheduler:
+    from planning.capture_planning import PlanScheduler
+
+    if inputs.search is None:
+        raise ValueError("the plan scheduler needs the search it plans for (SchedulerInputs.search)")
+    return PlanScheduler(inputs.queries, inputs.search, inputs.plan)
+
+
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
 
 SCHEDULERS: dict[str, SchedulerFactory] = {
@@ -248,6 +258,7 @@ SCHEDULERS: dict[str, SchedulerFactory] = {
     "most-mass": _most_mass,
     "uncertain": _uncertain,
     "likely-room": _likely_room,
+    "plan": _plan,
 }
 
 

@@ -211,6 +211,7 @@ class Episode(QuestionLoop):
                 scene=self.scenario.name,
                 model=model,
                 search=self.search_context,
+                plan=s.plan,
             ),
         )
 

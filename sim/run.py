@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from planning.capture_planning import PlanSettings
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
 from sim import live
@@ -45,6 +46,23 @@ def _number(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
     return value
+
+
+def _any_number(text: str) -> float:
+    """A float as written (nan and inf included), for settings that check their own range."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def _plan_settings(args: argparse.Namespace) -> PlanSettings:
+    """The plan scheduler's search limits: a budget, a simulation count, or both (a count alone
+    makes the search deterministic)."""
+    budget = args.plan_budget
+    if budget is None and args.plan_simulations is None:
+        budget = PlanSettings().budget_s
+    return PlanSettings(budget_s=budget, simulations=args.plan_simulations)
 
 
 def _positive_int(text: str) -> int:
@@ -122,6 +140,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="belief over the robber's start, also where it starts (default: the scene's mixture if it "
         "has one, else uniform)",
     )
+    p.add_argument(
+        "--plan-budget",
+        type=_any_number,
+        default=None,
+        help="the plan scheduler's wall time per decision in seconds (default 0.5; with "
+        "--plan-simulations alone, none: a deterministic search)",
+    )
+    p.add_argument(
+        "--plan-simulations",
+        type=_whole_number,
+        default=None,
+        help="the plan scheduler's simulations per decision (default: as many as the budget allows)",
+    )
     p.add_argument("--video", type=Path, help="write an H.264 MP4 of the run here")
     p.add_argument("--fps", type=_fps, default=4.0, help="video frames per second (default 4)")
     p.add_argument("--metrics", type=Path, help="write the metrics JSON here")
@@ -166,6 +197,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
             question_cost=args.question_cost,
             prior=args.prior,
             continue_after_capture=args.continue_after_capture,
+            plan=_plan_settings(args),
         )
     except ValueError as err:
         raise UsageError(str(err)) from None

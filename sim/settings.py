@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from estimation.semantic import HumanErrorModel
+from planning.capture_planning import PlanSettings
 from planning.cop import CopSettings
 from planning.mpc import MPCSettings
 from planning.navigation import NavigatorSettings
@@ -49,6 +50,7 @@ class EpisodeSettings:
     navigator: NavigatorSettings = field(default_factory=NavigatorSettings)
     robber: RobberSettings = field(default_factory=RobberSettings)
     cop: CopSettings = field(default_factory=CopSettings)
+    plan: PlanSettings = field(default_factory=PlanSettings)  # the plan scheduler's search
 
     def __post_init__(self) -> None:
         if self.steps < 1:
