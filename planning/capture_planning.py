@@ -26,11 +26,12 @@ class PlanSettings:
     set only `simulations` for a deterministic search: one seed, one run). The tree is `horizon`
     question periods deep; an action is one of `goals` candidate goals (the best cells of the cop's
     own goal scores, at least `goal_separation` m apart, and the goal planned last) with one of the
-    `questions` questions whose answers are most uncertain (P(yes) nearest 1/2), or, at the root,
-    the cop's own choice on the posterior (no goal named) unless a fixed goal gains `own_margin`
-    steps. `exploration` is the UCB1 constant in decision
-    steps; at the horizon the rest of the search is valued at `leaf_weight` times the steps the cop
-    needs to drive to the robber."""
+    `questions` questions whose answers are most uncertain (P(yes) nearest 1/2), and at the root
+    also the cop's own choice on the posterior (no goal named). The search's best action is taken
+    only if its value beats the default action's (the most uncertain question, the cop's own
+    goal) by more than `margin` decision steps: the values of 500 simulations are noisy.
+    `exploration` is the UCB1 constant in decision steps; at the horizon the rest of the search is
+    valued at `leaf_weight` times the steps the cop needs to drive to the robber."""
 
     budget_s: float | None = 0.5
     simulations: int | None = None
@@ -40,7 +41,7 @@ class PlanSettings:
     goal_separation: float = 1.5  # m
     exploration: float = 10.0  # decision steps
     leaf_weight: float = 1.5
-    own_margin: float = 1.0  # decision steps a fixed goal must gain over the cop's own choice
+    margin: float = 3.0  # decision steps the best action must gain over the default one
 
     def __post_init__(self) -> None:
         try:
@@ -53,8 +54,8 @@ class PlanSettings:
             )
         if not (math.isfinite(self.goal_separation) and self.goal_separation >= 0.0):
             raise ValueError(f"the goal separation must be non-negative, got {self.goal_separation}")
-        if not (math.isfinite(self.own_margin) and self.own_margin >= 0.0):
-            raise ValueError(f"the own-goal margin must be non-negative, got {self.own_margin}")
+        if not (math.isfinite(self.margin) and self.margin >= 0.0):
+            raise ValueError(f"the margin must be a non-negative number of steps, got {self.margin}")
         if not (math.isfinite(self.leaf_weight) and self.leaf_weight >= 0.0):
             raise ValueError(f"the leaf weight must be a non-negative number, got {self.leaf_weight}")
 
@@ -93,7 +94,9 @@ class TransitionSampler:
 
     def next(self, cell: int, u: float) -> int:
         """The next cell from `cell` for a uniform draw `u` in [0, 1)."""
-        return int(self.targets[np.searchsorted(self.cumulative, cell + u, side="right")])
+        position = int(np.searchsorted(self.cumulative, cell + u, side="right"))
+        # cell + u can round up to cell + 1 (u within 1e-12 of 1): stay in the column
+        return int(self.targets[min(position, int(self.indptr[cell + 1]) - 1)])
 
 
 @dataclass(frozen=True, eq=False)
@@ -305,7 +308,7 @@ class CaptureProblem:
             robber = self.sampler.next(robber, float(draws[i]))
             seen = self.camera.distance_seen(leg.points[i], leg.headings[i], robber)
             if seen < math.inf:
-                closing = math.ceil(max(0.0, seen - self.capture_range) / self.paths.step_m)
+                closing = math.ceil(max(0.0, seen - self.capture_range - 1e-9) / self.paths.step_m)
                 return Outcome((robber, leg.end, depth + 1), answer, -float(i + 1 + closing), terminal=True)
         return Outcome((robber, leg.end, depth + 1), answer, -float(self.steps))
 
@@ -319,9 +322,8 @@ class PlanScheduler:
     """`--scheduler plan`: chooses the cop's next goal and the next question together by POMCP on
     `CaptureProblem` (planning/belief_planner.py), seeded from the scheduler's own generator.
 
-    The decision names no goal when the search's best is the cop's own choice after the answer (or
-    a fixed goal beats that by less than `own_margin` steps): the cop's goal chooser then acts on
-    the posterior, as with any other scheduler."""
+    The decision names no goal when the chosen action is the cop's own choice after the answer:
+    the cop's goal chooser then acts on the posterior, as with any other scheduler."""
 
     def __init__(
         self, queries: QuerySet, context: SearchContext, settings: PlanSettings | None = None
@@ -410,9 +412,9 @@ class PlanScheduler:
         return Decision(query=self.queries[index_q], index=index_q, sequence=(index_q,), goal=self.goal)
 
     def _choice(self, problem: CaptureProblem, result: SearchResult) -> int:
-        """The best root action, or the best with the cop's own goal unless that is `own_margin` worse."""
+        """The search's best root action if it gains more than `margin` steps over the default
+        action (the most uncertain question, the cop's own goal), else the default."""
         values = np.where(result.visits > 0, result.values, -np.inf)
         best = int(np.argmax(values))
-        own = np.arange(problem.root_goals - 1, len(values), problem.root_goals)
-        best_own = int(own[np.argmax(values[own])])
-        return best_own if values[best] - values[best_own] <= self.settings.own_margin else best
+        default = problem.root_goals - 1  # question 0 (the most uncertain), the cop's own goal
+        return best if values[best] - values[default] > self.settings.margin else default
