@@ -41,7 +41,9 @@ class PlanSettings:
     goal_separation: float = 1.5  # m
     exploration: float = 10.0  # decision steps
     leaf_weight: float = 1.5
-    margin: float = 3.0  # decision steps the best action must gain over the default one
+    margin: float = (
+        5.0  # decision steps the best action must gain over the default one (tuned on seeds 100-119)
+    )
 
     def __post_init__(self) -> None:
         try:

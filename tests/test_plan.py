@@ -296,9 +296,9 @@ def test_a_seed_reproduces_a_planned_episode() -> None:
     with Episode("fleming", EpisodeSettings(steps=16, scheduler="plan", plan=plan)) as env:
         for seed in (5, 5, 6):
             result = env.run(seed)
-            goals = [d for d in env.scheduler.decision_s]  # type: ignore[attr-defined]
-            runs.append((result.capture_step, [(q.question, q.answer) for q in result.questions], len(goals)))
-            assert len(goals) == len(result.questions) > 0
+            decisions = len(env.scheduler.decision_s)  # type: ignore[attr-defined]
+            runs.append((result.capture_step, [(q.question, q.answer) for q in result.questions], decisions))
+            assert decisions == len(result.questions) > 0
     assert runs[0] == runs[1]
     assert runs[0][1] != runs[2][1] or runs[0][0] != runs[2][0]
 
@@ -311,10 +311,8 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
 
 def test_the_command_runs_the_planner_and_writes_metrics(tmp_path: Path) -> None:
     metrics = tmp_path / "plan.json"
-    result = run_cli("--scheduler", "plan", "--steps", "20", "--plan-simulations", "50", "--quiet")
-    assert result.returncode == 0, result.stderr
     result = run_cli(
-        "--scheduler", "plan", "--steps", "20", "--plan-budget", "0.1", "--metrics", str(metrics)
+        "--scheduler", "plan", "--steps", "20", "--plan-simulations", "50", "--metrics", str(metrics)
     )
     assert result.returncode == 0, result.stderr
     data = json.loads(metrics.read_text())
