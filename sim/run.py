@@ -140,6 +140,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="belief over the robber's start, also where it starts (default: the scene's mixture if it "
         "has one, else uniform)",
     )
+    _add_plan_options(p)
+    p.add_argument("--video", type=Path, help="write an H.264 MP4 of the run here")
+    p.add_argument("--fps", type=_fps, default=4.0, help="video frames per second (default 4)")
+    p.add_argument("--metrics", type=Path, help="write the metrics JSON here")
+    p.add_argument("--plots", type=Path, help="write PNG plots into this folder")
+    p.add_argument("--continue-after-capture", action="store_true", help="keep searching after the capture")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    live.add_options(p)
+    return p
+
+
+def _add_plan_options(p: argparse.ArgumentParser) -> None:
+    """The plan scheduler's search limits (README, "Moves and questions planned together")."""
     p.add_argument(
         "--plan-budget",
         type=_any_number,
@@ -153,14 +166,6 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="the plan scheduler's simulations per decision (default: as many as the budget allows)",
     )
-    p.add_argument("--video", type=Path, help="write an H.264 MP4 of the run here")
-    p.add_argument("--fps", type=_fps, default=4.0, help="video frames per second (default 4)")
-    p.add_argument("--metrics", type=Path, help="write the metrics JSON here")
-    p.add_argument("--plots", type=Path, help="write PNG plots into this folder")
-    p.add_argument("--continue-after-capture", action="store_true", help="keep searching after the capture")
-    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
-    live.add_options(p)
-    return p
 
 
 def _check_output_file(path: Path | None, what: str, suffix: str) -> None:
