@@ -78,20 +78,24 @@ class _Node:
     visits: int = 0
     action_visits: np.ndarray = field(init=False)
     action_values: np.ndarray = field(init=False)
+    action_squares: np.ndarray = field(init=False)  # running sums of squared deviations (Welford)
     children: dict[tuple[int, Hashable], _Node] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.action_visits = np.zeros(self.n_actions, dtype=np.int64)
         self.action_values = np.zeros(self.n_actions, dtype=np.float64)
+        self.action_squares = np.zeros(self.n_actions, dtype=np.float64)
 
 
 @dataclass(frozen=True, eq=False)
 class SearchResult:
     """The search's answer at the root: the best action (highest mean return), every action's mean
-    return and visit count, and the number of simulations run."""
+    return, standard error of that mean (inf below two visits) and visit count, and the number of
+    simulations run."""
 
     action: int
     values: np.ndarray
+    errors: np.ndarray
     visits: np.ndarray
     simulations: int
 
@@ -135,9 +139,15 @@ class POMCP:
                 break
         tried = root.action_visits > 0
         values = np.where(tried, root.action_values, -np.inf)
+        n = root.action_visits
+        with np.errstate(divide="ignore", invalid="ignore"):
+            errors = np.where(
+                n > 1, np.sqrt(root.action_squares / np.maximum(n - 1, 1) / np.maximum(n, 1)), np.inf
+            )
         return SearchResult(
             action=int(np.argmax(values)),
             values=root.action_values.copy(),
+            errors=errors,
             visits=root.action_visits.copy(),
             simulations=count,
         )
@@ -169,5 +179,7 @@ class POMCP:
             total += self.settings.discount * later
         node.visits += 1
         node.action_visits[action] += 1
-        node.action_values[action] += (total - node.action_values[action]) / node.action_visits[action]
+        before = node.action_values[action]
+        node.action_values[action] += (total - before) / node.action_visits[action]
+        node.action_squares[action] += (total - before) * (total - node.action_values[action])
         return total

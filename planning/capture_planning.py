@@ -29,7 +29,9 @@ class PlanSettings:
     `questions` questions whose answers are most uncertain (P(yes) nearest 1/2), and at the root
     also the cop's own choice on the posterior (no goal named). The search's best action is taken
     only if its value beats the default action's (the most uncertain question, the cop's own
-    goal) by more than `margin` decision steps: the values of 500 simulations are noisy.
+    goal) by more than `margin` decision steps and by `confidence` standard errors of the
+    difference: the values of a few hundred simulations are noisy, and the best of 24 noisy means
+    is biased upward.
     `exploration` is the UCB1 constant in decision steps; at the horizon the rest of the search is
     valued at `leaf_weight` times the steps the cop needs to drive to the robber."""
 
@@ -41,9 +43,8 @@ class PlanSettings:
     goal_separation: float = 1.5  # m
     exploration: float = 10.0  # decision steps
     leaf_weight: float = 1.5
-    margin: float = (
-        5.0  # decision steps the best action must gain over the default one (tuned on seeds 100-119)
-    )
+    margin: float = 5.0  # decision steps the best action must gain over the default (seeds 100-119)
+    confidence: float = 2.0  # ... and standard errors of that gain
 
     def __post_init__(self) -> None:
         try:
@@ -56,6 +57,8 @@ class PlanSettings:
             )
         if not (math.isfinite(self.goal_separation) and self.goal_separation >= 0.0):
             raise ValueError(f"the goal separation must be non-negative, got {self.goal_separation}")
+        if not (math.isfinite(self.confidence) and self.confidence >= 0.0):
+            raise ValueError(f"the confidence must be a non-negative number, got {self.confidence}")
         if not (math.isfinite(self.margin) and self.margin >= 0.0):
             raise ValueError(f"the margin must be a non-negative number of steps, got {self.margin}")
         if not (math.isfinite(self.leaf_weight) and self.leaf_weight >= 0.0):
@@ -342,12 +345,13 @@ class PlanScheduler:
         self.rng = np.random.default_rng(0)
         self.goal: tuple[float, float] | None = None  # the goal planned last, a candidate while unreached
         self.last: SearchResult | None = None
-        self.decision_s: list[float] = []
+        self.decision_s: list[float] = []  # wall time of each decision of the episode
+        self.overrides = 0  # decisions of the episode where the search's best replaced the default
 
     def reset(self, rng: np.random.Generator) -> None:
         self.rng = rng
         self.goal, self.last = None, None
-        self.decision_s = []
+        self.decision_s, self.overrides = [], 0
 
     def _cell(self, point: tuple[float, float]) -> int:
         r, c = self.context.planner.nearest_feasible_cell(point)
@@ -402,6 +406,7 @@ class PlanScheduler:
         budget = None if s.budget_s is None else s.budget_s - (time.perf_counter() - start)
         result = self.solver.search(problem, self.rng, budget_s=budget)
         action = self._choice(problem, result)
+        self.overrides += action != problem.root_goals - 1
         goal, question = problem.action(action, 0)
         index_q = questions[question]
         if goal == len(candidates):
@@ -414,9 +419,13 @@ class PlanScheduler:
         return Decision(query=self.queries[index_q], index=index_q, sequence=(index_q,), goal=self.goal)
 
     def _choice(self, problem: CaptureProblem, result: SearchResult) -> int:
-        """The search's best root action if it gains more than `margin` steps over the default
-        action (the most uncertain question, the cop's own goal), else the default."""
+        """The search's best root action if its mean return beats the default action's (the most
+        uncertain question, the cop's own goal) by more than `margin` steps and `confidence`
+        standard errors of the difference, else the default."""
         values = np.where(result.visits > 0, result.values, -np.inf)
         best = int(np.argmax(values))
         default = problem.root_goals - 1  # question 0 (the most uncertain), the cop's own goal
-        return best if values[best] - values[default] > self.settings.margin else default
+        gain = values[best] - values[default]
+        error = math.hypot(result.errors[best], result.errors[default])
+        s = self.settings
+        return best if gain > s.margin and gain > s.confidence * error else default

@@ -97,6 +97,32 @@ def test_pomcp_finds_the_optimal_first_action_of_the_tiger(p_left: float, depth:
     assert result.values[best] <= oracle[best] + 0.5
 
 
+class Coin:
+    """One action, one decision: the reward is 1 with probability 0.3, else 0."""
+
+    def sample_state(self, rng: np.random.Generator) -> int:
+        return 0
+
+    def n_actions(self, depth: int) -> int:
+        return 1
+
+    def step(self, state: int, action: int, rng: np.random.Generator) -> Outcome[int]:
+        return Outcome(state, None, float(rng.random() < 0.3), terminal=True)
+
+    def estimate(self, state: int) -> float:
+        return 0.0
+
+
+def test_the_root_means_and_standard_errors_match_a_plain_loop() -> None:
+    result = POMCP(MCTSSettings(simulations=400, budget_s=None, depth=1)).search(
+        Coin(), np.random.default_rng(2)
+    )
+    rng = np.random.default_rng(2)
+    rewards = np.array([float(rng.random() < 0.3) for _ in range(400)])
+    assert result.values[0] == pytest.approx(rewards.mean())
+    assert result.errors[0] == pytest.approx(rewards.std(ddof=1) / math.sqrt(400))
+
+
 def test_pomcp_with_a_seed_and_a_count_is_reproducible() -> None:
     settings = MCTSSettings(simulations=500, budget_s=None, depth=3, exploration=30.0)
     a = POMCP(settings).search(Tiger(0.7), np.random.default_rng(3))
@@ -124,11 +150,13 @@ def test_a_time_budget_stops_the_search() -> None:
         {"horizon": 0},
         {"goals": 0},
         {"exploration": math.nan},
+        {"confidence": -1.0},
+        {"margin": math.inf},
     ],
     ids=str,
 )
 def test_nonsense_plan_settings_are_refused(bad: dict) -> None:
-    with pytest.raises(ValueError, match=r"plan|goal|separation|margin|weight"):
+    with pytest.raises(ValueError, match=r"plan|goal|separation|margin|weight|confidence"):
         PlanSettings(**bad)
 
 
