@@ -16,6 +16,7 @@ from planning.belief_planner import POMCP, MCTSSettings, Outcome, SearchResult
 from planning.context import SearchContext
 from planning.decisions import Decision
 
+RESERVE_S = 0.03  # s of a decision's budget kept back from the search (with 0.015: p95 4 ms over)
 State = tuple[int, int, int]  # the robber's cell, the cop's cell (row-major indices), the depth
 
 
@@ -164,7 +165,7 @@ class Leg:
 class CopPaths:
     """The cop's motion as the planner models it: along the shortest-path tree toward a goal (the
     path planner's graph, cell to cell), `step_m` m per decision step, the remainder of a step
-    carried to the next; legs are cached by (start cell, goal)."""
+    carried to the next; legs are cached by (start cell, goal, steps)."""
 
     def __init__(
         self, centres: np.ndarray, toward: list[np.ndarray], goal_cells: list[int], step_m: float
@@ -173,10 +174,11 @@ class CopPaths:
         self.toward = toward
         self.goal_cells = goal_cells
         self.step_m = step_m
-        self._legs: dict[tuple[int, int], Leg] = {}
+        self._legs: dict[tuple[int, int, int], Leg] = {}
 
     def leg(self, start: int, goal: int, steps: int) -> Leg:
-        key = (start, goal)
+        """`steps` decision steps from cell `start` toward target `goal` (an index into the targets)."""
+        key = (start, goal, steps)
         leg = self._legs.get(key)
         if leg is None:
             leg = self._legs[key] = self._drive(start, goal, steps)
@@ -403,7 +405,8 @@ class PlanScheduler:
             ctx.capture_range,
             s.leaf_weight,
         )
-        budget = None if s.budget_s is None else s.budget_s - (time.perf_counter() - start)
+        # The search gets what is left of the budget less a reserve for what follows it.
+        budget = None if s.budget_s is None else s.budget_s - (time.perf_counter() - start) - RESERVE_S
         result = self.solver.search(problem, self.rng, budget_s=budget)
         action = self._choice(problem, result)
         self.overrides += action != problem.root_goals - 1

@@ -115,8 +115,8 @@ def test_none_never_asks() -> None:
     assert NoneScheduler().select(belief) is None
 
 
-# cnn needs a model (test_voinet.py), amdp a policy file (test_amdp.py)
-@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn", "amdp"}))
+# cnn needs a model (test_voinet.py), amdp a policy file (test_amdp.py), plan the search (test_plan.py)
+@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn", "amdp", "plan"}))
 def test_registry_builds_every_scheduler(name: str) -> None:
     feasible, belief, p_yes = small_world(8)
     inputs = SchedulerInputs(query_set(p_yes), lazy_walk(feasible), np.random.default_rng(0), depth=2)
@@ -128,7 +128,7 @@ def test_registry_builds_every_scheduler(name: str) -> None:
 
 def test_registry_refuses_unknown_names_and_missing_inputs() -> None:
     _, _, p_yes = small_world(0)
-    known = "amdp, cnn, exact, likely-room, most-mass, none, oracle, random, uncertain"
+    known = "amdp, cnn, exact, likely-room, most-mass, none, oracle, plan, random, uncertain"
     with pytest.raises(ValueError, match=rf"unknown scheduler 'psychic'; known: {known}"):
         make_scheduler("psychic", SchedulerInputs(query_set(p_yes)))
     with pytest.raises(ValueError, match="needs a model file"):
