@@ -359,24 +359,27 @@ class PlanScheduler:
         r, c = self.context.planner.nearest_feasible_cell(point)
         return r * self.context.grid.cols + c
 
+    def _own_goals(self, belief: np.ndarray, questions: list[int], cop_xy: tuple[float, float]) -> np.ndarray:
+        """(questions, 2) cells: the cop's own goal after a no (0) and a yes (1) to each question,
+        its chooser on the posterior (the scores are linear in the belief's spread: one batch)."""
+        flat = belief.ravel()
+        likelihoods = np.stack([1.0 - self.p_yes[questions], self.p_yes[questions]], axis=1)
+        posteriors = flat * likelihoods  # (questions, 2, cells)
+        totals = posteriors.sum(axis=-1, keepdims=True)
+        posteriors = np.where(totals > 0.0, posteriors / np.where(totals > 0.0, totals, 1.0), flat)
+        scores = self.context.chooser.scores(posteriors.reshape(-1, *belief.shape), cop_xy)
+        return np.argmax(scores.reshape(len(questions), 2, -1), axis=-1)
+
     def select(self, belief: np.ndarray) -> Decision | None:
         start = time.perf_counter()
         ctx, s = self.context, self.settings
         pose = ctx.cop_pose()
         cop_xy = (float(pose[0]), float(pose[1]))
         b = np.asarray(belief, dtype=np.float64)
-        flat = b.ravel()
         questions = [
             int(q) for q in np.argsort(-uncertain_scores(b, self.queries), kind="stable")[: s.questions]
         ]
-        # The cop's own goal after each answer to each candidate question: its chooser on the
-        # posterior (the goal scores are linear in the belief's spread, so one batch serves all).
-        likelihoods = np.stack([1.0 - self.p_yes[questions], self.p_yes[questions]], axis=1)
-        posteriors = flat * likelihoods  # (questions, 2, cells)
-        totals = posteriors.sum(axis=-1, keepdims=True)
-        posteriors = np.where(totals > 0.0, posteriors / np.where(totals > 0.0, totals, 1.0), flat)
-        scores = ctx.chooser.scores(posteriors.reshape(-1, *b.shape), cop_xy)
-        own_cells = np.argmax(scores.reshape(len(questions), 2, -1), axis=-1)
+        own_cells = self._own_goals(b, questions, cop_xy)
         fixed = candidate_goals(ctx.chooser.scores(b, cop_xy), self.centres, s.goals, s.goal_separation)
         if self.goal is not None and math.dist(self.goal, cop_xy) > ctx.capture_range / 2:
             fixed.append(self._cell(self.goal))
