@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planning.capture_planning import PlanSettings
 from sim.settings import EpisodeSettings
 from sim.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
 from sim.sweep import Backend, episode, run_sweep
@@ -34,6 +35,9 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "random": ("random", 1),
     "none": ("none", 1),
 }
+# The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
+# any machine (its decision times are still measured).
+PLAN_SETTINGS = PlanSettings(budget_s=None, simulations=500)
 DEFAULT = "default"
 REFERENCE = "oracle"  # the limit: a cop whose belief is the robber's true cell at every step
 BASELINES = ("random", "uncertain", "likely-room", "most-mass")  # cheap schedulers to beat
@@ -56,7 +60,7 @@ class SearchJob:
 
 def _episode(job: SearchJob) -> dict:
     scheduler, depth = VARIANTS[job.variant]
-    env = episode(EpisodeSettings(steps=job.steps, scheduler=scheduler, voi_depth=depth))
+    env = episode(EpisodeSettings(steps=job.steps, scheduler=scheduler, voi_depth=depth, plan=PLAN_SETTINGS))
     result = env.run(job.seed)
     return {
         "decision_ms": [round(t * 1000.0, 3) for t in env.decision_s],

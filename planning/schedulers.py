@@ -17,6 +17,7 @@ from planning.voi import ExactVOI, Predict, VOIResult
 
 if TYPE_CHECKING:
     from planning.amdp import AMDPPolicy
+    from planning.capture_planning import PlanSettings
     from planning.context import SearchContext
     from planning.voimodel import CNNVOI
 
@@ -126,6 +127,7 @@ class SchedulerInputs:
     scene: str = ""  # the scene a learned scheduler must have been trained for
     model: str | None = None  # the learned scheduler's checkpoint file
     search: SearchContext | None = None  # the cop's side of the search, for schedulers that plan for it
+    plan: PlanSettings | None = None  # the plan scheduler's settings; None: its defaults
 
 
 def _exact(inputs: SchedulerInputs) -> Scheduler:
@@ -252,6 +254,14 @@ def _decision(inputs: SchedulerInputs, utility: str = "tour") -> Scheduler:
     return DecisionVOIScheduler(inputs.queries, inputs.search, float(inputs.cost), utility)
 
 
+def _plan(inputs: SchedulerInputs) -> Scheduler:
+    from planning.capture_planning import PlanScheduler
+
+    if inputs.search is None:
+        raise ValueError("the plan scheduler plans the cop's moves: it needs a search scenario with a cop")
+    return PlanScheduler(inputs.queries, inputs.search, inputs.plan)
+
+
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
 
 SCHEDULERS: dict[str, SchedulerFactory] = {
@@ -266,6 +276,7 @@ SCHEDULERS: dict[str, SchedulerFactory] = {
     "likely-room": _likely_room,
     "decision": _decision,
     "decision-goal": functools.partial(_decision, utility="goal"),
+    "plan": _plan,
 }
 
 

@@ -118,7 +118,7 @@ def test_decision_scheduler_asks_the_highest_value_and_respects_a_cost(episode: 
 
 def test_search_schedulers_need_a_search() -> None:
     _, queries = hand_set()
-    for name in ("oracle", "decision"):
+    for name in ("oracle", "decision", "plan"):
         with pytest.raises(ValueError, match="needs a search scenario with a cop"):
             make_scheduler(name, SchedulerInputs(queries))
 
