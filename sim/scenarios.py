@@ -80,7 +80,8 @@ SCENARIOS: dict[str, Scenario] = {
         name="fleming",
         scene_file=scene_path("fleming"),
         prior="mixture",
-        scheduler="cnn",
+        # The soonest capture on seeds 0-99 (docs/benchmarks/search.json): the decision-theoretic VOI.
+        scheduler="decision",
         horizon=3,
         models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
     ),
