@@ -76,15 +76,15 @@ class DecisionVOIScheduler:
     def __post_init__(self) -> None:
         if self.utility not in UTILITIES:
             raise ValueError(f"unknown decision utility {self.utility!r}; known: {', '.join(UTILITIES)}")
-        if self.utility == "tour" and self.tour is None:
-            self.tour = SearchTour(self.context)
 
     def reset(self, rng: np.random.Generator) -> None:
         self.last_values = None
 
     def values(self, belief: np.ndarray) -> np.ndarray:
         """(n_queries,) the decision VOI of every question on this belief."""
-        if self.tour is not None:
+        if self.utility == "tour":
+            if self.tour is None:  # built at the first decision (about 1 s), then kept for every episode
+                self.tour = SearchTour(self.context)
             return np.maximum(tour_values(belief, self.queries.p_yes, self.tour), 0.0)
         return decision_values(belief, self.queries, self.context)
 

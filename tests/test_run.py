@@ -96,17 +96,17 @@ def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
         "--video", str(video), "--metrics", str(metrics), "--plots", str(plots),
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
-    assert "fleming seed 3 scheduler cnn (T=3)" in result.stdout  # the shipped network is the default
+    assert "fleming seed 3 scheduler decision" in result.stdout  # the decision-theoretic VOI is the default
     data = json.loads(metrics.read_text())
     for key in (
         "scene", "seed", "scheduler", "horizon", "steps", "dt_s", "captured", "capture_step",
         "entropy", "map_error_m", "questions", "timing",
     ):  # fmt: skip
         assert key in data
-    assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "cnn"
+    assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "decision"
     assert data["steps"] == steps and len(data["entropy"]) == steps and len(data["map_error_m"]) == steps
     assert [q["step"] for q in data["questions"]] == [0, 5, 10]
-    assert all(q["voi"] is None for q in data["questions"])  # the shipped policy network estimates no VOI
+    assert all(q["voi"] is None or q["voi"] > 0.0 for q in data["questions"])  # seconds an answer saves
     assert set(data["timing"]) == {"wall_s", "steps_per_s"}
     frames, width, height, codec = read_video_info(video)
     assert frames == steps
