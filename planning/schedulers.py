@@ -264,6 +264,15 @@ def _plan(inputs: SchedulerInputs) -> Scheduler:
 
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
 
+# The schedulers whose choice depends on the look-ahead depth T (--horizon); the others ignore it.
+HORIZON_SCHEDULERS = frozenset({"exact", "cnn"})
+
+
+def scheduler_label(name: str, depth: int) -> str:
+    """'cnn (T=3)' for a scheduler that looks T questions ahead, else just its name."""
+    return f"{name} (T={depth})" if name in HORIZON_SCHEDULERS else name
+
+
 SCHEDULERS: dict[str, SchedulerFactory] = {
     "exact": _exact,
     "random": _random,

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from estimation.patches import camera_label
+from planning.schedulers import scheduler_label
 from sim.overlay import (
     COP_COLOUR,
     ROBBER_COLOUR,
@@ -130,7 +131,7 @@ def compose_frame(record: StepRecord, context: FrameContext, question: str) -> n
         )
     lines = [
         f"step {record.step} / {context.steps}   t = {record.time:.0f} s   "
-        f"scheduler {context.scheduler} (T={context.voi_depth})",
+        f"scheduler {scheduler_label(context.scheduler, context.voi_depth)}",
         question,
         f"entropy {record.entropy:.2f} nats   MAP error {record.map_error:.2f} m",
         f"CAPTURED at step {record.capture_step}" if record.captured else seen,

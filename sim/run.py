@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from planning.capture_planning import PlanSettings
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS
+from planning.schedulers import SCHEDULERS, scheduler_label
 from sim import live
 from sim.environments import Environment, open_episode
 from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
@@ -217,8 +217,9 @@ def summary(result: EpisodeResult, tracking: bool = False) -> str:
         caught = "tracking"
     entropy = sum(result.entropy) / n
     error = sum(result.map_error_m) / n
+    label = scheduler_label(result.scheduler, result.voi_depth)
     return (
-        f"{result.scene} seed {result.seed} scheduler {result.scheduler} (T={result.voi_depth}): {caught}; "
+        f"{result.scene} seed {result.seed} scheduler {label}: {caught}; "
         f"{result.steps} steps, {len(result.questions)} questions, mean entropy {entropy:.3f} nats, "
         f"mean MAP error {error:.2f} m, {result.steps_per_s:.1f} steps/s"
     )
