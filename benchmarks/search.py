@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from planning.capture_planning import PlanSettings
+from planning.schedulers import scheduler_label
 from sim.settings import EpisodeSettings
 from sim.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
 from sim.sweep import Backend, episode, run_sweep
@@ -115,7 +116,7 @@ def default_scheduler(rows: list[dict]) -> str | None:
     """What the `default` row ran: the main command's scheduler and its horizon."""
     for r in rows:
         if r["scheduler"] == DEFAULT:
-            return f"{r['scheduler_used']} T={r['horizon']}"
+            return scheduler_label(r["scheduler_used"], r["horizon"])
     return None
 
 

@@ -72,11 +72,11 @@ TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
 
 
 def _pattern(name: str) -> re.Pattern[str]:
-    return re.compile(rf"(<!-- table:{name} -->\n)(.*?)(\n<!-- /table:{name} -->)", re.S)
+    return re.compile(rf"(<!-- table:{name} -->\n)(.*?)(<!-- /table:{name} -->)", re.S)
 
 
 def _replacement(table: str) -> Callable[[re.Match[str]], str]:
-    return lambda match: match.group(1) + table + match.group(3)
+    return lambda match: match.group(1) + table + "\n" + match.group(3)
 
 
 def render(text: str) -> str:
@@ -93,7 +93,11 @@ def render(text: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     text = README.read_text()
-    new = render(text)
+    try:
+        new = render(text)
+    except (OSError, ValueError, KeyError) as err:  # a missing or malformed JSON, a marker lost
+        print(f"python -m benchmarks.tables: error: {err}", file=sys.stderr)
+        return 2
     if "--check" in args:
         if new != text:
             message = "the README's tables differ from their JSON: run python -m benchmarks.tables"
