@@ -10,12 +10,12 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
+from planning.scoreboard import choice_quality
 from planning.voi_data import VOIDataset
 from planning.voimodel import TrainedModel
 from planning.voinet import ENCODINGS, FORMULATIONS, NetConfig, VOINet, belief_images, trunk_for, voi_classes
 
 OPTIMISERS = ("sgd", "adam")
-TIE_TOLERANCE = 1e-6  # relative: a pick within this of the best VOI is the best (ties count)
 
 
 @dataclass(frozen=True)
@@ -74,32 +74,6 @@ class TrainSettings:
         if self.learning_rate is not None:
             return self.learning_rate
         return 0.01 if self.optimiser == "sgd" else 0.001
-
-
-def choice_quality(scores: np.ndarray, exact: np.ndarray) -> dict[str, float | int]:
-    """How well `scores` (B, n) pick questions, against exact VOI (B, n) of the same beliefs.
-
-    `top1_agreement`: the pick's exact VOI equals the best (within TIE_TOLERANCE; ties count);
-    `top3_agreement`: a best question is among the three highest scores; `regret`: mean of
-    (best - VOI of the pick) / best over the decisions whose best VOI is positive; `within_1pct`: the
-    pick's exact VOI is at least 0.99 of the best (at depth T > 1 the first questions' scores lie
-    close together, since any first question can be followed by the best sequence's)."""
-    scores, exact = np.asarray(scores, dtype=np.float64), np.asarray(exact, dtype=np.float64)
-    best = exact.max(axis=1)
-    threshold = best - TIE_TOLERANCE * np.abs(best)
-    pick = scores.argmax(axis=1)
-    picked = exact[np.arange(len(exact)), pick]
-    top3 = np.argsort(-scores, axis=1, kind="stable")[:, :3]
-    in_top3 = (np.take_along_axis(exact, top3, axis=1) >= threshold[:, None]).any(axis=1)
-    positive = best > 0.0
-    regret = (best[positive] - picked[positive]) / best[positive]
-    return {
-        "decisions": len(exact),
-        "top1_agreement": float(np.mean(picked >= threshold)) if len(exact) else float("nan"),
-        "top3_agreement": float(np.mean(in_top3)) if len(exact) else float("nan"),
-        "within_1pct": float(np.mean(picked >= 0.99 * best)) if len(exact) else float("nan"),
-        "regret": float(regret.mean()) if positive.any() else 0.0,
-    }
 
 
 def split_episodes(dataset: VOIDataset, settings: TrainSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,7 +1,9 @@
 """`python -m sim.evaluate`: the deep VOI estimator against exact VOI, in the closed loop.
 
 Episodes on seeds S .. S+N-1 are driven by the named scheduler; at every question time the CNN's
-choice is compared with exact VOI of depth T on the same belief, and both are timed there.
+choice is compared with exact VOI of depth T on the same belief, and both are timed there. The
+choice figures count each distinct belief once (every episode starts from the same prior) and stand
+beside the cheap baselines' on the same beliefs (`planning.scoreboard`).
 """
 
 from __future__ import annotations
@@ -18,8 +20,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from planning.baselines import most_mass_scores, uncertain_scores
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
+from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
 from planning.voi import ExactVOI
 from sim.results import ResultsError
 from sim.scenarios import scenario, scenario_names
@@ -59,14 +63,18 @@ def _comparer(path: str) -> CNNVOI:
 
 
 def run_trial(trial: Trial) -> dict:
-    """Run one episode; per decision the CNN's scores, the exact VOI and the time each took."""
+    """Run one episode; per decision the CNN's scores, the exact VOI and the time each took, the
+    baselines' scores and a digest of the belief."""
     env = episode(_settings(trial), trial.scene)
     cnn = _comparer(trial.model)
     exact = ExactVOI(env.queries, env.predict_period, trial.depth)
     env.reset(trial.seed)
-    scores, voi, cnn_s, exact_s = [], [], [], []
+    scores, voi, cnn_s, exact_s, keys, mass, uncertain = [], [], [], [], [], [], []
     while not env.done:
         belief = env.observation().belief
+        keys.append(belief_key(belief))
+        mass.append(most_mass_scores(belief, env.queries))
+        uncertain.append(uncertain_scores(belief, env.queries))
         started = time.perf_counter()
         scores.append(cnn.scores(belief))
         cnn_s.append(time.perf_counter() - started)
@@ -82,19 +90,42 @@ def run_trial(trial: Trial) -> dict:
         "voi": np.asarray(voi),
         "cnn_s": cnn_s,
         "exact_s": exact_s,
+        "belief_keys": keys,
+        "most_mass": np.asarray(mass),
+        "uncertain": np.asarray(uncertain),
+        "questions": list(env.queries.texts),
         "captured": result.captured,
         "capture_step": result.capture_step,
         "steps": result.steps,
     }
 
 
-def summarise(trials: Sequence[Trial], rows: Sequence[dict]) -> dict:
-    """The evaluation JSON: choice quality over all decisions, timings, and the episodes' captures."""
-    from planning.training import choice_quality
+def choice_figures(rows: Sequence[dict]) -> dict:
+    """The choice figures of the evaluation JSON: on each distinct belief once, the network's
+    agreement with exact VOI and the baselines' (`constant`: the question most often best on these
+    same beliefs, in-sample, so no fixed question does better here); `all_decisions`: the network's
+    top-1 and regret counting every decision, a shared prior once per episode."""
+    scores = np.concatenate([r["scores"] for r in rows])
+    voi = np.concatenate([r["voi"] for r in rows])
+    unique = first_of_each([k for r in rows for k in r["belief_keys"]])
+    quality = choice_quality(scores[unique], voi[unique])
+    everything = choice_quality(scores, voi)
+    constant = most_often_best(voi[unique])
+    mass = np.concatenate([r["most_mass"] for r in rows])[unique]
+    uncertain = np.concatenate([r["uncertain"] for r in rows])[unique]
+    return {
+        "decisions": len(voi),
+        "unique_decisions": len(unique),
+        **{k: v for k, v in quality.items() if k != "decisions"},
+        "all_decisions": {k: everything[k] for k in ("top1_agreement", "regret", "normalised_regret")},
+        "baselines": baseline_board(voi[unique], {"most-mass": mass, "uncertain": uncertain}, constant),
+        "constant_question": rows[0]["questions"][constant],
+    }
 
-    quality = choice_quality(
-        np.concatenate([r["scores"] for r in rows]), np.concatenate([r["voi"] for r in rows])
-    )
+
+def summarise(trials: Sequence[Trial], rows: Sequence[dict]) -> dict:
+    """The evaluation JSON: choice quality, timings, and the episodes' captures."""
+    quality = choice_figures(rows)
     cnn_ms = 1000.0 * float(np.median([t for r in rows for t in r["cnn_s"]]))
     exact_ms = 1000.0 * float(np.median([t for r in rows for t in r["exact_s"]]))
     caught = [r["capture_step"] + 1 for r in rows if r["captured"]]  # steps counted from 1
@@ -200,7 +231,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(
             f"{report['scheduler']} T={report['horizon']}: {report['decisions']} decisions, top-1 "
             f"{report['top1_agreement']:.3f}, top-3 {report['top3_agreement']:.3f}, "
-            f"regret {report['regret']:.4f}, "
+            f"regret {report['regret']:.4f}, normalised regret {report['normalised_regret']:.4f} "
+            f"({report['unique_decisions']} distinct beliefs), "
             f"cnn {report['cnn_ms']} ms, exact {report['exact_ms']} ms ({report['speedup']}x), "
             f"capture rate {report['capture_rate']}, mean capture step {report['mean_capture_step']}"
         )

@@ -243,7 +243,7 @@ def interval(values: Sequence[float]) -> dict[str, float | list[float]]:
 def confusions(scores: np.ndarray, exact: np.ndarray) -> dict[str, object]:
     """Where the picks go wrong: counts of (best camera, picked camera) pairs over the wrong picks
     (cameras numbered from 1), and the share of them between cameras 5 and 6."""
-    from planning.training import TIE_TOLERANCE
+    from planning.scoreboard import TIE_TOLERANCE
 
     best = exact.max(axis=1)
     pick = scores.argmax(axis=1)

@@ -14,7 +14,8 @@ import pytest
 import torch
 
 from planning.errors import ModelError
-from planning.training import Trainer, TrainSettings, choice_quality
+from planning.scoreboard import choice_quality
+from planning.training import Trainer, TrainSettings
 from planning.voi_data import DatasetError, combine, load_dataset
 from planning.voimodel import CNNVOI, TrainedModel, load_checkpoint, save_checkpoint
 from planning.voinet import (
@@ -130,6 +131,9 @@ def test_choice_quality_against_a_hand_computed_case() -> None:
     assert q["decisions"] == 4
     assert q["top1_agreement"] == 0.5 and q["top3_agreement"] == 0.5 and q["within_1pct"] == 0.5
     assert math.isclose(q["regret"], (0.0 + 0.5 + 0.75) / 3)
+    # normalised by each belief's spread (best - worst): row 1 (0.2 - 0.1) / 0.2, row 3 (0.4 - 0.1) / 0.3;
+    # row 2 has no spread and is left out
+    assert math.isclose(q["normalised_regret"], (0.0 + 0.5 + 1.0) / 3)
 
 
 def test_training_lowers_the_loss_and_reproduces(data_file: Path, trained: tuple[Trainer, Path]) -> None:
