@@ -15,6 +15,7 @@ from planning.amdp import (
     BeliefFeatures,
     PolicyError,
     load_policy,
+    reward_matrix,
     solve,
     transition_counts,
     value_iteration,
@@ -76,7 +77,9 @@ def test_solve_learns_counts_and_the_papers_rewards() -> None:
     h = f.bin_entropy()
     # lower entropy earns 1 / H'^2, the same bin costs 1 / H'^2: action 0 wins from state 3
     assert policy.actions[3] == 0 and policy.learned[3] and not policy.learned[0]
-    assert 1 / h[1] ** 2 > -1 / h[3] ** 2
+    # each observed move's reward, against the hand computation (the same bin is a cost, not a gain)
+    assert math.isclose(reward_matrix(counts[0], f, s)[3, 1], 1 / h[1] ** 2)
+    assert math.isclose(reward_matrix(counts[1], f, s)[3, 3], -1 / h[3] ** 2)
     # unseen states take the nearest seen bin of the same cell, else the most chosen action
     assert policy.actions[:4].tolist() == [0, 0, 0, 0] and policy.actions[4:].tolist() == [0, 0, 0, 0]
     assert policy.metadata["transitions"] == 3 and policy.metadata["learned_states"] == 1

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import gymnasium
@@ -103,5 +102,6 @@ def test_render_is_the_video_frame() -> None:
     assert SearchEnv("fleming", SHORT).render() is None
     with pytest.raises(ValueError, match="reward"):
         SearchEnv("fleming", SHORT, reward="money")
-    assert math.isfinite(float(frame.mean()))
+    # a rendered picture, not a blank or black one (a uint8 frame is always finite: no check there)
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 100 and 20.0 < frame.mean() < 235.0
     env.close()
