@@ -1,5 +1,7 @@
 """Belief consistency: over seeded Fleming episodes, how often the robber's true cell lies inside the
-belief's 50% and 90% highest-density regions, and the mean log probability of the true cell."""
+belief's 50% and 90% highest-density regions, and the mean log probability of the true cell; over
+all steps, by bins of steps, and before and after the capture (while the cop searches, and while it
+follows the robber at close range)."""
 
 from __future__ import annotations
 
@@ -53,6 +55,7 @@ def _episode(job: BeliefJob) -> dict:
         "levels": levels,
         "log_p": log_p,
         "map_error_m": list(result.map_error_m),
+        "capture_step": result.capture_step,  # index of the step of the capture, or None
         "feasible_cells": int(env.grid.feasible.sum()),
     }
 
@@ -74,6 +77,26 @@ def _summary(levels: np.ndarray, log_p: np.ndarray) -> dict:
         "log_score": round(float(np.mean(log_p)), 3),
         "log_score_se": se(np.mean(log_p, axis=1)),
         "steps": int(levels.size),
+    }
+
+
+def capture_split(rows: list[dict]) -> dict[str, dict[str, float]]:
+    """Coverage of the steps before the capture (a step's index below the capture step's; every step
+    of an episode without a capture) and from the capture on, all episodes pooled; and the steps of
+    each part."""
+    parts: dict[str, list[float]] = {"before": [], "after": []}
+    for r in rows:
+        cut = len(r["levels"]) if r["capture_step"] is None else r["capture_step"]
+        parts["before"] += r["levels"][:cut]
+        parts["after"] += r["levels"][cut:]
+
+    def cover(levels: list[float]) -> dict[str, float]:
+        return {"50": round(coverage(levels, 0.5), 4), "90": round(coverage(levels, 0.9), 4)}
+
+    return {
+        "coverage_before_capture": cover(parts["before"]),
+        "coverage_after_capture": cover(parts["after"]),
+        "steps_by_capture": {"before": len(parts["before"]), "after": len(parts["after"])},
     }
 
 
@@ -99,6 +122,7 @@ def summarise(rows: list[dict], steps: int) -> dict:
         entry["coverage_by_steps"] = by_steps
         entry["coverage_se_by_steps"] = se_by_steps
         entry["log_score_by_steps"] = log_by_steps
+        entry.update(capture_split(mine))
         entry["reliability"] = [round(float(v), 4) for v in reliability(levels.ravel(), NOMINALS)]
         out[name] = entry
     return out
@@ -148,5 +172,8 @@ def run(
     figures: dict = {"episodes": episodes, "steps_per_episode": steps, "schedulers": table}
     default = table[SCHEDULERS[0]]
     figures.update({k: default[k] for k in ("coverage", "coverage_by_steps", "log_score")})
+    figures.update(
+        {k: default[k] for k in ("coverage_before_capture", "coverage_after_capture", "steps_by_capture")}
+    )
     figures.update({k: default[k] for k in ("uniform_log_score", "map_error_m", "steps")})
     return figures

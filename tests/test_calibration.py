@@ -71,3 +71,17 @@ def test_coverage_and_reliability_by_hand() -> None:
     assert coverage(levels, 0.9) == pytest.approx(0.8)
     assert np.allclose(reliability(levels, [0.0, 0.5, 0.9, 1.0]), [0.0, 0.4, 0.8, 1.0])
     assert math.isnan(coverage([], 0.5))
+
+
+def test_the_belief_benchmark_splits_coverage_at_the_capture() -> None:
+    from benchmarks.belief import capture_split
+
+    rows = [
+        {"levels": [0.1, 0.6, 0.95, 0.2, 0.3], "capture_step": 2},  # before: 0.1, 0.6; after: 0.95, 0.2, 0.3
+        {"levels": [0.4, 0.92], "capture_step": None},  # never caught: every step is before
+    ]
+    split = capture_split(rows)
+    assert split["steps_by_capture"] == {"before": 4, "after": 3}
+    # before: 0.1 and 0.4 lie below 1/2, 0.92 not below 0.9
+    assert split["coverage_before_capture"] == {"50": 0.5, "90": 0.75}
+    assert split["coverage_after_capture"] == {"50": round(2 / 3, 4), "90": round(2 / 3, 4)}
