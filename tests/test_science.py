@@ -61,6 +61,7 @@ CHECKS = {
         Check("top1_agreement", D1, ("top1_agreement",), 0.1, True),
         Check("normalised_regret", D1, ("normalised_regret",), 0.03, False),
     ),
+    "fleming_depth3": (Check("normalised_regret", D3, ("normalised_regret",), 0.03, False),),
     "gridworld_depth4": (Check("top1_agreement", GRIDWORLD, ("policy_accuracy",), 0.1, True),),
 }
 
