@@ -1,0 +1,111 @@
+"""Figures in README.md and docs/RESULTS.md are measurements: each sentence listed here must read, word
+for word, with the figures of the JSON it names filled in (a rerun that changes a figure fails here
+until the text is updated)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class Claim:
+    document: str  # relative to the repository
+    text: str  # with one {} per figure
+    source: str  # the JSON, relative to the repository
+    figures: tuple[tuple[str, str], ...]  # (dotted key path, format spec) per {}
+
+    def expected(self) -> str:
+        data = json.loads((ROOT / self.source).read_text())
+        values = [format(_lookup(data, path), spec) for path, spec in self.figures]
+        return self.text.format(*values)
+
+
+def _lookup(data: Any, path: str) -> Any:
+    for key in path.split("/"):
+        data = data[int(key)] if isinstance(data, list) else data[key]
+    return data
+
+
+D1, D3 = "docs/benchmarks/evaluate_depth1.json", "docs/benchmarks/evaluate_depth3.json"
+BELIEF = "docs/benchmarks/belief.json"
+GRID = "docs/gridworld/results.json"
+F3 = ".3f"
+
+CLAIMS = [
+    Claim(
+        "docs/RESULTS.md",
+        "| depth 1 | {} | {} | {} | {} | {} | {} | {} |",
+        D1,
+        (
+            ("decisions", "d"),
+            ("unique_decisions", "d"),
+            ("top1_agreement", F3),
+            ("regret", ".4f"),
+            ("normalised_regret", ".4f"),
+            ("all_decisions/top1_agreement", F3),
+            ("all_decisions/regret", ".4f"),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "| depth 3 | {} | {} | {} | {} | {} | {} | {} |",
+        D3,
+        (
+            ("decisions", "d"),
+            ("unique_decisions", "d"),
+            ("top1_agreement", F3),
+            ("regret", ".4f"),
+            ("normalised_regret", ".4f"),
+            ("all_decisions/top1_agreement", F3),
+            ("all_decisions/regret", ".4f"),
+        ),
+    ),
+    *[
+        Claim(
+            "docs/RESULTS.md",
+            f"| {depth} | {name} | {{}} | {{}} | {{}} |",
+            source,
+            (
+                (f"baselines/{name}/top1_agreement", F3),
+                (f"baselines/{name}/regret", ".4f"),
+                (f"baselines/{name}/normalised_regret", ".4f"),
+            ),
+        )
+        for depth, source in (("depth 1", D1), ("depth 3", D3))
+        for name in ("constant", "most-mass", "uncertain")
+    ],
+    Claim(
+        "README.md",
+        "at depth 1 the shipped network picks the exact best question on {} of {} distinct beliefs",
+        D1,
+        (("top1_agreement", F3), ("unique_decisions", "d")),
+    ),
+    Claim(
+        "README.md",
+        "the question with the most belief mass scores {} (regret {}, against the network's {})",
+        D1,
+        (
+            ("baselines/most-mass/top1_agreement", F3),
+            ("baselines/most-mass/regret", ".3f"),
+            ("regret", ".3f"),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "(reward learning performs similarly) | **no**: best-camera accuracy {} against policy learning's {}",
+        GRID,
+        (("reward_accuracy", F3), ("policy_accuracy", F3)),
+    ),
+]
+
+
+@pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.document}:{c.text[:40]}")
+def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
+    assert claim.expected() in (ROOT / claim.document).read_text()
