@@ -34,7 +34,10 @@ def _lookup(data: Any, path: str) -> Any:
 
 
 D1, D3 = "docs/benchmarks/evaluate_depth1.json", "docs/benchmarks/evaluate_depth3.json"
-BELIEF = "docs/benchmarks/belief.json"
+D3_QUIET = "docs/benchmarks/evaluate_depth3_quiet_2026-12-14.json"
+BELIEF_BEFORE = "docs/benchmarks/belief_close_range_before.json"
+BELIEF_AFTER = "docs/benchmarks/belief_close_range_after.json"
+CLOSE = "docs/benchmarks/close_range.json"
 GRID = "docs/gridworld/results.json"
 F3 = ".3f"
 
@@ -96,6 +99,55 @@ CLAIMS = [
             ("baselines/most-mass/regret", ".3f"),
             ("regret", ".3f"),
         ),
+    ),
+    Claim(
+        "README.md",
+        "95th percentiles {} deg and {} m for a whole robber ({} detections), {} deg and {} m when the image "
+        "side cuts it ({}), {} deg and {} m when the range is guessed ({}; true ranges {}-{} m)",
+        CLOSE,
+        (
+            ("whole/bearing_deg_p95", ".2f"),
+            ("whole/range_m_p95", ".3f"),
+            ("whole/detections", "d"),
+            ("clipped/bearing_deg_p95", ".2f"),
+            ("clipped/range_m_p95", ".3f"),
+            ("clipped/detections", "d"),
+            ("guessed/bearing_deg_p95", ".1f"),
+            ("guessed/range_m_p95", ".2f"),
+            ("guessed/detections", "d"),
+            ("guessed/true_range_m/0", ".2f"),
+            ("guessed/true_range_m/1", ".2f"),
+        ),
+    ),
+    Claim(
+        "README.md",
+        "{} distinct beliefs\n(seeds 0-39, `docs/benchmarks/evaluate_depth1.json`; {} of the {} decisions",
+        D1,
+        (("unique_decisions", "d"), ("all_decisions/top1_agreement", F3), ("decisions", "d")),
+    ),
+    Claim(
+        "README.md",
+        "is {} against {} for the best baseline (most-mass), top-1 {}; the",
+        D3,
+        (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3), ("top1_agreement", F3)),
+    ),
+    Claim(
+        "README.md",
+        "({} ms against {} ms a decision on the\nquiet machine",
+        D3_QUIET,
+        (("cnn_ms", ".3f"), ("exact_ms", ".0f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "| top-1 {}; most-mass {} | **no** (neither) |",
+        D1,
+        (("top1_agreement", F3), ("baselines/most-mass/top1_agreement", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "| {} against {} (most-mass) | **no** (0.73 of it) |",
+        D3,
+        (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3)),
     ),
     Claim(
         "docs/RESULTS.md",

@@ -243,6 +243,8 @@ def test_dataset_files_combine_only_when_they_fit(data_file: Path, tmp_path: Pat
 
 @pytest.mark.parametrize("depth", [1, 3])
 def test_the_shipped_models_fit_their_scene(depth: int) -> None:
+    """Their file, scene, grid, questions and seeds; how well they choose is tests/test_science.py's
+    (on held-out beliefs, and failing for shuffled weights)."""
     path = SCENARIOS["fleming"].model_for(depth)
     assert path.stat().st_size < 5 * 2**20
     model = load_checkpoint(path)
