@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.special import ndtr
 
 from estimation.detector import Detection
 from estimation.grid import Grid
@@ -25,10 +26,22 @@ class CameraModel:
     `range_sigma + range_sigma_rel * range` m; the `clipped_*` sigmas when the image's side cuts
     the robber; when nothing in the frame gave the range, which in the closed loop means the robots
     about touch, the range is uniform over `guessed_ranges` and the bearing sigma is
-    `guessed_bearing_sigma`: the guess was off by 0.33 m and the bearing by up to 21 deg on 142 such
-    detections of six seeded exact-VOI episodes), widened by the spread of
+    `guessed_bearing_sigma`, below), widened by the spread of
     the robber's position inside a cell (resolution / sqrt(12) per axis); a false alarm's are
     uniform over the view.
+
+    At close range (a detection within `close_range` m of the camera, not a guessed range: the cop
+    following the robber after the capture) the likelihood is the detector's own error there,
+    measured with `python -m benchmarks close_range` on 600 rendered placements at 0.2-1.0 m (435
+    detections; each sigma is the 95th-percentile error / 1.96: whole robber 0.93 deg and 0.011 m,
+    cut by the image side 0.18 deg and 0.027 m), about the cell as it is: a square seen along the
+    ray, blurred by that error. The far field's Gaussian of the cell's variance (0.029 m) is five
+    times the detector's error here, and its tails put mass on neighbouring cells that the robber
+    is seldom in: the belief was underconfident while the cop followed the robber (the truth inside
+    the 50 % region at 0.62 of the steps after the capture, 20 episodes). A guessed range is
+    uniform over the band the true ranges were measured in (0.243-0.683 m, rounded outward to
+    0.24-0.69 m) with the measured 95th
+    percentile of the bearing error (14.9 deg) as its sigma.
 
     Rates and noise: measured with `python -m benchmarks estimation` on 1,000 rendered 320x240
     frames (recall 0.99, false-positive rate 0.007; 95th-percentile errors 0.6 deg and 0.03 m for a
@@ -46,13 +59,24 @@ class CameraModel:
     range_sigma_rel: float = 0.01
     clipped_bearing_sigma: float = 0.04
     clipped_range_sigma: float = 0.08
-    guessed_bearing_sigma: float = 0.35  # rad, when the range is the detector's guess (robots touching)
-    guessed_ranges: tuple[float, float] = (0.2, 0.75)  # m: a guessed range is anywhere in here
+    guessed_bearing_sigma: float = 0.26  # rad, when the range is the detector's guess (robots touching)
+    guessed_ranges: tuple[float, float] = (0.24, 0.69)  # m: a guessed range is anywhere in here
+    close_range: float = 1.0  # m: a detection nearer the camera uses the close-range sigmas
+    close_bearing_sigma: float = 0.0083  # rad (0.47 deg)
+    close_range_sigma: float = 0.0057
+    close_clipped_bearing_sigma: float = 0.0016
+    close_clipped_range_sigma: float = 0.014
     detect_margin: float = 0.3  # m past the range (and the sides) a detection may still come from
 
     def __post_init__(self) -> None:
         if not 0.0 < self.p_false_alarm < self.p_detect <= 1.0:
             raise ValueError("need 0 < p_false_alarm < p_detect <= 1")
+
+
+def _blurred_box(offset: np.ndarray, half_width: np.ndarray | float, sigma: float) -> np.ndarray:
+    """Density at `offset` from a box's centre of a uniform box of `half_width` blurred by a Gaussian
+    of `sigma`: where a robber anywhere in its cell is measured with that error."""
+    return (ndtr((offset + half_width) / sigma) - ndtr((offset - half_width) / sigma)) / (2.0 * half_width)
 
 
 def _wrap(angles: np.ndarray) -> np.ndarray:
@@ -146,16 +170,50 @@ class CameraSensor:
             return np.where(visible, 1.0 - m.p_detect, 1.0 - m.p_false_alarm)
         measured_range, measured_bearing = self.measured_polar(detection)
         distance, bearing = self.polar(cop_pose)
+        close = measured_range < m.close_range
         if detection.range_guessed:
             sigma_b, sigma_r = m.guessed_bearing_sigma, 0.0
+        elif detection.clipped and close:
+            sigma_b, sigma_r = m.close_clipped_bearing_sigma, m.close_clipped_range_sigma
         elif detection.clipped:
             sigma_b, sigma_r = m.clipped_bearing_sigma, m.clipped_range_sigma
+        elif close:
+            sigma_b, sigma_r = m.close_bearing_sigma, m.close_range_sigma
         else:
             sigma_b, sigma_r = m.bearing_sigma, m.range_sigma + m.range_sigma_rel * measured_range
+        db = _wrap(bearing - measured_bearing)
+        if close and not detection.range_guessed:
+            # the cell as it is, a square seen along the ray (width res (|cos| + |sin|) of the ray's
+            # heading), blurred by the detector's small error: a Gaussian of the cell's variance
+            # spreads mass into the neighbouring cells that the truth is seldom in
+            heading = bearing + cop_pose[2]
+            half = 0.5 * self.grid.resolution * (np.abs(np.cos(heading)) + np.abs(np.sin(heading)))
+            range_density = _blurred_box(distance - measured_range, half, sigma_r)
+            bearing_density = _blurred_box(db, half / np.maximum(distance, 0.1), sigma_b)
+        else:
+            bearing_density, range_density = self._gaussian_densities(
+                detection, distance, db, measured_range, sigma_b, sigma_r
+            )
+        density = bearing_density * range_density
+        uniform = 1.0 / (m.geometry.hfov * m.max_range)
+        seen = self.visibility(cop_pose, margin=m.detect_margin)
+        return np.where(seen, m.p_detect * density, 0.0) + m.p_false_alarm * uniform
+
+    def _gaussian_densities(
+        self,
+        detection: Detection,
+        distance: np.ndarray,
+        db: np.ndarray,
+        measured_range: float,
+        sigma_b: float,
+        sigma_r: float,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Bearing and range densities of a detection with Gaussian errors, widened by the robber's
+        spread in its cell (uniform over the guessed band when the range was guessed)."""
+        m = self.model
         cell_var = self.grid.resolution**2 / 12.0  # the robber is anywhere in its cell
         var_r = sigma_r**2 + cell_var
         var_b = sigma_b**2 + cell_var / np.maximum(distance, 0.1) ** 2
-        db = _wrap(bearing - measured_bearing)
         bearing_density = np.exp(-0.5 * db**2 / var_b) / np.sqrt(2.0 * np.pi * var_b)
         if detection.range_guessed:  # uniform over the guessed band, soft-edged by the cell spread
             lo, hi = m.guessed_ranges
@@ -165,10 +223,7 @@ class CameraSensor:
             range_density = np.exp(-0.5 * (distance - measured_range) ** 2 / var_r) / np.sqrt(
                 2.0 * np.pi * var_r
             )
-        density = bearing_density * range_density
-        uniform = 1.0 / (m.geometry.hfov * m.max_range)
-        seen = self.visibility(cop_pose, margin=m.detect_margin)
-        return np.where(seen, m.p_detect * density, 0.0) + m.p_false_alarm * uniform
+        return bearing_density, range_density
 
     def measured_polar(self, detection: Detection) -> tuple[float, float]:
         """A detection's (range, bearing) as seen from the camera (it reports them from the cop centre)."""

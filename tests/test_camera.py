@@ -148,3 +148,43 @@ def test_robots_touching_keep_the_truth_inside_the_belief(
     posterior = update(uniform_prior(sensor.grid), sensor.likelihood(cop, detection))
     assert truth_level(posterior, true_cell(sensor.grid, robber_xy)) < 0.5
     assert posterior[sensor.visibility(cop, margin=0.3)].sum() > 0.5
+
+
+@pytest.mark.parametrize("robber_xy", [(-3.2, 0.05), (-3.05, 0.2)], ids=["0.7m", "0.85m"])
+def test_a_close_detection_is_as_sharp_as_the_detector(
+    world: World, sensor: CameraSensor, detector: DetectorSettings, robber_xy: tuple[float, float]
+) -> None:
+    """Following the robber at arm's length (a whole robber within 1 m): the likelihood uses the
+    detector's close-range error (about 0.01 m of range and 0.5 deg of bearing, plus the robber's
+    spread inside a cell, which dominates at 0.1 m cells), so the posterior of a uniform prior still
+    puts the truth inside its 90 % region, and half its mass on at most as many cells as the far
+    field's sigmas would."""
+    cop = (-4.0, 0.0, 0.0)
+    world.reset(cop_pose=cop, robber_pose=(*robber_xy, 0.0))
+    detection = detect(world.render("cop_camera", 320, 240), detector)
+    assert detection.detected and not detection.range_guessed
+    assert sensor.measured_polar(detection)[0] < sensor.model.close_range
+
+    def half_mass_cells(model: CameraModel) -> int:
+        likelihood = CameraSensor(sensor.grid, sensor.blocked, model).likelihood(cop, detection)
+        posterior = update(uniform_prior(sensor.grid), likelihood)
+        assert truth_level(posterior, true_cell(sensor.grid, robber_xy)) < 0.9
+        return int(np.searchsorted(np.cumsum(np.sort(posterior.ravel())[::-1]), 0.5)) + 1
+
+    close = half_mass_cells(sensor.model)
+    assert close <= 3
+    assert half_mass_cells(CameraModel(geometry=sensor.model.geometry, close_range=0.0)) >= close
+
+
+def test_the_blurred_cell_is_a_box_convolved_with_the_error() -> None:
+    """The close-range density against a plain numerical convolution of a uniform box with a Gaussian."""
+    from estimation.camera import _blurred_box
+
+    half, sigma = 0.07, 0.006
+    x = np.linspace(-half, half, 20001)
+    for offset in (0.0, 0.03, 0.068, 0.075, 0.1):
+        gauss = np.exp(-0.5 * ((offset - x) / sigma) ** 2) / (sigma * np.sqrt(2.0 * np.pi))
+        plain = np.trapezoid(gauss, x) / (2.0 * half)
+        assert _blurred_box(np.array(offset), half, sigma) == pytest.approx(plain, rel=1e-6, abs=1e-9)
+    total = np.trapezoid(_blurred_box(np.linspace(-1, 1, 40001), half, sigma), np.linspace(-1, 1, 40001))
+    assert total == pytest.approx(1.0, rel=1e-6)  # a density

@@ -150,6 +150,44 @@ CLAIMS = [
         (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3)),
     ),
     Claim(
+        "README.md",
+        "seeds 0-19, going on after the capture; {} of the {:} steps come before it), exact VOI:",
+        BELIEF_AFTER,
+        (("schedulers/exact/steps_by_capture/before", "d"), ("schedulers/exact/steps", ",d")),
+    ),
+    *[
+        Claim(
+            "README.md",
+            text,
+            source,
+            tuple(
+                (f"schedulers/{who}/coverage_{when}_capture/{q}", F3)
+                for when in ("before", "after")
+                for q in ("50", "90")
+            ),
+        )
+        for text, source, who in (
+            ("at {} / {} of the steps before the capture and {} / {} after it", BELIEF_AFTER, "exact"),
+            (
+                "belief_close_range_before.json`): {} / {} before the capture and {} / {} after it",
+                BELIEF_BEFORE,
+                "exact",
+            ),
+            ("The lone robot: {} / {} before the capture and {} / {} after it", BELIEF_AFTER, "none"),
+            ("(was {} / {} before and {} / {} after)", BELIEF_BEFORE, "none"),
+        )
+    ],
+    Claim(
+        "README.md",
+        "true cell: {} nats with exact VOI, {} for the\n  lone robot, against {} for",
+        BELIEF_AFTER,
+        (
+            ("schedulers/exact/log_score", F3),
+            ("schedulers/none/log_score", F3),
+            ("schedulers/exact/uniform_log_score", F3),
+        ),
+    ),
+    Claim(
         "docs/RESULTS.md",
         "(reward learning performs similarly) | **no**: best-camera accuracy {} against policy learning's {}",
         GRID,
