@@ -199,3 +199,16 @@ CLAIMS = [
 @pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.document}:{c.text[:40]}")
 def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
     assert claim.expected() in (ROOT / claim.document).read_text()
+
+
+def test_the_shipped_depth3_row_is_the_checkpoints_own_record() -> None:
+    from planning.voimodel import load_checkpoint
+
+    v = load_checkpoint(ROOT / "assets/models/fleming_depth3.pt").metadata["validation"]
+    v = json.loads(v) if isinstance(v, str) else v
+    test = v["test"]
+    row = (
+        f"| top-1 {v['top1_agreement']:.3f}, regret {v['regret']:.4f} "
+        f"(test {test['top1_agreement']:.3f}, {test['regret']:.4f};"
+    )
+    assert row in (ROOT / "docs/RESULTS.md").read_text()
