@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -67,3 +69,18 @@ def test_a_belief_key_tells_one_ulp_apart_and_equal_beliefs_together() -> None:
 )
 def test_the_constant_question_is_the_one_most_often_best(voi: list, best: int) -> None:
     assert most_often_best(np.array(voi)) == best
+
+
+def test_the_evaluation_json_carries_the_new_keys(tmp_path: Path) -> None:
+    from sim.evaluate import main
+
+    out = tmp_path / "e.json"
+    assert main(["--trials", "2", "--steps", "12", "--horizon", "1", "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    # three question times an episode; both episodes start on the same prior, counted once
+    assert report["decisions"] == 6 and 1 <= report["unique_decisions"] <= 5
+    assert 0.0 <= report["normalised_regret"] <= 1.0
+    assert set(report["baselines"]) == {"constant", "most-mass", "uncertain"}
+    for figures in report["baselines"].values():
+        assert set(figures) == {"top1_agreement", "regret", "normalised_regret"}
+    assert report["constant_question"].startswith("Is the robber")
