@@ -189,6 +189,12 @@ CLAIMS = [
     ),
     Claim(
         "docs/RESULTS.md",
+        "`evaluate_depth1_before_close_range.json`: the same top-1 and\ndistinct beliefs, regret {})",
+        "docs/benchmarks/evaluate_depth1_before_close_range.json",
+        (("regret", ".4f"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
         "(reward learning performs similarly) | **no**: best-camera accuracy {} against policy learning's {}",
         GRID,
         (("reward_accuracy", F3), ("policy_accuracy", F3)),
