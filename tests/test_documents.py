@@ -145,7 +145,7 @@ CLAIMS = [
     ),
     Claim(
         "docs/RESULTS.md",
-        "| {} against {} (most-mass) | **no** (0.73 of it) |",
+        "| {} against {} (most-mass) | **no** (0.75 of it) |",
         D3,
         (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3)),
     ),
@@ -192,6 +192,18 @@ CLAIMS = [
         "`evaluate_depth1_before_close_range.json`: the same top-1 and\ndistinct beliefs, regret {})",
         "docs/benchmarks/evaluate_depth1_before_close_range.json",
         (("regret", ".4f"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "`evaluate_depth3_before_close_range.json`: top-1 {}, normalised regret\n{})",
+        "docs/benchmarks/evaluate_depth3_before_close_range.json",
+        (("top1_agreement", F3), ("normalised_regret", ".4f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "the timings of these runs (`cnn_ms` {},\n`exact_ms` {})",
+        D3,
+        (("cnn_ms", ".1f"), ("exact_ms", ",.0f")),
     ),
     Claim(
         "docs/RESULTS.md",
