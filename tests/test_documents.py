@@ -1,0 +1,232 @@
+"""Figures in README.md and docs/RESULTS.md are measurements: each sentence listed here must read, word
+for word, with the figures of the JSON it names filled in (a rerun that changes a figure fails here
+until the text is updated)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclass(frozen=True)
+class Claim:
+    document: str  # relative to the repository
+    text: str  # with one {} per figure
+    source: str  # the JSON, relative to the repository
+    figures: tuple[tuple[str, str], ...]  # (dotted key path, format spec) per {}
+
+    def expected(self) -> str:
+        data = json.loads((ROOT / self.source).read_text())
+        values = [format(_lookup(data, path), spec) for path, spec in self.figures]
+        return self.text.format(*values)
+
+
+def _lookup(data: Any, path: str) -> Any:
+    for key in path.split("/"):
+        data = data[int(key)] if isinstance(data, list) else data[key]
+    return data
+
+
+D1, D3 = "docs/benchmarks/evaluate_depth1.json", "docs/benchmarks/evaluate_depth3.json"
+D3_QUIET = "docs/benchmarks/evaluate_depth3_quiet_2026-12-14.json"
+BELIEF_BEFORE = "docs/benchmarks/belief_close_range_before.json"
+BELIEF_AFTER = "docs/benchmarks/belief_close_range_after.json"
+CLOSE = "docs/benchmarks/close_range.json"
+GRID = "docs/gridworld/results.json"
+F3 = ".3f"
+
+CLAIMS = [
+    Claim(
+        "docs/RESULTS.md",
+        "| depth 1 | {} | {} | {} | {} | {} | {} | {} |",
+        D1,
+        (
+            ("decisions", "d"),
+            ("unique_decisions", "d"),
+            ("top1_agreement", F3),
+            ("regret", ".4f"),
+            ("normalised_regret", ".4f"),
+            ("all_decisions/top1_agreement", F3),
+            ("all_decisions/regret", ".4f"),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "| depth 3 | {} | {} | {} | {} | {} | {} | {} |",
+        D3,
+        (
+            ("decisions", "d"),
+            ("unique_decisions", "d"),
+            ("top1_agreement", F3),
+            ("regret", ".4f"),
+            ("normalised_regret", ".4f"),
+            ("all_decisions/top1_agreement", F3),
+            ("all_decisions/regret", ".4f"),
+        ),
+    ),
+    *[
+        Claim(
+            "docs/RESULTS.md",
+            f"| {depth} | {name} | {{}} | {{}} | {{}} |",
+            source,
+            (
+                (f"baselines/{name}/top1_agreement", F3),
+                (f"baselines/{name}/regret", ".4f"),
+                (f"baselines/{name}/normalised_regret", ".4f"),
+            ),
+        )
+        for depth, source in (("depth 1", D1), ("depth 3", D3))
+        for name in ("constant", "most-mass", "uncertain")
+    ],
+    Claim(
+        "README.md",
+        "at depth 1 the shipped network picks the exact best question on {} of {} distinct beliefs",
+        D1,
+        (("top1_agreement", F3), ("unique_decisions", "d")),
+    ),
+    Claim(
+        "README.md",
+        "the question with the most belief mass scores {} (regret {}, against the network's {})",
+        D1,
+        (
+            ("baselines/most-mass/top1_agreement", F3),
+            ("baselines/most-mass/regret", ".3f"),
+            ("regret", ".3f"),
+        ),
+    ),
+    Claim(
+        "README.md",
+        "95th percentiles {} deg and {} m for a whole robber ({} detections), {} deg and {} m when the image "
+        "side cuts it ({}), {} deg and {} m when the range is guessed ({}; true ranges {}-{} m)",
+        CLOSE,
+        (
+            ("whole/bearing_deg_p95", ".2f"),
+            ("whole/range_m_p95", ".3f"),
+            ("whole/detections", "d"),
+            ("clipped/bearing_deg_p95", ".2f"),
+            ("clipped/range_m_p95", ".3f"),
+            ("clipped/detections", "d"),
+            ("guessed/bearing_deg_p95", ".1f"),
+            ("guessed/range_m_p95", ".2f"),
+            ("guessed/detections", "d"),
+            ("guessed/true_range_m/0", ".2f"),
+            ("guessed/true_range_m/1", ".2f"),
+        ),
+    ),
+    Claim(
+        "README.md",
+        "{} distinct beliefs\n(seeds 0-39, `docs/benchmarks/evaluate_depth1.json`; {} of the {} decisions",
+        D1,
+        (("unique_decisions", "d"), ("all_decisions/top1_agreement", F3), ("decisions", "d")),
+    ),
+    Claim(
+        "README.md",
+        "is {} against {} for the best baseline (most-mass), top-1 {}; the",
+        D3,
+        (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3), ("top1_agreement", F3)),
+    ),
+    Claim(
+        "README.md",
+        "({} ms against {} ms a decision on the\nquiet machine",
+        D3_QUIET,
+        (("cnn_ms", ".3f"), ("exact_ms", ".0f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "| top-1 {}; most-mass {} | **no** (neither) |",
+        D1,
+        (("top1_agreement", F3), ("baselines/most-mass/top1_agreement", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "| {} against {} (most-mass) | **no** (0.75 of it) |",
+        D3,
+        (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3)),
+    ),
+    Claim(
+        "README.md",
+        "seeds 0-19, going on after the capture; {} of the {:} steps come before it), exact VOI:",
+        BELIEF_AFTER,
+        (("schedulers/exact/steps_by_capture/before", "d"), ("schedulers/exact/steps", ",d")),
+    ),
+    *[
+        Claim(
+            "README.md",
+            text,
+            source,
+            tuple(
+                (f"schedulers/{who}/coverage_{when}_capture/{q}", F3)
+                for when in ("before", "after")
+                for q in ("50", "90")
+            ),
+        )
+        for text, source, who in (
+            ("at {} / {} of the steps before the capture and {} / {} after it", BELIEF_AFTER, "exact"),
+            (
+                "belief_close_range_before.json`): {} / {} before the capture and {} / {} after it",
+                BELIEF_BEFORE,
+                "exact",
+            ),
+            ("The lone robot: {} / {} before the capture and {} / {} after it", BELIEF_AFTER, "none"),
+            ("(was {} / {} before and {} / {} after)", BELIEF_BEFORE, "none"),
+        )
+    ],
+    Claim(
+        "README.md",
+        "true cell: {} nats with exact VOI, {} for the\n  lone robot, against {} for",
+        BELIEF_AFTER,
+        (
+            ("schedulers/exact/log_score", F3),
+            ("schedulers/none/log_score", F3),
+            ("schedulers/exact/uniform_log_score", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "`evaluate_depth1_before_close_range.json`: the same top-1 and\ndistinct beliefs, regret {})",
+        "docs/benchmarks/evaluate_depth1_before_close_range.json",
+        (("regret", ".4f"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "`evaluate_depth3_before_close_range.json`: top-1 {}, normalised regret\n{})",
+        "docs/benchmarks/evaluate_depth3_before_close_range.json",
+        (("top1_agreement", F3), ("normalised_regret", ".4f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "the timings of these runs (`cnn_ms` {},\n`exact_ms` {})",
+        D3,
+        (("cnn_ms", ".1f"), ("exact_ms", ",.0f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "(reward learning performs similarly) | **no**: best-camera accuracy {} against policy learning's {}",
+        GRID,
+        (("reward_accuracy", F3), ("policy_accuracy", F3)),
+    ),
+]
+
+
+@pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.document}:{c.text[:40]}")
+def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
+    assert claim.expected() in (ROOT / claim.document).read_text()
+
+
+def test_the_shipped_depth3_row_is_the_checkpoints_own_record() -> None:
+    from planning.voimodel import load_checkpoint
+
+    v = load_checkpoint(ROOT / "assets/models/fleming_depth3.pt").metadata["validation"]
+    v = json.loads(v) if isinstance(v, str) else v
+    test = v["test"]
+    row = (
+        f"| top-1 {v['top1_agreement']:.3f}, regret {v['regret']:.4f} "
+        f"(test {test['top1_agreement']:.3f}, {test['regret']:.4f};"
+    )
+    assert row in (ROOT / "docs/RESULTS.md").read_text()
