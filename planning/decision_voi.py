@@ -78,12 +78,15 @@ class DecisionVOIScheduler:
             raise ValueError(f"unknown decision utility {self.utility!r}; known: {', '.join(UTILITIES)}")
 
     def reset(self, rng: np.random.Generator) -> None:
+        """A new episode; the first one builds the tour (about 1 s), before the episode's clock runs."""
         self.last_values = None
+        if self.utility == "tour" and self.tour is None:
+            self.tour = SearchTour(self.context)
 
     def values(self, belief: np.ndarray) -> np.ndarray:
         """(n_queries,) the decision VOI of every question on this belief."""
         if self.utility == "tour":
-            if self.tour is None:  # built at the first decision (about 1 s), then kept for every episode
+            if self.tour is None:
                 self.tour = SearchTour(self.context)
             return np.maximum(tour_values(belief, self.queries.p_yes, self.tour), 0.0)
         return decision_values(belief, self.queries, self.context)
