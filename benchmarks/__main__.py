@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import benchmarks
+from planning.voi_data import DatasetError
 from sim.results import ResultsError
 from sim.sweep import EpisodeFailed, SweepError, add_backend_arguments, backend_from
 from world.cli import Parser, UsageError
@@ -81,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
             raise UsageError(f"unknown benchmark {args.name!r}; known: {', '.join(names)}")
         module = importlib.import_module(f"benchmarks.{args.name}")
         figures = module.run(**options_from(args, module))
-    except (UsageError, ResultsError, SweepError) as err:
+    except (UsageError, ResultsError, SweepError, DatasetError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
     except EpisodeFailed as err:

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from world.cli import UsageError
+
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "cnn_study"
 FRACTIONS = (0.4, 0.6, 0.8, 1.0)
@@ -143,7 +145,7 @@ def _quick_data() -> Path:
 
 def run(quick: bool = False, data: str | None = None) -> dict:
     if data is None and not quick:
-        raise ValueError("the cnn study needs --data FILE.npz (python -m sim.dataset), or --quick")
+        raise UsageError("the cnn study needs --data FILE.npz (python -m sim.dataset), or --quick")
     data_file = _quick_data() if quick else Path(data or "")
     from planning.voi_data import load_dataset
 

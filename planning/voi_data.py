@@ -105,6 +105,8 @@ def load_dataset(path: Path | str) -> VOIDataset:
         raise
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
         reason = " ".join(str(err).split()) or type(err).__name__
+        if "pickled" in reason:  # numpy's word for any file that is neither .npy nor .npz
+            reason = "not a NumPy .npz archive"
         raise DatasetError(f"cannot read dataset file {path}: {reason}") from None
     try:
         return VOIDataset(metadata=metadata, **arrays)
