@@ -11,8 +11,8 @@ import sys
 from pathlib import Path
 
 import benchmarks
-from sim.results import ResultsError
-from sim.sweep import EpisodeFailed, SweepError, add_backend_arguments, backend_from
+from sim.sweeps.results import ResultsError
+from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
 from world.cli import Parser, UsageError
 
 

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from estimation.calibration import coverage, randomised_level, reliability, true_cell, truth_log_p
-from sim.settings import EpisodeSettings
-from sim.sweep import Backend, episode, run_sweep
-from sim.task import StepRecord
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import StepRecord
+from sim.sweeps.runner import Backend, episode, run_sweep
 
 SCHEDULERS = ("exact", "none")  # the default (exact VOI, depth 1) and the lone robot
 STEPS = 200

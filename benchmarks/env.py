@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 
-from sim.episode import Episode, run_episode
+from sim.environments.episode import Episode, run_episode
+from sim.environments.settings import EpisodeSettings
 from sim.gym_env import SearchEnv
-from sim.settings import EpisodeSettings
 
 RESET_TARGET_MS = 100.0
 

@@ -7,10 +7,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from sim.episode import Episode
-from sim.recording import OVERHEAD_SIZE, FrameContext, Recorder
-from sim.settings import EpisodeSettings
-from sim.video import read_video_info
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
+from sim.outputs.recording import OVERHEAD_SIZE, FrameContext, Recorder
+from sim.outputs.video import read_video_info
 
 TARGET_VIDEO_WALL_S = 60.0  # 400 steps with video on this 2-core CPU
 

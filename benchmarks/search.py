@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.settings import EpisodeSettings
-from sim.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
-from sim.sweep import Backend, episode, run_sweep
+from sim.environments.settings import EpisodeSettings
+from sim.sweeps.runner import Backend, episode, run_sweep
+from sim.sweeps.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
 from world.cli import UsageError
 
 # Table rows: name -> (scheduler, horizon T). "cnn T=3" is the scenario's default scheduler.

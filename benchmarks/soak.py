@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 
 from planning.mpc import MPCSolution
-from sim.episode import Episode
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
 
 SEED = 0
 WINDOW = 1_000  # decision steps of the first and last speed windows, and the first memory reading

@@ -16,12 +16,12 @@ from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
 from planning.voi import ExactVOI
 from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
-from sim.environments import Environment
-from sim.episode import Episode
-from sim.results import ResultsError
-from sim.scenarios import scenario, scenario_names
-from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
-from sim.sweep import (
+from sim.environments.by_scenario import Environment
+from sim.environments.episode import Episode
+from sim.environments.scenarios import scenario, scenario_names
+from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.sweeps.results import ResultsError
+from sim.sweeps.runner import (
     Backend,
     EpisodeFailed,
     SweepError,

@@ -21,10 +21,17 @@ import numpy as np
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
 from planning.voi import ExactVOI
-from sim.results import ResultsError
-from sim.scenarios import scenario, scenario_names
-from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
-from sim.sweep import EpisodeFailed, SweepError, add_backend_arguments, backend_from, episode, run_sweep
+from sim.environments.scenarios import scenario, scenario_names
+from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.sweeps.results import ResultsError
+from sim.sweeps.runner import (
+    EpisodeFailed,
+    SweepError,
+    add_backend_arguments,
+    backend_from,
+    episode,
+    run_sweep,
+)
 from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import write_json_atomic

@@ -13,12 +13,12 @@ from gymnasium import spaces
 
 from estimation.belief import entropy
 from planning.voi import ExactVOI
-from sim.environments import open_episode
-from sim.episode import Observation
-from sim.recording import OVERHEAD_SIZE, FrameContext, compose_frame, question_line
-from sim.scenarios import SCENARIOS, Scenario
-from sim.settings import EpisodeSettings
-from sim.task import StepRecord
+from sim.environments.by_scenario import open_episode
+from sim.environments.episode import Observation
+from sim.environments.scenarios import SCENARIOS, Scenario
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import StepRecord
+from sim.outputs.recording import OVERHEAD_SIZE, FrameContext, compose_frame, question_line
 
 REWARDS = ("information", "capture")
 NAMESPACE = "deepvoi"

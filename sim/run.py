@@ -13,19 +13,19 @@ from typing import TYPE_CHECKING
 
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
-from sim import live
-from sim.environments import Environment, open_episode
-from sim.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
-from sim.settings import MAX_VOI_DEPTH, EpisodeSettings
-from sim.task import EpisodeResult, StepRecord
+from sim.environments.by_scenario import Environment, open_episode
+from sim.environments.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
+from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.environments.task import EpisodeResult, StepRecord
+from sim.person import cli as live
 from world import names
 from world.cli import Parser, UsageError
 from world.errors import RenderingError, SceneError
 from world.files import OutputError, PendingFile, json_writer
 
 if TYPE_CHECKING:
-    from sim.plots import PlotFolder
-    from sim.video import VideoWriter
+    from sim.outputs.plots import PlotFolder
+    from sim.outputs.video import VideoWriter
 
 DEFAULT_SCENARIO = "fleming"
 
@@ -213,7 +213,7 @@ class _StopOnInterrupt:
 def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Environment:
     """The episode of the command line's scenario, its renderer tried once; a scene that cannot be
     loaded, or a MuJoCo that cannot render here, is a usage error."""
-    from sim.recording import OVERHEAD_SIZE
+    from sim.outputs.recording import OVERHEAD_SIZE
 
     try:
         chosen: Scenario = scenario(args.scene)
@@ -248,8 +248,8 @@ class Outputs:
     @classmethod
     def reserve(cls, args: argparse.Namespace) -> Outputs:
         """Create each output's temporary file; UsageError naming the path that cannot be written."""
-        from sim.plots import PlotFolder
-        from sim.video import VideoWriter
+        from sim.outputs.plots import PlotFolder
+        from sim.outputs.video import VideoWriter
 
         out = cls()
         try:
@@ -293,7 +293,7 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
     writing leaves the files before it written. Either is one line and exit status 1."""
     from tqdm import tqdm
 
-    from sim.recording import FrameContext, Recorder, answer_word
+    from sim.outputs.recording import FrameContext, Recorder, answer_word
 
     show_progress = not args.quiet and sys.stderr.isatty() and args.human != "terminal"
     bar = tqdm(total=episode.settings.steps, unit="step", disable=not show_progress, dynamic_ncols=True)

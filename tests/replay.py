@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from estimation.queries import Query
 from estimation.semantic import question_text
-from sim.episode import Episode
+from sim.environments.episode import Episode
 
 
 class FixedHuman:

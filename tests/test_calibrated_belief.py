@@ -10,8 +10,8 @@ import pytest
 from benchmarks.motion import measured_spread, model_rms, robber_route
 from estimation.grid import Grid
 from estimation.motion import RandomWalk, motion_model
-from sim.episode import run_episode
-from sim.settings import EpisodeSettings
+from sim.environments.episode import run_episode
+from sim.environments.settings import EpisodeSettings
 
 KS = (5, 10, 20)
 

@@ -12,8 +12,8 @@ import pytest
 from planning.voi import ExactVOI
 from planning.voi_data import DatasetError, VOIDataset, load_dataset
 from sim.dataset import main
-from sim.episode import Episode
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
 
 ARGS = ["--episodes", "2", "--steps", "10", "--depth", "2", "--schedulers", "exact,none", "--workers", "1"]
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from estimation.belief import room_mass
-from sim.episode import Episode, run_episode
-from sim.scenarios import SCENARIOS, Scenario
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode, run_episode
+from sim.environments.scenarios import SCENARIOS, Scenario
+from sim.environments.settings import EpisodeSettings
 from tests.conftest import SceneVariant
 
 

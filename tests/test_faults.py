@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.video import VideoError, VideoWriter, read_video_info, verify_video
+from sim.outputs.video import VideoError, VideoWriter, read_video_info, verify_video
 from world import names
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, write_json_atomic

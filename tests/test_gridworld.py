@@ -26,10 +26,10 @@ from planning.voinet import (
     question_images,
     trunk_for,
 )
-from sim.environments import open_episode
-from sim.gridworld import GridworldEpisode, camera_frame_size
-from sim.scenarios import SCENARIOS
-from sim.settings import EpisodeSettings
+from sim.environments.by_scenario import open_episode
+from sim.environments.gridworld import GridworldEpisode, camera_frame_size
+from sim.environments.scenarios import SCENARIOS
+from sim.environments.settings import EpisodeSettings
 from world.errors import SceneError
 from world.field import FieldWorld, load_field_scene
 

@@ -9,9 +9,9 @@ from concurrent.futures import Future
 import numpy as np
 import pytest
 
-from sim.episode import Episode
-from sim.guard import Desk, GuardLoop, GuardSettings, GuardView, Outcome, Reply, room_of_question
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
+from sim.person.guard import Desk, GuardLoop, GuardSettings, GuardView, Outcome, Reply, room_of_question
 from tests.replay import FixedHuman, replay
 
 STEPS = 15

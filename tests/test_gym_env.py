@@ -13,9 +13,9 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 import sim.gym_env  # registers the deepvoi/* ids
 from estimation.belief import entropy
 from planning.voi import ExactVOI
+from sim.environments.scenarios import SCENARIOS
+from sim.environments.settings import EpisodeSettings
 from sim.gym_env import SearchEnv, env_id
-from sim.scenarios import SCENARIOS
-from sim.settings import EpisodeSettings
 
 SHORT = EpisodeSettings(steps=20)
 

@@ -12,8 +12,8 @@ from estimation.grid import Grid
 from planning.cop import CopSettings
 from planning.paths import PathPlanner
 from planning.robber import RandomGoalRobber, RobberSettings
-from sim.episode import run_episode
-from sim.settings import EpisodeSettings
+from sim.environments.episode import run_episode
+from sim.environments.settings import EpisodeSettings
 from world.scenes import Scene
 from world.simulation import World
 

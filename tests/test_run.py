@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.video import read_video_info
+from sim.outputs.video import read_video_info
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from benchmarks.search import capture_steps, parse_schedulers, statistics
-from sim.statistics import bootstrap_interval, capture_statistics, paired_comparison
+from sim.sweeps.statistics import bootstrap_interval, capture_statistics, paired_comparison
 from world.cli import UsageError
 
 

@@ -18,8 +18,8 @@ import pytest
 
 from benchmarks.__main__ import main as benchmarks_main
 from benchmarks.search import SearchJob, _episode
-from sim.results import FORMAT, ResultsError, ResultsFolder
-from sim.sweep import Backend, run_sweep
+from sim.sweeps.results import FORMAT, ResultsError, ResultsFolder
+from sim.sweeps.runner import Backend, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 STEPS = 25

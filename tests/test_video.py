@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from estimation.grid import Grid
-from sim.episode import Episode
-from sim.overlay import OverheadProjection, belief_overlay
-from sim.recording import OVERHEAD_SIZE, FrameContext, compose_frame, question_line
-from sim.settings import EpisodeSettings
-from sim.video import VideoWriter, read_video_info
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
+from sim.outputs.overlay import OverheadProjection, belief_overlay
+from sim.outputs.recording import OVERHEAD_SIZE, FrameContext, compose_frame, question_line
+from sim.outputs.video import VideoWriter, read_video_info
 from world import names
 from world.simulation import World
 

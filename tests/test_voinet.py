@@ -30,9 +30,9 @@ from planning.voinet import (
     voi_classes,
 )
 from sim.dataset import main as make_dataset
-from sim.episode import Episode
-from sim.scenarios import SCENARIOS
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode
+from sim.environments.scenarios import SCENARIOS
+from sim.environments.settings import EpisodeSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 RNG = np.random.default_rng(7)

@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING
 
 import pytest
 
-from sim.episode import Episode
-from sim.settings import EpisodeSettings
-from sim.video import read_video_info
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
+from sim.outputs.video import read_video_info
 from tests.replay import replay
 
 if TYPE_CHECKING:

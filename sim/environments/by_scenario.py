@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from sim.episode import Episode
-from sim.gridworld import GridworldEpisode
-from sim.scenarios import Scenario, scenario
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode
+from sim.environments.gridworld import GridworldEpisode
+from sim.environments.scenarios import Scenario, scenario
+from sim.environments.settings import EpisodeSettings
 
 Environment = Episode | GridworldEpisode
 

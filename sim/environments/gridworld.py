@@ -26,10 +26,10 @@ from estimation.motion import RandomWalk, motion_model
 from estimation.patches import CameraReports, camera_queries
 from estimation.queries import QuerySet
 from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
-from sim.episode import Observation, QuestionLoop
-from sim.scenarios import Scenario, scenario
-from sim.settings import EpisodeSettings
-from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, StepRecord, measure
+from sim.environments.episode import Observation, QuestionLoop
+from sim.environments.scenarios import Scenario, scenario
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import EpisodeLog, EpisodeResult, QuestionRecord, StepRecord, measure
 from world import names
 from world.field import FieldSettings, FieldWorld
 from world.layout import PatchCamera

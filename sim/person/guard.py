@@ -16,9 +16,9 @@ import numpy as np
 from estimation.belief import entropy
 from estimation.semantic import UnknownStatement
 from planning.schedulers import Decision
-from sim.episode import Episode
-from sim.recording import FrameContext, compose_frame, question_line
-from sim.task import EpisodeResult, QuestionRecord, StepRecord
+from sim.environments.episode import Episode
+from sim.environments.task import EpisodeResult, QuestionRecord, StepRecord
+from sim.outputs.recording import FrameContext, compose_frame, question_line
 from world.layout import CameraSpec, Layout
 
 SECURITY_FRAME = (320, 240)  # width, height of a security-camera frame

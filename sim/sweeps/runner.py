@@ -28,16 +28,16 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from sim.results import ResultsFolder, normalised
+from sim.sweeps.results import ResultsFolder, normalised
 from world.cli import UsageError
 
 if TYPE_CHECKING:
     from multiprocessing.process import BaseProcess
 
-    from sim.environments import Environment
-    from sim.settings import EpisodeSettings
+    from sim.environments.by_scenario import Environment
+    from sim.environments.settings import EpisodeSettings
 
-ROOT = Path(__file__).resolve().parent.parent  # the project: what a Ray cluster's workers run
+ROOT = Path(__file__).resolve().parents[2]  # the project: what a Ray cluster's workers run
 MAX_TRIES = 3  # an episode whose worker dies this many times stops the sweep
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
@@ -98,7 +98,7 @@ _EPISODES: dict[tuple[str, EpisodeSettings], Environment] = {}
 def episode(settings: EpisodeSettings, scenario: str = "fleming") -> Environment:
     """This process's environment of `scenario` with `settings` (built on its first job): the search
     episode, or the grid world's for a grid-world scenario."""
-    from sim.environments import open_episode
+    from sim.environments.by_scenario import open_episode
 
     env = _EPISODES.get((scenario, settings))
     if env is None:

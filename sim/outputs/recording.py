@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from estimation.patches import camera_label
-from sim.overlay import (
+from sim.environments.task import EpisodeResult, QuestionRecord, StatementRecord, StepRecord
+from sim.outputs.overlay import (
     COP_COLOUR,
     ROBBER_COLOUR,
     OverheadProjection,
@@ -21,15 +22,14 @@ from sim.overlay import (
     draw_pose,
     text_panel,
 )
-from sim.plots import PlotFolder, Snapshot, save_series, save_snapshots
-from sim.task import EpisodeResult, QuestionRecord, StatementRecord, StepRecord
-from sim.video import VideoWriter
+from sim.outputs.plots import PlotFolder, Snapshot, save_series, save_snapshots
+from sim.outputs.video import VideoWriter
 from world import names
 from world.errors import SceneError
 from world.layout import CameraSpec, Layout
 
 if TYPE_CHECKING:
-    from sim.environments import Environment
+    from sim.environments.by_scenario import Environment
 
 OVERHEAD_SIZE = (960, 512)  # width, height of the overhead view in a video frame
 PANEL_HEIGHT = 240

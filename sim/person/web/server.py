@@ -24,7 +24,7 @@ from starlette.responses import HTMLResponse, JSONResponse, PlainTextResponse, R
 from starlette.routing import Route
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from sim.guard import Desk, GuardView, Reply
+from sim.person.guard import Desk, GuardView, Reply
 from world.layout import CameraSpec
 
 MAX_BODY = 1024  # bytes: a larger request is refused

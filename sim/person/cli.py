@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING, TextIO
 from world.cli import UsageError
 
 if TYPE_CHECKING:  # the person's modules load only when a person takes part
-    from sim.environments import Environment
-    from sim.episode import Episode
-    from sim.guard import Desk, Guard, GuardSettings
-    from sim.task import EpisodeResult, StepRecord
+    from sim.environments.by_scenario import Environment
+    from sim.environments.episode import Episode
+    from sim.environments.task import EpisodeResult, StepRecord
+    from sim.person.guard import Desk, Guard, GuardSettings
 
 HUMANS = ("simulated", "terminal", "web")
 VIEWS = ("guard", "supervisor")
@@ -85,7 +85,7 @@ def guard_settings(args: argparse.Namespace) -> GuardSettings | None:
         return None
     if args.human != "web" and (args.port is not None or args.view != "guard"):
         raise UsageError("--port and --view belong to --human web")
-    from sim.guard import GuardSettings
+    from sim.person.guard import GuardSettings
 
     try:
         return GuardSettings(
@@ -103,14 +103,14 @@ def open_guard(
 ) -> Iterator[tuple[Guard, Desk]]:
     """The person's interface, open for the run: the terminal, or the web page (its addresses
     printed; the search starts once a page is open, or at once after a first Ctrl-C)."""
-    from sim.guard import Desk, security_cameras
+    from sim.person.guard import Desk, security_cameras
 
     desk = Desk()
     cameras = security_cameras(episode.scene.layout)
     if not cameras:
         raise UsageError(f"scene {episode.scenario.name!r} has no security cameras for a person to watch")
     if args.human == "terminal":
-        from sim.terminal import TerminalGuard
+        from sim.person.terminal import TerminalGuard
 
         folder = Path(tempfile.mkdtemp(prefix="guard-snapshots-"))
         terminal = TerminalGuard(desk, cameras, folder, stdin, stdout)
@@ -118,7 +118,7 @@ def open_guard(
         yield terminal, desk
         return
     try:
-        from sim.web.server import Hub, WebGuard, WebServer
+        from sim.person.web.server import Hub, WebGuard, WebServer
     except ImportError as err:
         raise UsageError(f"--human web needs the web extra (pip install -e '.[web]'): {err}") from None
 
@@ -149,8 +149,8 @@ def run_with_person(
 ) -> tuple[EpisodeResult, dict]:
     """The episode with a person answering, in real time; the result and the metrics it adds (the
     person's interface and the real-time pace)."""
-    from sim.episode import Episode
-    from sim.guard import GuardLoop
+    from sim.environments.episode import Episode
+    from sim.person.guard import GuardLoop
 
     if not isinstance(episode, Episode):
         raise UsageError(f"--human {args.human} needs a search scenario, not {episode.scenario.name!r}")

@@ -10,7 +10,7 @@ from typing import TextIO
 import cv2
 import numpy as np
 
-from sim.guard import Desk, GuardView, Reply
+from sim.person.guard import Desk, GuardView, Reply
 from world.files import write_atomic
 from world.layout import CameraSpec
 

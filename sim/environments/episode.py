@@ -25,9 +25,16 @@ from planning.paths import PathPlanner
 from planning.robber import RandomGoalRobber
 from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
 from planning.search import GoalChooser
-from sim.scenarios import Scenario, scenario
-from sim.settings import EpisodeSettings
-from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StatementRecord, StepRecord
+from sim.environments.scenarios import Scenario, scenario
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import (
+    EpisodeLog,
+    EpisodeResult,
+    QuestionRecord,
+    SearchTask,
+    StatementRecord,
+    StepRecord,
+)
 from world import names
 from world.errors import SceneError
 from world.geometry import Point, Pose

@@ -12,7 +12,7 @@ from planning.navigation import NavigatorSettings
 from planning.robber import RobberSettings
 from planning.schedulers import SCHEDULERS
 from planning.search import SearchSettings
-from sim.scenarios import PRIORS
+from sim.environments.scenarios import PRIORS
 from world.simulation import WorldSettings
 
 MAX_VOI_DEPTH = 4  # the deepest look-ahead of any scenario (each scenario has its own limit, `max_horizon`)

@@ -13,7 +13,7 @@ from estimation.calibration import true_cell, truth_level, truth_log_p
 from estimation.detector import Detection
 from estimation.grid import Grid
 from planning.search import Goal
-from sim.settings import EpisodeSettings
+from sim.environments.settings import EpisodeSettings
 from world.geometry import Pose
 from world.layout import Layout
 

@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.environments import open_episode
-from sim.settings import EpisodeSettings
-from sim.sweep import Backend, SweepError, add_backend_arguments, backend_from, episode, run_sweep
+from sim.environments.by_scenario import open_episode
+from sim.environments.settings import EpisodeSettings
+from sim.sweeps.runner import Backend, SweepError, add_backend_arguments, backend_from, episode, run_sweep
 from world.cli import Parser, UsageError
 from world.files import write_atomic, write_json_atomic
 
@@ -587,7 +587,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     write_json_atomic(out / "results.json", results)
     if args.ship:
-        from sim.scenarios import SCENARIOS
+        from sim.environments.scenarios import SCENARIOS
 
         scenario = SCENARIOS[args.study]
         shutil.copyfile(work / "gridworld_policy.pt", scenario.model_for(DEPTH))

@@ -11,7 +11,7 @@ from world.scenes import SCENES_DIR, Scene, load_scene_file, scene_path
 
 PRIORS = ("mixture", "uniform")
 KINDS = ("search", "gridworld")  # a cop searching for a robber; cameras watching a random walk
-MODELS = Path(__file__).resolve().parent.parent / "assets" / "models"  # the shipped cnn checkpoints
+MODELS = Path(__file__).resolve().parents[2] / "assets" / "models"  # the shipped cnn checkpoints
 
 
 @dataclass(frozen=True)

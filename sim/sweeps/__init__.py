@@ -1,0 +1,1 @@
+"""Many episodes: the sweep runner (local workers or Ray), its results folder and the statistics."""
