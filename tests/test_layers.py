@@ -1,4 +1,5 @@
-"""The layers the folders show: imports point downward only, and the lower layers import quietly."""
+"""The layers the folders show: imports point downward only (also between the parts of sim/), and the lower
+layers import quietly."""
 
 from __future__ import annotations
 
@@ -12,6 +13,14 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 # Bottom to top: a module may import its own layer and the layers below it, never one above.
 LAYERS = ("world", "estimation", "planning", "sim")
+# Inside sim/, each job's subpackage and the parts of sim/ it may import; the modules at sim/'s top (the
+# commands and the Gymnasium env) may import every part, and no part imports them.
+SIM_PARTS = {
+    "environments": {"environments"},
+    "outputs": {"environments", "outputs"},
+    "sweeps": {"environments", "sweeps"},
+    "person": {"environments", "outputs", "person"},
+}
 MAX_FUNCTION_LINES = 60
 
 
@@ -19,15 +28,29 @@ def _modules(package: str) -> list[Path]:
     return sorted((ROOT / package).rglob("*.py"))
 
 
-def _imported_packages(path: Path) -> set[str]:
+def _imported_modules(path: Path) -> set[str]:
     tree = ast.parse(path.read_text())
     out = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            out |= {alias.name.split(".")[0] for alias in node.names}
+            out |= {alias.name for alias in node.names}
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            out.add(node.module.split(".")[0])
+            out |= {f"{node.module}.{alias.name}" for alias in node.names}  # `from sim import run` too
     return out
+
+
+def _imported_packages(path: Path) -> set[str]:
+    return {name.split(".")[0] for name in _imported_modules(path)}
+
+
+def _sim_part(module: str) -> str:
+    """The part of sim/ a module of it belongs to: its subpackage, or 'top' (commands, the Gymnasium env)."""
+    part = module.split(".")[1]
+    return part if part in SIM_PARTS else "top"
+
+
+def _sim_parts_imported(path: Path) -> set[str]:
+    return {_sim_part(m) for m in _imported_modules(path) if m.startswith("sim.")}
 
 
 @pytest.mark.parametrize("package", LAYERS)
@@ -42,6 +65,22 @@ def test_the_layer_check_would_catch_an_upward_import(tmp_path: Path) -> None:
     bad = tmp_path / "bad.py"
     bad.write_text("from sim.episode import Episode\nimport planning.voi\n")
     assert _imported_packages(bad) & set(LAYERS) == {"sim", "planning"}
+
+
+@pytest.mark.parametrize("part", sorted(SIM_PARTS))
+def test_each_part_of_sim_imports_only_the_parts_it_builds_on(part: str) -> None:
+    folder = ROOT / "sim" / part
+    assert any(folder.rglob("*.py")), f"sim/{part}/ holds no module"
+    for path in sorted(folder.rglob("*.py")):
+        beyond = _sim_parts_imported(path) - SIM_PARTS[part]
+        assert not beyond, f"{path.relative_to(ROOT)} imports sim's part(s) {sorted(beyond)}"
+
+
+def test_the_sim_check_would_catch_a_part_importing_a_command(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.py"
+    bad.write_text("from sim import run\nfrom sim.person import guard\nimport sim.environments.task\n")
+    assert _sim_parts_imported(bad) == {"top", "person", "environments"}
+    assert _sim_parts_imported(bad) - SIM_PARTS["outputs"] == {"top", "person"}
 
 
 @pytest.mark.parametrize("package", ["world", "estimation", "planning"])
