@@ -44,7 +44,7 @@ class RandomWalk:
 
 
 # The former walk (uniform over 0.3 m, the robber's top speed per step): the goal chooser's smoothing
-# of the belief into 'mass worth seeing from a cell' (sim/episode.py, SPREAD_STEPS of it), kept as it
+# of the belief into 'mass worth seeing from a cell' (sim's episode.py, SPREAD_STEPS of it), kept as it
 # was tuned so that search behaviour does not change with the filter's motion model.
 LOCAL_SPREAD = RandomWalk(radius=0.3, stay=0.0)
 

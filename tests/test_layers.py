@@ -63,7 +63,7 @@ def test_imports_point_downward_only(package: str) -> None:
 
 def test_the_layer_check_would_catch_an_upward_import(tmp_path: Path) -> None:
     bad = tmp_path / "bad.py"
-    bad.write_text("from sim.episode import Episode\nimport planning.voi\n")
+    bad.write_text("from sim.environments.episode import Episode\nimport planning.voi\n")
     assert _imported_packages(bad) & set(LAYERS) == {"sim", "planning"}
 
 

@@ -123,7 +123,7 @@ def _search_scenario(chosen: Scenario) -> Scenario:
     """The scenario, if it is a search; SceneError (one line) for one that runs in another environment."""
     if chosen.kind != "search":
         raise SceneError(
-            f"scenario {chosen.name!r} runs in the grid-world environment (sim.gridworld), not in the "
+            f"scenario {chosen.name!r} runs in the grid-world environment (GridworldEpisode), not in the "
             f"search episode; its study is python -m sim.experiments {chosen.name}"
         )
     return chosen

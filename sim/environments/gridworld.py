@@ -1,7 +1,7 @@
 """The grid world of the paper as an environment: six cameras over a 15 x 18 grid, a randomly walking
 target, and a scheduler that picks the one camera to query at each step (Lore et al. 2016, section 2).
 
-The same interface as the search episode (sim.episode.Episode): `reset(seed)`, `step(question)`,
+The same interface as the search episode (sim.environments.episode.Episode): `reset(seed)`, `step(question)`,
 `period`, `run`, `result`, so `python -m sim.run`, its metrics JSON, plots and video, the dataset
 and the experiments run it unchanged. There is no cop: the scheduler is the only actor.
 

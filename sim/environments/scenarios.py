@@ -21,8 +21,8 @@ class Scenario:
     Gaussian mixture), 'uniform', or None for the scene's mixture when it has one, else uniform.
     `scheduler` is the default question scheduler and `horizon` its default look-ahead depth T;
     `models` maps a depth to the shipped checkpoint of the cnn scheduler for it, `amdp` is the shipped
-    policy of the amdp scheduler. `kind` says which environment runs it: 'search' (sim.episode: the
-    cop, the robber, the human) or 'gridworld' (sim.gridworld: a target watched by cameras, no cop).
+    policy of the amdp scheduler. `kind` says which environment runs it: 'search' (episode.py: the
+    cop, the robber, the human) or 'gridworld' (gridworld.py: a target watched by cameras, no cop).
     `question_period` is the default n_q and `max_horizon` the deepest exact VOI it allows."""
 
     name: str

@@ -1,7 +1,7 @@
 """The sweep runner: many episodes, each a pure function of its job, on local worker processes or Ray.
 
 `run_sweep(fn, jobs, backend, results=...)` returns `fn(job)` for every job, in job order. With a
-results folder (sim/results.py) every finished episode is written at once, a rerun skips what is
+results folder (sim/sweeps/results.py) every finished episode is written at once, a rerun skips what is
 there, and Ctrl-C keeps it. A local worker that dies (killed, out of memory) loses only the episode
 it was running, which runs again in a fresh worker; Ray retries a lost task itself.
 
