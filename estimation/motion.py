@@ -57,19 +57,27 @@ def _offsets(reach_cells: float) -> np.ndarray:
     return np.stack([dr[keep], dc[keep]], axis=-1)
 
 
-def _segment_clear(feasible: np.ndarray, src: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    """For source cells (n, 2) and one offset, True where every cell the straight segment between
-    the two centres passes through (sampled at a quarter cell) is feasible."""
-    rows, cols = feasible.shape
+def _segment_clear(padded: np.ndarray, pad: int, offset: np.ndarray) -> np.ndarray:
+    """For every cell as the source and one offset, True where every cell the straight segment between
+    the two centres passes through (sampled at a quarter cell) is feasible. `padded`: the feasibility
+    mask with a border of `pad` > |offset| infeasible cells, so a sample off the grid is infeasible.
+
+    The sample at t of the source cell (r, c) is (floor(r + 0.5 + t * offset[0]), the same for c); it is
+    almost always the source shifted by a whole (dr, dc), so each distinct shift is one AND of a shifted
+    view of the mask; a sample that rounds otherwise for some rows or columns is looked up cell by cell."""
+    rows, cols = padded.shape[0] - 2 * pad, padded.shape[1] - 2 * pad
     length = float(np.hypot(*offset))
     n_samples = max(2, int(np.ceil(length * 4)) + 1)
-    ok = np.ones(len(src), dtype=bool)
-    for t in np.linspace(0.0, 1.0, n_samples):
-        rr = np.floor(src[:, 0] + 0.5 + t * offset[0]).astype(int)
-        cc = np.floor(src[:, 1] + 0.5 + t * offset[1]).astype(int)
-        inside = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
-        ok &= inside
-        ok[inside] &= feasible[rr[inside], cc[inside]]
+    t = np.linspace(0.0, 1.0, n_samples)[:, None]
+    r, c = np.arange(rows), np.arange(cols)
+    dr = np.floor(r + 0.5 + t * offset[0]).astype(int) - r  # (samples, rows)
+    dc = np.floor(c + 0.5 + t * offset[1]).astype(int) - c  # (samples, cols)
+    ok = np.ones((rows, cols), dtype=bool)
+    even = (dr == dr[:, :1]).all(axis=1) & (dc == dc[:, :1]).all(axis=1)
+    for i, j in set(zip(dr[even, 0].tolist(), dc[even, 0].tolist(), strict=True)):
+        ok &= padded[pad + i : pad + i + rows, pad + j : pad + j + cols]
+    for k in np.flatnonzero(~even):
+        ok &= padded[(pad + r + dr[k])[:, None], (pad + c + dc[k])[None, :]]
     return ok
 
 
@@ -84,11 +92,15 @@ def build_transition(feasible: np.ndarray, walk: RandomWalk, resolution: float) 
     rows, cols = feasible.shape
     src = np.argwhere(feasible)
     src_idx = src[:, 0] * cols + src[:, 1]
+    offsets = _offsets(walk.radius / resolution)
+    pad = int(np.abs(offsets).max()) + 1
+    padded = np.zeros((rows + 2 * pad, cols + 2 * pad), dtype=bool)
+    padded[pad : pad + rows, pad : pad + cols] = feasible
     to_list, from_list, w_list = [], [], []
-    for offset in _offsets(walk.radius / resolution):
+    for offset in offsets:
         if 0 < np.hypot(*offset) < walk.inner / resolution - 1e-9:
             continue
-        ok = _segment_clear(feasible, src, offset)
+        ok = _segment_clear(padded, pad, offset)[src[:, 0], src[:, 1]]
         dst = src[ok] + offset
         to_list.append(dst[:, 0] * cols + dst[:, 1])
         from_list.append(src_idx[ok])
@@ -162,7 +174,7 @@ def _grid_key(grid: Grid, walk: RandomWalk) -> tuple:
 def motion_model(grid: Grid, walk: RandomWalk | None = None) -> MotionModel:
     """The motion model of a grid, built once per (grid contents, walk) and cached in memory.
 
-    Building the Fleming model takes a few tens of milliseconds, so an in-memory cache is enough."""
+    Building the Fleming model (2.7 M transitions) takes about 0.2 s, so an in-memory cache is enough."""
     walk = walk or RandomWalk()
     key = _grid_key(grid, walk)
     model = _CACHE.get(key)

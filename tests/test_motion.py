@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from estimation.grid import Grid
-from estimation.motion import RandomWalk, build_transition, motion_model
+from estimation.motion import RandomWalk, _offsets, _segment_clear, build_transition, motion_model
 from world.scenes import load_scene
 
 
@@ -139,3 +139,30 @@ def test_build_transition_without_a_grid() -> None:
     t = build_transition(feasible, RandomWalk(radius=1.0, inner=1.0, stay=0.2), 1.0)
     assert t[4, 4] == pytest.approx(0.2 + 0.8 / 5)  # staying, or a jump of length 0 (or 1)
     assert t[0, 4] == 0.0  # a diagonal (1.41 cells) is out of reach
+
+
+def sampled_segment_clear(feasible: np.ndarray, src: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """The segment check sample by sample for each source cell: every sampled cell inside the grid and
+    feasible."""
+    rows, cols = feasible.shape
+    ok = np.ones(len(src), dtype=bool)
+    for t in np.linspace(0.0, 1.0, max(2, int(np.ceil(float(np.hypot(*offset)) * 4)) + 1)):
+        rr = np.floor(src[:, 0] + 0.5 + t * offset[0]).astype(int)
+        cc = np.floor(src[:, 1] + 0.5 + t * offset[1]).astype(int)
+        inside = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+        ok &= inside
+        ok[inside] &= feasible[rr[inside], cc[inside]]
+    return ok
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_segment_check_by_shifted_masks_is_the_sampled_one(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    feasible = rng.random((int(rng.integers(5, 30)), int(rng.integers(5, 40)))) < rng.uniform(0.4, 0.95)
+    offsets = _offsets(float(rng.uniform(2.0, 14.0)))  # up to the fitted walk's 14 cells
+    pad = int(np.abs(offsets).max()) + 1
+    padded = np.pad(feasible, pad, constant_values=False)
+    src = np.argwhere(feasible)
+    for offset in offsets:
+        expected = sampled_segment_clear(feasible, src, offset)
+        assert np.array_equal(_segment_clear(padded, pad, offset)[src[:, 0], src[:, 1]], expected), offset
