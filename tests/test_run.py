@@ -34,7 +34,7 @@ BAD_INPUTS = {
     "zero-steps": (["--steps", "0"], "--steps"),
     "word-steps": (["--steps", "many"], "--steps"),
     "negative-seed": (["--seed", "-3"], "--seed"),
-    "unknown-scheduler": (["--scheduler", "oracle"], "unknown scheduler 'oracle'"),
+    "unknown-scheduler": (["--scheduler", "psychic"], "unknown scheduler 'psychic'"),
     "deep-horizon": (["--horizon", "9"], "--horizon"),
     "negative-cost": (["--question-cost", "-1"], "--question-cost"),
     "nan-cost": (["--question-cost", "nan"], "--question-cost"),
