@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,8 @@ from sim.dataset import main as make_dataset
 from sim.environments.episode import Episode
 from sim.environments.scenarios import SCENARIOS
 from sim.environments.settings import EpisodeSettings
+from sim.evaluate import main as evaluate_main
+from sim.run import main as run_main
 
 ROOT = Path(__file__).resolve().parent.parent
 RNG = np.random.default_rng(7)
@@ -173,34 +176,47 @@ def test_a_checkpoint_round_trip_gives_identical_outputs(trained: tuple[Trainer,
             model.check_fits("fleming", env.grid.shape, env.queries.texts[::-1], 1)
 
 
-def _one_line_exit_2(args: list[str]) -> str:
-    result = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True)
-    assert result.returncode == 2, result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
-    return result.stderr
+def _one_line_exit_2(
+    main: Callable[[list[str]], int], argv: list[str], capsys: pytest.CaptureFixture[str]
+) -> str:
+    """A command run in this process (the shipped models and motion models stay loaded): exit status 2
+    and one line on stderr."""
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    return err
 
 
 def test_a_mismatched_or_corrupted_checkpoint_is_one_line_and_exit_2(
-    trained: tuple[Trainer, Path], tmp_path: Path
+    trained: tuple[Trainer, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     _, path = trained
-    err = _one_line_exit_2(["-m", "sim.run", "--steps", "2", "--horizon", "3", "--model", str(path)])
+    err = _one_line_exit_2(run_main, ["--steps", "2", "--horizon", "3", "--model", str(path)], capsys)
     assert "depth 1, not 3" in err
     broken = tmp_path / "broken.pt"
     broken.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
     assert "cannot read model file" in _one_line_exit_2(
-        ["-m", "sim.evaluate", "--horizon", "1", "--model", str(broken)]
+        evaluate_main, ["--horizon", "1", "--model", str(broken)], capsys
     )
     noise = tmp_path / "noise.pt"
     noise.write_bytes(np.random.default_rng(1).bytes(4096))
-    assert "model file" in _one_line_exit_2(["-m", "sim.run", "--horizon", "1", "--model", str(noise)])
+    assert "model file" in _one_line_exit_2(run_main, ["--horizon", "1", "--model", str(noise)], capsys)
     pickled = tmp_path / "object.pt"
     torch.save({"format": "deepvoi-cnn", "thing": Path("x")}, pickled)
-    assert "weights-only" in _one_line_exit_2(["-m", "sim.run", "--horizon", "1", "--model", str(pickled)])
-    assert "does not exist" in _one_line_exit_2(["-m", "sim.run", "--model", str(tmp_path / "none.pt")])
-    assert "--scheduler cnn" in _one_line_exit_2(
-        ["-m", "sim.run", "--scheduler", "exact", "--model", str(path)]
+    assert "weights-only" in _one_line_exit_2(run_main, ["--horizon", "1", "--model", str(pickled)], capsys)
+    assert "does not exist" in _one_line_exit_2(run_main, ["--model", str(tmp_path / "none.pt")], capsys)
+    wrong = ["--scheduler", "exact", "--model", str(path)]
+    assert "--scheduler cnn" in _one_line_exit_2(run_main, wrong, capsys)
+    # the same through a real process: the command's exit status and its one line
+    done = subprocess.run(
+        [sys.executable, "-m", "sim.run", "--model", str(noise), "--horizon", "1"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
     )
+    assert done.returncode == 2, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
 
 
 def test_the_cnn_scheduler_drives_a_short_episode(trained: tuple[Trainer, Path]) -> None:
