@@ -30,6 +30,8 @@ from sim.environments.by_scenario import open_episode
 from sim.environments.gridworld import GridworldEpisode, camera_frame_size
 from sim.environments.scenarios import SCENARIOS
 from sim.environments.settings import EpisodeSettings
+from sim.experiments import __main__ as experiments
+from sim.experiments.design import Sizes
 from world.errors import SceneError
 from world.field import FieldWorld, load_field_scene
 
@@ -247,11 +249,24 @@ def test_the_shipped_grid_world_models_drive_it() -> None:
             assert len(result.questions) == 8
 
 
-def test_the_experiments_smoke_run(tmp_path: Path) -> None:
-    done = _cli("sim.experiments", "gridworld", "--quick", "--json", "--work", str(tmp_path / "w"),
-                "--out", str(tmp_path / "out"))  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    results = json.loads(done.stdout)
+# Every stage at a smaller size than --quick's (whose 40-step data episodes at depth 4 take most of a minute)
+TINY = Sizes(data_episodes=4, data_steps=12, amdp_episodes=2, amdp_steps=20, loop_seeds=2, loop_steps=12,
+             max_epochs=1, patience=1)  # fmt: skip
+
+
+def test_the_experiments_smoke_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(experiments, "QUICK", TINY)
+    threads = torch.get_num_threads()  # the study's trainings run with one torch thread each
+    try:  # in this process, one worker: the scene and the models stay loaded
+        status = experiments.main(["gridworld", "--quick", "--json", "--workers", "1", "--work",
+                                   str(tmp_path / "w"), "--out", str(tmp_path / "out")])  # fmt: skip
+    finally:
+        torch.set_num_threads(threads)
+    done = capsys.readouterr()
+    assert status == 0, done.err
+    results = json.loads(done.out)
     for key in ("policy_accuracy", "reward_accuracy", "degradation", "schedulers", "cnn_ms", "exact_ms"):
         assert key in results
     assert set(results["degradation"]["policy"]) == {"0.4", "0.6", "0.8", "1.0"}
@@ -262,5 +277,6 @@ def test_the_experiments_smoke_run(tmp_path: Path) -> None:
         assert 0.0 < row["mean_entropy"]["mean"] <= math.log(270) + 1e-9
     assert json.loads((tmp_path / "out" / "results.json").read_text()) == results
     assert {p.name for p in (tmp_path / "out").glob("*.png")} == set(results["figures"])
+    assert results["sizes"]["data_steps"] == TINY.data_steps
     bad = _cli("sim.experiments", "atlantis")
     assert bad.returncode == 2 and "atlantis" in bad.stderr
