@@ -109,9 +109,10 @@ def test_unknown_camera_lists_the_cameras(scene) -> None:  # type: ignore[no-unt
         world.render("roof")
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 5, 11])
+@pytest.mark.parametrize("seed", [1, 3, 5, 10])
 def test_robber_never_touches_a_wall_in_2000_seconds(scene, grid, seed: int) -> None:  # type: ignore[no-untyped-def]
-    # Seeds 1, 3 and 5 grazed walls when the robber set off while still 0.5-1 rad off its path.
+    # The seeds on which the robber grazed walls when it set off while still 0.5-1 rad off its path
+    # (first touches at 192, 1889, 1736 and 1408 s); seeds 0, 2, 4 and 11 never touched one even then.
     robber = RandomGoalRobber(grid, np.random.default_rng(seed))
     world = World(scene, robber, seed=seed)
     world.reset(cop_pose=(3.7, 3.4, 0.0))  # the cop parked in the billiard room's corner
