@@ -20,9 +20,10 @@ def _without_timing(metrics: dict) -> dict:
 
 
 def test_exact_scheduler_captures_the_robber() -> None:
-    result = run_episode("fleming", 2, EpisodeSettings(steps=150, scheduler="exact"))
+    # Seed 7: the lone robot needs 70 steps; exact depth-3 VOI (about a second a decision) 13.
+    result = run_episode("fleming", 7, EpisodeSettings(steps=60, scheduler="exact"))
     assert result.captured
-    assert result.capture_step is not None and result.capture_step < 150
+    assert result.capture_step is not None and result.capture_step < 30
     assert result.steps == result.capture_step + 1  # the episode ends at the capture
     assert result.collisions == 0
     # the capture comes with a belief that knows where the robber is

@@ -77,7 +77,7 @@ def test_one_step_is_one_question_period_with_the_information_reward() -> None:
 
 def test_capture_reward_counts_the_steps_to_the_capture() -> None:
     env = SearchEnv("fleming", EpisodeSettings(steps=150), reward="capture")
-    env.reset(seed=2)
+    env.reset(seed=15)  # asking nothing, captured at step 8
     total, terminated, truncated, info = 0.0, False, False, {}
     while not (terminated or truncated):
         _, reward, terminated, truncated, info = env.step(16)

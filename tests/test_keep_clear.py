@@ -55,12 +55,12 @@ def test_the_robber_gives_way_to_a_cop_in_its_path(scene: Scene, grid: Grid) -> 
 
 
 def test_after_the_capture_the_cop_keeps_clear_of_the_robber() -> None:
-    # Seed 0 is captured at step 33; the cop then follows the robber it sees and the robber drives
+    # Seed 7 is captured at step 13; the cop then follows the robber it sees and the robber drives
     # on: without the two rules (the cop keeping clear, the robber giving way) they touch dozens of
-    # times within 120 steps.
-    settings = EpisodeSettings(steps=120, continue_after_capture=True)
-    result = run_episode("fleming", 0, settings)
-    assert result.captured and result.capture_step is not None and result.capture_step < 60
+    # times (56) within 30 steps.
+    settings = EpisodeSettings(steps=30, continue_after_capture=True)
+    result = run_episode("fleming", 7, settings)
+    assert result.captured and result.capture_step is not None and result.capture_step < 20
     assert result.collisions == 0
     careless = replace(settings, cop=CopSettings(keep_clear=0.0), robber=RobberSettings(give_way=0.0))
-    assert run_episode("fleming", 0, careless).collisions > 10
+    assert run_episode("fleming", 7, careless).collisions > 10
