@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from sim.outputs.video import read_video_info
+from sim.run import main
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -45,17 +46,25 @@ BAD_INPUTS = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(BAD_INPUTS), ids=str)
-def test_bad_input_exits_2_with_one_line(case: str) -> None:
-    args, expected = BAD_INPUTS[case]
-    result = run_cli(*args, timeout=60)
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
+def one_line_exit_2(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """The command's main in this process (a real process: test_bad_input_leaves_existing_output_untouched):
+    exit status 2, nothing on stdout, one line on stderr."""
+    capsys.readouterr()
+    assert main(args) == 2
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and out == "", err
     assert lines[0].startswith("python -m sim.run: error: ")
-    assert expected in lines[0]
-    assert "Traceback" not in result.stderr
-    assert result.stdout == ""
+    return lines[0]
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INPUTS), ids=str)
+def test_bad_input_exits_2_with_one_line(
+    case: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(ROOT)
+    args, expected = BAD_INPUTS[case]
+    assert expected in one_line_exit_2(args, capsys)
 
 
 def test_bad_input_leaves_existing_output_untouched(tmp_path: Path) -> None:
@@ -63,6 +72,11 @@ def test_bad_input_leaves_existing_output_untouched(tmp_path: Path) -> None:
     metrics.write_text('{"kept": true}\n')
     result = run_cli("--steps", "-5", "--metrics", str(metrics), timeout=60)
     assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("python -m sim.run: error: argument --steps"), (
+        result.stderr
+    )
+    assert "Traceback" not in result.stderr and result.stdout == ""
     assert metrics.read_text() == '{"kept": true}\n'
 
 
@@ -134,14 +148,11 @@ def test_ctrl_c_leaves_a_playable_video(tmp_path: Path) -> None:
     assert "(interrupted)" in out
 
 
-def test_bad_scene_data_and_a_missing_prior_exit_2(scene_variant) -> None:  # type: ignore[no-untyped-def]
+def test_bad_scene_data_and_a_missing_prior_exit_2(scene_variant, capsys) -> None:  # type: ignore[no-untyped-def]
     broken = scene_variant("near landmark_bookcase;", "near landmark_sofa;")
     bare = scene_variant('<numeric name="prior_mixture"', '<numeric name="unused"')
     for args, expected in (
         (["--scene", str(broken)], "'near landmark_sofa' must be"),
         (["--scene", str(bare), "--prior", "mixture"], "defines no mixture prior"),
     ):
-        result = run_cli(*args, timeout=120)
-        assert result.returncode == 2, result.stderr
-        lines = result.stderr.strip().splitlines()
-        assert len(lines) == 1 and expected in lines[0] and "Traceback" not in result.stderr
+        assert expected in one_line_exit_2(args, capsys)
