@@ -35,6 +35,9 @@ def test_environment_snippets_run(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(README.parent)}
     snippets = [b for b in _blocks("python") if "gymnasium.make" in b or "episode.run(seed)" in b]
     assert len(snippets) == 2
+    # the episode loop as written, with shorter episodes (its searches take 100 steps at most)
+    snippets = [re.sub(r"EpisodeSettings\(steps=\d+\)", "EpisodeSettings(steps=8)", b) for b in snippets]
+    assert sum("EpisodeSettings(steps=8)" in b for b in snippets) == 1
     for snippet in snippets:
         done = subprocess.run(
             [sys.executable, "-c", snippet],
