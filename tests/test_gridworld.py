@@ -32,6 +32,7 @@ from sim.environments.scenarios import SCENARIOS
 from sim.environments.settings import EpisodeSettings
 from sim.experiments import __main__ as experiments
 from sim.experiments.design import Sizes
+from sim.run import main as run_main
 from world.errors import SceneError
 from world.field import FieldWorld, load_field_scene
 
@@ -218,7 +219,7 @@ def _cli(module: str, *args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_sim_run_runs_the_grid_world(tmp_path: Path) -> None:
+def test_sim_run_runs_the_grid_world(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     metrics = tmp_path / "m.json"
     done = _cli("sim.run", "--scene", "gridworld", "--scheduler", "exact", "--horizon", "2", "--steps", "12",
                 "--metrics", str(metrics), "--plots", str(tmp_path / "plots"))  # fmt: skip
@@ -232,14 +233,16 @@ def test_sim_run_runs_the_grid_world(tmp_path: Path) -> None:
         "entropy.png",
         "map_error.png",
     ]
+    fleming_model = str(ROOT / "assets/models/fleming_depth3.pt")
     for args, message in [
         (["--horizon", "5"], "--horizon"),
         (["--scheduler", "amdp", "--model", "nothing.npz"], "does not exist"),
-        (["--scheduler", "cnn", "--model", "assets/models/fleming_depth3.pt", "--horizon", "3"], "fleming"),
-    ]:
-        bad = _cli("sim.run", "--scene", "gridworld", "--steps", "2", *args)
-        assert bad.returncode == 2 and message in bad.stderr and "Traceback" not in bad.stderr, bad.stderr
-        assert len(bad.stderr.strip().splitlines()) == 1
+        (["--scheduler", "cnn", "--model", fleming_model, "--horizon", "3"], "fleming"),
+    ]:  # the command in this process
+        capsys.readouterr()
+        assert run_main(["--scene", "gridworld", "--steps", "2", *args]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1, err
 
 
 def test_the_shipped_grid_world_models_drive_it() -> None:

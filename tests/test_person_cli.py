@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from sim.run import main
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -66,10 +68,11 @@ def test_a_person_answers_on_the_terminal(tmp_path: Path) -> None:
     ids=["unknown-human", "zero-factor", "nan-factor", "negative-timeout", "bad-port", "port-without-web",
          "view-without-web"],
 )  # fmt: skip
-def test_nonsense_person_options_get_one_line(args: tuple[str, ...]) -> None:
-    result = run_cli("--scene", "fleming", *args, timeout=60)
-    assert result.returncode == 2
-    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+def test_nonsense_person_options_get_one_line(
+    args: tuple[str, ...], capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["--scene", "fleming", *args]) == 2  # the command in this process
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
 def test_a_port_in_use_gets_one_line() -> None:
@@ -79,3 +82,4 @@ def test_a_port_in_use_gets_one_line() -> None:
         result = run_cli("--scene", "fleming", "--human", "web", "--port", str(busy.getsockname()[1]))
     assert result.returncode == 2, result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and "port" in result.stderr
+    assert "Traceback" not in result.stderr
