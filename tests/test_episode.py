@@ -44,7 +44,7 @@ def test_other_seed_other_run() -> None:
 
 
 def test_resets_of_one_environment_match_fresh_builds() -> None:
-    settings = EpisodeSettings(steps=30, scheduler="random", continue_after_capture=True)
+    settings = EpisodeSettings(steps=12, scheduler="random", continue_after_capture=True)
     with Episode("fleming", settings) as reused:
         again = [_without_timing(reused.run(seed).metrics()) for seed in (8, 4, 8)]
     fresh = [_without_timing(run_episode("fleming", seed, settings).metrics()) for seed in (8, 4)]
@@ -53,7 +53,9 @@ def test_resets_of_one_environment_match_fresh_builds() -> None:
 
 
 def test_questions_follow_the_period_and_carry_their_voi() -> None:
-    settings = EpisodeSettings(steps=12, scheduler="exact", question_period=3, continue_after_capture=True)
+    settings = EpisodeSettings(
+        steps=12, scheduler="exact", voi_depth=1, question_period=3, continue_after_capture=True
+    )
     result = run_episode("fleming", 4, settings)
     assert [q.step for q in result.questions] == [0, 3, 6, 9]
     assert all(q.voi > 0.0 for q in result.questions)

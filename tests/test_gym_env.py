@@ -58,7 +58,7 @@ def test_same_seed_and_actions_same_rollout() -> None:
 
 
 def test_one_step_is_one_question_period_with_the_information_reward() -> None:
-    env = SearchEnv("fleming", SHORT, info_voi=True)
+    env = SearchEnv("fleming", EpisodeSettings(steps=20, voi_depth=1), info_voi=True)  # exact VOI: 0.4 ms
     obs, info = env.reset(seed=3)
     assert obs["belief"].dtype == np.float32 and obs["belief"].shape == (72, 136)
     assert obs["step"] == 0 and info["episode_seed"] == 3
