@@ -64,7 +64,7 @@ def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("args", "message"),
-    [(["--schedulers", "oracle"], "unknown oracle"), (["--depth", "4"], "--depth"),
+    [(["--schedulers", "psychic"], "unknown psychic"), (["--depth", "4"], "--depth"),
      (["--episodes", "0"], "--episodes"), (["--scene", "atlantis"], "unknown scene"),
      (["--out", "data.txt"], ".npz")],
     ids=["scheduler", "depth", "episodes", "scene", "suffix"],

@@ -144,7 +144,7 @@ def test_a_scene_without_a_prior_gets_the_uniform_prior(scene_variant: SceneVari
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("steps", 0), ("scheduler", "oracle"), ("voi_depth", 0), ("voi_depth", 5), ("question_period", 0),
+    [("steps", 0), ("scheduler", "psychic"), ("voi_depth", 0), ("voi_depth", 5), ("question_period", 0),
      ("question_cost", -0.5), ("question_cost", math.nan), ("prior", "flat"), ("capture_range", 0.0)],
 )  # fmt: skip
 def test_nonsense_settings_are_refused(field: str, value: object) -> None:
