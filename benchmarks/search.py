@@ -13,9 +13,9 @@ import numpy as np
 
 from planning.capture_planning import PlanSettings
 from planning.schedulers import scheduler_label
-from sim.settings import EpisodeSettings
-from sim.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
-from sim.sweep import Backend, episode, run_sweep
+from sim.environments.settings import EpisodeSettings
+from sim.sweeps.runner import Backend, episode, run_sweep
+from sim.sweeps.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
 from world.cli import UsageError
 
 # Table rows: name -> (scheduler, horizon T); None: the scenario's default (what python -m sim.run uses).

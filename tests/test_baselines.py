@@ -21,8 +21,8 @@ from planning.baselines import (
 from planning.decision_voi import DecisionVOIScheduler, decision_values
 from planning.schedulers import SchedulerInputs, make_scheduler
 from planning.search_tour import SearchTour, tour_values
-from sim.episode import Episode
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
 
 
 def hand_set() -> tuple[np.ndarray, QuerySet]:

@@ -12,8 +12,8 @@ import pytest
 from planning.voi import ExactVOI
 from planning.voi_data import DatasetError, VOIDataset, load_dataset
 from sim.dataset import main
-from sim.episode import Episode
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode
+from sim.environments.settings import EpisodeSettings
 
 ARGS = ["--episodes", "2", "--steps", "10", "--depth", "2", "--schedulers", "exact,none", "--workers", "1"]
 
@@ -64,7 +64,7 @@ def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("args", "message"),
-    [(["--schedulers", "oracle"], "unknown oracle"), (["--depth", "4"], "--depth"),
+    [(["--schedulers", "psychic"], "unknown psychic"), (["--depth", "4"], "--depth"),
      (["--episodes", "0"], "--episodes"), (["--scene", "atlantis"], "unknown scene"),
      (["--out", "data.txt"], ".npz")],
     ids=["scheduler", "depth", "episodes", "scene", "suffix"],

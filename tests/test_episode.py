@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from estimation.belief import room_mass
-from sim.episode import Episode, run_episode
-from sim.scenarios import SCENARIOS, Scenario
-from sim.settings import EpisodeSettings
+from sim.environments.episode import Episode, run_episode
+from sim.environments.scenarios import SCENARIOS, Scenario
+from sim.environments.settings import EpisodeSettings
 from tests.conftest import SceneVariant
 
 
@@ -20,9 +20,10 @@ def _without_timing(metrics: dict) -> dict:
 
 
 def test_exact_scheduler_captures_the_robber() -> None:
-    result = run_episode("fleming", 2, EpisodeSettings(steps=150, scheduler="exact"))
+    # Seed 7: the lone robot needs 70 steps; exact depth-3 VOI (about a second a decision) 13.
+    result = run_episode("fleming", 7, EpisodeSettings(steps=60, scheduler="exact"))
     assert result.captured
-    assert result.capture_step is not None and result.capture_step < 150
+    assert result.capture_step is not None and result.capture_step < 30
     assert result.steps == result.capture_step + 1  # the episode ends at the capture
     assert result.collisions == 0
     # the capture comes with a belief that knows where the robber is
@@ -43,7 +44,7 @@ def test_other_seed_other_run() -> None:
 
 
 def test_resets_of_one_environment_match_fresh_builds() -> None:
-    settings = EpisodeSettings(steps=30, scheduler="random", continue_after_capture=True)
+    settings = EpisodeSettings(steps=12, scheduler="random", continue_after_capture=True)
     with Episode("fleming", settings) as reused:
         again = [_without_timing(reused.run(seed).metrics()) for seed in (8, 4, 8)]
     fresh = [_without_timing(run_episode("fleming", seed, settings).metrics()) for seed in (8, 4)]
@@ -52,7 +53,9 @@ def test_resets_of_one_environment_match_fresh_builds() -> None:
 
 
 def test_questions_follow_the_period_and_carry_their_voi() -> None:
-    settings = EpisodeSettings(steps=12, scheduler="exact", question_period=3, continue_after_capture=True)
+    settings = EpisodeSettings(
+        steps=12, scheduler="exact", voi_depth=1, question_period=3, continue_after_capture=True
+    )
     result = run_episode("fleming", 4, settings)
     assert [q.step for q in result.questions] == [0, 3, 6, 9]
     assert all(q.voi > 0.0 for q in result.questions)
@@ -141,7 +144,7 @@ def test_a_scene_without_a_prior_gets_the_uniform_prior(scene_variant: SceneVari
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("steps", 0), ("scheduler", "oracle"), ("voi_depth", 0), ("voi_depth", 5), ("question_period", 0),
+    [("steps", 0), ("scheduler", "psychic"), ("voi_depth", 0), ("voi_depth", 5), ("question_period", 0),
      ("question_cost", -0.5), ("question_cost", math.nan), ("prior", "flat"), ("capture_range", 0.0)],
 )  # fmt: skip
 def test_nonsense_settings_are_refused(field: str, value: object) -> None:

@@ -26,10 +26,13 @@ from planning.voinet import (
     question_images,
     trunk_for,
 )
-from sim.environments import open_episode
-from sim.gridworld import GridworldEpisode, camera_frame_size
-from sim.scenarios import SCENARIOS
-from sim.settings import EpisodeSettings
+from sim.environments.by_scenario import open_episode
+from sim.environments.gridworld import GridworldEpisode, camera_frame_size
+from sim.environments.scenarios import SCENARIOS
+from sim.environments.settings import EpisodeSettings
+from sim.experiments import __main__ as experiments
+from sim.experiments.design import Sizes
+from sim.run import main as run_main
 from world.errors import SceneError
 from world.field import FieldWorld, load_field_scene
 
@@ -216,7 +219,7 @@ def _cli(module: str, *args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_sim_run_runs_the_grid_world(tmp_path: Path) -> None:
+def test_sim_run_runs_the_grid_world(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     metrics = tmp_path / "m.json"
     done = _cli("sim.run", "--scene", "gridworld", "--scheduler", "exact", "--horizon", "2", "--steps", "12",
                 "--metrics", str(metrics), "--plots", str(tmp_path / "plots"))  # fmt: skip
@@ -230,14 +233,16 @@ def test_sim_run_runs_the_grid_world(tmp_path: Path) -> None:
         "entropy.png",
         "map_error.png",
     ]
+    fleming_model = str(ROOT / "assets/models/fleming_depth3.pt")
     for args, message in [
         (["--horizon", "5"], "--horizon"),
         (["--scheduler", "amdp", "--model", "nothing.npz"], "does not exist"),
-        (["--scheduler", "cnn", "--model", "assets/models/fleming_depth3.pt", "--horizon", "3"], "fleming"),
-    ]:
-        bad = _cli("sim.run", "--scene", "gridworld", "--steps", "2", *args)
-        assert bad.returncode == 2 and message in bad.stderr and "Traceback" not in bad.stderr, bad.stderr
-        assert len(bad.stderr.strip().splitlines()) == 1
+        (["--scheduler", "cnn", "--model", fleming_model, "--horizon", "3"], "fleming"),
+    ]:  # the command in this process
+        capsys.readouterr()
+        assert run_main(["--scene", "gridworld", "--steps", "2", *args]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1, err
 
 
 def test_the_shipped_grid_world_models_drive_it() -> None:
@@ -247,11 +252,24 @@ def test_the_shipped_grid_world_models_drive_it() -> None:
             assert len(result.questions) == 8
 
 
-def test_the_experiments_smoke_run(tmp_path: Path) -> None:
-    done = _cli("sim.experiments", "gridworld", "--quick", "--json", "--work", str(tmp_path / "w"),
-                "--out", str(tmp_path / "out"))  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    results = json.loads(done.stdout)
+# Every stage at a smaller size than --quick's (whose 40-step data episodes at depth 4 take most of a minute)
+TINY = Sizes(data_episodes=4, data_steps=12, amdp_episodes=2, amdp_steps=20, loop_seeds=2, loop_steps=12,
+             max_epochs=1, patience=1)  # fmt: skip
+
+
+def test_the_experiments_smoke_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(experiments, "QUICK", TINY)
+    threads = torch.get_num_threads()  # the study's trainings run with one torch thread each
+    try:  # in this process, one worker: the scene and the models stay loaded
+        status = experiments.main(["gridworld", "--quick", "--json", "--workers", "1", "--work",
+                                   str(tmp_path / "w"), "--out", str(tmp_path / "out")])  # fmt: skip
+    finally:
+        torch.set_num_threads(threads)
+    done = capsys.readouterr()
+    assert status == 0, done.err
+    results = json.loads(done.out)
     for key in ("policy_accuracy", "reward_accuracy", "degradation", "schedulers", "cnn_ms", "exact_ms"):
         assert key in results
     assert set(results["degradation"]["policy"]) == {"0.4", "0.6", "0.8", "1.0"}
@@ -262,5 +280,6 @@ def test_the_experiments_smoke_run(tmp_path: Path) -> None:
         assert 0.0 < row["mean_entropy"]["mean"] <= math.log(270) + 1e-9
     assert json.loads((tmp_path / "out" / "results.json").read_text()) == results
     assert {p.name for p in (tmp_path / "out").glob("*.png")} == set(results["figures"])
+    assert results["sizes"]["data_steps"] == TINY.data_steps
     bad = _cli("sim.experiments", "atlantis")
     assert bad.returncode == 2 and "atlantis" in bad.stderr

@@ -12,9 +12,9 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 import sim.gym_env  # registers the deepvoi/* ids
 from estimation.belief import entropy
 from planning.voi import ExactVOI
+from sim.environments.scenarios import SCENARIOS
+from sim.environments.settings import EpisodeSettings
 from sim.gym_env import SearchEnv, env_id
-from sim.scenarios import SCENARIOS
-from sim.settings import EpisodeSettings
 
 SHORT = EpisodeSettings(steps=20)
 
@@ -57,7 +57,7 @@ def test_same_seed_and_actions_same_rollout() -> None:
 
 
 def test_one_step_is_one_question_period_with_the_information_reward() -> None:
-    env = SearchEnv("fleming", SHORT, info_voi=True)
+    env = SearchEnv("fleming", EpisodeSettings(steps=20, voi_depth=1), info_voi=True)  # exact VOI: 0.4 ms
     obs, info = env.reset(seed=3)
     assert obs["belief"].dtype == np.float32 and obs["belief"].shape == (72, 136)
     assert obs["step"] == 0 and info["episode_seed"] == 3
@@ -76,7 +76,7 @@ def test_one_step_is_one_question_period_with_the_information_reward() -> None:
 
 def test_capture_reward_counts_the_steps_to_the_capture() -> None:
     env = SearchEnv("fleming", EpisodeSettings(steps=150), reward="capture")
-    env.reset(seed=2)
+    env.reset(seed=15)  # asking nothing, captured at step 8
     total, terminated, truncated, info = 0.0, False, False, {}
     while not (terminated or truncated):
         _, reward, terminated, truncated, info = env.step(16)

@@ -316,8 +316,8 @@ def test_plan_needs_the_search(grid: Grid) -> None:
 
 
 def test_a_seed_reproduces_a_planned_episode() -> None:
-    from sim.episode import Episode
-    from sim.settings import EpisodeSettings
+    from sim.environments.episode import Episode
+    from sim.environments.settings import EpisodeSettings
 
     plan = PlanSettings(budget_s=None, simulations=60)
     runs = []

@@ -19,9 +19,9 @@ import torch
 from planning.baselines import most_mass_scores, uncertain_scores
 from planning.scoreboard import BASELINES, choice_quality, constant_scores, most_often_best
 from planning.voimodel import CNNVOI, TrainedModel, load_checkpoint
-from sim.scenarios import scenario
-from sim.settings import EpisodeSettings
-from sim.sweep import episode
+from sim.environments.scenarios import scenario
+from sim.environments.settings import EpisodeSettings
+from sim.sweeps.runner import episode
 from tests.data.make_science_set import SETS, belief_of, path_of
 
 pytestmark = pytest.mark.science

@@ -24,9 +24,9 @@ import numpy as np
 
 from planning.scoreboard import belief_key
 from planning.voi import ExactVOI
-from sim.scenarios import scenario
-from sim.settings import EpisodeSettings
-from sim.sweep import episode
+from sim.environments.scenarios import scenario
+from sim.environments.settings import EpisodeSettings
+from sim.sweeps.runner import episode
 from world.files import write_atomic
 
 HERE = Path(__file__).parent

@@ -26,9 +26,16 @@ from planning.paths import PathPlanner
 from planning.robber import RandomGoalRobber
 from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
 from planning.search import GoalChooser
-from sim.scenarios import Scenario, scenario
-from sim.settings import EpisodeSettings
-from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, SearchTask, StatementRecord, StepRecord
+from sim.environments.scenarios import Scenario, scenario
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import (
+    EpisodeLog,
+    EpisodeResult,
+    QuestionRecord,
+    SearchTask,
+    StatementRecord,
+    StepRecord,
+)
 from world import names
 from world.errors import SceneError
 from world.geometry import Point, Pose
@@ -121,7 +128,7 @@ def _search_scenario(chosen: Scenario) -> Scenario:
     """The scenario, if it is a search; SceneError (one line) for one that runs in another environment."""
     if chosen.kind != "search":
         raise SceneError(
-            f"scenario {chosen.name!r} runs in the grid-world environment (sim.gridworld), not in the "
+            f"scenario {chosen.name!r} runs in the grid-world environment (GridworldEpisode), not in the "
             f"search episode; its study is python -m sim.experiments {chosen.name}"
         )
     return chosen

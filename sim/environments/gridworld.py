@@ -1,7 +1,7 @@
 """The grid world of the paper as an environment: six cameras over a 15 x 18 grid, a randomly walking
 target, and a scheduler that picks the one camera to query at each step (Lore et al. 2016, section 2).
 
-The same interface as the search episode (sim.episode.Episode): `reset(seed)`, `step(question)`,
+The same interface as the search episode (sim.environments.episode.Episode): `reset(seed)`, `step(question)`,
 `period`, `run`, `result`, so `python -m sim.run`, its metrics JSON, plots and video, the dataset
 and the experiments run it unchanged. There is no cop: the scheduler is the only actor.
 
@@ -26,10 +26,10 @@ from estimation.motion import RandomWalk, motion_model
 from estimation.patches import CameraReports, camera_queries
 from estimation.queries import QuerySet
 from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
-from sim.episode import Observation, QuestionLoop
-from sim.scenarios import Scenario, scenario
-from sim.settings import EpisodeSettings
-from sim.task import EpisodeLog, EpisodeResult, QuestionRecord, StepRecord, measure
+from sim.environments.episode import Observation, QuestionLoop
+from sim.environments.scenarios import Scenario, scenario
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import EpisodeLog, EpisodeResult, QuestionRecord, StepRecord, measure
 from world import names
 from world.field import FieldSettings, FieldWorld
 from world.layout import PatchCamera
