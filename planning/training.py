@@ -18,6 +18,9 @@ from planning.voinet import ENCODINGS, FORMULATIONS, NetConfig, VOINet, belief_i
 OPTIMISERS = ("sgd", "adam")
 
 
+MAX_HIDDEN = 4096  # units a hidden layer: the paper's networks use 64-128; more is a typo, not a model
+
+
 @dataclass(frozen=True)
 class TrainSettings:
     """How one model is trained. The paper's baseline is SGD with learning rate 0.01 and batch 10; a
@@ -62,6 +65,8 @@ class TrainSettings:
             raise ValueError("validation and test shares must be positive and leave episodes to train on")
         if not 0.0 < self.fraction <= 1.0:
             raise ValueError(f"fraction must lie in (0, 1], got {self.fraction}")
+        if self.hidden > MAX_HIDDEN:
+            raise ValueError(f"hidden size must be at most {MAX_HIDDEN} units a layer, got {self.hidden}")
 
     @property
     def batch(self) -> int:

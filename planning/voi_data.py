@@ -13,6 +13,7 @@ import numpy as np
 FORMAT = "deepvoi-voi-dataset"
 FORMAT_VERSION = 1
 ARRAYS = ("beliefs", "voi_myopic", "voi_deep", "episode", "step", "scheduler")
+REQUIRED_METADATA = ("scene", "grid_shape", "questions", "depth", "schedulers")
 
 
 class DatasetError(ValueError):
@@ -37,7 +38,17 @@ class VOIDataset:
     question_maps: np.ndarray | None = None  # (n, rows, cols): each question's sensor map, where it has one
 
     def __post_init__(self) -> None:
+        if not isinstance(self.metadata, dict):
+            raise DatasetError(f"its metadata must be a JSON object, got {type(self.metadata).__name__}")
+        missing = [k for k in REQUIRED_METADATA if k not in self.metadata]
+        if missing:
+            raise DatasetError(f"its metadata lacks {', '.join(missing)}")
+        depth = self.metadata["depth"]
+        if not isinstance(depth, int) or isinstance(depth, bool) or depth < 1:
+            raise DatasetError(f"its depth must be a positive whole number, got {depth!r}")
         n = len(self.beliefs)
+        if n == 0:
+            raise DatasetError("it holds no beliefs")
         shape = tuple(self.metadata.get("grid_shape", ()))
         questions = len(self.metadata.get("questions", ()))
         if self.beliefs.ndim != 3 or self.beliefs.shape[1:] != shape:
@@ -52,6 +63,19 @@ class VOIDataset:
             raise DatasetError(
                 f"question maps must be ({questions}, *{shape}), got {self.question_maps.shape}"
             )
+        self._check_values()
+
+    def _check_values(self) -> None:
+        """Finite beliefs and labels, and indices that name an episode and a scheduler of the file."""
+        for name in ("beliefs", "voi_myopic", "voi_deep"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise DatasetError(f"its {name} hold values that are not finite (NaN or infinite)")
+        episodes = len(self.episode_seeds())
+        if self.episode.min() < 0 or self.episode.max() >= episodes:
+            raise DatasetError(f"its episode indices must lie in [0, {episodes}) (the episodes' seeds)")
+        schedulers = len(self.metadata["schedulers"])
+        if self.scheduler.min() < 0 or self.scheduler.max() >= schedulers:
+            raise DatasetError(f"its scheduler indices must lie in [0, {schedulers})")
 
     def __len__(self) -> int:
         return len(self.beliefs)
@@ -93,6 +117,10 @@ def load_dataset(path: Path | str) -> VOIDataset:
     try:
         with np.load(path, allow_pickle=False) as data:
             metadata = json.loads(str(data["metadata"])) if "metadata" in data.files else {}
+            if not isinstance(metadata, dict):
+                raise DatasetError(
+                    f"dataset file {path}: its metadata must be a JSON object, got {type(metadata).__name__}"
+                )
             if metadata.get("format") != FORMAT or metadata.get("format_version") != FORMAT_VERSION:
                 raise DatasetError(
                     f"dataset file {path} is not a {FORMAT} file of version {FORMAT_VERSION} "
