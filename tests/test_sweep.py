@@ -134,7 +134,7 @@ def test_an_episode_file_of_another_sweep_is_refused(tmp_path: Path) -> None:
     ("args", "message"),
     [(["--results", "{tmp}/missing/sweep"], "does not exist"), (["--results", "/proc/sweep"], "not writable"),
      (["--results", "{tmp}/file.txt/sub"], "does not exist"), (["--workers", "0"], "--workers must be"),
-     (["--schedulers", "oracle"], "unknown 'oracle'"), (["--ray", ""], "--ray needs")],
+     (["--schedulers", "psychic"], "unknown 'psychic'"), (["--ray", ""], "--ray needs")],
     ids=["missing", "unwritable", "file-parent", "workers", "scheduler", "ray"],
 )  # fmt: skip
 def test_bad_sweep_input_exits_2_with_one_line(
