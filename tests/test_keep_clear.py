@@ -58,7 +58,7 @@ def test_after_the_capture_the_cop_keeps_clear_of_the_robber() -> None:
     # Seed 7 is captured at step 13; the cop then follows the robber it sees and the robber drives
     # on: without the two rules (the cop keeping clear, the robber giving way) they touch dozens of
     # times (56) within 30 steps.
-    settings = EpisodeSettings(steps=30, continue_after_capture=True)
+    settings = EpisodeSettings(steps=30, scheduler="cnn", voi_depth=3, continue_after_capture=True)
     result = run_episode("fleming", 7, settings)
     assert result.captured and result.capture_step is not None and result.capture_step < 20
     assert result.collisions == 0

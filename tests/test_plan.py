@@ -311,7 +311,7 @@ def test_plan_needs_the_search(grid: Grid) -> None:
     from estimation.queries import Query, QuerySet
 
     queries = QuerySet.of([Query("q", np.full(grid.shape, 0.5))])
-    with pytest.raises(ValueError, match="plan scheduler needs the search"):
+    with pytest.raises(ValueError, match=r"plan scheduler plans the cop.s moves: it needs a search scenario"):
         make_scheduler("plan", SchedulerInputs(queries=queries))
 
 

@@ -28,6 +28,11 @@ SETTINGS = {"test": "sweep", "steps": STEPS}
 CALLS: list[SearchJob] = []
 
 
+def outcome(rows: list[dict]) -> list[dict]:
+    """The rows without their wall-clock decision times, which no two runs share."""
+    return [{k: v for k, v in r.items() if k != "decision_ms"} for r in rows]
+
+
 def counted(job: SearchJob) -> dict:
     CALLS.append(job)
     return _episode(job)
@@ -56,8 +61,8 @@ def test_ray_and_local_processes_give_identical_results(reference: list[dict]) -
         on_ray = run_sweep(_episode, JOBS, Backend(ray="auto"))
     finally:
         ray.shutdown()
-    assert local == reference
-    assert on_ray == reference
+    assert outcome(local) == outcome(reference)
+    assert outcome(on_ray) == outcome(reference)
 
 
 def test_a_killed_worker_loses_only_its_episode(
@@ -75,7 +80,7 @@ def test_a_killed_worker_loses_only_its_episode(
     results = run_sweep(
         _episode, JOBS, Backend(workers=2), results=tmp_path, settings=SETTINGS, on_dispatch=on_dispatch
     )
-    assert results == reference
+    assert outcome(results) == outcome(reference)
     assert [i for i, _ in dispatched].count(1) == 2  # job 1 ran again, in another worker
     assert [pid for i, pid in dispatched if i == 1][1] != killed[0]
     assert "a worker died during episode" in capsys.readouterr().err
@@ -85,9 +90,10 @@ def test_a_killed_worker_loses_only_its_episode(
 def test_a_rerun_skips_what_is_finished(reference: list[dict], tmp_path: Path) -> None:
     CALLS.clear()
     first = run_sweep(counted, JOBS[:2], Backend(workers=1), results=tmp_path, settings=SETTINGS)
-    assert first == reference[:2] and len(CALLS) == 2
+    assert outcome(first) == outcome(reference[:2]) and len(CALLS) == 2
     again = run_sweep(counted, JOBS, Backend(workers=1), results=tmp_path, settings=SETTINGS)
-    assert again == reference and CALLS[2:] == [JOBS[2]]  # only the new episode ran
+    assert again[:2] == first  # read back as written, timings included
+    assert outcome(again) == outcome(reference) and CALLS[2:] == [JOBS[2]]  # only the new episode ran
     arrays = run_sweep(lambda job: {"a": np.arange(3.0)}, JOBS[:1], results=tmp_path / "arrays")
     assert np.array_equal(arrays[0]["a"], np.arange(3.0))
 

@@ -196,7 +196,8 @@ def test_a_mismatched_or_corrupted_checkpoint_is_one_line_and_exit_2(
     trained: tuple[Trainer, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     _, path = trained
-    err = _one_line_exit_2(run_main, ["--steps", "2", "--horizon", "3", "--model", str(path)], capsys)
+    args = ["--steps", "2", "--scheduler", "cnn", "--horizon", "3", "--model", str(path)]
+    err = _one_line_exit_2(run_main, args, capsys)
     assert "depth 1, not 3" in err
     broken = tmp_path / "broken.pt"
     broken.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
@@ -205,16 +206,18 @@ def test_a_mismatched_or_corrupted_checkpoint_is_one_line_and_exit_2(
     )
     noise = tmp_path / "noise.pt"
     noise.write_bytes(np.random.default_rng(1).bytes(4096))
-    assert "model file" in _one_line_exit_2(run_main, ["--horizon", "1", "--model", str(noise)], capsys)
+    cnn = ["--scheduler", "cnn", "--horizon", "1"]
+    assert "model file" in _one_line_exit_2(run_main, [*cnn, "--model", str(noise)], capsys)
     pickled = tmp_path / "object.pt"
     torch.save({"format": "deepvoi-cnn", "thing": Path("x")}, pickled)
-    assert "weights-only" in _one_line_exit_2(run_main, ["--horizon", "1", "--model", str(pickled)], capsys)
-    assert "does not exist" in _one_line_exit_2(run_main, ["--model", str(tmp_path / "none.pt")], capsys)
+    assert "weights-only" in _one_line_exit_2(run_main, [*cnn, "--model", str(pickled)], capsys)
+    missing = [*cnn, "--model", str(tmp_path / "none.pt")]
+    assert "does not exist" in _one_line_exit_2(run_main, missing, capsys)
     wrong = ["--scheduler", "exact", "--model", str(path)]
     assert "--scheduler cnn" in _one_line_exit_2(run_main, wrong, capsys)
     # the same through a real process: the command's exit status and its one line
     done = subprocess.run(
-        [sys.executable, "-m", "sim.run", "--model", str(noise), "--horizon", "1"],
+        [sys.executable, "-m", "sim.run", "--scheduler", "cnn", "--model", str(noise), "--horizon", "1"],
         cwd=ROOT,
         capture_output=True,
         text=True,
