@@ -7,7 +7,9 @@ import importlib
 import inspect
 import json
 import pkgutil
+import signal
 import sys
+import threading
 from pathlib import Path
 
 import benchmarks
@@ -74,6 +76,10 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # Ctrl-C stops a sweep and keeps what finished, also when the command was started with SIGINT
+    # ignored (a shell's background job, a harness): as sim.run does, take it back.
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     names = available()
     parser = build_parser(names)
     try:
