@@ -89,6 +89,8 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
+        if seed is not None and not 0 <= seed < 2**63:
+            raise ValueError(f"seed must lie in [0, 2**63), as python -m sim.run --seed, got {seed}")
         super().reset(seed=seed)
         episode_seed = seed if seed is not None else int(self.np_random.integers(2**62))
         observation = self.episode.reset(episode_seed)
@@ -99,6 +101,8 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
         if not self.action_space.contains(action):
             raise ValueError(f"action must be an integer in [0, {self.n_questions}], got {action!r}")
         episode = self.episode
+        if episode.seed is None:
+            raise gym.error.ResetNeeded("call reset before step")
         before = episode.belief.p
         info: dict[str, Any] = {}
         if self._voi is not None:

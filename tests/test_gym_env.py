@@ -105,3 +105,15 @@ def test_render_is_the_video_frame() -> None:
     # a rendered picture, not a blank or black one (a uint8 frame is always finite: no check there)
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 100 and 20.0 < frame.mean() < 235.0
     env.close()
+
+
+def test_step_before_reset_and_an_oversized_seed_are_refused() -> None:
+    env = SearchEnv("fleming", settings=SHORT)
+    try:
+        with pytest.raises(gymnasium.error.ResetNeeded, match="call reset before step"):
+            env.step(0)
+        with pytest.raises(ValueError, match=r"seed must lie in \[0, 2\*\*63\)"):
+            env.reset(seed=2**63)
+        env.reset(seed=2**63 - 1)  # the largest seed python -m sim.run takes
+    finally:
+        env.close()
