@@ -186,3 +186,37 @@ def test_local_workers_run_one_thread_each() -> None:
     out = run_sweep(threads, jobs, Backend(workers=2))
     assert {(r["omp"], r["torch"]) for r in out} == {("1", 1)}
     assert os.getpid() not in {r["pid"] for r in out}
+
+
+def _session_members(sid: int) -> list[int]:
+    """The live processes of session `sid` (from /proc: the session is field 6 of each stat line)."""
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the process ended while we looked
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":
+            members.append(int(stat.parent.name))
+    return members
+
+
+def test_workers_leave_quietly_when_the_sweep_is_killed(tmp_path: Path) -> None:
+    folder, log = tmp_path / "sweep", tmp_path / "stderr.txt"
+    command = [sys.executable, "-m", "benchmarks", "search", "--quick", "--seeds", "12"]
+    command += ["--schedulers", "none", "--workers", "2", "--results", str(folder)]
+    with log.open("w") as err:
+        proc = subprocess.Popen(
+            command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True
+        )
+    deadline = time.monotonic() + 120
+    while not list((folder / "episodes").glob("*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert len(_session_members(proc.pid)) >= 3  # the sweep and its two workers, mid-episode
+    proc.kill()  # SIGKILL: the sweep cannot stop its workers itself
+    proc.wait(timeout=30)
+    deadline = time.monotonic() + 20
+    while _session_members(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _session_members(proc.pid) == []  # the workers noticed and left
+    assert "Traceback" not in log.read_text() and "BrokenPipeError" not in log.read_text()

@@ -20,6 +20,7 @@ import os
 import signal
 import sys
 import threading
+import time
 import traceback
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -149,18 +150,38 @@ def run_sweep(
 
 
 # --- local worker processes ------------------------------------------------------------------------
+ORPHAN_CHECK_S = 0.5  # how often a worker looks whether its parent is still there
+
+
+def _exit_when_orphaned(parent: int) -> None:
+    """A worker's watch: when the sweep's process is gone (killed), leave at once and quietly,
+    instead of finishing an episode nobody will receive."""
+    while os.getppid() == parent:
+        time.sleep(ORPHAN_CHECK_S)
+    os._exit(0)
+
+
 def _worker(conn: Connection) -> None:
-    """A worker process: one BLAS/torch thread, Ctrl-C left to the parent; jobs in, results out."""
+    """A worker process: one BLAS/torch thread, Ctrl-C left to the parent; jobs in, results out.
+    It exits quietly when its parent is gone (see `_exit_when_orphaned`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_when_orphaned, args=(os.getppid(),), daemon=True).start()
     while True:
-        message = conn.recv()
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):  # the parent closed the pipe or is gone
+            return
         if message is None:
             return
         fn, job = message
         try:
-            conn.send(("ok", fn(job)))
+            reply = ("ok", fn(job))
         except Exception as err:
-            conn.send(("error", f"{err!r}\n{traceback.format_exc()}"))
+            reply = ("error", f"{err!r}\n{traceback.format_exc()}")
+        try:
+            conn.send(reply)
+        except (BrokenPipeError, EOFError, OSError):
+            return
 
 
 class _Pool:
