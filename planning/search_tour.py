@@ -68,22 +68,29 @@ class SearchTour:
         )  # (C, C) path lengths, inf where unreachable
         self._cells = (rows, cols)
 
+    def spread(self, beliefs: np.ndarray) -> np.ndarray:
+        """The chooser's spread of each belief (B, rows, cols): the robber's motion folded in."""
+        return np.asarray(self.context.chooser.spread(np.asarray(beliefs, dtype=np.float64)))
+
     def expected_time(self, beliefs: np.ndarray) -> np.ndarray:
         """(B,) J of each (unnormalised) belief (B, rows, cols) for the cop where it stands now, in
         seconds times mass."""
+        return self.expected_time_of_spread(self.spread(beliefs))
+
+    def expected_time_of_spread(self, spread: np.ndarray) -> np.ndarray:
+        """`expected_time` of beliefs already spread (`spread`)."""
         s, context = self.settings, self.context
         x, y, _ = context.cop_pose()
         scale = context.chooser.settings.travel_scale
-        spread = np.asarray(context.chooser.spread(np.asarray(beliefs, dtype=np.float64)), dtype=np.float32)
-        left = spread.reshape(len(beliefs), -1)
+        left = np.asarray(spread, dtype=np.float32).reshape(len(spread), -1)
         total = left.sum(axis=1)
         travel = np.broadcast_to(
-            context.planner.distances_from((x, y))[self._cells], (len(beliefs), len(self.points))
+            context.planner.distances_from((x, y))[self._cells], (len(left), len(self.points))
         )
-        clock = np.zeros(len(beliefs))
-        cost = np.zeros(len(beliefs))
-        found = np.zeros(len(beliefs))
-        batch = np.arange(len(beliefs))
+        clock = np.zeros(len(left))
+        cost = np.zeros(len(left))
+        found = np.zeros(len(left))
+        batch = np.arange(len(left))
         for _ in range(s.stops):
             mass = (self._seen_sparse @ left.T).T  # (B, C): what a look round from each candidate finds
             score = mass * np.exp(-travel / scale)
@@ -101,8 +108,8 @@ class SearchTour:
 def tour_values(belief: np.ndarray, queries_p_yes: np.ndarray, tour: SearchTour) -> np.ndarray:
     """(n_queries,) expected seconds-to-find saved by asking each question: J(b) - sum_a J(b * L_a)."""
     b = np.asarray(belief, dtype=np.float64)
-    yes = b[None] * queries_p_yes
-    beliefs = np.concatenate([b[None], yes, b[None] - yes])
-    j = tour.expected_time(beliefs)
+    # The spread is linear: spread(b * L_no) = spread(b) - spread(b * L_yes), one spread per question.
+    seen = tour.spread(np.concatenate([b[None], b[None] * queries_p_yes]))
+    j = tour.expected_time_of_spread(np.concatenate([seen, np.maximum(seen[:1] - seen[1:], 0.0)]))
     n = len(queries_p_yes)
     return j[0] - j[1 : n + 1] - j[n + 1 :]
