@@ -80,15 +80,18 @@ class DecisionVOIScheduler:
     def reset(self, rng: np.random.Generator) -> None:
         """A new episode; the first one builds the tour (about 1 s), before the episode's clock runs."""
         self.last_values = None
-        if self.utility == "tour" and self.tour is None:
+        if self.utility == "tour":
+            self._tour()
+
+    def _tour(self) -> SearchTour:
+        if self.tour is None:
             self.tour = SearchTour(self.context)
+        return self.tour
 
     def values(self, belief: np.ndarray) -> np.ndarray:
         """(n_queries,) the decision VOI of every question on this belief."""
         if self.utility == "tour":
-            if self.tour is None:
-                self.tour = SearchTour(self.context)
-            return np.maximum(tour_values(belief, self.queries.p_yes, self.tour), 0.0)
+            return np.maximum(tour_values(belief, self.queries.p_yes, self._tour()), 0.0)
         return decision_values(belief, self.queries, self.context)
 
     def select(self, belief: np.ndarray) -> Decision | None:

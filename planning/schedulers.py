@@ -167,9 +167,15 @@ class CNNScheduler:
         return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores)
 
 
-def _oracle(inputs: SchedulerInputs) -> Scheduler:
+def _search_of(inputs: SchedulerInputs, who: str) -> SearchContext:
+    """The search a scheduler reads the cop's side of; ValueError where there is no cop."""
     if inputs.search is None:
-        raise ValueError("the oracle is a reference cop: it needs a search scenario with a cop")
+        raise ValueError(f"{who}: it needs a search scenario with a cop")
+    return inputs.search
+
+
+def _oracle(inputs: SchedulerInputs) -> Scheduler:
+    _search_of(inputs, "the oracle is a reference cop")
     return OracleReference()
 
 
@@ -244,22 +250,17 @@ def _likely_room(inputs: SchedulerInputs) -> Scheduler:
 def _decision(inputs: SchedulerInputs, utility: str = "tour") -> Scheduler:
     from planning.decision_voi import DecisionVOIScheduler
 
-    if inputs.search is None:
-        raise ValueError(
-            "the decision scheduler values a question by the cop's next move: it needs a search "
-            "scenario with a cop"
-        )
+    search = _search_of(inputs, "the decision scheduler values a question by the cop's next move")
     if not isinstance(inputs.cost, float | int):
         raise ValueError("the decision scheduler takes one question cost for every question")
-    return DecisionVOIScheduler(inputs.queries, inputs.search, float(inputs.cost), utility)
+    return DecisionVOIScheduler(inputs.queries, search, float(inputs.cost), utility)
 
 
 def _plan(inputs: SchedulerInputs) -> Scheduler:
     from planning.capture_planning import PlanScheduler
 
-    if inputs.search is None:
-        raise ValueError("the plan scheduler plans the cop's moves: it needs a search scenario with a cop")
-    return PlanScheduler(inputs.queries, inputs.search, inputs.plan)
+    search = _search_of(inputs, "the plan scheduler plans the cop's moves")
+    return PlanScheduler(inputs.queries, search, inputs.plan)
 
 
 SchedulerFactory = Callable[[SchedulerInputs], Scheduler]
