@@ -30,6 +30,7 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "exact T=3": ("exact", 3),
     "cnn T=1": ("cnn", 1),
     "cnn T=3": ("cnn", 3),
+    "cnn-decision": ("cnn-decision", 1),
     "uncertain": ("uncertain", 1),
     "likely-room": ("likely-room", 1),
     "most-mass": ("most-mass", 1),
@@ -44,7 +45,7 @@ REFERENCE = "oracle"  # the limit: a cop whose belief is the robber's true cell 
 BASELINES = ("random", "uncertain", "likely-room", "most-mass")  # cheap schedulers to beat
 # Run unless --schedulers says otherwise; exact T=3 (about 1.4 s a decision) only when named.
 DEFAULT_SCHEDULERS = (
-    "default", "oracle", "decision", "cnn T=1", "uncertain", "likely-room", "random", "none"
+    "default", "oracle", "decision", "cnn-decision", "cnn T=1", "uncertain", "likely-room", "random", "none"
 )  # fmt: skip
 STEPS = 400
 SEEDS = 100

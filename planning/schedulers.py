@@ -157,8 +157,15 @@ class CNNScheduler:
     def reset(self, rng: np.random.Generator) -> None:
         pass
 
+    # the cop's side of the search: a network trained on decision VOI reads the cop's reach from it
+    search: SearchContext | None = None
+
     def select(self, belief: np.ndarray) -> Decision | None:
-        scores = self.estimator.scores(belief)
+        if self.search is None:
+            scores = self.estimator.scores(belief)
+        else:
+            reach = self.search.chooser.reach(self.search.cop_pose()[:2])
+            scores = self.estimator.scores(belief, reach)
         index = int(np.argmax(scores))
         policy = self.estimator.model.config.formulation == "policy"
         if not policy and not scores[index] > self.cost:
@@ -179,21 +186,32 @@ def _oracle(inputs: SchedulerInputs) -> Scheduler:
     return OracleReference()
 
 
-def _cnn(inputs: SchedulerInputs) -> Scheduler:
+def _cnn(inputs: SchedulerInputs, labels: str = "entropy") -> Scheduler:
+    """The deep VOI estimator: `labels` 'entropy' (the paper's, `cnn`, at the horizon's depth) or
+    'decision' (`cnn-decision`: trained on decision VOI, it reads the cop's reach as well)."""
     from planning.voimodel import CNNVOI, load_checkpoint  # torch: on demand
 
+    name = "cnn" if labels == "entropy" else "cnn-decision"
+    search = None if labels == "entropy" else _search_of(inputs, f"the {name} scheduler")
     if inputs.model is None:
-        raise ModelError("the cnn scheduler needs a model file (SchedulerInputs.model)")
+        raise ModelError(f"the {name} scheduler needs a model file (SchedulerInputs.model)")
     if not isinstance(inputs.cost, float | int):
-        raise ValueError("the cnn scheduler takes one question cost for every question")
+        raise ValueError(f"the {name} scheduler takes one question cost for every question")
     model = load_checkpoint(inputs.model)
+    if model.config.labels != labels:
+        other = "cnn-decision" if model.config.labels == "decision" else "cnn"
+        raise ModelError(
+            f"the model {inputs.model} was trained on {model.config.labels} VOI: "
+            f"it is the {other} scheduler's, not the {name} scheduler's"
+        )
     grid_shape = (int(inputs.queries.p_yes.shape[1]), int(inputs.queries.p_yes.shape[2]))
-    model.check_fits(inputs.scene, grid_shape, tuple(inputs.queries.texts), inputs.depth)
+    depth = inputs.depth if labels == "entropy" else model.config.depth  # decision VOI has no horizon
+    model.check_fits(inputs.scene, grid_shape, tuple(inputs.queries.texts), depth)
     if model.config.formulation == "policy" and float(inputs.cost) > 0.0:
         raise ModelError(
             f"the model {inputs.model} is a policy network: it has no VOI to weigh a question cost against"
         )
-    return CNNScheduler(inputs.queries, CNNVOI(model), float(inputs.cost))
+    return CNNScheduler(inputs.queries, CNNVOI(model), float(inputs.cost), search)
 
 
 @dataclass(eq=False)
@@ -280,6 +298,7 @@ SCHEDULERS: dict[str, SchedulerFactory] = {
     "none": _none,
     "oracle": _oracle,
     "cnn": _cnn,
+    "cnn-decision": functools.partial(_cnn, labels="decision"),
     "amdp": _amdp,
     "most-mass": _most_mass,
     "uncertain": _uncertain,

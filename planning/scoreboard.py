@@ -26,7 +26,9 @@ def choice_quality(scores: np.ndarray, exact: np.ndarray) -> dict[str, float | i
     pick's exact VOI is at least 0.99 of the best (at depth T > 1 the first questions' scores lie
     close together, since any first question can be followed by the best sequence's);
     `normalised_regret`: mean of (best - pick) / (best - worst) over the decisions whose VOI spread
-    is positive (0 for the best question, 1 for the worst, whatever the scale of the belief's VOI)."""
+    is positive (0 for the best question, 1 for the worst, whatever the scale of the belief's VOI);
+    `mean_loss`: mean of best - VOI of the pick, in the labels' own units (nats, or seconds for
+    decision VOI), every decision weighed by what is at stake on it."""
     scores, exact = np.asarray(scores, dtype=np.float64), np.asarray(exact, dtype=np.float64)
     best, worst = exact.max(axis=1), exact.min(axis=1)
     threshold = best - TIE_TOLERANCE * np.abs(best)
@@ -46,6 +48,7 @@ def choice_quality(scores: np.ndarray, exact: np.ndarray) -> dict[str, float | i
         "within_1pct": float(np.mean(picked >= 0.99 * best)) if some else float("nan"),
         "regret": float(regret.mean()) if positive.any() else 0.0,
         "normalised_regret": float(normalised.mean()) if spread_ok.any() else 0.0,
+        "mean_loss": float(np.mean(best - picked)) if some else float("nan"),
     }
 
 

@@ -72,15 +72,17 @@ class SearchTour:
         """The chooser's spread of each belief (B, rows, cols): the robber's motion folded in."""
         return np.asarray(self.context.chooser.spread(np.asarray(beliefs, dtype=np.float64)))
 
-    def expected_time(self, beliefs: np.ndarray) -> np.ndarray:
-        """(B,) J of each (unnormalised) belief (B, rows, cols) for the cop where it stands now, in
-        seconds times mass."""
-        return self.expected_time_of_spread(self.spread(beliefs))
+    def expected_time(self, beliefs: np.ndarray, cop_xy: tuple[float, float] | None = None) -> np.ndarray:
+        """(B,) J of each (unnormalised) belief (B, rows, cols) for the cop at `cop_xy` (default:
+        where it stands now), in seconds times mass."""
+        return self.expected_time_of_spread(self.spread(beliefs), cop_xy)
 
-    def expected_time_of_spread(self, spread: np.ndarray) -> np.ndarray:
+    def expected_time_of_spread(
+        self, spread: np.ndarray, cop_xy: tuple[float, float] | None = None
+    ) -> np.ndarray:
         """`expected_time` of beliefs already spread (`spread`)."""
         s, context = self.settings, self.context
-        x, y, _ = context.cop_pose()
+        x, y = context.cop_pose()[:2] if cop_xy is None else cop_xy
         scale = context.chooser.settings.travel_scale
         left = np.asarray(spread, dtype=np.float32).reshape(len(spread), -1)
         total = left.sum(axis=1)
@@ -105,11 +107,17 @@ class SearchTour:
         return cost + (clock + s.tail_s) * np.maximum(total - found, 0.0)
 
 
-def tour_values(belief: np.ndarray, queries_p_yes: np.ndarray, tour: SearchTour) -> np.ndarray:
-    """(n_queries,) expected seconds-to-find saved by asking each question: J(b) - sum_a J(b * L_a)."""
+def tour_values(
+    belief: np.ndarray,
+    queries_p_yes: np.ndarray,
+    tour: SearchTour,
+    cop_xy: tuple[float, float] | None = None,
+) -> np.ndarray:
+    """(n_queries,) expected seconds-to-find saved by asking each question: J(b) - sum_a J(b * L_a),
+    for the cop at `cop_xy` (default: where it stands now)."""
     b = np.asarray(belief, dtype=np.float64)
     # The spread is linear: spread(b * L_no) = spread(b) - spread(b * L_yes), one spread per question.
     seen = tour.spread(np.concatenate([b[None], b[None] * queries_p_yes]))
-    j = tour.expected_time_of_spread(np.concatenate([seen, np.maximum(seen[:1] - seen[1:], 0.0)]))
+    j = tour.expected_time_of_spread(np.concatenate([seen, np.maximum(seen[:1] - seen[1:], 0.0)]), cop_xy)
     n = len(queries_p_yes)
     return j[0] - j[1 : n + 1] - j[n + 1 :]

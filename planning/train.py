@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,6 +44,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--test", type=float, default=0.15, help="share of episodes held out for testing")
     p.add_argument("--encoding", choices=ENCODINGS, default="max", help="belief image scaling (default max)")
     p.add_argument("--hidden", type=int, default=64, help="hidden units per fully connected layer")
+    p.add_argument(
+        "--labels",
+        choices=("entropy", "decision"),
+        default="entropy",
+        help="entropy: the exact VOI of the dataset's depth (default); decision: its decision VOI "
+        "(sim.dataset --labels decision), with the cop's reach as a second input channel",
+    )
+    p.add_argument(
+        "--label-temperature",
+        type=float,
+        default=0.0,
+        help="policy: 0 for the best question as the label, else soft labels softmax(VOI / (t x unit))",
+    )
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
     p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
@@ -52,6 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
 def settings_from(args: argparse.Namespace) -> TrainSettings:
     if args.out.suffix != ".pt" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():
         raise UsageError(f"--out {args.out} must be a .pt file in an existing folder")
+    if not (math.isfinite(args.label_temperature) and args.label_temperature >= 0.0):
+        raise UsageError(f"--label-temperature must be non-negative, got {args.label_temperature}")
     if args.seed < 0:
         raise UsageError(f"--seed must be non-negative, got {args.seed}")
     try:
@@ -68,6 +84,8 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
             test=args.test,
             hidden=args.hidden,
             encoding=args.encoding,
+            labels=args.labels,
+            label_temperature=args.label_temperature,
             seed=args.seed,
         )
     except ValueError as err:

@@ -13,7 +13,17 @@ from torch.nn import functional as F
 from planning.scoreboard import choice_quality
 from planning.voi_data import VOIDataset
 from planning.voimodel import TrainedModel
-from planning.voinet import ENCODINGS, FORMULATIONS, NetConfig, VOINet, belief_images, trunk_for, voi_classes
+from planning.voinet import (
+    BELIEF_ONLY,
+    ENCODINGS,
+    FORMULATIONS,
+    LABELS,
+    NetConfig,
+    VOINet,
+    input_images,
+    trunk_for,
+    voi_classes,
+)
 
 OPTIMISERS = ("sgd", "adam")
 
@@ -43,6 +53,7 @@ class TrainSettings:
     rank_temperature: float = 0.02  # its softmax temperature, in units of depth ln 2
     label_temperature: float = 0.0  # policy: 0 for the best question as the label, else softmax(VOI / t)
     voi_top: float | None = None  # reward: the top class edge in nats (None: depth ln 2)
+    labels: str = "entropy"  # "decision": the dataset's decision VOI, with the cop map as input
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -65,6 +76,10 @@ class TrainSettings:
             raise ValueError("validation and test shares must be positive and leave episodes to train on")
         if not 0.0 < self.fraction <= 1.0:
             raise ValueError(f"fraction must lie in (0, 1], got {self.fraction}")
+        if self.labels not in LABELS:
+            raise ValueError(f"unknown labels {self.labels!r}; known: {', '.join(LABELS)}")
+        if self.labels == "decision" and self.formulation not in BELIEF_ONLY:
+            raise ValueError(f"decision labels train a belief-only formulation ({', '.join(BELIEF_ONLY)})")
         if self.hidden > MAX_HIDDEN:
             raise ValueError(f"hidden size must be at most {MAX_HIDDEN} units a layer, got {self.hidden}")
 
@@ -104,8 +119,15 @@ class Trainer:
         if depth not in {1, dataset.depth}:
             raise ValueError(f"the dataset holds VOI labels of depth 1 and {dataset.depth}, not {depth}")
         self.dataset, self.settings, self.depth = dataset, settings, depth
-        self.labels = (dataset.voi_myopic if depth == 1 else dataset.voi_deep).astype(np.float64)
-        self.images = torch.from_numpy(belief_images(dataset.beliefs, settings.encoding))
+        decision = settings.labels == "decision"
+        if decision and not dataset.has_decision_labels:
+            raise ValueError("the dataset holds no decision labels (sim.dataset --labels decision)")
+        if decision:
+            self.labels = np.asarray(dataset.voi_decision, dtype=np.float64)
+        else:
+            self.labels = (dataset.voi_myopic if depth == 1 else dataset.voi_deep).astype(np.float64)
+        cop_maps = dataset.cop_maps if decision else None
+        self.images = torch.from_numpy(input_images(dataset.beliefs, settings.encoding, cop_maps))
         self.train_idx, self.val_idx, self.test_idx = split_episodes(dataset, settings)
         if settings.formulation == "policy":  # a belief with no informative question teaches no choice
             self.train_idx = self.train_idx[self.labels[self.train_idx].max(axis=1) > 0.0]
@@ -122,6 +144,8 @@ class Trainer:
             conv2=conv2,
             action_map="nodes" if dataset.question_maps is None else "sensor",  # the dataset's sensor maps
             voi_top=settings.voi_top,
+            cop_map=decision,
+            labels=settings.labels,
         )
         with torch.random.fork_rng(devices=[]):  # seeded initial weights, the global generator untouched
             torch.manual_seed(settings.seed)
@@ -206,6 +230,10 @@ class Trainer:
             torch.use_deterministic_algorithms(previous)
 
     def _fit(self, on_epoch: Callable[[dict[str, float]], None] | None) -> dict[str, float]:
+        # entropy VOI: the mean relative regret; decision VOI: the seconds a pick loses on average,
+        # since the relative regret of a belief on which every question saves a millisecond would
+        # weigh as much as one on which the right question saves ten seconds
+        key = "mean_loss" if self.settings.labels == "decision" else "regret"
         best: dict[str, float] | None = None
         best_state: dict[str, torch.Tensor] = {}
         started = time.perf_counter()
@@ -213,7 +241,7 @@ class Trainer:
             train_loss = self.train_epoch()
             record = {"epoch": epoch, "train_loss": train_loss, **self.validate()}
             self.history.append(record)
-            if best is None or (record["regret"], record["loss"]) < (best["regret"], best["loss"]):
+            if best is None or (record[key], record["loss"]) < (best[key], best["loss"]):
                 best = record
                 best_state = {k: v.detach().clone() for k, v in self.net.state_dict().items()}
             if on_epoch is not None:
@@ -234,6 +262,7 @@ class Trainer:
         test_seeds = sorted(seeds[int(e)] for e in np.unique(self.dataset.episode[self.test_idx]))
         metadata = {
             "scene": m["scene"],
+            "labels": self.settings.labels,
             "questions": list(m["questions"]),
             "question_period": m["question_period"],
             "data": {"files": data_file, "beliefs": len(self.dataset), "seeds": m["seeds"]},

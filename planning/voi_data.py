@@ -14,6 +14,7 @@ FORMAT = "deepvoi-voi-dataset"
 FORMAT_VERSION = 1
 ARRAYS = ("beliefs", "voi_myopic", "voi_deep", "episode", "step", "scheduler")
 REQUIRED_METADATA = ("scene", "grid_shape", "questions", "depth", "schedulers")
+DECISION_ARRAYS = ("voi_decision", "cop_maps", "cop_xy", "pose_sample")
 
 
 class DatasetError(ValueError):
@@ -36,6 +37,15 @@ class VOIDataset:
     scheduler: np.ndarray
     metadata: dict
     question_maps: np.ndarray | None = None  # (n, rows, cols): each question's sensor map, where it has one
+    # Decision labels (`sim.dataset --labels decision`), all three or none: the decision VOI of every
+    # question (seconds the answer is expected to save the cop's search, planning/decision_voi.py) for
+    # the cop at `cop_xy[i]` (m), whose reach is `cop_maps[i]` (GoalChooser.reach, float16);
+    # `pose_sample[i]` is 0 where the cop stood there in the episode, k >= 1 for the k-th other place
+    # drawn for the same belief.
+    voi_decision: np.ndarray | None = None
+    cop_maps: np.ndarray | None = None
+    cop_xy: np.ndarray | None = None
+    pose_sample: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.metadata, dict):
@@ -63,7 +73,26 @@ class VOIDataset:
             raise DatasetError(
                 f"question maps must be ({questions}, *{shape}), got {self.question_maps.shape}"
             )
+        decision = [getattr(self, k) is None for k in DECISION_ARRAYS]
+        if any(decision) and not all(decision):
+            raise DatasetError(f"decision labels need all of {', '.join(DECISION_ARRAYS)}")
+        if self.voi_decision is not None:
+            if self.voi_decision.shape != (n, questions):
+                raise DatasetError(f"voi_decision must be ({n}, {questions}), got {self.voi_decision.shape}")
+            if self.cop_maps is None or self.cop_maps.shape != (n, *shape):
+                raise DatasetError(f"cop_maps must be ({n}, *{shape})")
+            if self.cop_xy is None or self.cop_xy.shape != (n, 2) or not np.all(np.isfinite(self.cop_xy)):
+                raise DatasetError(f"cop_xy must be ({n}, 2) and finite")
+            if self.pose_sample is None or self.pose_sample.shape != (n,):
+                raise DatasetError(f"pose_sample must hold one entry per belief ({n})")
+            for name in ("voi_decision", "cop_maps"):
+                if not np.all(np.isfinite(getattr(self, name))):
+                    raise DatasetError(f"its {name} hold values that are not finite (NaN or infinite)")
         self._check_values()
+
+    @property
+    def has_decision_labels(self) -> bool:
+        return self.voi_decision is not None
 
     def _check_values(self) -> None:
         """Finite beliefs and labels, and indices that name an episode and a scheduler of the file."""
@@ -106,6 +135,9 @@ class VOIDataset:
         arrays = {name: getattr(self, name) for name in ARRAYS}
         if self.question_maps is not None:
             arrays["question_maps"] = self.question_maps
+        for name in DECISION_ARRAYS:
+            if getattr(self, name) is not None:
+                arrays[name] = getattr(self, name)
         np.savez_compressed(stream, metadata=np.array(json.dumps(self.metadata)), **arrays)
 
 
@@ -129,6 +161,9 @@ def load_dataset(path: Path | str) -> VOIDataset:
             arrays = {name: np.asarray(data[name]) for name in ARRAYS}
             if "question_maps" in data.files:
                 arrays["question_maps"] = np.asarray(data["question_maps"], dtype=np.float32)
+            for name in DECISION_ARRAYS:
+                if name in data.files:
+                    arrays[name] = np.asarray(data[name])
     except DatasetError:
         raise
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
@@ -181,6 +216,7 @@ def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
         for d in datasets
     ]
     episodes = [d.episode + o for d, o in zip(datasets, offsets, strict=True)]
+    decision = all(d.has_decision_labels for d in datasets)  # kept only where every file has them
     return VOIDataset(
         beliefs=np.concatenate([d.beliefs for d in datasets]),
         voi_myopic=np.concatenate([d.voi_myopic for d in datasets]),
@@ -190,4 +226,8 @@ def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
         scheduler=np.concatenate(schedulers),
         metadata=metadata,
         question_maps=datasets[0].question_maps,
+        **{
+            name: np.concatenate([getattr(d, name) for d in datasets]) if decision else None
+            for name in DECISION_ARRAYS
+        },
     )

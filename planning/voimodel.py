@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from planning.errors import ModelError
-from planning.voinet import NetConfig, VOINet, belief_images
+from planning.voinet import NetConfig, VOINet, input_images
 
 CHECKPOINT_FORMAT = "deepvoi-cnn"
 CHECKPOINT_VERSION = 1
@@ -108,11 +108,15 @@ class CNNVOI:
     model: TrainedModel
     threads: int | None = 1  # torch's intra-op threads while scoring (None: leave torch's setting)
 
-    def scores(self, beliefs: np.ndarray) -> np.ndarray:
-        """(B, rows, cols) or (rows, cols) -> (B, n) or (n,): VOI in nats, or policy probabilities."""
+    def scores(self, beliefs: np.ndarray, cop_maps: np.ndarray | None = None) -> np.ndarray:
+        """(B, rows, cols) or (rows, cols) -> (B, n) or (n,): VOI in nats, or policy probabilities.
+        A network with a cop map takes the cop's reach (`cop_maps`, the beliefs' shape) beside them."""
         single = np.ndim(beliefs) == 2
         b = np.asarray(beliefs)[None] if single else np.asarray(beliefs)
-        images = torch.from_numpy(belief_images(b, self.model.config.encoding))
+        if self.model.config.cop_map != (cop_maps is not None):
+            raise ValueError("a network with a cop map needs the cop's reach, and only it takes one")
+        maps = None if cop_maps is None else (np.asarray(cop_maps)[None] if single else np.asarray(cop_maps))
+        images = torch.from_numpy(input_images(b, self.model.config.encoding, maps))
         previous = torch.get_num_threads()
         if self.threads is not None:
             torch.set_num_threads(self.threads)

@@ -16,6 +16,10 @@ lit) or `sensor` (the grid world's cameras: a map as large as the belief with th
 the paper's sensor map, 15 + 10 + 15 = 40 rows). Grids too small for the paper's 7 x 9 and 5 x 5
 filters (the grid world's 15 x 18) use 32 and 64 filters of 3 x 3 (`SMALL_CONV1`, `SMALL_CONV2`).
 
+With `cop_map` (a belief-only formulation), the input has a second channel beside the belief image:
+the cop's reach from where it stands (`GoalChooser.reach`: exp(-travel / travel scale) of every
+goal cell, zero behind walls), for labels that depend on where the cop is (the decision VOI).
+
 The padding is as tall as the first filter, so the first layer never mixes belief and action rows;
 the rows that do mix are a few at the bottom of the second layer. `VOINet.forward` computes the
 belief's part once and only those bottom rows per question, which is exactly the network applied to
@@ -44,6 +48,8 @@ SMALL_CONV1 = (32, 3, 3)  # for grids too small for the paper's filters (the gri
 SMALL_CONV2 = (64, 3, 3)  # with more filters: measured better on the grid world's held-out steps
 POOL = 2
 ACTION_MAPS = ("nodes", "sensor")
+LABELS = ("entropy", "decision")
+DECISION_SCALE_S = 10.0  # s: the unit of decision VOI outputs (an answer saves up to ~20 s in Fleming)
 
 
 def trunk_for(grid_shape: tuple[int, int]) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
@@ -74,6 +80,8 @@ class NetConfig:
     conv2: tuple[int, int, int] = CONV2
     action_map: str = "nodes"
     voi_top: float | None = None  # the reward classes' top edge (nats); None: depth ln 2
+    cop_map: bool = False  # a second input channel: the cop's reach (belief-only formulations)
+    labels: str = "entropy"  # what it was trained on: entropy VOI (nats) or decision VOI (seconds)
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
@@ -95,11 +103,23 @@ class NetConfig:
             raise ValueError(f"the top VOI class edge must be positive, got {self.voi_top}")
         if self.depth < 1 or self.hidden < 1:
             raise ValueError("depth and hidden size must be positive")
+        if self.labels not in LABELS:
+            raise ValueError(f"unknown labels {self.labels!r}; known: {', '.join(LABELS)}")
+        if self.labels == "decision" and not self.cop_map:
+            raise ValueError("decision VOI depends on where the cop is: its network needs the cop map")
+        if self.cop_map and self.formulation not in BELIEF_ONLY:
+            raise ValueError(f"a cop map goes with a belief-only formulation ({', '.join(BELIEF_ONLY)})")
+
+    @property
+    def channels(self) -> int:
+        """Input channels: the belief image, and the cop's reach where `cop_map`."""
+        return 2 if self.cop_map else 1
 
     @property
     def voi_scale(self) -> float:
-        """The largest VOI of `depth` yes/no questions (nats): depth * ln 2."""
-        return self.depth * math.log(2.0)
+        """The unit of the network's VOI outputs: for entropy VOI the largest VOI of `depth` yes/no
+        questions (nats), depth * ln 2; for decision VOI DECISION_SCALE_S seconds."""
+        return DECISION_SCALE_S if self.labels == "decision" else self.depth * math.log(2.0)
 
     @property
     def action_rows(self) -> int:
@@ -125,6 +145,8 @@ class NetConfig:
             conv2=tuple(int(v) for v in d.get("conv2", CONV2)),  # type: ignore[arg-type]
             action_map=str(d.get("action_map", "nodes")),
             voi_top=None if d.get("voi_top") is None else float(d["voi_top"]),
+            cop_map=bool(d.get("cop_map", False)),
+            labels=str(d.get("labels", "entropy")),
         )
 
 
@@ -168,6 +190,20 @@ def belief_images(beliefs: np.ndarray, encoding: str = "max") -> np.ndarray:
         floor = np.float32(np.log(LOG_FLOOR))
         return (np.log(np.maximum(images, LOG_FLOOR)) - floor) / -floor
     return images
+
+
+def input_images(beliefs: np.ndarray, encoding: str, cop_maps: np.ndarray | None = None) -> np.ndarray:
+    """The network's input: `belief_images` (B, rows, cols), or with `cop_maps` (B, rows, cols) of the
+    cop's reach in [0, 1] the two channels stacked, (B, 2, rows, cols)."""
+    images = belief_images(beliefs, encoding)
+    if cop_maps is None:
+        return images
+    maps = np.asarray(cop_maps, dtype=np.float32)
+    if maps.shape != images.shape or not np.all(np.isfinite(maps)):
+        raise ValueError(
+            f"cop maps must be finite and of the beliefs' shape {images.shape}, got {maps.shape}"
+        )
+    return np.stack([images, maps], axis=1)
 
 
 def action_maps(n_questions: int, cols: int) -> np.ndarray:
@@ -216,7 +252,7 @@ class VOINet(nn.Module):
         self.config = config
         rows, cols = config.grid_shape
         c1, c2 = config.conv1, config.conv2
-        self.conv1 = nn.Conv2d(1, c1[0], c1[1:])
+        self.conv1 = nn.Conv2d(config.channels, c1[0], c1[1:])
         self.conv2 = nn.Conv2d(c1[0], c2[0], c2[1:])
         h = config.hidden
         if config.formulation in BELIEF_ONLY:
@@ -273,10 +309,13 @@ class VOINet(nn.Module):
         return self.head(hidden + self.first_question(features[:, :, shared_rows:].flatten(1)))
 
     def forward(self, images: torch.Tensor, questions: torch.Tensor | None = None) -> torch.Tensor:
-        """`images` (B, rows, cols) from `belief_images`. Policy: (B, n) logits; vector: (B, n) VOI in
+        """`images` (B, rows, cols) from `belief_images`, or (B, 2, rows, cols) with the cop's reach as
+        the second channel (`cop_map`: `input_images`). Policy: (B, n) logits; vector: (B, n) VOI in
         units of `voi_scale`. Reward and regression: (B, K, outputs) for the questions `questions`
         (B, K) (default: all n, as (B, n, outputs))."""
-        x = images.unsqueeze(1)
+        x = images.unsqueeze(1) if images.ndim == 3 else images
+        if x.shape[1] != self.config.channels:
+            raise ValueError(f"the network takes {self.config.channels} input channel(s), got {x.shape[1]}")
         if self.config.formulation in BELIEF_ONLY:
             return self.forward_images(x)
         b, n = len(images), self.config.n_questions

@@ -1,5 +1,10 @@
 """`python -m sim.dataset`: closed-loop episodes that record, at every question time, the belief and
-the exact VOI of every question at depth 1 and at depth T: the learned estimator's training data."""
+the exact VOI of every question at depth 1 and at depth T: the learned estimator's training data.
+
+With `--labels decision` (a scene with a cop) each episode ends at the capture and every belief also
+gets the decision VOI of every question (the seconds its answer is expected to save the cop's search,
+planning/decision_voi.py) for the cop where it stands and at `--cop-samples` other places drawn from
+its reachable goal cells, with the cop's reach at each: the data of the `cnn-decision` scheduler."""
 
 from __future__ import annotations
 
@@ -49,6 +54,8 @@ class Job:
     depth: int
     model: str | None = None  # the cnn scheduler's checkpoint, when it drives
     drive_depth: int = 1  # the depth the driving scheduler runs at (the model's, for cnn)
+    labels: str = "entropy"  # "decision": also the decision VOI, until the capture
+    cop_samples: int = 0  # decision labels: other places of the cop drawn per belief
 
 
 def drive_settings(job: Job) -> EpisodeSettings:
@@ -59,7 +66,7 @@ def drive_settings(job: Job) -> EpisodeSettings:
         scheduler=job.scheduler,
         voi_depth=job.drive_depth if job.scheduler == "cnn" else 1,
         model=job.model,
-        continue_after_capture=True,
+        continue_after_capture=job.labels != "decision",  # a decision after the capture decides nothing
     )
 
 
@@ -68,7 +75,60 @@ def record_episode(job: Job) -> dict[str, np.ndarray]:
     The episode goes on after the capture, so every episode gives steps / n_q beliefs."""
     env = episode(drive_settings(job), job.scene)
     env.reset(job.seed)
+    if job.labels == "decision":
+        return record_decision_labels(env, job.depth, job.cop_samples, np.random.default_rng([job.seed, 7]))
     return record_labels(env, job.depth)
+
+
+def record_decision_labels(
+    env: Environment, depth: int, cop_samples: int, rng: np.random.Generator
+) -> dict[str, np.ndarray]:
+    """`record_labels` until the capture, each belief with its decision labels: the decision VOI of
+    every question and the cop's reach, where the cop stands (pose sample 0) and at `cop_samples`
+    reachable goal cells drawn by `rng` (samples 1..k; the belief and entropy labels repeated)."""
+    from planning.search_tour import SearchTour, tour_values
+
+    context = env.search_context  # type: ignore[union-attr]
+    tour = SearchTour(context)
+    myopic = ExactVOI(env.queries)
+    deep = ExactVOI(env.queries, env.predict_period, depth)
+    rows: dict[str, list] = {k: [] for k in ("beliefs", "voi_myopic", "voi_deep", "step")}
+    rows |= {"voi_decision": [], "cop_maps": [], "cop_xy": [], "pose_sample": []}
+    grid = context.grid
+    while not env.done:
+        belief = env.observation().belief
+        voi1 = myopic(belief).per_question
+        voi_t = deep(belief).per_question if depth > 1 else voi1
+        here = context.cop_pose()[:2]
+        reach = context.chooser.reach(here)
+        cells = np.flatnonzero(reach > 0.0)
+        places = [here] + [
+            grid.centre_of(*divmod(int(c), grid.shape[1])) for c in rng.choice(cells, size=cop_samples)
+        ]
+        for k, xy in enumerate(places):
+            rows["beliefs"].append(belief.astype(np.float32))
+            rows["voi_myopic"].append(voi1)
+            rows["voi_deep"].append(voi_t)
+            rows["step"].append(env.step_index)
+            rows["voi_decision"].append(np.maximum(tour_values(belief, env.queries.p_yes, tour, xy), 0.0))
+            rows["cop_maps"].append((reach if k == 0 else context.chooser.reach(xy)).astype(np.float16))
+            rows["cop_xy"].append(xy)
+            rows["pose_sample"].append(k)
+        for _ in env.period(env.scheduler.select(belief)):
+            pass
+    types: dict[str, type] = {
+        "beliefs": np.float32,
+        "voi_myopic": np.float32,
+        "voi_deep": np.float32,
+        "step": np.int32,
+    }
+    types |= {
+        "voi_decision": np.float32,
+        "cop_maps": np.float16,
+        "cop_xy": np.float32,
+        "pose_sample": np.int8,
+    }
+    return {k: np.asarray(v, dtype=types[k]) for k, v in rows.items()}  # step 0 is always a question time
 
 
 def record_labels(env: Environment, depth: int) -> dict[str, np.ndarray]:
@@ -108,6 +168,11 @@ def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], meta
     """One dataset from the episodes' records (episode index and scheduler index per belief)."""
     schedulers = list(metadata["schedulers"])
     counts = [len(r["beliefs"]) for r in records]
+    decision = {
+        name: np.concatenate([r[name] for r in records])
+        for name in ("voi_decision", "cop_maps", "cop_xy", "pose_sample")
+        if all(name in r for r in records)
+    }
     return VOIDataset(
         beliefs=np.concatenate([r["beliefs"] for r in records]),
         voi_myopic=np.concatenate([r["voi_myopic"] for r in records]),
@@ -116,6 +181,7 @@ def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], meta
         step=np.concatenate([r["step"] for r in records]),
         scheduler=np.repeat(np.array([schedulers.index(j.scheduler) for j in jobs], dtype=np.int8), counts),
         metadata=metadata,
+        **decision,
     )
 
 
@@ -138,6 +204,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--model", type=Path, help="checkpoint for the cnn scheduler among --schedulers (dataset aggregation)"
+    )
+    p.add_argument(
+        "--labels",
+        choices=("entropy", "decision"),
+        default="entropy",
+        help="entropy: the exact VOI labels only, episodes going on after the capture (default); "
+        "decision: also the decision VOI and the cop's reach, each episode until its capture",
+    )
+    p.add_argument(
+        "--cop-samples",
+        type=int,
+        default=0,
+        help="--labels decision: other places of the cop drawn per belief (default 0)",
     )
     add_backend_arguments(p)
     p.add_argument("--out", type=Path, required=True, help="the dataset file to write (.npz)")
@@ -169,6 +248,10 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
         raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.out.suffix != ".npz" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():
         raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
+    if not 0 <= args.cop_samples <= 64:
+        raise UsageError(f"--cop-samples must be between 0 and 64, got {args.cop_samples}")
+    if args.cop_samples and args.labels != "decision":
+        raise UsageError("--cop-samples goes with --labels decision")
     if ("cnn" in names) != (args.model is not None):
         raise UsageError("--model goes with the cnn scheduler in --schedulers, and it needs one")
     model, drive_depth = None, 1
@@ -178,7 +261,17 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
         model, drive_depth = str(args.model), load_checkpoint(args.model).config.depth  # read once
     seeds = range(args.seed, args.seed + args.episodes)
     return [
-        Job(args.scene, s, names[i % len(names)], args.steps, args.depth, model, drive_depth)
+        Job(
+            args.scene,
+            s,
+            names[i % len(names)],
+            args.steps,
+            args.depth,
+            model,
+            drive_depth,
+            args.labels,
+            args.cop_samples,
+        )
         for i, s in enumerate(seeds)
     ], names
 
@@ -207,6 +300,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "seeds": [args.seed, args.seed + args.episodes - 1],
         "schedulers": list(names),
         "model": None if args.model is None else str(args.model),
+        "labels": args.labels,
+        "cop_samples": args.cop_samples,
     }
     env.close()
     folder = args.results or args.out.with_name(args.out.name + ".episodes")

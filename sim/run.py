@@ -124,8 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--model",
         type=Path,
-        help="checkpoint of the cnn scheduler, or policy file of the amdp scheduler (default: the scene's "
-        "shipped one, for the horizon)",
+        help="checkpoint of the cnn or cnn-decision scheduler, or policy file of the amdp scheduler "
+        "(default: the scene's shipped one, for the horizon)",
     )
     p.add_argument(
         "--question-period",
@@ -256,10 +256,11 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Enviro
 
     try:
         chosen: Scenario = scenario(args.scene)
-        if args.model is not None and (settings.scheduler or chosen.scheduler) not in ("cnn", "amdp"):
+        learned = ("cnn", "cnn-decision", "amdp")
+        if args.model is not None and (settings.scheduler or chosen.scheduler) not in learned:
             raise UsageError(
-                "--model is the cnn scheduler's checkpoint or the amdp scheduler's policy; it needs "
-                "--scheduler cnn or amdp"
+                "--model is the cnn or cnn-decision scheduler's checkpoint or the amdp scheduler's "
+                "policy; it needs --scheduler cnn, cnn-decision or amdp"
             )
         web = args.human == "web"  # the web page's supervisor view needs the overhead render
         overhead = OVERHEAD_SIZE if args.video is not None or web else None

@@ -115,12 +115,13 @@ def test_none_never_asks() -> None:
     assert NoneScheduler().select(belief) is None
 
 
-# cnn needs a model (test_voinet.py), amdp a policy file (test_amdp.py); the schedulers that read the
-# cop's side of the search need an episode (test_baselines.py)
+# cnn needs a model (test_voinet.py), amdp a policy file (test_amdp.py), cnn-decision both a model and
+# the cop (test_decision_cnn.py); the schedulers that read the cop's side of the search need an episode
+# (test_baselines.py)
 SEARCH_ONLY = {"oracle", "decision", "decision-goal", "plan"}
 
 
-@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn", "amdp", *SEARCH_ONLY}))
+@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn", "cnn-decision", "amdp", *SEARCH_ONLY}))
 def test_registry_builds_every_scheduler(name: str) -> None:
     feasible, belief, p_yes = small_world(8)
     inputs = SchedulerInputs(query_set(p_yes), lazy_walk(feasible), np.random.default_rng(0), depth=2)

@@ -209,9 +209,8 @@ class Episode(QuestionLoop):
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
-        model = s.model or (
-            str(self.scenario.model_for(self.voi_depth)) if self.scheduler_name == "cnn" else None
-        )
+        shipped = None if s.model else self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
+        model = s.model or (None if shipped is None else str(shipped))
         return make_scheduler(
             self.scheduler_name,
             SchedulerInputs(

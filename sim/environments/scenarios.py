@@ -32,6 +32,7 @@ class Scenario:
     horizon: int = 1
     models: tuple[tuple[int, Path], ...] = ()
     amdp: Path | None = None
+    decision_model: Path | None = None  # the cnn-decision scheduler's shipped checkpoint
     kind: str = "search"
     question_period: int = 5
     max_horizon: int = 3
@@ -45,6 +46,17 @@ class Scenario:
         raise SceneError(
             f"scenario {self.name!r} ships no cnn model for depth {depth} (depths: {known}); give --model"
         )
+
+    def shipped_model(self, scheduler: str, depth: int) -> Path | None:
+        """The shipped checkpoint a learned scheduler uses by default (None for the others);
+        SceneError when this scenario ships none for it."""
+        if scheduler == "cnn":
+            return self.model_for(depth)
+        if scheduler == "cnn-decision":
+            if self.decision_model is None:
+                raise SceneError(f"scenario {self.name!r} ships no cnn-decision model; give --model")
+            return self.decision_model
+        return None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -84,6 +96,7 @@ SCENARIOS: dict[str, Scenario] = {
         scheduler="decision",
         horizon=3,
         models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
+        decision_model=MODELS / "fleming_decision.pt",
     ),
     # The paper's grid world (section 2, figure 1): a camera every step, exact VOI four steps ahead.
     "gridworld": Scenario(
