@@ -7,7 +7,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import sparse
 
 from estimation.grid import Grid
 from planning.paths import PathPlanner
@@ -26,21 +25,6 @@ class SearchSettings:
     switch_ratio: float = 1.3  # a new goal must score this many times the current one's score
     look_headings: int = 12  # headings a look-around compares
     standoff: float = 0.6  # m short of a pursued detection
-    # What a goal is worth: 'local', the spread mass at the goal cell itself; 'visible', the spread
-    # mass the camera would see from the goal in a look round (`visible_headings` views, occlusion
-    # included), goals on a lattice of `visible_spacing` m.
-    goal_value: str = "local"
-    visible_spacing: float = 0.5  # m
-    visible_headings: int = 6
-
-    def __post_init__(self) -> None:
-        if self.goal_value not in GOAL_VALUES:
-            raise ValueError(f"unknown goal value {self.goal_value!r}; known: {', '.join(GOAL_VALUES)}")
-        if not self.visible_spacing > 0.0 or self.visible_headings < 1:
-            raise ValueError("the visible goals need a positive spacing and at least one heading")
-
-
-GOAL_VALUES = ("local", "visible")
 
 
 @dataclass(frozen=True)
@@ -75,27 +59,6 @@ class GoalChooser:
         self.goal_cells = planner.clearance >= s.goal_clearance
         if not self.goal_cells.any():
             self.goal_cells = grid.feasible
-        self._views: sparse.csr_array | None = None
-        if s.goal_value == "visible":
-            self._build_views()
-
-    def _build_views(self) -> None:
-        """The 'visible' goals: a lattice of goal cells, each with the cells a look round from it sees."""
-        grid, s = self.grid, self.settings
-        step = max(1, round(s.visible_spacing / grid.resolution))
-        lattice = np.zeros(grid.shape, dtype=bool)
-        lattice[step // 2 :: step, step // 2 :: step] = True
-        rows, cols = np.nonzero(lattice & self.goal_cells)
-        headings = np.linspace(-math.pi, math.pi, s.visible_headings, endpoint=False)
-        seen = np.zeros((len(rows), grid.size), dtype=np.float32)
-        for i, (r, c) in enumerate(zip(rows, cols, strict=True)):
-            x, y = grid.centre_of(int(r), int(c))
-            view = np.zeros(grid.shape, dtype=bool)
-            for h in headings:
-                view |= self.visibility((float(x), float(y), float(h)))
-            seen[i] = view.ravel()
-        self._views = sparse.csr_array(seen)  # sparse: no BLAS threads on a busy machine
-        self._view_cells = (rows, cols)
 
     def reach(self, cop_xy: Point) -> np.ndarray:
         """(rows, cols) travel discount exp(-travel / travel_scale) of every goal cell from the cop;
@@ -107,11 +70,7 @@ class GoalChooser:
         """(rows, cols) goal scores; zero off the goal cells or where unreachable. Linear in the
         belief: the score of a goal is sum_x belief(x) times a weight of (goal, x)."""
         seen = np.asarray(self.spread(np.asarray(belief, dtype=np.float64)), dtype=np.float64)
-        if self._views is None:
-            return seen * self.reach(cop_xy)
-        score = np.zeros(self.grid.shape)
-        score[self._view_cells] = self._views @ seen.ravel()  # the mass a look round from each sees
-        return score * self.reach(cop_xy)
+        return seen * self.reach(cop_xy)
 
     def choose(self, belief: np.ndarray, cop_xy: Point, current: Point | None = None) -> Goal:
         """The best-scoring cell on this belief; given the `current` goal, that goal (with its new
