@@ -15,11 +15,14 @@ from benchmarks.__main__ import main
         (["cnn"], "needs --data"),
         (["cnn", "--data", "{tmp}/missing.npz"], "does not exist"),
         (["cnn", "--data", "{tmp}/garbage.npz"], "not a NumPy .npz archive"),
+        (["decision_cnn"], "needs --data"),
+        (["decision_cnn", "--data", "{tmp}/garbage.npz"], "not a NumPy .npz archive"),
         (["search", "--first-seed", "-1"], "--first-seed must be a non-negative seed"),
         (["search", "--schedulers", "psychic"], "unknown 'psychic'"),
         (["voi", "--first-seed", "3"], "takes no --first-seed"),
     ],
-    ids=["cnn-without-data", "cnn-missing-data", "cnn-garbage-data", "negative-first-seed",
+    ids=["cnn-without-data", "cnn-missing-data", "cnn-garbage-data", "decision-cnn-without-data",
+         "decision-cnn-garbage-data", "negative-first-seed",
          "unknown-row", "option-it-does-not-take"],
 )  # fmt: skip
 def test_bad_input_is_one_line_and_exit_2(
