@@ -29,7 +29,6 @@ STUDY = ROOT / "build" / "decision_cnn"
 RUNS = {
     "policy log": ("policy", 0.0, "log"),
     "policy log soft": ("policy", 0.05, "log"),
-    "policy max": ("policy", 0.0, "max"),
     "vector log": ("vector", 0.0, "log"),
 }
 MAX_EPOCHS, PATIENCE = 20, 4

@@ -192,6 +192,11 @@ def run(
     rows = run_sweep(
         _episode, jobs, backend, results=results, settings={"benchmark": "search", "steps": steps}
     )
+    return figures_from(rows, names, seeds, first_seed, steps)
+
+
+def figures_from(rows: list[dict], names: list[str], seeds: int, first_seed: int, steps: int) -> dict:
+    """The benchmark's figures from its episodes' rows (`names`: the table rows, in table order)."""
     table = summarise(rows, steps)
     per, paired = statistics(rows, names)
     figures: dict = {
@@ -209,3 +214,29 @@ def run(
     }
     figures["episodes"] = rows
     return figures
+
+
+def merge(runs: list[dict]) -> dict:
+    """One set of figures from runs of the same seeds and steps with different rows (a row added
+    later is run alone, then merged): every paired comparison is recomputed over all the rows.
+    ValueError when the runs' seeds or steps differ, or two runs hold the same row."""
+    first = runs[0]
+    key = (first["seeds"], first["first_seed"], first["steps"])
+    if any((r["seeds"], r["first_seed"], r["steps"]) != key for r in runs):
+        raise ValueError("only runs of the same seeds and steps can be merged")
+    names = [n for r in runs for n in r["schedulers"]]
+    if len(set(names)) != len(names):
+        raise ValueError("two runs hold the same row")
+    order = list(VARIANTS).index
+    rows = sorted(
+        (row for r in runs for row in r["episodes"]), key=lambda e: (e["seed"], order(e["scheduler"]))
+    )
+    return figures_from(rows, sorted(names, key=order), *key)
+
+
+if __name__ == "__main__":
+    # python -m benchmarks.search A.json B.json ...: the merged figures of runs with different rows
+    import json
+    import sys
+
+    print(json.dumps(merge([json.loads(Path(f).read_text()) for f in sys.argv[1:]])))

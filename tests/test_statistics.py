@@ -141,3 +141,26 @@ def test_search_rows_against_the_oracle_and_the_best_baseline() -> None:
     assert entry["vs_best_baseline"]["mean_difference"] == -3.0
     assert entry["vs_none"]["wins"] == 2 and entry["vs_none"]["both_captured"] == 1
     assert "vs_best_baseline" not in per["uncertain"]  # no comparison with itself
+
+
+def test_a_row_run_alone_merges_into_the_figures_of_one_run() -> None:
+    """The 100-seed search table split into two runs of different rows: merged, every figure (the
+    paired comparisons across the two runs included) is that of the run that held them all."""
+    import json
+    from pathlib import Path
+
+    from benchmarks.search import merge
+
+    whole = json.loads((Path(__file__).resolve().parent.parent / "docs/benchmarks/search.json").read_text())
+    names = list(whole["schedulers"])
+    alone = names[1::3]
+    runs = []
+    for part in (alone, [n for n in names if n not in alone]):
+        run = dict(whole, schedulers={n: whole["schedulers"][n] for n in part})
+        run["episodes"] = [r for r in whole["episodes"] if r["scheduler"] in part]
+        runs.append(run)
+    assert merge(runs) == whole
+    with pytest.raises(ValueError, match="same row"):
+        merge([whole, runs[0]])
+    with pytest.raises(ValueError, match="same seeds and steps"):
+        merge([runs[0], dict(runs[1], steps=100)])
