@@ -40,6 +40,9 @@ def build_parser(names: list[str]) -> argparse.ArgumentParser:
     add_backend_arguments(parser)
     parser.add_argument("--data", help="a dataset file, for benchmarks that train on one (cnn)")
     parser.add_argument("--steps", type=int, help="decision steps, for benchmarks that run one long episode")
+    parser.add_argument(
+        "--questions", choices=("paper", "testbed"), help="the Fleming question set (voi; default paper)"
+    )
     return parser
 
 
@@ -55,6 +58,7 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
         "data": args.data,
         "steps": args.steps,
         "first_seed": args.first_seed,
+        "questions": args.questions,
     }
     for name, value in given.items():
         if value is None:

@@ -1,4 +1,4 @@
-"""Soft sensing: softmax 'near'/'inside' models, the human error model, the 16 questions, the parser."""
+"""Soft sensing: softmax spatial-relation models, the human error model, the question sets, the parser."""
 
 from __future__ import annotations
 
@@ -10,7 +10,15 @@ import numpy as np
 
 from estimation.grid import Grid
 from estimation.queries import Query, QuerySet
-from world.layout import Footprint, Layout
+from world.layout import (
+    DEFAULT_QUESTIONS,
+    DIRECTIONS,
+    LANDMARK_RELATIONS,
+    ROOM_RELATIONS,
+    Footprint,
+    Landmark,
+    Layout,
+)
 
 
 @dataclass(frozen=True)
@@ -26,10 +34,9 @@ class Softmax:
     bias: float = 1.0
 
 
-def class_probabilities(
-    footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """P(inside), P(near), P(outside) at points (..., 2), summed over the subclasses of each class."""
+def class_weights(footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()) -> np.ndarray:
+    """The softmax's nine classes at points (..., 2): (..., 9) = inside, the 4 'near' subclasses, the
+    4 'outside' subclasses, faces in the order of `footprint.faces()` (counter-clockwise)."""
     normals, offsets = footprint.faces()
     t = np.asarray(points, dtype=float) @ normals.T - offsets  # (..., 4)
     logits = np.concatenate(
@@ -38,7 +45,23 @@ def class_probabilities(
     logits -= logits.max(axis=-1, keepdims=True)
     weights = np.exp(logits)
     weights /= weights.sum(axis=-1, keepdims=True)
+    return weights
+
+
+def class_probabilities(
+    footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """P(inside), P(near), P(outside) at points (..., 2), summed over the subclasses of each class."""
+    weights = class_weights(footprint, points, softmax)
     return weights[..., 0], weights[..., 1:5].sum(axis=-1), weights[..., 5:9].sum(axis=-1)
+
+
+def side_probability(
+    footprint: Footprint, face: int, points: np.ndarray, softmax: Softmax = Softmax()
+) -> np.ndarray:
+    """P(a point is near a landmark on the side of face `face`): that face's 'near' subclass. The
+    four sides and 'inside' partition 'near': behind + in front + left + right + inside = near."""
+    return class_weights(footprint, points, softmax)[..., 1 + face % 4]
 
 
 def near_probability(footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()) -> np.ndarray:
@@ -52,6 +75,18 @@ def near_probability(footprint: Footprint, points: np.ndarray, softmax: Softmax 
 def inside_probability(footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()) -> np.ndarray:
     """P(a point is 'inside' a room): the softmax's inside class."""
     return class_probabilities(footprint, points, softmax)[0]
+
+
+def room_near_probability(
+    footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()
+) -> np.ndarray:
+    """P(a point is 'near' a room): the 'near' subclasses (not inside it, within about 1 m of it)."""
+    return class_probabilities(footprint, points, softmax)[1]
+
+
+def outside_probability(footprint: Footprint, points: np.ndarray, softmax: Softmax = Softmax()) -> np.ndarray:
+    """P(a point is 'outside' a room): the 'outside' subclasses. Inside + near + outside = 1."""
+    return class_probabilities(footprint, points, softmax)[2]
 
 
 @dataclass(frozen=True)
@@ -79,7 +114,7 @@ class HumanErrorModel:
         return f + (h - f) * np.asarray(p_true, dtype=float)
 
 
-RELATIONS = ("near", "inside")
+RELATIONS = tuple(dict.fromkeys(LANDMARK_RELATIONS + ROOM_RELATIONS))  # near, behind, ..., inside, outside
 
 
 @dataclass(frozen=True)
@@ -100,10 +135,19 @@ class UnknownStatement(ValueError):
     """A sentence outside the dictionary."""
 
 
-_STATEMENT = re.compile(
-    r"^\s*the\s+robber\s+is\s+(not\s+)?(near|inside)\s+(?:the\s+)?(.+?)\s*[.!]?\s*$", re.IGNORECASE
+_RELATION = (
+    r"(near|inside|outside|behind|in\s+front\s+of|(?:to\s+the\s+)?left\s+of|(?:to\s+the\s+)?right\s+of)"
 )
-_QUESTION = re.compile(r"^\s*is\s+the\s+robber\s+(near|inside)\s+(?:the\s+)?(.+?)\s*\??\s*$", re.IGNORECASE)
+_STATEMENT = re.compile(
+    rf"^\s*the\s+robber\s+is\s+(not\s+)?{_RELATION}\s+(?:the\s+)?(.+?)\s*[.!]?\s*$", re.IGNORECASE
+)
+_QUESTION = re.compile(rf"^\s*is\s+the\s+robber\s+{_RELATION}\s+(?:the\s+)?(.+?)\s*\??\s*$", re.IGNORECASE)
+
+
+def _relation_of(phrase: str) -> str:
+    """'to the  Left of' -> 'left of': a relation as the dictionary names it."""
+    words = phrase.lower().split()
+    return " ".join(words[2:] if words[:2] == ["to", "the"] else words)
 
 
 def question_text(relation: str, subject: str) -> str:
@@ -112,29 +156,69 @@ def question_text(relation: str, subject: str) -> str:
 
 @dataclass(frozen=True, eq=False)
 class Dictionary:
-    """A scene's dictionary: its questions ('near' a landmark, 'inside' a room, as the scene lists
-    them), with their semantic probabilities on a grid (before any human error)."""
+    """A scene's dictionary: its questions (the scene's question set `questions`: 'paper', the 16
+    near / inside questions, or 'testbed', the 68 of every relation), with their semantic
+    probabilities on a grid (before any human error).
+
+    Landmark relations: near (the footprint's inside class plus its four 'near' subclasses), and
+    in front of / left of / behind / right of, the 'near' subclass of the face the landmark's front
+    names (its front_* site) and of the faces counter-clockwise from it: left and right are the
+    landmark's own, facing out of its front. Room relations: inside, near and outside, the three
+    classes of the room's softmax. A statement may use any relation the scene supports, asked or not."""
 
     layout: Layout
     grid: Grid
     softmax: Softmax = Softmax()
+    questions: str = DEFAULT_QUESTIONS
+
+    def __post_init__(self) -> None:
+        self.layout.question_set(self.questions)  # KeyError for a set the scene does not have
 
     @property
     def subjects(self) -> tuple[tuple[str, str], ...]:
         """(relation, subject) pairs in question order: the scene's question list."""
-        return tuple((q.relation, q.subject) for q in self.layout.questions)
+        return tuple((q.relation, q.subject) for q in self.layout.question_set(self.questions))
+
+    def _landmark(self, subject: str) -> Landmark | None:
+        return next((lm for lm in self.layout.landmarks if lm.name == subject), None)
+
+    def supports(self, relation: str, subject: str) -> bool:
+        """Whether the scene has a model for '<relation> <subject>' (a direction needs a front)."""
+        landmark = self._landmark(subject)
+        if landmark is not None:
+            return relation == "near" or (relation in DIRECTIONS and landmark.front is not None)
+        return relation in ROOM_RELATIONS and any(room.name == subject for room in self.layout.rooms)
 
     def footprint(self, relation: str, subject: str) -> Footprint:
-        if relation == "near":
-            return self.layout.landmark(subject).footprint
-        if relation == "inside":
+        if relation not in RELATIONS:
+            raise UnknownStatement(f"unknown relation {relation!r}; known: {', '.join(RELATIONS)}")
+        landmark = self._landmark(subject) if relation in LANDMARK_RELATIONS else None
+        if landmark is not None:
+            return landmark.footprint
+        if relation in ROOM_RELATIONS:
             return self.layout.room(subject).footprint
-        raise UnknownStatement(f"unknown relation {relation!r}; known: {', '.join(RELATIONS)}")
+        return self.layout.landmark(subject).footprint
 
     def truth(self, relation: str, subject: str, points: np.ndarray) -> np.ndarray:
         """The semantic probability p(x) that '<relation> <subject>' holds at points (..., 2)."""
-        model = near_probability if relation == "near" else inside_probability
-        return model(self.footprint(relation, subject), points, self.softmax)
+        footprint = self.footprint(relation, subject)
+        landmark = self._landmark(subject)
+        if landmark is not None and relation in DIRECTIONS:
+            if landmark.front is None:
+                raise UnknownStatement(
+                    f"the scene gives no front of the {subject.lower()}, so no {relation!r}"
+                )
+            return side_probability(
+                footprint, landmark.front + DIRECTIONS.index(relation), points, self.softmax
+            )
+        if landmark is not None:
+            return near_probability(footprint, points, self.softmax)
+        room_models = {
+            "inside": inside_probability,
+            "near": room_near_probability,
+            "outside": outside_probability,
+        }
+        return room_models[relation](footprint, points, self.softmax)
 
     def query(self, relation: str, subject: str, human: HumanErrorModel = HumanErrorModel()) -> Query:
         p_true = self.truth(relation, subject, self.grid.centres())
@@ -142,38 +226,44 @@ class Dictionary:
         return Query(text, human.p_yes(p_true), relation=relation, subject=subject)
 
     def query_set(self, human: HumanErrorModel = HumanErrorModel()) -> QuerySet:
-        """The scene's questions as a QuerySet (Fleming: 10 'near' landmarks, 6 'inside' rooms)."""
+        """The scene's questions as a QuerySet (Fleming 'paper': 10 'near' landmarks, 6 'inside'
+        rooms; 'testbed': 5 relations of each landmark, 3 of each room, 68 in all)."""
         return QuerySet.of([self.query(rel, subj, human) for rel, subj in self.subjects])
 
     def _subject(self, relation: str, phrase: str, sentence: str) -> str:
-        for rel, subj in self.subjects:
-            if rel == relation.lower() and subj.lower() == " ".join(phrase.lower().split()):
-                return subj
+        wanted = " ".join(phrase.lower().split())
+        names = [lm.name for lm in self.layout.landmarks] + [room.name for room in self.layout.rooms]
+        for subject in names:
+            if subject.lower() == wanted and self.supports(relation, subject):
+                return subject
         known = "; ".join(f"{rel} the {subj.lower()}" for rel, subj in self.subjects)
         raise UnknownStatement(f"{sentence!r} is not in the dictionary; it knows: {known}")
 
     def parse(self, sentence: str) -> Statement:
-        """'The robber is near the dining table' / 'The robber is not inside the kitchen' -> Statement;
+        """'The robber is near the dining table' / 'The robber is not behind the fridge' -> Statement;
         UnknownStatement for anything else."""
         match = _STATEMENT.match(sentence)
         if match is None:
             raise UnknownStatement(
-                f"cannot read {sentence!r}: expected 'The robber is [not] near|inside the <landmark or room>'"
+                f"cannot read {sentence!r}: expected 'The robber is [not] <{'|'.join(RELATIONS)}> the "
+                "<landmark or room>'"
             )
         negation, relation, phrase = match.groups()
-        return Statement(relation.lower(), self._subject(relation, phrase, sentence), negation is None)
+        relation = _relation_of(relation)
+        return Statement(relation, self._subject(relation, phrase, sentence), negation is None)
 
     def parse_question(self, text: str) -> tuple[str, str]:
         """'Is the robber near the dining table?' -> ('near', 'Dining Table')."""
         match = _QUESTION.match(text)
         if match is None:
-            expected = "expected 'Is the robber near|inside the ...?'"
+            expected = f"expected 'Is the robber <{'|'.join(RELATIONS)}> the ...?'"
             raise UnknownStatement(f"cannot read question {text!r}: {expected}")
         relation, phrase = match.groups()
-        return relation.lower(), self._subject(relation, phrase, text)
+        relation = _relation_of(relation)
+        return relation, self._subject(relation, phrase, text)
 
     def sentences(self) -> tuple[str, ...]:
-        """Every statement the dictionary knows, positive form (each may also be said with 'not')."""
+        """Every statement of the question set, positive form (each may also be said with 'not')."""
         return tuple(Statement(rel, subj).text for rel, subj in self.subjects)
 
     def likelihood(self, sentence: str, human: HumanErrorModel = HumanErrorModel()) -> np.ndarray:

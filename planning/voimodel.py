@@ -44,8 +44,10 @@ class TrainedModel:
         wanted = (scene, tuple(grid_shape), tuple(questions), depth)
         if made != wanted:
             names = ("scene", "grid", "questions", "depth")
+            n_made, n_wanted = len(m.get("questions", ())), len(questions)
+            other = f"another question list ({n_made} questions, not these {n_wanted}: see --questions)"
             diff = [
-                f"{name} {a!r}, not {b!r}" if name != "questions" else "another question list"
+                f"{name} {a!r}, not {b!r}" if name != "questions" else other
                 for name, a, b in zip(names, made, wanted, strict=True)
                 if a != b
             ]

@@ -26,7 +26,7 @@ from planning.schedulers import SCHEDULERS
 from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
 from planning.voi import ExactVOI
 from sim.environments.scenarios import scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     EpisodeFailed,
@@ -54,11 +54,18 @@ class Trial:
     depth: int
     steps: int
     model: str  # the checkpoint compared with exact VOI (and driving, for the cnn scheduler)
+    questions: str = "paper"  # the scene's question set
 
 
 def _settings(trial: Trial) -> EpisodeSettings:
     model = trial.model if trial.scheduler == "cnn" else None
-    return EpisodeSettings(steps=trial.steps, scheduler=trial.scheduler, voi_depth=trial.depth, model=model)
+    return EpisodeSettings(
+        steps=trial.steps,
+        scheduler=trial.scheduler,
+        voi_depth=trial.depth,
+        model=model,
+        questions=trial.questions,
+    )
 
 
 @functools.cache
@@ -165,6 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default="cnn", help="who drives the episodes (default cnn)")
     p.add_argument("--model", type=Path, help="the checkpoint (default: the scene's shipped one for T)")
     p.add_argument("--steps", type=int, default=400, help="decision steps per episode at most (default 400)")
+    p.add_argument(
+        "--questions", choices=QUESTION_SETS, default="paper", help="the scene's question set (default paper)"
+    )
     add_backend_arguments(p, workers=1)  # one worker by default: timings unshared
     p.add_argument("--results", type=Path, help="keep each finished episode in this folder; a rerun resumes")
     p.add_argument("--json", action="store_true", help="print the evaluation JSON (else a summary line)")
@@ -189,7 +199,7 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
         raise UsageError(f"--horizon must be between 1 and {limit} for scene {args.scene}, got {depth}")
     model = str(args.model) if args.model is not None else str(chosen.model_for(depth))
     return [
-        Trial(args.scene, s, args.scheduler, depth, args.steps, model)
+        Trial(args.scene, s, args.scheduler, depth, args.steps, model, args.questions)
         for s in range(args.seed, args.seed + args.trials)
     ]
 
@@ -198,7 +208,8 @@ def check_model(trial: Trial) -> None:
     """ModelError (one line) unless the checkpoint reads and fits the scene and depth."""
     from planning.voimodel import load_checkpoint
 
-    env = episode(EpisodeSettings(steps=1, scheduler="none", voi_depth=trial.depth), trial.scene)
+    settings = EpisodeSettings(steps=1, scheduler="none", voi_depth=trial.depth, questions=trial.questions)
+    env = episode(settings, trial.scene)
     load_checkpoint(trial.model).check_fits(
         env.scenario.name, env.grid.shape, tuple(env.queries.texts), trial.depth
     )
@@ -218,6 +229,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             "steps": first.steps,
             "model": first.model,
         }
+        if first.questions != "paper":  # a resumed folder of the other question set is refused
+            settings["questions"] = first.questions
         rows = run_sweep(run_trial, trials, backend, results=args.results, settings=settings)
     except (UsageError, SceneError, ModelError, ResultsError, SweepError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)

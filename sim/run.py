@@ -16,7 +16,7 @@ from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS, scheduler_label
 from sim.environments.by_scenario import Environment, open_episode
 from sim.environments.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
 from sim.environments.task import EpisodeResult, StepRecord
 from sim.person import cli as live
 from world import names
@@ -128,6 +128,13 @@ def build_parser() -> argparse.ArgumentParser:
         "shipped one, for the horizon)",
     )
     p.add_argument(
+        "--questions",
+        choices=QUESTION_SETS,
+        default="paper",
+        help="the scene's question set: paper (the 16 the paper asked) or testbed (the 68 of the testbed: "
+        "5 relations of each landmark, 3 of each room) (default paper)",
+    )
+    p.add_argument(
         "--question-period",
         type=_positive_int,
         default=None,
@@ -188,6 +195,10 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     if args.horizon is not None and args.horizon > MAX_VOI_DEPTH:
         limit = SCENARIOS[args.scene].max_horizon if args.scene in SCENARIOS else MAX_VOI_DEPTH
         raise UsageError(f"--horizon of {args.scene!r} must be between 1 and {limit}, got {args.horizon}")
+    if args.questions != "paper" and args.scene in SCENARIOS and SCENARIOS[args.scene].kind != "search":
+        raise UsageError(
+            f"--questions {args.questions} is a search scene's question set; {args.scene!r} asks none"
+        )
     _check_output_file(args.video, "--video", ".mp4")
     _check_output_file(args.metrics, "--metrics", ".json")
     if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
@@ -202,6 +213,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
             question_period=args.question_period,
             question_cost=args.question_cost,
             prior=args.prior,
+            questions=args.questions,
             continue_after_capture=args.continue_after_capture,
             plan=_plan_settings(args),
         )

@@ -41,7 +41,16 @@ CLOSE = "docs/benchmarks/close_range.json"
 GRID = "docs/gridworld/results.json"
 F3 = ".3f"
 
+QUESTIONS = "docs/benchmarks/questions.json"
+
 CLAIMS = [
+    Claim(
+        "docs/estimation.md",
+        "(near peaks at {}); a side against a wall or a corner has little floor: 'right of the fridge'\n"
+        "  reaches {}",
+        QUESTIONS,
+        (("max_p:near:desk", ".2f"), ("max_p:right_of:fridge", ".3f")),
+    ),
     Claim(
         "docs/RESULTS.md",
         "| depth 1 | {} | {} | {} | {} | {} | {} | {} |",

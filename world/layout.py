@@ -70,6 +70,7 @@ class Landmark:
     footprint: Footprint
     height: float
     room: str
+    front: int | None = None  # index into footprint.faces() of the front face (a front_* site), if any
 
 
 @dataclass(frozen=True)
@@ -136,10 +137,16 @@ class RobberShape:
     top: float
 
 
+LANDMARK_RELATIONS = ("near", "behind", "in front of", "left of", "right of")
+ROOM_RELATIONS = ("inside", "near", "outside")
+DIRECTIONS = ("in front of", "left of", "right of", "behind")  # face front + 0, 1, 2, 3 (faces run CCW)
+DEFAULT_QUESTIONS = "paper"  # the question set of the scene's `questions` text
+
+
 @dataclass(frozen=True)
 class Question:
-    """One question of a scene's dictionary: a relation ("near" a landmark, "inside" a room) and the
-    display name of its subject."""
+    """One question of a scene's dictionary: a relation (LANDMARK_RELATIONS of a landmark,
+    ROOM_RELATIONS of a room) and the display name of its subject."""
 
     relation: str
     subject: str
@@ -164,6 +171,15 @@ class Layout:
     grid_shape: tuple[int, int] | None = None  # the scene's belief grid (rows, cols), if it names one
     grid_resolution: float | None = None  # ... and its cell size (m)
     patch_cameras: tuple[PatchCamera, ...] = ()  # the grid world's cameras, in the order queries index them
+    # every named question set of the scene (`questions` is "paper", `questions_<name>` is <name>)
+    question_sets: tuple[tuple[str, tuple[Question, ...]], ...] = ()
+
+    def question_set(self, name: str = DEFAULT_QUESTIONS) -> tuple[Question, ...]:
+        """A named question list; KeyError naming the scene's sets for an unknown one."""
+        sets = dict(self.question_sets) or {DEFAULT_QUESTIONS: self.questions}
+        if name not in sets:
+            raise KeyError(f"scene {self.scene!r} has no question set {name!r}; it has: {', '.join(sets)}")
+        return sets[name]
 
     def mounted_camera(self) -> CameraMount:
         """The cop's camera; ValueError in a scene without a cop."""

@@ -13,6 +13,10 @@ from world import names
 from world.backend import load_mujoco
 from world.errors import SceneError
 from world.layout import (
+    DEFAULT_QUESTIONS,
+    DIRECTIONS,
+    LANDMARK_RELATIONS,
+    ROOM_RELATIONS,
     CameraMount,
     CameraSpec,
     Footprint,
@@ -177,12 +181,33 @@ def _landmarks(r: _ModelReader, rooms: tuple[Room, ...]) -> tuple[Landmark, ...]
         return ""
 
     out = []
+    slugs = set()
     for i, n in r.world_geoms(names.LANDMARK_GEOM_PREFIX):
         footprint = r.geom_footprint(i)
-        name = display_name(n[len(names.LANDMARK_GEOM_PREFIX) :])
+        slug = n[len(names.LANDMARK_GEOM_PREFIX) :]
+        slugs.add(slug)
         height = 2.0 * float(r.model.geom_size[i, 2])
-        out.append(Landmark(name=name, key=n, footprint=footprint, height=height, room=room_of(footprint)))
+        front = _front_face(r, slug, footprint)
+        out.append(Landmark(display_name(slug), n, footprint, height, room_of(footprint), front))
+    for site in r.sites:
+        if site.startswith(names.FRONT_SITE_PREFIX) and site[len(names.FRONT_SITE_PREFIX) :] not in slugs:
+            raise r.fail(f"site {site!r} names no landmark geom ({names.LANDMARK_GEOM_PREFIX}*)")
     return tuple(out)
+
+
+def _front_face(r: _ModelReader, slug: str, footprint: Footprint) -> int | None:
+    """The face of a landmark's footprint its front_<slug> site lies on (None without one): the
+    face whose outward normal points most nearly at the site, which must lie within 5 cm of it."""
+    site = names.FRONT_SITE_PREFIX + slug
+    if site not in r.sites:
+        return None
+    i = r.sites.index(site)
+    point = np.array([float(r.model.site_pos[i, 0]), float(r.model.site_pos[i, 1])])
+    normals, offsets = footprint.faces()
+    face = int(np.argmax(normals @ (point - np.asarray(footprint.center))))
+    if abs(float(normals[face] @ point - offsets[face])) > 0.05 or not footprint.contains(point, margin=0.05):
+        raise r.fail(f"site {site!r} must lie on a face of landmark {names.LANDMARK_GEOM_PREFIX + slug!r}")
+    return face
 
 
 def _cameras(r: _ModelReader, rooms: tuple[Room, ...]) -> tuple[CameraSpec, ...]:
@@ -250,26 +275,50 @@ def _prior(r: _ModelReader) -> tuple[GaussianComponent, ...] | None:
 
 
 def _questions(
-    r: _ModelReader, rooms: tuple[Room, ...], landmarks: tuple[Landmark, ...]
+    r: _ModelReader,
+    rooms: tuple[Room, ...],
+    landmarks: tuple[Landmark, ...],
+    text_name: str = names.QUESTIONS_TEXT,
 ) -> tuple[Question, ...]:
-    """The scene's question list; without one, 'near' each landmark then 'inside' each room."""
-    text = r.text(names.QUESTIONS_TEXT)
+    """A question list of the scene (the `questions` text by default); without one, 'near' each
+    landmark then 'inside' each room. An entry is '<relation> <landmark geom or room site>'."""
+    text = r.text(text_name)
     if text is None:
         return tuple(Question("near", lm.name) for lm in landmarks) + tuple(
             Question("inside", rm.name) for rm in rooms
         )
-    subjects = {("near", lm.key): lm.name for lm in landmarks} | {("inside", rm.key): rm.name for rm in rooms}
+    subjects = {(rel, lm.key): lm.name for lm in landmarks for rel in LANDMARK_RELATIONS}
+    subjects |= {(rel, rm.key): rm.name for rm in rooms for rel in ROOM_RELATIONS}
+    fronts = {lm.key for lm in landmarks if lm.front is not None}
     out = []
     for entry in (e.strip() for e in text.split(";")):
         if not entry:
             continue
-        relation, _, key = (" ".join(entry.split())).partition(" ")
+        relation, _, key = (" ".join(entry.split())).rpartition(" ")
         if (relation, key) not in subjects:
-            raise r.fail(f"question {entry!r} must be 'near <landmark geom>' or 'inside <room site>'")
+            raise r.fail(
+                f"question {entry!r} must be '<{'|'.join(LANDMARK_RELATIONS)}> <landmark geom>' "
+                f"or '<{'|'.join(ROOM_RELATIONS)}> <room site>' ({text_name})"
+            )
+        if relation in DIRECTIONS and key not in fronts:
+            raise r.fail(f"question {entry!r} needs the landmark's front: a site {names.FRONT_SITE_PREFIX}*")
         out.append(Question(relation, subjects[relation, key]))
     if not out:
-        raise r.fail(f"{names.QUESTIONS_TEXT} lists no question")
+        raise r.fail(f"{text_name} lists no question")
     return tuple(out)
+
+
+def _question_sets(
+    r: _ModelReader, rooms: tuple[Room, ...], landmarks: tuple[Landmark, ...]
+) -> tuple[tuple[str, tuple[Question, ...]], ...]:
+    """Every question set of the scene: 'paper' (the `questions` text) and one per questions_<name> text."""
+    sets = [(DEFAULT_QUESTIONS, _questions(r, rooms, landmarks))]
+    for text_name in r.texts:
+        if text_name.startswith(names.QUESTIONS_TEXT + "_"):
+            sets.append(
+                (text_name[len(names.QUESTIONS_TEXT) + 1 :], _questions(r, rooms, landmarks, text_name))
+            )
+    return tuple(sets)
 
 
 def _cop_start(r: _ModelReader) -> tuple[float, float, float]:
@@ -316,6 +365,7 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
     base = r.require("geom", names.COP_BASE_GEOM, r.geoms)
     bounds = (cx - hx, cx + hx, cy - hy, cy + hy)
     grid_shape, grid_resolution = _grid(r, bounds)
+    question_sets = _question_sets(r, rooms, landmarks)
     return Layout(
         scene=scene,
         bounds=bounds,
@@ -326,7 +376,8 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
         robot_radius=float(model.geom_size[base, 0]),
         cop_camera=_cop_camera(r),
         robber_shape=_robber_shape(r),
-        questions=_questions(r, rooms, landmarks),
+        questions=question_sets[0][1],
+        question_sets=question_sets,
         cop_start=_cop_start(r),
         prior=_prior(r),
         grid_shape=grid_shape,

@@ -34,6 +34,25 @@
                                  near landmark_checkers_table; near landmark_fern;
                                  inside room_study; inside room_library; inside room_kitchen;
                                  inside room_billiard_room; inside room_hallway; inside room_dining_room"/>
+    <!-- The testbed's 68 questions (--questions testbed): each landmark near, behind, in front of,
+         left of, right of (front_* sites give each landmark's front; left and right are the
+         landmark's own, facing out of its front), each room inside, near, outside. -->
+    <text name="questions_testbed" data="near landmark_bookcase; behind landmark_bookcase; in front of landmark_bookcase; left of landmark_bookcase; right of landmark_bookcase;
+                                         near landmark_desk; behind landmark_desk; in front of landmark_desk; left of landmark_desk; right of landmark_desk;
+                                         near landmark_chair; behind landmark_chair; in front of landmark_chair; left of landmark_chair; right of landmark_chair;
+                                         near landmark_filing_cabinet; behind landmark_filing_cabinet; in front of landmark_filing_cabinet; left of landmark_filing_cabinet; right of landmark_filing_cabinet;
+                                         near landmark_dining_table; behind landmark_dining_table; in front of landmark_dining_table; left of landmark_dining_table; right of landmark_dining_table;
+                                         near landmark_mars_poster; behind landmark_mars_poster; in front of landmark_mars_poster; left of landmark_mars_poster; right of landmark_mars_poster;
+                                         near landmark_cassini_poster; behind landmark_cassini_poster; in front of landmark_cassini_poster; left of landmark_cassini_poster; right of landmark_cassini_poster;
+                                         near landmark_fridge; behind landmark_fridge; in front of landmark_fridge; left of landmark_fridge; right of landmark_fridge;
+                                         near landmark_checkers_table; behind landmark_checkers_table; in front of landmark_checkers_table; left of landmark_checkers_table; right of landmark_checkers_table;
+                                         near landmark_fern; behind landmark_fern; in front of landmark_fern; left of landmark_fern; right of landmark_fern;
+                                         inside room_study; near room_study; outside room_study;
+                                         inside room_library; near room_library; outside room_library;
+                                         inside room_kitchen; near room_kitchen; outside room_kitchen;
+                                         inside room_billiard_room; near room_billiard_room; outside room_billiard_room;
+                                         inside room_hallway; near room_hallway; outside room_hallway;
+                                         inside room_dining_room; near room_dining_room; outside room_dining_room"/>
   </custom>
 
   <worldbody>
@@ -84,6 +103,18 @@
     <geom name="landmark_fridge" class="landmark" material="appliance" pos="-9.1 3.3 0.900" size="0.230 0.230 0.900" euler="0 0 315"/>
     <geom name="landmark_checkers_table" class="landmark" material="felt" pos="2.04 2.66 0.375" size="0.250 0.250 0.375" euler="0 0 270"/>
     <geom name="landmark_fern" class="landmark" material="plant" pos="-2.475 1.06 0.500" size="0.250 0.250 0.500" euler="0 0 270"/>
+    <!-- Each landmark's front: the midpoint of its front face (the behind / in front of / left of /
+         right of questions); a front_* site must lie on a face of its landmark's footprint. -->
+    <site name="front_bookcase" class="region" pos="0.0000 -1.2900 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_desk" class="region" pos="-5.1950 -2.0000 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_chair" class="region" pos="3.0000 -2.2300 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_filing_cabinet" class="region" pos="-4.0000 -1.5700 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_dining_table" class="region" pos="-8.2400 -2.7350 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_mars_poster" class="region" pos="-4.3800 3.6450 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_cassini_poster" class="region" pos="1.3800 3.6450 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_fridge" class="region" pos="-8.9374 3.1374 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_checkers_table" class="region" pos="2.0400 2.4100 0.001" size="0.02 0.02 0.001"/>
+    <site name="front_fern" class="region" pos="-2.4750 0.8100 0.001" size="0.02 0.02 0.001"/>
     <!-- One security camera per room, high in a corner; one orthographic overhead camera. -->
     <camera name="security_study" pos="-6.8 -1.2 2.4" xyaxes="-0.3869 -0.9221 0.0000 0.6394 -0.2683 0.7206" fovy="75"/>
     <camera name="security_library" pos="3.8 -1.2 2.4" xyaxes="-0.3258 0.9454 0.0000 -0.5952 -0.2051 0.7769" fovy="75"/>

@@ -169,7 +169,10 @@ class Episode(QuestionLoop):
         self.motion = motion_model(grid)
         self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing
         self.planner = PathPlanner(grid)
-        self.dictionary = Dictionary(layout, grid)
+        try:
+            self.dictionary = Dictionary(layout, grid, questions=s.questions)
+        except KeyError as err:
+            raise SceneError(str(err.args[0])) from None
         self.queries = self.dictionary.query_set(s.filter_human or s.human)
         self.camera = CameraSensor.of(grid, layout, frame_size=s.camera_size)
         self.detector = DetectorSettings.for_layout(layout, *s.camera_size)

@@ -16,6 +16,7 @@ from planning.search import SearchSettings
 from sim.environments.scenarios import PRIORS
 from world.simulation import WorldSettings
 
+QUESTION_SETS = ("paper", "testbed")  # the Fleming scene's question sets (--questions)
 MAX_VOI_DEPTH = 4  # the deepest look-ahead of any scenario (each scenario has its own limit, `max_horizon`)
 
 
@@ -36,6 +37,7 @@ class EpisodeSettings:
     # None: the scenario's (5 in Fleming, the paper's; 1 in the grid world, a camera every step)
     question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
     prior: str | None = None
+    questions: str = "paper"  # the scene's question set: 'paper' (the 16) or 'testbed' (the 68)
     camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
     capture_range: float = 1.0  # m: a detection this close is a capture
     continue_after_capture: bool = False
@@ -65,6 +67,8 @@ class EpisodeSettings:
             raise ValueError(f"question period must be at least 1, got {self.question_period}")
         if not (math.isfinite(self.question_cost) and self.question_cost >= 0.0):
             raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
+        if not self.questions:
+            raise ValueError("the question set needs a name (paper, testbed)")
         if self.prior is not None and self.prior not in PRIORS:
             raise ValueError(f"unknown prior {self.prior!r}; known: {', '.join(PRIORS)}")
         if self.capture_range <= 0.0:
