@@ -35,7 +35,8 @@ class VOIResult:
     best_sequence: tuple[int, ...] = field(init=False)
 
     def __post_init__(self) -> None:
-        best = np.unravel_index(int(np.argmax(self.sequences)), self.sequences.shape)
+        scored = np.where(np.isnan(self.sequences), -np.inf, self.sequences)  # NaN: a pruned sequence
+        best = np.unravel_index(int(np.argmax(scored)), self.sequences.shape)
         object.__setattr__(self, "best_sequence", tuple(int(i) for i in best))
 
     @property

@@ -127,13 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="checkpoint of the cnn scheduler, or policy file of the amdp scheduler (default: the scene's "
         "shipped one, for the horizon)",
     )
-    p.add_argument(
-        "--questions",
-        choices=QUESTION_SETS,
-        default="paper",
-        help="the scene's question set: paper (the 16 the paper asked) or testbed (the 68 of the testbed: "
-        "5 relations of each landmark, 3 of each room) (default paper)",
-    )
+    _add_questions_option(p)
     p.add_argument(
         "--question-period",
         type=_positive_int,
@@ -156,6 +150,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     live.add_options(p)
     return p
+
+
+def _add_questions_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--questions",
+        choices=QUESTION_SETS,
+        default="paper",
+        help="the scene's question set: paper (the 16 the paper asked) or testbed (the 68 of the testbed: "
+        "5 relations of each landmark, 3 of each room) (default paper)",
+    )
 
 
 def _add_plan_options(p: argparse.ArgumentParser) -> None:

@@ -39,6 +39,7 @@ from sim.environments.task import (
 from world import names
 from world.errors import SceneError
 from world.geometry import Point, Pose
+from world.layout import Layout
 from world.simulation import World
 
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
@@ -134,6 +135,14 @@ def _search_scenario(chosen: Scenario) -> Scenario:
     return chosen
 
 
+def _dictionary(layout: Layout, grid: Grid, questions: str) -> Dictionary:
+    """The scene's dictionary of the named question set; SceneError for a set the scene lacks."""
+    try:
+        return Dictionary(layout, grid, questions=questions)
+    except KeyError as err:
+        raise SceneError(str(err.args[0])) from None
+
+
 class Episode(QuestionLoop):
     """A cop searching a scenario for the robber, as an environment.
 
@@ -169,10 +178,7 @@ class Episode(QuestionLoop):
         self.motion = motion_model(grid)
         self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing
         self.planner = PathPlanner(grid)
-        try:
-            self.dictionary = Dictionary(layout, grid, questions=s.questions)
-        except KeyError as err:
-            raise SceneError(str(err.args[0])) from None
+        self.dictionary = _dictionary(layout, grid, s.questions)
         self.queries = self.dictionary.query_set(s.filter_human or s.human)
         self.camera = CameraSensor.of(grid, layout, frame_size=s.camera_size)
         self.detector = DetectorSettings.for_layout(layout, *s.camera_size)
