@@ -1,4 +1,7 @@
-"""Exact VOI of one decision on a Fleming belief: time at depths 1-3 and peak memory at depth 3."""
+"""Exact VOI of one decision on a Fleming belief: time at depths 1-3 and peak memory at depth 3.
+
+`--questions testbed`: the testbed's 68 questions, timed with the batched kernel (planning.voi_batched,
+depth 3 pruned) and, as before, with planning.voi's (its depth 3 estimated from a sample)."""
 
 from __future__ import annotations
 
@@ -113,7 +116,7 @@ def fleming_belief(centres: np.ndarray, feasible: np.ndarray, predict: Predict) 
     return belief / belief.sum()
 
 
-def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
+def setup(questions: str = "paper") -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
     layout = load_scene("fleming").layout
     grid = Grid.for_layout(layout)
     centres, feasible = np.asarray(grid.centres()), np.asarray(grid.feasible)
@@ -121,7 +124,8 @@ def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
     try:
         from estimation.semantic import Dictionary
 
-        p_yes, question_source = Dictionary(layout, grid).query_set().p_yes, "estimation.semantic.Dictionary"
+        p_yes = Dictionary(layout, grid, questions=questions).query_set().p_yes
+        question_source = f"estimation.semantic.Dictionary ({questions}, {len(p_yes)} questions)"
     except ImportError:
         p_yes, question_source = fleming_questions(centres, feasible)
     belief = fleming_belief(centres, feasible, predict)
@@ -133,7 +137,9 @@ def setup() -> tuple[np.ndarray, np.ndarray, Predict, dict[str, str]]:
     return belief, p_yes, predict, notes
 
 
-def run(quick: bool) -> dict:
+def run(quick: bool, questions: str | None = None) -> dict:
+    if questions == "testbed":
+        return run_testbed(quick)
     belief, p_yes, predict, notes = setup()
     reps = (5, 3, 1) if quick else (50, 10, 3)
     figures: dict[str, object] = {}
@@ -157,6 +163,7 @@ def run(quick: bool) -> dict:
         figures[f"T{depth}_best_sequence"] = list(result.best_sequence)
         figures[f"T{depth}_best_voi"] = round(float(result.per_question.max()), 5)
     figures.update(notes)
+    figures.update(_batched_figures(p_yes, belief, results, quick))
     figures["peak_memory_method"] = (
         "T3_peak_mb: tracemalloc peak of Python/numpy allocations during one depth-3 decision; "
         "T3_rss_*: resident memory of a fresh process (VmRSS before, VmHWM peak reset just before the "
@@ -191,3 +198,105 @@ def _rss_figures() -> dict[str, float]:
         "T3_rss_peak_mb": round(peak / 1024, 1),
         "T3_rss_delta_mb": round((peak - before) / 1024, 1),
     }
+
+
+def _batched_figures(p_yes: np.ndarray, belief: np.ndarray, results: dict, quick: bool) -> dict:
+    """The batched kernel on the same decision: its times and its largest difference from planning.voi."""
+    from estimation.motion import motion_model
+    from planning.voi_batched import BatchedVOI
+
+    motion = motion_model(Grid.for_layout(load_scene("fleming").layout))
+    out: dict[str, object] = {}
+    for depth, repeats in zip((1, 2, 3), (5, 3, 1) if quick else (50, 10, 3), strict=True):
+        kernel = BatchedVOI(p_yes, motion.transition, N_Q, depth)
+        out[f"batched_T{depth}_ms"] = round(median_ms(partial(kernel, belief), repeats), 2)
+        got = kernel(belief)
+        out[f"batched_T{depth}_max_abs_diff"] = float(
+            np.nanmax(np.abs(got.per_question - results[depth].per_question))
+        )
+        out[f"batched_T{depth}_same_best"] = got.best_sequence == results[depth].best_sequence
+        if kernel.last_stats is not None:
+            out[f"batched_T{depth}_evaluated_fraction"] = round(kernel.last_stats.fraction, 4)
+    return out
+
+
+def run_testbed(quick: bool) -> dict:
+    """The 68 questions: the batched kernel (T1_ms, T2_ms, T3_ms) and planning.voi's (before_*)."""
+    import torch
+
+    from benchmarks._voi_kernels import (
+        fleming_decision,
+        peak_rss_delta_mb,
+        reference_depth3_ms_estimated,
+        timed,
+    )
+    from planning.voi_batched import BatchedVOI
+
+    torch.set_num_threads(1)
+    d = fleming_decision("testbed")
+    figures: dict[str, object] = {
+        "questions": len(d.queries),
+        "kernel": "planning.voi_batched.BatchedVOI (torch, CPU)",
+    }
+    before = {}
+    for depth, repeats in zip((1, 2), (5, 2) if quick else (30, 5), strict=True):
+        reference = ExactVOI(d.queries, d.predict, depth)
+        figures[f"before_T{depth}_ms"], figures[f"before_T{depth}_cpu_ms"] = timed(
+            partial(reference, d.belief), repeats
+        )
+        before[depth] = reference(d.belief)
+    figures["before_T3_cpu_ms_estimated"] = round(reference_depth3_ms_estimated(d), 0)
+    for depth, repeats in zip((1, 2, 3), (5, 2, 1) if quick else (30, 5, 2), strict=True):
+        kernel = BatchedVOI.for_motion(d.queries, d.motion, 5, depth)
+        figures[f"T{depth}_ms"], figures[f"T{depth}_cpu_ms"] = timed(partial(kernel, d.belief), repeats)
+        result = kernel(d.belief)
+        figures[f"T{depth}_best_sequence"] = list(result.best_sequence)
+        figures[f"T{depth}_best_voi"] = round(float(np.nanmax(result.per_question)), 5)
+        if depth in before:
+            diff = np.abs(result.per_question - before[depth].per_question).max()
+            figures[f"T{depth}_max_abs_diff_from_before"] = float(diff)
+            figures[f"T{depth}_same_best_as_before"] = result.best_sequence == before[depth].best_sequence
+        if kernel.last_stats is not None:
+            figures[f"T{depth}_evaluated_fraction"] = round(kernel.last_stats.fraction, 4)
+            figures["T3_peak_rss_delta_mb"] = peak_rss_delta_mb(partial(kernel, d.belief))
+    figures.update(_prediction_figures(d, quick))
+    figures["timing"] = (
+        "*_ms: median wall time; *_cpu_ms: median CPU time of this process (single-threaded kernels: "
+        "the wall time of a quiet machine; on a shared one the wall time holds the waits for a core too)"
+    )
+    figures["before_T3_method"] = (
+        "planning.voi.ExactVOI: the first level measured, 2 of its 2 n nodes expanded through the last two "
+        "levels and scaled to all 2 n"
+    )
+    return figures
+
+
+def _prediction_figures(d, quick: bool) -> dict:  # type: ignore[no-untyped-def]
+    """The motion prediction of one tree level at 68 questions (69 beliefs, 5 steps): scipy's and torch's
+    sparse products, float32, and how much denser the two-step operator is than the one-step one."""
+    import torch
+
+    from benchmarks._voi_kernels import timed
+    from planning.voi_batched import BatchedVOI
+
+    rng = np.random.default_rng(0)
+    columns = rng.random((d.grid.size, len(d.queries) + 1)).astype(np.float32)
+    t32 = d.motion.transition.astype(np.float32)
+
+    def scipy_predict() -> np.ndarray:
+        x = columns
+        for _ in range(N_Q):
+            x = t32 @ x
+        return x
+
+    kernel = BatchedVOI.for_motion(d.queries, d.motion, N_Q, 2)
+    as_tensor = torch.from_numpy(columns)
+    repeats = 2 if quick else 5
+    out: dict[str, object] = {"transition_nnz": int(d.motion.transition.nnz)}
+    out["predict_69_scipy_ms"], out["predict_69_scipy_cpu_ms"] = timed(scipy_predict, repeats)
+    out["predict_69_torch_ms"], out["predict_69_torch_cpu_ms"] = timed(
+        partial(kernel.predict, as_tensor), repeats
+    )
+    if not quick:
+        out["transition_squared_nnz"] = int((t32 @ t32).nnz)
+    return out

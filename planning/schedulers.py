@@ -36,8 +36,9 @@ class ExactVOIScheduler:
     depth: int = 1
     cost: float | Sequence[float] = 0.0
     max_chunk_mb: float = 256.0
+    kernel: Callable[[np.ndarray], VOIResult] | None = None  # another exact kernel (the batched one)
     costs: np.ndarray = field(init=False, repr=False)
-    voi: ExactVOI = field(init=False, repr=False)
+    voi: Callable[[np.ndarray], VOIResult] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         costs = np.broadcast_to(np.asarray(self.cost, dtype=np.float64), (len(self.queries),)).copy()
@@ -45,9 +46,8 @@ class ExactVOIScheduler:
             raise ValueError("question costs must be finite and non-negative")
         costs.flags.writeable = False
         object.__setattr__(self, "costs", costs)
-        object.__setattr__(
-            self, "voi", ExactVOI(self.queries, self.predict, self.depth, max_chunk_mb=self.max_chunk_mb)
-        )
+        voi = self.kernel or ExactVOI(self.queries, self.predict, self.depth, max_chunk_mb=self.max_chunk_mb)
+        object.__setattr__(self, "voi", voi)
 
     def reset(self, rng: np.random.Generator) -> None:
         pass
@@ -61,7 +61,9 @@ class ExactVOIScheduler:
         net = result.sequences.copy()
         for axis in range(net.ndim):
             net -= self.costs.reshape((-1,) + (1,) * (net.ndim - axis - 1))
-        best = np.unravel_index(int(np.argmax(net)), net.shape)
+        best = np.unravel_index(
+            int(np.argmax(np.where(np.isnan(net), -np.inf, net))), net.shape
+        )  # NaN: pruned
         if not net[best] > 0.0:
             return None
         index = int(best[0])
@@ -130,8 +132,21 @@ class SchedulerInputs:
     plan: PlanSettings | None = None  # the plan scheduler's settings; None: its defaults
 
 
+BATCHED_FROM = 17  # questions: larger sets use the batched kernel; the paper's 16 keep planning.voi's
+
+
 def _exact(inputs: SchedulerInputs) -> Scheduler:
-    return ExactVOIScheduler(inputs.queries, inputs.predict, inputs.depth, inputs.cost)
+    """planning.voi's kernel for up to 16 questions (every 16-question figure as measured); the batched,
+    pruned one for more (the same values to float32 rounding), when the search's motion model is at
+    hand and one cost applies to every question (the pruning bounds VOI, not VOI less unequal costs)."""
+    kernel = None
+    uniform = np.ndim(inputs.cost) == 0 or len(set(np.ravel(inputs.cost).tolist())) <= 1
+    if len(inputs.queries) >= BATCHED_FROM and inputs.search is not None and uniform:
+        from planning.voi_batched import BatchedVOI  # torch: on demand
+
+        search = inputs.search
+        kernel = BatchedVOI.for_motion(inputs.queries, search.motion, search.question_period, inputs.depth)
+    return ExactVOIScheduler(inputs.queries, inputs.predict, inputs.depth, inputs.cost, kernel=kernel)
 
 
 def _random(inputs: SchedulerInputs) -> Scheduler:

@@ -13,7 +13,7 @@ import functools
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,9 +22,9 @@ import numpy as np
 
 from planning.baselines import most_mass_scores, uncertain_scores
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS
+from planning.schedulers import BATCHED_FROM, SCHEDULERS
 from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
-from planning.voi import ExactVOI
+from planning.voi import ExactVOI, VOIResult
 from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
 from sim.sweeps.results import ResultsError
@@ -42,6 +42,7 @@ from world.files import write_json_atomic
 
 if TYPE_CHECKING:
     from planning.voimodel import CNNVOI
+    from sim.environments.by_scenario import Environment
 
 
 @dataclass(frozen=True)
@@ -76,12 +77,22 @@ def _comparer(path: str) -> CNNVOI:
     return CNNVOI(load_checkpoint(path))
 
 
+def _exact_kernel(env: Environment, depth: int) -> Callable[[np.ndarray], VOIResult]:
+    """planning.voi's exact VOI for the paper's 16 questions; the batched kernel for more (each first
+    question's score exact: it prunes only within a first question, `prune='per_question'`)."""
+    if len(env.queries) < BATCHED_FROM:
+        return ExactVOI(env.queries, env.predict_period, depth)
+    from planning.voi_batched import BatchedVOI
+
+    return BatchedVOI.for_motion(env.queries, env.motion, env.question_period, depth, prune="per_question")
+
+
 def run_trial(trial: Trial) -> dict:
     """Run one episode; per decision the CNN's scores, the exact VOI and the time each took, the
     baselines' scores and a digest of the belief."""
     env = episode(_settings(trial), trial.scene)
     cnn = _comparer(trial.model)
-    exact = ExactVOI(env.queries, env.predict_period, trial.depth)
+    exact = _exact_kernel(env, trial.depth)
     env.reset(trial.seed)
     scores, voi, cnn_s, exact_s, keys, mass, uncertain = [], [], [], [], [], [], []
     while not env.done:

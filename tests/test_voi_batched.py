@@ -11,7 +11,9 @@ import torch
 from estimation.belief import gaussian_mixture_prior
 from estimation.grid import Grid
 from estimation.motion import motion_model
+from estimation.queries import Query, QuerySet
 from estimation.semantic import Dictionary
+from planning.schedulers import ExactVOIScheduler
 from planning.voi import ExactVOI
 from planning.voi_batched import BatchedVOI
 from world.scenes import Scene
@@ -136,3 +138,13 @@ def test_bad_settings_are_refused() -> None:
         BatchedVOI(p_yes, sp.identity(5, format="csr"), 2, 2)
     with pytest.raises(ValueError, match="belief"):
         BatchedVOI(p_yes)(belief[:-1])
+
+
+def test_the_exact_scheduler_asks_the_same_with_the_pruned_kernel() -> None:
+    """Pruned sequences are NaN in `sequences`: the scheduler's choice skips them and stays the plain one."""
+    belief, p_yes, matrix = world(7)
+    queries = QuerySet.of([Query(f"q{i}", p) for i, p in enumerate(p_yes)])
+    plain = ExactVOIScheduler(queries, predict_of(matrix, 2), 3)
+    pruned = ExactVOIScheduler(queries, predict_of(matrix, 2), 3, kernel=BatchedVOI(p_yes, matrix, 2, 3))
+    a, b = plain.select(belief), pruned.select(belief)
+    assert a is not None and b is not None and (a.index, a.voi) == (b.index, pytest.approx(b.voi, abs=1e-5))
