@@ -25,6 +25,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only
 import matplotlib.pyplot as plt
 import torch
+from matplotlib.ticker import NullFormatter
 
 from benchmarks._voi_kernels import (
     N_Q,
@@ -56,8 +57,8 @@ def _exact_cells(d: Decision, n: int, quick: bool) -> dict:
         key = f"n{n}_T{depth}"
         kernel = BatchedVOI.for_motion(d.queries, d.motion, N_Q, depth)
         repeats = 1 if quick or depth == 3 else 3
+        out[f"exact_peak_rss_delta_mb:{key}"] = peak_rss_delta_mb(partial(kernel, d.belief))  # a first call
         out[f"exact_wall_ms:{key}"], out[f"exact_ms:{key}"] = timed(partial(kernel, d.belief), repeats)
-        out[f"exact_peak_rss_delta_mb:{key}"] = peak_rss_delta_mb(partial(kernel, d.belief))
         if kernel.last_stats is not None:
             out[f"exact_evaluated_fraction:{key}"] = round(kernel.last_stats.fraction, 4)
         if depth < 3:
@@ -106,22 +107,22 @@ def _figure(figures: dict) -> None:
     for depth in DEPTHS:
         ms = [figures[f"exact_ms:n{n}_T{depth}"] for n in SIZES]
         ax.plot(SIZES, ms, "o-", color=colours[depth], label=f"exact, batched (T={depth})")
-        ref = [float(_reference(figures, n, depth)) for n in SIZES]
-        ax.plot(SIZES, ref, "x:", color=colours[depth], alpha=0.6, label=f"exact, planning.voi (T={depth})")
-    for formulation, style in (("reward", "s--"), ("policy", "d--")):
+        ref = [_reference(figures, n, depth) for n in SIZES]
+        guessed = [n for n in SIZES if f"reference_ms_estimated:n{n}_T{depth}" in figures]
+        note = f", estimated at n = {', '.join(map(str, guessed))}" if guessed else ""
         ax.plot(
-            SIZES,
-            [figures[f"cnn_{formulation}_ms:n{n}"] for n in SIZES],
-            style,
-            color="0.3",
-            label=f"CNN {formulation} (any T)",
+            SIZES, ref, "x:", color=colours[depth], alpha=0.6, label=f"exact, planning.voi (T={depth}{note})"
         )
+    for formulation, style in (("reward", "s--"), ("policy", "d--")):
+        cnn = [figures[f"cnn_{formulation}_ms:n{n}"] for n in SIZES]
+        ax.plot(SIZES, cnn, style, color="0.3", label=f"CNN {formulation} (any T)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xticks(SIZES, [str(n) for n in SIZES])
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("questions n")
-    ax.set_ylabel("decision time (ms, log)")
-    ax.set_title("One Fleming decision: exact VOI against the CNN (dotted at 68, T=3: estimated)", fontsize=8)
+    ax.set_ylabel("decision time (CPU ms, log)")
+    ax.set_title("One Fleming decision: exact VOI against the CNN (python -m benchmarks scaling)", fontsize=8)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()

@@ -35,7 +35,10 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "most-mass": ("most-mass", 1),
     "random": ("random", 1),
     "none": ("none", 1),
+    "default 68": (None, None),
 }
+# Rows that ask another question set of the scene than the paper's 16 (sim.run --questions).
+QUESTIONS: dict[str, str] = {"default 68": "testbed"}
 # The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
 # any machine (its decision times are still measured).
 PLAN_SETTINGS = PlanSettings(budget_s=None, simulations=500)
@@ -61,7 +64,11 @@ class SearchJob:
 
 def _episode(job: SearchJob) -> dict:
     scheduler, depth = VARIANTS[job.variant]
-    env = episode(EpisodeSettings(steps=job.steps, scheduler=scheduler, voi_depth=depth, plan=PLAN_SETTINGS))
+    questions = QUESTIONS.get(job.variant, "paper")
+    settings = EpisodeSettings(
+        steps=job.steps, scheduler=scheduler, voi_depth=depth, plan=PLAN_SETTINGS, questions=questions
+    )
+    env = episode(settings)
     result = env.run(job.seed)
     return {
         "decision_ms": [round(t * 1000.0, 3) for t in env.decision_s],

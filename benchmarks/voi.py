@@ -235,7 +235,7 @@ def run_testbed(quick: bool) -> dict:
     torch.set_num_threads(1)
     d = fleming_decision("testbed")
     figures: dict[str, object] = {
-        "questions": len(d.queries),
+        "n_questions": len(d.queries),
         "kernel": "planning.voi_batched.BatchedVOI (torch, CPU)",
     }
     before = {}

@@ -42,8 +42,39 @@ GRID = "docs/gridworld/results.json"
 F3 = ".3f"
 
 QUESTIONS = "docs/benchmarks/questions.json"
+SCALING = "docs/benchmarks/scaling.json"
+F2 = ".2f"
 
 CLAIMS = [
+    Claim(
+        "docs/voi_scaling.md",
+        "| 68 | {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
+        SCALING,
+        (
+            ("exact_ms:n68_T1", F2),
+            ("exact_ms:n68_T2", F2),
+            ("exact_ms:n68_T3", F2),
+            ("exact_evaluated_fraction:n68_T3", ".4f"),
+            ("reference_ms:n68_T1", F2),
+            ("reference_ms:n68_T2", F2),
+            ("reference_ms:n68_T3", F2),
+            ("cnn_reward_ms:n68", F2),
+            ("cnn_policy_ms:n68", F2),
+        ),
+    ),
+    Claim(
+        "docs/voi_scaling.md",
+        "batched `T1_cpu_ms` {}, `T2_cpu_ms` {},\n`T3_cpu_ms` {} (wall {}, {} and {} ms)",
+        "docs/benchmarks/voi_testbed.json",
+        (
+            ("T1_cpu_ms", F2),
+            ("T2_cpu_ms", F2),
+            ("T3_cpu_ms", F2),
+            ("T1_ms", F2),
+            ("T2_ms", F2),
+            ("T3_ms", F2),
+        ),
+    ),
     Claim(
         "docs/estimation.md",
         "(near peaks at {}); a side against a wall or a corner has little floor: 'right of the fridge'\n"
