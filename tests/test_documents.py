@@ -48,6 +48,25 @@ F2 = ".2f"
 CLAIMS = [
     Claim(
         "docs/voi_scaling.md",
+        "mean capture step {}\nwith the 16 and {} with the 68; paired over the seeds, the 16 took {} steps "
+        "longer (95 %\n"
+        "bootstrap interval {} to {}), the 68 were sooner on {} seeds, later on {}, the same on {}\n"
+        "(sign test p = {})",
+        "docs/benchmarks/search_questions68_seeds30.json",
+        (
+            ("table/default/mean_capture_step", ".1f"),
+            ("table/default 68/mean_capture_step", ".1f"),
+            ("paired/default vs default 68/mean_difference", ".2f"),
+            ("paired/default vs default 68/mean_difference_ci95/0", ".2f"),
+            ("paired/default vs default 68/mean_difference_ci95/1", ".1f"),
+            ("paired/default vs default 68/losses", "d"),
+            ("paired/default vs default 68/wins", "d"),
+            ("paired/default vs default 68/ties", "d"),
+            ("paired/default vs default 68/sign_test_p", ".3f"),
+        ),
+    ),
+    Claim(
+        "docs/voi_scaling.md",
         "| 68 | {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
         SCALING,
         (
