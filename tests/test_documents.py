@@ -52,18 +52,24 @@ CLAIMS = [
         "longer (95 %\n"
         "bootstrap interval {} to {}), the 68 were sooner on {} seeds, later on {}, the same on {}\n"
         "(sign test p = {})",
-        "docs/benchmarks/search_questions68_seeds30.json",
+        "docs/benchmarks/search_questions68.json",
         (
             ("table/default/mean_capture_step", ".1f"),
             ("table/default 68/mean_capture_step", ".1f"),
             ("paired/default vs default 68/mean_difference", ".2f"),
             ("paired/default vs default 68/mean_difference_ci95/0", ".2f"),
-            ("paired/default vs default 68/mean_difference_ci95/1", ".1f"),
+            ("paired/default vs default 68/mean_difference_ci95/1", ".2f"),
             ("paired/default vs default 68/losses", "d"),
             ("paired/default vs default 68/wins", "d"),
             ("paired/default vs default 68/ties", "d"),
             ("paired/default vs default 68/sign_test_p", ".3f"),
         ),
+    ),
+    Claim(
+        "README.md",
+        "captures sooner with the 68 (mean {} steps against {}, paired",
+        "docs/benchmarks/search_questions68.json",
+        (("table/default 68/mean_capture_step", ".1f"), ("table/default/mean_capture_step", ".1f")),
     ),
     Claim(
         "docs/voi_scaling.md",
