@@ -13,7 +13,7 @@ import functools
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,11 +22,11 @@ import numpy as np
 
 from planning.baselines import most_mass_scores, uncertain_scores
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS
+from planning.schedulers import BATCHED_FROM, SCHEDULERS
 from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
-from planning.voi import ExactVOI
+from planning.voi import ExactVOI, VOIResult
 from sim.environments.scenarios import scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     EpisodeFailed,
@@ -42,6 +42,7 @@ from world.files import write_json_atomic
 
 if TYPE_CHECKING:
     from planning.voimodel import CNNVOI
+    from sim.environments.by_scenario import Environment
 
 
 @dataclass(frozen=True)
@@ -54,11 +55,18 @@ class Trial:
     depth: int
     steps: int
     model: str  # the checkpoint compared with exact VOI (and driving, for the cnn scheduler)
+    questions: str = "paper"  # the scene's question set
 
 
 def _settings(trial: Trial) -> EpisodeSettings:
     model = trial.model if trial.scheduler == "cnn" else None
-    return EpisodeSettings(steps=trial.steps, scheduler=trial.scheduler, voi_depth=trial.depth, model=model)
+    return EpisodeSettings(
+        steps=trial.steps,
+        scheduler=trial.scheduler,
+        voi_depth=trial.depth,
+        model=model,
+        questions=trial.questions,
+    )
 
 
 @functools.cache
@@ -69,12 +77,22 @@ def _comparer(path: str) -> CNNVOI:
     return CNNVOI(load_checkpoint(path))
 
 
+def _exact_kernel(env: Environment, depth: int) -> Callable[[np.ndarray], VOIResult]:
+    """planning.voi's exact VOI for the paper's 16 questions; the batched kernel for more (each first
+    question's score exact: it prunes only within a first question, `prune='per_question'`)."""
+    if len(env.queries) < BATCHED_FROM:
+        return ExactVOI(env.queries, env.predict_period, depth)
+    from planning.voi_batched import BatchedVOI
+
+    return BatchedVOI.for_motion(env.queries, env.motion, env.question_period, depth, prune="per_question")
+
+
 def run_trial(trial: Trial) -> dict:
     """Run one episode; per decision the CNN's scores, the exact VOI and the time each took, the
     baselines' scores and a digest of the belief."""
     env = episode(_settings(trial), trial.scene)
     cnn = _comparer(trial.model)
-    exact = ExactVOI(env.queries, env.predict_period, trial.depth)
+    exact = _exact_kernel(env, trial.depth)
     env.reset(trial.seed)
     scores, voi, cnn_s, exact_s, keys, mass, uncertain = [], [], [], [], [], [], []
     while not env.done:
@@ -165,6 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default="cnn", help="who drives the episodes (default cnn)")
     p.add_argument("--model", type=Path, help="the checkpoint (default: the scene's shipped one for T)")
     p.add_argument("--steps", type=int, default=400, help="decision steps per episode at most (default 400)")
+    p.add_argument(
+        "--questions", choices=QUESTION_SETS, default="paper", help="the scene's question set (default paper)"
+    )
     add_backend_arguments(p, workers=1)  # one worker by default: timings unshared
     p.add_argument("--results", type=Path, help="keep each finished episode in this folder; a rerun resumes")
     p.add_argument("--json", action="store_true", help="print the evaluation JSON (else a summary line)")
@@ -189,7 +210,7 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
         raise UsageError(f"--horizon must be between 1 and {limit} for scene {args.scene}, got {depth}")
     model = str(args.model) if args.model is not None else str(chosen.model_for(depth))
     return [
-        Trial(args.scene, s, args.scheduler, depth, args.steps, model)
+        Trial(args.scene, s, args.scheduler, depth, args.steps, model, args.questions)
         for s in range(args.seed, args.seed + args.trials)
     ]
 
@@ -198,7 +219,8 @@ def check_model(trial: Trial) -> None:
     """ModelError (one line) unless the checkpoint reads and fits the scene and depth."""
     from planning.voimodel import load_checkpoint
 
-    env = episode(EpisodeSettings(steps=1, scheduler="none", voi_depth=trial.depth), trial.scene)
+    settings = EpisodeSettings(steps=1, scheduler="none", voi_depth=trial.depth, questions=trial.questions)
+    env = episode(settings, trial.scene)
     load_checkpoint(trial.model).check_fits(
         env.scenario.name, env.grid.shape, tuple(env.queries.texts), trial.depth
     )
@@ -218,6 +240,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             "steps": first.steps,
             "model": first.model,
         }
+        if first.questions != "paper":  # a resumed folder of the other question set is refused
+            settings["questions"] = first.questions
         rows = run_sweep(run_trial, trials, backend, results=args.results, settings=settings)
     except (UsageError, SceneError, ModelError, ResultsError, SweepError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)

@@ -41,7 +41,72 @@ CLOSE = "docs/benchmarks/close_range.json"
 GRID = "docs/gridworld/results.json"
 F3 = ".3f"
 
+QUESTIONS = "docs/benchmarks/questions.json"
+SCALING = "docs/benchmarks/scaling.json"
+F2 = ".2f"
+
 CLAIMS = [
+    Claim(
+        "docs/voi_scaling.md",
+        "mean capture step {}\nwith the 16 and {} with the 68; paired over the seeds, the 16 took {} steps "
+        "longer (95 %\n"
+        "bootstrap interval {} to {}), the 68 were sooner on {} seeds, later on {}, the same on {}\n"
+        "(sign test p = {})",
+        "docs/benchmarks/search_questions68.json",
+        (
+            ("table/default/mean_capture_step", ".1f"),
+            ("table/default 68/mean_capture_step", ".1f"),
+            ("paired/default vs default 68/mean_difference", ".2f"),
+            ("paired/default vs default 68/mean_difference_ci95/0", ".2f"),
+            ("paired/default vs default 68/mean_difference_ci95/1", ".2f"),
+            ("paired/default vs default 68/losses", "d"),
+            ("paired/default vs default 68/wins", "d"),
+            ("paired/default vs default 68/ties", "d"),
+            ("paired/default vs default 68/sign_test_p", ".3f"),
+        ),
+    ),
+    Claim(
+        "README.md",
+        "captures sooner with the 68 (mean {} steps against {}, paired",
+        "docs/benchmarks/search_questions68.json",
+        (("table/default 68/mean_capture_step", ".1f"), ("table/default/mean_capture_step", ".1f")),
+    ),
+    Claim(
+        "docs/voi_scaling.md",
+        "| 68 | {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
+        SCALING,
+        (
+            ("exact_ms:n68_T1", F2),
+            ("exact_ms:n68_T2", F2),
+            ("exact_ms:n68_T3", F2),
+            ("exact_evaluated_fraction:n68_T3", ".4f"),
+            ("reference_ms:n68_T1", F2),
+            ("reference_ms:n68_T2", F2),
+            ("reference_ms:n68_T3", F2),
+            ("cnn_reward_ms:n68", F2),
+            ("cnn_policy_ms:n68", F2),
+        ),
+    ),
+    Claim(
+        "docs/voi_scaling.md",
+        "batched `T1_cpu_ms` {}, `T2_cpu_ms` {},\n`T3_cpu_ms` {} (wall {}, {} and {} ms)",
+        "docs/benchmarks/voi_testbed.json",
+        (
+            ("T1_cpu_ms", F2),
+            ("T2_cpu_ms", F2),
+            ("T3_cpu_ms", F2),
+            ("T1_ms", F2),
+            ("T2_ms", F2),
+            ("T3_ms", F2),
+        ),
+    ),
+    Claim(
+        "docs/estimation.md",
+        "(near peaks at {}); a side against a wall or a corner has little floor: 'right of the fridge'\n"
+        "  reaches {}",
+        QUESTIONS,
+        (("max_p:near:desk", ".2f"), ("max_p:right_of:fridge", ".3f")),
+    ),
     Claim(
         "docs/RESULTS.md",
         "| depth 1 | {} | {} | {} | {} | {} | {} | {} |",
