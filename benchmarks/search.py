@@ -37,9 +37,10 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "random": ("random", 1),
     "none": ("none", 1),
     "default 68": (None, None),
+    "uncertain 68": ("uncertain", 1),
 }
 # Rows that ask another question set of the scene than the paper's 16 (sim.run --questions).
-QUESTIONS: dict[str, str] = {"default 68": "testbed"}
+QUESTIONS: dict[str, str] = {"default 68": "testbed", "uncertain 68": "testbed"}
 # The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
 # any machine (its decision times are still measured).
 PLAN_SETTINGS = PlanSettings(budget_s=None, simulations=500)
