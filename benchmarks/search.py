@@ -38,9 +38,13 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "none": ("none", 1),
     "default 68": (None, None),
     "uncertain 68": ("uncertain", 1),
+    "likely-room 68": ("likely-room", 1),
+    "random 68": ("random", 1),
 }
 # Rows that ask another question set of the scene than the paper's 16 (sim.run --questions).
-QUESTIONS: dict[str, str] = {"default 68": "testbed", "uncertain 68": "testbed"}
+QUESTIONS: dict[str, str] = {
+    name: "testbed" for name in ("default 68", "uncertain 68", "likely-room 68", "random 68")
+}
 # The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
 # any machine (its decision times are still measured).
 PLAN_SETTINGS = PlanSettings(budget_s=None, simulations=500)
