@@ -16,8 +16,11 @@ from estimation.belief import Belief, gaussian_mixture_prior, uniform_prior
 from estimation.camera import CameraSensor
 from estimation.detector import Detection, DetectorSettings, detect
 from estimation.grid import Grid
+from estimation.guards import ProfiledGuard, guard_profile
 from estimation.motion import LOCAL_SPREAD, motion_model
+from estimation.queries import Query
 from estimation.semantic import Dictionary, Human, SimulatedHuman
+from estimation.trust import TrustBelief
 from planning.context import SearchContext
 from planning.cop import CopAgent
 from planning.mpc import MPC
@@ -26,6 +29,7 @@ from planning.paths import PathPlanner
 from planning.robber import RandomGoalRobber
 from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
 from planning.search import GoalChooser
+from planning.trust import TrustingScheduler
 from sim.environments.scenarios import Scenario, scenario
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import (
@@ -170,7 +174,9 @@ class Episode(QuestionLoop):
         self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing
         self.planner = PathPlanner(grid)
         self.dictionary = Dictionary(layout, grid)
-        self.queries = self.dictionary.query_set(s.filter_human or s.human)
+        self.filter_human = s.filter_human or s.human
+        self.queries = self.dictionary.query_set(self.filter_human)
+        self.guard = guard_profile(s.guard)
         self.camera = CameraSensor.of(grid, layout, frame_size=s.camera_size)
         self.detector = DetectorSettings.for_layout(layout, *s.camera_size)
         self.prior_name = self.scenario.prior_for(layout, s.prior)
@@ -199,6 +205,8 @@ class Episode(QuestionLoop):
         )
         try:
             self.scheduler = self._make_scheduler(s)
+            if s.learn_guard:  # the VOI of a question reads the guard's learned reliability
+                self.scheduler = TrustingScheduler(self.scheduler, self.queries, self._trusted_p_yes)
         except BaseException:
             self.world.close()  # a scheduler that cannot be built (a bad model file) leaves nothing open
             raise
@@ -206,6 +214,7 @@ class Episode(QuestionLoop):
         self.wall_s = 0.0
         self.decision_s: list[float] = []
         self._heard: list[QuestionRecord | StatementRecord] = []
+        self._late: list[tuple[int, Query, bool]] = []  # a late guard's answers: (due step, question, answer)
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
@@ -258,6 +267,24 @@ class Episode(QuestionLoop):
         p[self.task.true_cell((x, y))] = 1.0
         return Belief(self.grid, self.motion, p, p)
 
+    def _predicted(self) -> Belief | TrustBelief:
+        return self.belief.predict()
+
+    def _trusted_p_yes(self) -> np.ndarray:
+        """The questions' P(yes | cell) with the guard's reliability as the filter has learned it."""
+        if isinstance(self.belief, TrustBelief):
+            return self.belief.answer_p_yes(self.queries.p_yes)
+        return self.queries.p_yes
+
+    @property
+    def guard_reliability(self) -> float:
+        """The filter's posterior mean probability that the guard's answer is right (with the learning
+        off: the accuracy of its human model, which it trusts fully)."""
+        if isinstance(self.belief, TrustBelief):
+            return self.belief.reliability_mean(self.filter_human)
+        h = self.filter_human
+        return 0.5 * (h.hit_rate + 1.0 - h.false_alarm_rate)
+
     def _spread(self, belief: np.ndarray) -> np.ndarray:
         return self.spread_motion.predict(belief, SPREAD_STEPS)
 
@@ -273,10 +300,20 @@ class Episode(QuestionLoop):
             self.grid, np.random.default_rng(robber_seed), s.robber, self.planner, cop=self._cop_xy
         )
         self.world.reset(self.task.cop_start, self.task.robber_start(np.random.default_rng(placement)))
-        self.human: Human = SimulatedHuman(self.dictionary, np.random.default_rng(human_seed), s.human)
+        human_rng = np.random.default_rng(human_seed)
+        self.human: Human = (
+            SimulatedHuman(self.dictionary, human_rng, s.human)
+            if self.guard.name == "model"
+            else ProfiledGuard(self.dictionary, human_rng, self.guard)
+        )
         self._heard = []
+        self._late = []
         self.scheduler.reset(np.random.default_rng(scheduler_seed))
-        self.belief = Belief.start(self.grid, self.motion, self.task.start_distribution)
+        self.belief: Belief | TrustBelief = (
+            TrustBelief.start(self.grid, self.motion, self.task.start_distribution, s.reliability)
+            if s.learn_guard
+            else Belief.start(self.grid, self.motion, self.task.start_distribution)
+        )
         if self.reveals_truth:
             self.belief = self._truth()
         self.cop.reset(self.world.cop_pose(), self.belief.p)
@@ -304,12 +341,13 @@ class Episode(QuestionLoop):
         if self.done:
             raise RuntimeError("the episode is over; reset it")
         k = self.step_index
+        self._deliver_late(k)
         asked = None if question is None else self._ask(question, k)
         if isinstance(question, Decision) and question.goal is not None:
             self.cop.direct(question.goal, self.world.cop_pose())
         # The motion prediction needs nothing of this step's world: it runs on the other core (the
         # sparse product releases the GIL) while MuJoCo advances.
-        predicted = self._predictor.submit(self.belief.predict)
+        predicted = self._predictor.submit(self._predicted)
         report = self.world.step(self.cop.command)
         cop = self.world.cop_pose()
         frame = self.world.render(names.COP_CAMERA, *self.settings.camera_size)
@@ -350,6 +388,7 @@ class Episode(QuestionLoop):
             map_error=measures.map_error,
             truth_level=measures.truth_level,
             truth_log_p=measures.truth_log_p,
+            guard_reliability=self.guard_reliability,
             captured=self.captured,
             capture_step=self.capture_step,
             collisions=collisions,
@@ -376,12 +415,26 @@ class Episode(QuestionLoop):
         query = self.queries[index]
         robber = self.world.robber_pose()
         answer = self.human.answer(query, (robber[0], robber[1]))
-        if answer is not None:  # "can't tell" is no measurement
-            self._answered(query.likelihood(answer))
-        return QuestionRecord(step, query.text, answer, voi, cant_tell=answer is None)
+        delay = self.human.delay_steps() if isinstance(self.human, ProfiledGuard) else 0
+        if answer is not None and delay > 0:  # a late guard: the answer reaches the filter later
+            self._late.append((step + delay, query, answer))
+        elif answer is not None:  # "can't tell" is no measurement
+            self._answered(query, answer)
+        due = None if delay == 0 else step + delay
+        return QuestionRecord(step, query.text, answer, voi, cant_tell=answer is None, answer_step=due)
 
-    def _answered(self, likelihood: np.ndarray) -> None:
-        self.belief = self.belief.update(likelihood)
+    def _deliver_late(self, step: int) -> None:
+        """The late guard's answers due by this step, in the order they were given."""
+        due = [item for item in self._late if item[0] <= step]
+        self._late = [item for item in self._late if item[0] > step]
+        for _, query, answer in due:
+            self._answered(query, answer)
+
+    def _answered(self, query: Query, answer: bool) -> None:
+        if isinstance(self.belief, TrustBelief):
+            self.belief = self.belief.hear(query.p_yes, answer)
+        else:
+            self.belief = self.belief.update(query.likelihood(answer))
         self.cop.observe(self.belief.p, self.world.cop_pose(), answered=True)
 
     # --- a person's replies, which come between steps ------------------------------------------
@@ -394,7 +447,7 @@ class Episode(QuestionLoop):
             raise RuntimeError("reset the episode before answering")
         record = dataclasses.replace(asked, answer_step=self.step_index)
         if record.answer is not None:
-            self._answered(self.queries[self.queries.index(record.question)].likelihood(record.answer))
+            self._answered(self.queries[self.queries.index(record.question)], record.answer)
         self._heard.append(record)
         self.log.hear(record)
         return record
@@ -406,10 +459,8 @@ class Episode(QuestionLoop):
         if self.seed is None:
             raise RuntimeError("reset the episode before telling it anything")
         parsed = self.dictionary.parse(text)
-        query = self.dictionary.query(
-            parsed.relation, parsed.subject, self.settings.filter_human or self.settings.human
-        )
-        self._answered(query.likelihood(parsed.positive))
+        query = self.dictionary.query(parsed.relation, parsed.subject, self.filter_human)
+        self._answered(query, parsed.positive)
         record = StatementRecord(
             self.step_index, text, parsed.relation, parsed.subject, parsed.positive, parsed.text, source
         )
@@ -436,6 +487,8 @@ class Episode(QuestionLoop):
             map_error_m=tuple(log.map_error),
             truth_level=tuple(log.truth_level),
             truth_log_p=tuple(log.truth_log_p),
+            guard=self.guard.name,
+            guard_reliability=tuple(log.guard_reliability),
             questions=tuple(log.questions),
             statements=tuple(log.statements),
             detections=log.detections,

@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from estimation.guards import PROFILES
 from estimation.semantic import HumanErrorModel
+from estimation.trust import Reliability
 from planning.capture_planning import PlanSettings
 from planning.cop import CopSettings
 from planning.mpc import MPCSettings
@@ -44,6 +46,11 @@ class EpisodeSettings:
     false_alarm_range: tuple[float, float] | None = None
     human: HumanErrorModel = field(default_factory=HumanErrorModel)  # how the simulated person errs
     filter_human: HumanErrorModel | None = None  # what the filter assumes; None: the same model
+    # the simulated guard's profile (estimation/guards.py); `model` answers by `human` above
+    guard: str = "model"
+    # the filter learns the guard's reliability (estimation/trust.py) and the scheduler's VOI uses it
+    learn_guard: bool = False
+    reliability: Reliability = field(default_factory=Reliability)  # the hypotheses it learns among
     world: WorldSettings = field(default_factory=WorldSettings)
     search: SearchSettings = field(default_factory=SearchSettings)
     mpc: MPCSettings = field(default_factory=MPCSettings)
@@ -65,6 +72,8 @@ class EpisodeSettings:
             raise ValueError(f"question period must be at least 1, got {self.question_period}")
         if not (math.isfinite(self.question_cost) and self.question_cost >= 0.0):
             raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
+        if self.guard not in PROFILES:
+            raise ValueError(f"unknown guard {self.guard!r}; known: {', '.join(PROFILES)}")
         if self.prior is not None and self.prior not in PRIORS:
             raise ValueError(f"unknown prior {self.prior!r}; known: {', '.join(PRIORS)}")
         if self.capture_range <= 0.0:

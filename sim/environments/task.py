@@ -102,6 +102,7 @@ class StepRecord:
     goal: Goal | None = None
     path: np.ndarray | None = field(default=None, repr=False)
     heard: tuple[QuestionRecord | StatementRecord, ...] = ()  # a person's replies since the last step
+    guard_reliability: float = math.nan  # the filter's trust in the guard's answers (NaN: no guard)
 
 
 def _rounded(values: tuple[float, ...], digits: int) -> list[float | None]:
@@ -130,6 +131,13 @@ class EpisodeResult:
     collisions: int
     wall_s: float
     statements: tuple[StatementRecord, ...] = ()
+    guard: str | None = None  # the simulated guard's profile (None: an environment without one)
+    guard_reliability: tuple[float, ...] = ()  # per step, the filter's trust in the guard's answers
+
+    def _guard_metrics(self) -> dict:
+        if self.guard is None:
+            return {}
+        return {"guard": self.guard, "guard_reliability": _rounded(self.guard_reliability, 4)}
 
     @property
     def steps_per_s(self) -> float:
@@ -150,6 +158,7 @@ class EpisodeResult:
             "map_error_m": _rounded(self.map_error_m, 4),
             "truth_level": _rounded(self.truth_level, 6),
             "truth_log_p": _rounded(self.truth_log_p, 4),
+            **self._guard_metrics(),
             "questions": [q.metrics() for q in self.questions],
             "statements": [s.metrics() for s in self.statements],
             "detections": self.detections,
@@ -238,6 +247,7 @@ class EpisodeLog:
         self.map_error: list[float] = []
         self.truth_level: list[float] = []
         self.truth_log_p: list[float] = []
+        self.guard_reliability: list[float] = []
         self.questions: list[QuestionRecord] = []
         self.statements: list[StatementRecord] = []
         self.detections = 0
@@ -248,6 +258,7 @@ class EpisodeLog:
         self.map_error.append(record.map_error)
         self.truth_level.append(record.truth_level)
         self.truth_log_p.append(record.truth_log_p)
+        self.guard_reliability.append(record.guard_reliability)
         if record.question is not None:
             self.questions.append(record.question)
         self.detections += record.detection.detected

@@ -1,0 +1,164 @@
+"""The filter that learns the guard: the joint posterior over (hypothesis, cell) against enumeration
+by plain loops on a small grid, and what the learned reliability does."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from estimation.belief import Belief
+from estimation.grid import Grid
+from estimation.motion import RandomWalk, motion_model
+from estimation.semantic import HumanErrorModel
+from estimation.trust import Reliability, TrustBelief
+
+ROWS, COLS = 4, 5
+
+
+def small_grid() -> Grid:
+    feasible = np.ones((ROWS, COLS), dtype=bool)
+    feasible[1, 2] = False  # a pillar: motion must go round it
+    return Grid(origin=(0.0, 0.0), resolution=0.5, shape=(ROWS, COLS), feasible=feasible)
+
+
+def enumerate_posterior(
+    prior_cells: np.ndarray,
+    reliability: Reliability,
+    transition: np.ndarray,
+    events: list[tuple[str, np.ndarray, bool | None]],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The joint posterior P(k, x | events) by plain loops: for every hypothesis k and every path of
+    cells x_0 .. x_T the prior times each event's likelihood, summed over the paths' earlier cells.
+    Events: ('move', _, None), ('camera', likelihood, None), ('answer', model p_yes, answer)."""
+    cells = [(r, c) for r, c in itertools.product(range(ROWS), range(COLS))]
+    n = len(cells)
+    levels, weights = reliability.levels, reliability.weights
+    moves = sum(1 for e in events if e[0] == "move")
+    joint = np.zeros((len(levels), n))
+    for k, level in enumerate(levels):
+        for path in itertools.product(range(n), repeat=moves + 1):
+            p = weights[k] * prior_cells.ravel()[path[0]]
+            t = 0
+            for kind, data, answer in events:
+                if kind == "move":
+                    p *= transition[path[t + 1], path[t]]
+                    t += 1
+                    continue
+                r, c = cells[path[t]]
+                if kind == "camera":
+                    p *= data[r, c]
+                else:
+                    yes = min(1.0, max(0.0, 0.5 + level * (data[r, c] - 0.5)))
+                    p *= yes if answer else 1.0 - yes
+            joint[k, path[-1]] += p
+    joint /= joint.sum()
+    return joint.reshape(len(levels), ROWS, COLS), joint.sum(axis=1)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_joint_posterior_matches_enumeration(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    grid = small_grid()
+    motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
+    prior = np.where(grid.feasible, rng.random((ROWS, COLS)), 0.0)
+    prior /= prior.sum()
+    reliability = Reliability(levels=(-1.0, 0.0, 0.6, 1.0, 1.2), prior=(0.1, 0.2, 0.2, 0.4, 0.1))
+    events: list[tuple[str, np.ndarray, bool | None]] = [
+        ("answer", 0.1 + 0.85 * rng.random((ROWS, COLS)), True),
+        ("move", np.empty(0), None),
+        ("camera", 0.05 + rng.random((ROWS, COLS)), None),
+        ("answer", 0.1 + 0.85 * rng.random((ROWS, COLS)), False),
+        ("move", np.empty(0), None),
+        ("answer", 0.1 + 0.85 * rng.random((ROWS, COLS)), True),
+        ("camera", 0.05 + rng.random((ROWS, COLS)), None),
+    ]
+    belief = TrustBelief.start(grid, motion, prior, reliability)
+    for kind, data, answer in events:
+        if kind == "move":
+            belief = belief.predict()
+        elif kind == "camera":
+            belief = belief.update(data)
+        else:
+            assert answer is not None
+            belief = belief.hear(data, answer)
+    joint, weights = enumerate_posterior(prior, reliability, motion.transition.toarray(), events)
+    # the filter mixes in an outlier probability of 1e-9 at every update: a relative change of that order
+    assert np.allclose(belief.joint, joint, rtol=1e-6, atol=1e-12)
+    assert np.allclose(belief.weights, weights, rtol=1e-6)
+    assert np.allclose(belief.p, joint.sum(axis=0), rtol=1e-6, atol=1e-12)
+    # the hypothesis marginalised per cell gives exactly the marginal after a yes
+    m = 0.1 + 0.85 * rng.random((2, ROWS, COLS))
+    after_yes = belief.hear(m[0], True).p
+    p_yes = belief.answer_p_yes(m)[0]
+    assert np.allclose(after_yes, belief.p * p_yes / (belief.p * p_yes).sum(), rtol=1e-6, atol=1e-12)
+
+
+def test_the_model_hypothesis_alone_is_todays_filter() -> None:
+    """With one hypothesis at c = 1 the joint filter is the plain grid filter."""
+    rng = np.random.default_rng(5)
+    grid = small_grid()
+    motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
+    only_model = Reliability(levels=(1.0,), prior=(1.0,))
+    trust = TrustBelief.start(grid, motion, None, only_model)
+    plain = Belief.start(grid, motion)
+    for _ in range(3):
+        m = 0.1 + 0.85 * rng.random((ROWS, COLS))
+        camera = 0.05 + rng.random((ROWS, COLS))
+        trust, plain = trust.predict().update(camera).hear(m, True), plain.predict().update(camera).update(m)
+    assert np.allclose(trust.p, plain.p, rtol=1e-12, atol=1e-15)
+
+
+def test_contradicted_answers_lower_the_trust() -> None:
+    """A guard who keeps saying the robber is in the left half while the camera keeps seeing the
+    left half empty is believed less and less: the weight moves to hypotheses below the model."""
+    grid = small_grid()
+    motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
+    human = HumanErrorModel()
+    belief = TrustBelief.start(grid, motion)
+    left = np.zeros((ROWS, COLS))
+    left[:, :2] = 1.0
+    model_p_yes = human.p_yes(left)
+    camera_empty_left = np.where(left > 0.0, 0.1, 1.0)  # the camera sees the left half and no robber
+    trust = [belief.reliability_mean(human)]
+    for _ in range(4):
+        belief = belief.hear(model_p_yes, True).update(camera_empty_left)
+        trust.append(belief.reliability_mean(human))
+    assert all(b < a for a, b in itertools.pairwise(trust))
+    assert trust[-1] < 0.5  # by now the guard looks more wrong than right
+    # ... and a guard the camera agrees with is trusted more
+    agreeing = TrustBelief.start(grid, motion)
+    for _ in range(4):
+        agreeing = agreeing.hear(model_p_yes, True).update(np.where(left > 0.0, 1.0, 0.1))
+    assert agreeing.reliability_mean(human) > trust[0]
+
+
+def test_an_untrusted_guards_answers_carry_less() -> None:
+    grid = small_grid()
+    motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
+    left = np.zeros((ROWS, COLS))
+    left[:, :2] = 1.0
+    m = HumanErrorModel().p_yes(left)
+    coin = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.9, 0.1)))
+    model = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.1, 0.9)))
+    mass_left = [b.hear(m, True).p[:, :2].sum() for b in (coin, model)]
+    assert 0.4 < mass_left[0] < mass_left[1]
+    # the per-cell likelihood a VOI reads sits between the coin's 1/2 and the model's
+    p_coin = coin.answer_p_yes(m[None])[0]
+    assert np.all(np.abs(p_coin - 0.5) <= np.abs(m - 0.5) + 1e-12)
+
+
+def test_accuracies_of_the_hypotheses() -> None:
+    human = HumanErrorModel()
+    acc = Reliability(levels=(-1.0, 0.0, 1.0), prior=(1, 1, 1)).accuracies(human)
+    assert np.allclose(acc, [0.075, 0.5, 0.925])
+
+
+@pytest.mark.parametrize(
+    "levels, prior",
+    [((1.0,), (1.0, 2.0)), ((1.0, np.nan), (1.0, 1.0)), ((0.0, 1.0), (-1.0, 2.0)), ((0.0,), (0.0,))],
+)
+def test_bad_hypotheses_are_refused(levels: tuple, prior: tuple) -> None:
+    with pytest.raises(ValueError):
+        Reliability(levels=levels, prior=prior)
