@@ -35,6 +35,9 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
     at the step limit. `info` holds the question asked, the answer and the capture flag, and with
     `info_voi=True` the exact VOI (the episode's depth `voi_depth`) of every question on the belief the
     action was chosen on. A seed given to `reset` is the episode seed of `python -m sim.run --seed`.
+    `guard` names the simulated guard's profile and `learn_guard` turns on the filter that learns its
+    reliability (`python -m sim.run --guard PROFILE --learn-guard`); `info["guard_reliability"]` is the
+    filter's trust in the guard's answers after the period.
     In the grid world (no cop) the observation has no `cop` and a question is a camera.
     """
 
@@ -47,12 +50,18 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
         reward: str = "information",
         info_voi: bool = False,
         render_mode: str | None = None,
+        guard: str | None = None,
+        learn_guard: bool | None = None,
     ) -> None:
         if reward not in REWARDS:
             raise ValueError(f"unknown reward {reward!r}; known: {', '.join(REWARDS)}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render mode {render_mode!r}; known: rgb_array")
         settings = dataclasses.replace(settings or EpisodeSettings(), continue_after_capture=False)
+        if guard is not None:
+            settings = dataclasses.replace(settings, guard=guard)
+        if learn_guard is not None:
+            settings = dataclasses.replace(settings, learn_guard=learn_guard)
         self.reward_kind = reward
         self.info_voi = info_voi
         self.render_mode = render_mode
@@ -127,6 +136,8 @@ class SearchEnv(gym.Env[dict[str, Any], np.int64]):
             "capture_step": episode.capture_step,
             "steps": len(records),
         }
+        if self.has_cop:
+            info["guard_reliability"] = records[-1].guard_reliability
         self._question = question_line(dataclasses.replace(records[0], question=asked), self._question)
         self._last = records[-1]
         return self._observation(episode.observation()), reward, terminated, truncated, info

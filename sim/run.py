@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from estimation.guards import PROFILES
 from planning.capture_planning import PlanSettings
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS, scheduler_label
@@ -141,6 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
         "has one, else uniform)",
     )
     _add_plan_options(p)
+    _add_guard_options(p)
     p.add_argument("--video", type=Path, help="write an H.264 MP4 of the run here")
     p.add_argument("--fps", type=_fps, default=4.0, help="video frames per second (default 4)")
     p.add_argument("--metrics", type=Path, help="write the metrics JSON here")
@@ -165,6 +167,26 @@ def _add_plan_options(p: argparse.ArgumentParser) -> None:
         type=_whole_number,
         default=None,
         help="the plan scheduler's simulations per decision (default: as many as the budget allows)",
+    )
+
+
+def _add_guard_options(p: argparse.ArgumentParser) -> None:
+    """The simulated guard's profile and the filter that learns how far to trust it."""
+    profiles = "; ".join(
+        f"{g.name} ({g.description}: P(yes | true) {g.hit_rate:g}, P(yes | false) {g.false_alarm_rate:g})"
+        for g in PROFILES.values()
+    )
+    p.add_argument(
+        "--guard",
+        default="model",
+        metavar="PROFILE",
+        help=f"how the simulated guard answers (default model): {profiles}".replace("%", "%%"),
+    )
+    p.add_argument(
+        "--learn-guard",
+        action="store_true",
+        help="the filter learns the guard's reliability with the robber's position, and the scheduler "
+        "values questions with it (default: the filter trusts its human model)",
     )
 
 
@@ -193,6 +215,12 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
         raise UsageError(f"--plots {args.plots} exists and is not a folder")
     live.guard_settings(args)
+    if args.guard not in PROFILES:
+        raise UsageError(f"unknown --guard {args.guard!r}; known: {', '.join(PROFILES)}")
+    if args.guard != "model" and args.human != "simulated":
+        raise UsageError(
+            f"--guard is the simulated guard's profile; with --human {args.human} a person answers"
+        )
     try:
         return EpisodeSettings(
             steps=args.steps,
@@ -204,6 +232,8 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
             prior=args.prior,
             continue_after_capture=args.continue_after_capture,
             plan=_plan_settings(args),
+            guard=args.guard,
+            learn_guard=args.learn_guard,
         )
     except ValueError as err:
         raise UsageError(str(err)) from None
@@ -261,6 +291,8 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Enviro
                 "--model is the cnn scheduler's checkpoint or the amdp scheduler's policy; it needs "
                 "--scheduler cnn or amdp"
             )
+        if chosen.kind != "search" and (args.guard != "model" or args.learn_guard):
+            raise UsageError(f"--guard and --learn-guard need a search scenario, not {chosen.name!r}")
         web = args.human == "web"  # the web page's supervisor view needs the overhead render
         overhead = OVERHEAD_SIZE if args.video is not None or web else None
         episode = open_episode(chosen, settings, overhead_size=overhead)

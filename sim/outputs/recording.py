@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -95,6 +96,12 @@ def question_line(record: StepRecord, previous: str) -> str:
     return line
 
 
+def _trust(record: StepRecord) -> str:
+    """The filter's trust in the guard (the probability that an answer is right), where it has one."""
+    r = record.guard_reliability
+    return f"   guard trust {r:.2f}" if math.isfinite(r) else ""
+
+
 def compose_frame(record: StepRecord, context: FrameContext, question: str) -> np.ndarray:
     """One video frame: the overhead view with the belief, the cop's view, and the text panel."""
     if record.overhead is None:
@@ -133,7 +140,7 @@ def compose_frame(record: StepRecord, context: FrameContext, question: str) -> n
         f"step {record.step} / {context.steps}   t = {record.time:.0f} s   "
         f"scheduler {scheduler_label(context.scheduler, context.voi_depth)}",
         question,
-        f"entropy {record.entropy:.2f} nats   MAP error {record.map_error:.2f} m",
+        f"entropy {record.entropy:.2f} nats   MAP error {record.map_error:.2f} m" + _trust(record),
         f"CAPTURED at step {record.capture_step}" if record.captured else seen,
     ]
     panel = text_panel(lines, width - cam_w, PANEL_HEIGHT)

@@ -144,6 +144,7 @@ class GuardView:
     supervisor: np.ndarray | None  # the overhead view with the belief (None unless asked for)
     message: str
     done: bool
+    guard_reliability: float = math.nan  # the filter's trust in the person's answers (NaN: none)
 
 
 class Guard(Protocol):
@@ -363,6 +364,7 @@ class GuardLoop:
             supervisor,
             message,
             done,
+            ep.guard_reliability,
         )
         self.guard.show(view)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import secrets
 import socket
 import threading
@@ -92,6 +93,10 @@ class Hub:
             "steps": view.steps,
             "time_s": round(view.time_s, 3),
             "entropy": round(view.entropy, 4),
+            # the filter's trust in the person's answers (the probability that one is right)
+            "guard_reliability": round(view.guard_reliability, 4)
+            if math.isfinite(view.guard_reliability)
+            else None,
             "question": question,
             "message": view.message,
             "done": view.done,

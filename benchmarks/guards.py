@@ -1,0 +1,167 @@
+"""Guards who are not the model: seeded Fleming searches with each simulated guard profile, the filter
+learning the guard's reliability and not; the capture step (paired against the lone robot and
+against the `model` guard), the calibration of the belief while the cop searches (coverage of the
+50% and 90% regions), and the learned reliability against the profile's accuracy."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from estimation.calibration import coverage, randomised_level, true_cell
+from estimation.guards import PROFILES
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import StepRecord
+from sim.sweeps.runner import Backend, episode, run_sweep
+from sim.sweeps.statistics import capture_statistics, paired_comparison
+
+STEPS = 400
+SEEDS = 40
+ANSWERS = 10  # the learned reliability is read once this many answers have reached the filter
+LONE = "none"  # the lone robot: no questions at all
+
+
+@dataclass(frozen=True)
+class GuardJob:
+    """One search: a guard profile (or the lone robot), the learning on or off, one seed."""
+
+    guard: str
+    learn: bool
+    seed: int
+    steps: int
+
+
+def _settings(job: GuardJob) -> EpisodeSettings:
+    if job.guard == LONE:
+        return EpisodeSettings(steps=job.steps, scheduler="none")
+    return EpisodeSettings(steps=job.steps, guard=job.guard, learn_guard=job.learn)
+
+
+def _episode(job: GuardJob) -> dict:
+    env = episode(_settings(job))
+    rng = np.random.default_rng(np.random.SeedSequence([job.seed, 2016]))  # ties only; one per episode
+    levels: list[float] = []
+
+    def on_step(record: StepRecord) -> None:
+        cell = true_cell(env.grid, record.robber_pose[:2])
+        levels.append(randomised_level(record.belief, cell, rng))
+
+    result = env.run(job.seed, on_step)
+    # answers that had reached the filter by the end of each step
+    heard = np.zeros(result.steps, dtype=int)
+    for q in result.questions:
+        applied = q.step if q.answer_step is None else q.answer_step
+        if q.answer is not None and applied < result.steps:
+            heard[applied:] += 1
+    reached = np.flatnonzero(heard >= ANSWERS)
+    after = float(result.guard_reliability[int(reached[0])]) if reached.size else None
+    return {
+        "guard": job.guard,
+        "learn": job.learn,
+        "seed": job.seed,
+        "captured": result.captured,
+        "capture_step": result.capture_step,
+        "steps": result.steps,
+        "questions": len(result.questions),
+        "levels": levels,
+        "reliability_after_answers": after,
+        "reliability_final": float(result.guard_reliability[-1]) if result.guard_reliability else None,
+    }
+
+
+def _searching(row: dict) -> np.ndarray:
+    """The truth levels of the steps before the capture (every step of an episode without one)."""
+    cut = row["steps"] if row["capture_step"] is None else row["capture_step"]
+    return np.asarray(row["levels"][:cut], dtype=np.float64)
+
+
+def _capture_steps(rows: list[dict]) -> list[int | None]:
+    mine = sorted(rows, key=lambda r: r["seed"])
+    return [r["capture_step"] + 1 if r["captured"] else None for r in mine]
+
+
+def _row(rows: list[dict], lone: list[int | None], model: list[int | None] | None, accuracy: float) -> dict:
+    steps = _capture_steps(rows)
+    caught = [s for s in steps if s is not None]
+    levels = np.concatenate([_searching(r) for r in rows])
+    after = [r["reliability_after_answers"] for r in rows if r["reliability_after_answers"] is not None]
+    final = [r["reliability_final"] for r in rows if r["reliability_final"] is not None]
+    entry = {
+        "episodes": len(rows),
+        "capture_rate": round(len(caught) / len(rows), 3),
+        "mean_capture_step": round(float(np.mean(caught)), 2) if caught else None,
+        "capture_steps": steps,
+        "statistics": capture_statistics(steps),
+        "coverage_50": round(coverage(levels, 0.5), 4),
+        "coverage_90": round(coverage(levels, 0.9), 4),
+        "coverage_steps": int(levels.size),
+        "accuracy": round(accuracy, 4),
+        "episodes_with_answers": len(after),
+        "reliability_after_answers_median": round(float(np.median(after)), 4) if after else None,
+        "reliability_error": round(abs(float(np.median(after)) - accuracy), 4) if after else None,
+        "reliability_final_median": round(float(np.median(final)), 4) if final else None,
+        "vs_lone_robot": paired_comparison(steps, lone),
+    }
+    if model is not None:
+        entry["vs_model_guard"] = paired_comparison(steps, model)
+    return entry
+
+
+def summarise(rows: list[dict]) -> dict:
+    """Per learning setting and profile, the row of figures (see the module docstring)."""
+    lone_rows = [r for r in rows if r["guard"] == LONE]
+    lone = _capture_steps(lone_rows)
+    out: dict = {}
+    for learn, key in ((True, "profiles"), (False, "no_learning")):
+        table: dict = {}
+        model_rows = [r for r in rows if r["guard"] == "model" and r["learn"] == learn]
+        model = _capture_steps(model_rows) if model_rows else None
+        for name, profile in PROFILES.items():
+            mine = [r for r in rows if r["guard"] == name and r["learn"] == learn]
+            if mine:
+                table[name] = _row(mine, lone, None if name == "model" else model, profile.accuracy)
+        out[key] = table
+    caught = [s for s in lone if s is not None]
+    levels = np.concatenate([_searching(r) for r in lone_rows])
+    out["lone_robot"] = {
+        "episodes": len(lone_rows),
+        "capture_rate": round(len(caught) / len(lone_rows), 3),
+        "mean_capture_step": round(float(np.mean(caught)), 2) if caught else None,
+        "capture_steps": lone,
+        "coverage_50": round(coverage(levels, 0.5), 4),
+        "coverage_90": round(coverage(levels, 0.9), 4),
+    }
+    return out
+
+
+def run(
+    quick: bool = False,
+    seeds: int | None = None,
+    first_seed: int = 0,
+    backend: Backend | None = None,
+    results: Path | None = None,
+) -> dict:
+    """Seeds first_seed .. first_seed + seeds - 1, every profile with the learning on and off, and the
+    lone robot on the same seeds."""
+    seeds = seeds or (2 if quick else SEEDS)
+    steps = 60 if quick else STEPS
+    jobs: list[GuardJob] = []
+    for seed in range(first_seed, first_seed + seeds):
+        jobs.append(GuardJob(LONE, False, seed, steps))
+        for name in PROFILES:
+            jobs += [GuardJob(name, True, seed, steps), GuardJob(name, False, seed, steps)]
+    rows = run_sweep(
+        _episode, jobs, backend, results=results, settings={"benchmark": "guards", "steps": steps}
+    )
+    figures: dict = {
+        "seeds": seeds,
+        "first_seed": first_seed,
+        "steps": steps,
+        "answers_for_reliability": ANSWERS,
+        "coverage_over": "the steps before the capture (every step of an episode without one)",
+        **summarise(rows),
+    }
+    figures["episodes"] = [{k: v for k, v in r.items() if k != "levels"} for r in rows]
+    return figures
