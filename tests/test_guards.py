@@ -1,0 +1,153 @@
+"""Simulated guards unlike the model: each profile's P(yes | truth), the late guard's delays, the model
+guard without learning exactly as before the profiles, and the learned trust in the commands."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from estimation.grid import Grid
+from estimation.guards import PROFILES, ProfiledGuard
+from estimation.motion import RandomWalk, motion_model
+from estimation.queries import Query, QuerySet
+from estimation.semantic import Dictionary, HumanErrorModel, SimulatedHuman
+from estimation.trust import Reliability, TrustBelief
+from planning.schedulers import ExactVOIScheduler
+from planning.trust import TrustingScheduler
+from sim.environments.episode import run_episode
+from sim.environments.settings import EpisodeSettings
+from sim.run import main
+from world.scenes import Scene
+
+DATA = Path(__file__).resolve().parent / "data"
+IN_KITCHEN = (-5.0, 2.6)  # well inside the kitchen: 'inside the kitchen' holds with p ~ 1
+IN_LIBRARY = (2.0, -2.6)  # ... and does not hold at all
+
+
+def kitchen(scene: Scene, grid: Grid) -> tuple[Dictionary, Query]:
+    dictionary = Dictionary(scene.layout, grid)
+    return dictionary, dictionary.query("inside", "Kitchen")
+
+
+@pytest.mark.parametrize("name", sorted(PROFILES))
+def test_each_profile_says_yes_as_documented(name: str, scene: Scene, grid: Grid) -> None:
+    dictionary, query = kitchen(scene, grid)
+    profile = PROFILES[name]
+    guard = ProfiledGuard(dictionary, np.random.default_rng(0), profile)
+    assert guard.probability_yes(query, IN_KITCHEN) == pytest.approx(profile.hit_rate, abs=1e-3)
+    assert guard.probability_yes(query, IN_LIBRARY) == pytest.approx(profile.false_alarm_rate, abs=1e-3)
+    assert profile.accuracy == pytest.approx(0.5 * (profile.hit_rate + 1.0 - profile.false_alarm_rate))
+
+
+def test_answers_are_drawn_with_those_probabilities(scene: Scene, grid: Grid) -> None:
+    dictionary, query = kitchen(scene, grid)
+    for name, expected in (("careless", 0.7), ("coin", 0.5), ("liar", 0.0), ("careful", 0.99)):
+        guard = ProfiledGuard(dictionary, np.random.default_rng(1), PROFILES[name])
+        said_yes = np.mean([guard.answer(query, IN_KITCHEN) for _ in range(1500)])
+        assert abs(said_yes - expected) < 0.05, name
+    yes_sayer = ProfiledGuard(dictionary, np.random.default_rng(2), PROFILES["yes-sayer"])
+    assert abs(np.mean([yes_sayer.answer(query, IN_LIBRARY) for _ in range(1500)]) - 0.5) < 0.05
+
+
+def test_the_model_profile_draws_as_the_simulated_human(scene: Scene, grid: Grid) -> None:
+    dictionary = Dictionary(scene.layout, grid)
+    queries = dictionary.query_set()
+    plain = SimulatedHuman(dictionary, np.random.default_rng(7))
+    profiled = ProfiledGuard(dictionary, np.random.default_rng(7), PROFILES["model"])
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        q = queries[int(rng.integers(len(queries)))]
+        xy = (float(rng.uniform(-9, 3.5)), float(rng.uniform(-3, 3.3)))
+        assert plain.answer(q, xy) == profiled.answer(q, xy)
+
+
+def test_the_fuzzy_guard_sees_the_rooms_bigger_and_softer(scene: Scene, grid: Grid) -> None:
+    dictionary, query = kitchen(scene, grid)
+    model = ProfiledGuard(dictionary, np.random.default_rng(0), PROFILES["model"])
+    fuzzy = ProfiledGuard(dictionary, np.random.default_rng(0), PROFILES["fuzzy"])
+    just_outside = (-5.0, 1.1)  # 0.3 m into the hallway
+    assert model.semantic(query, just_outside) < 0.1 < 0.5 < fuzzy.semantic(query, just_outside)
+    assert fuzzy.semantic(query, IN_KITCHEN) == pytest.approx(1.0, abs=1e-3)
+
+
+def test_the_late_guard_answers_one_to_three_steps_late(scene: Scene, grid: Grid) -> None:
+    dictionary = Dictionary(scene.layout, grid)
+    late = ProfiledGuard(dictionary, np.random.default_rng(3), PROFILES["late"])
+    assert {late.delay_steps() for _ in range(300)} == {1, 2, 3}
+    on_time = ProfiledGuard(dictionary, np.random.default_rng(3), PROFILES["careless"])
+    assert {on_time.delay_steps() for _ in range(20)} == {0}
+
+
+def test_the_model_guard_without_learning_is_todays_run() -> None:
+    """The default search of seed 1 as main's code ran it before the profiles (the stored run)."""
+    before = json.loads((DATA / "model_guard_seed1.json").read_text())
+    result = run_episode("fleming", 1, EpisodeSettings(steps=before["steps"], guard="model"))
+    assert result.capture_step == before["capture_step"]
+    assert list(result.entropy) == before["entropy"]
+    assert list(result.truth_log_p) == before["truth_log_p"]
+    assert list(result.map_error_m) == before["map_error_m"]
+    assert [[q.step, q.question, q.answer, q.voi] for q in result.questions] == before["questions"]
+    # it trusts the model: its accuracy, throughout
+    assert result.guard_reliability == pytest.approx([0.925] * result.steps)
+
+
+def test_a_late_guards_answers_reach_the_filter_later() -> None:
+    result = run_episode("fleming", 4, EpisodeSettings(steps=12, guard="late", continue_after_capture=True))
+    delays = [q.answer_step - q.step for q in result.questions if q.answer_step is not None]
+    assert len(delays) == len(result.questions) == 3 and set(delays) <= {1, 2, 3}
+
+
+def test_the_liar_is_trusted_less_and_the_metrics_say_so(tmp_path: Path) -> None:
+    metrics = tmp_path / "liar.json"
+    args = ["--guard", "liar", "--learn-guard", "--seed", "0", "--steps", "12", "--quiet"]
+    assert main([*args, "--metrics", str(metrics)]) == 0
+    data = json.loads(metrics.read_text())
+    trust = data["guard_reliability"]
+    assert data["guard"] == "liar" and len(trust) == data["steps"] == 12
+    assert all(0.0 <= r <= 1.0 for r in trust)
+    prior = float(Reliability().weights @ Reliability().accuracies(HumanErrorModel()))
+    assert trust[-1] < prior - 0.1  # three answers in, the camera has contradicted enough of them
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--guard", "nobody"], "unknown --guard 'nobody'; known: model, careful"),
+        (["--guard", "liar", "--human", "terminal"], "--guard is the simulated guard's profile"),
+        (["--scene", "gridworld", "--guard", "coin"], "--guard and --learn-guard need a search scenario"),
+    ],
+)
+def test_bad_guard_options_exit_2_with_one_line(
+    args: list[str], expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    capsys.readouterr()
+    assert main(args) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and expected in err, err
+
+
+def test_unknown_guard_in_the_settings() -> None:
+    with pytest.raises(ValueError, match="unknown guard 'nobody'"):
+        EpisodeSettings(guard="nobody")
+
+
+def test_a_question_to_a_guard_it_cannot_trust_is_worth_nothing() -> None:
+    """With every hypothesis weight on the coin the VOI of every question is zero, so with a cost
+    nothing is asked; the same scheduler asks the guard it trusts."""
+    feasible = np.ones((4, 6), dtype=bool)
+    grid = Grid(origin=(0.0, 0.0), resolution=0.5, shape=(4, 6), feasible=feasible)
+    motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
+    left = np.zeros(grid.shape)
+    left[:, :3] = 1.0
+    queries = QuerySet.of([Query("Is it on the left?", HumanErrorModel().p_yes(left))])
+    inner = ExactVOIScheduler(queries, cost=0.01)
+    for weights, asks in (((1.0, 0.0), False), ((0.0, 1.0), True)):
+        belief = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=weights))
+        scheduler = TrustingScheduler(inner, queries, lambda b=belief: b.answer_p_yes(queries.p_yes))
+        decision = scheduler.select(belief.p)
+        assert (decision is not None) == asks
+        if decision is not None:
+            assert decision.query is queries[0] and decision.voi > 0.1
