@@ -10,12 +10,20 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks._timing import median_ms
+from estimation.belief import Belief, gaussian_mixture_prior
 from estimation.calibration import coverage, randomised_level, true_cell
+from estimation.grid import Grid
 from estimation.guards import PROFILES
+from estimation.motion import motion_model
+from estimation.semantic import Dictionary
+from estimation.trust import TrustBelief
+from planning.trust import with_likelihoods
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import capture_statistics, paired_comparison
+from world.scenes import load_scene
 
 STEPS = 400
 SEEDS = 40
@@ -136,6 +144,32 @@ def summarise(rows: list[dict]) -> dict:
     return out
 
 
+def timings(repeats: int = 200) -> dict:
+    """Milliseconds (median) of the filter's operations on the Fleming grid, today's (one belief)
+    and the learning filter's (the joint over the reliability hypotheses): an update with a
+    likelihood (the camera's or an answer's), a motion prediction, and the per-cell likelihoods a
+    scheduler reads before each decision."""
+    scene = load_scene("fleming")
+    grid = Grid.for_layout(scene.layout)
+    motion = motion_model(grid)
+    prior = gaussian_mixture_prior(grid, scene.layout.prior or ())
+    queries = Dictionary(scene.layout, grid).query_set()
+    likelihood = queries[0].likelihood(True)
+    plain = Belief.start(grid, motion, prior)
+    trust = TrustBelief.start(grid, motion, prior).hear(queries[3].p_yes, False)
+    return {
+        "hypotheses": len(trust.reliability.levels),
+        "update_ms": median_ms(lambda: plain.update(likelihood), repeats),
+        "trust_update_ms": median_ms(lambda: trust.update(likelihood), repeats),
+        "trust_answer_ms": median_ms(lambda: trust.hear(queries[0].p_yes, True), repeats),
+        "predict_ms": median_ms(plain.predict, max(5, repeats // 10)),
+        "trust_predict_ms": median_ms(trust.predict, max(5, repeats // 10)),
+        "trust_likelihoods_for_a_decision_ms": median_ms(
+            lambda: with_likelihoods(queries, trust.answer_p_yes(queries.p_yes)), max(5, repeats // 10)
+        ),
+    }
+
+
 def run(
     quick: bool = False,
     seeds: int | None = None,
@@ -162,6 +196,7 @@ def run(
         "answers_for_reliability": ANSWERS,
         "coverage_over": "the steps before the capture (every step of an episode without one)",
         **summarise(rows),
+        "timing": timings(20 if quick else 200),
     }
     figures["episodes"] = [{k: v for k, v in r.items() if k != "levels"} for r in rows]
     return figures

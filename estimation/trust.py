@@ -162,12 +162,18 @@ class TrustBelief:
         belief * p_yes is exactly the joint's marginal after a yes (what a VOI on cells needs); cells
         without mass take the posterior weights."""
         m = np.asarray(model_p_yes, dtype=np.float64)
-        yes = self.reliability.p_yes(m)  # (K, n, rows, cols)
         w = self.weights
         mass = self.p
         safe = np.where(mass > 0.0, mass, 1.0)
         local = np.where(mass[None] > 0.0, self.joint / safe[None], w[:, None, None])  # P(k | x)
-        return np.clip(np.einsum("krc,knrc->nrc", local, yes), 0.0, 1.0)
+        levels = np.asarray(self.reliability.levels, dtype=np.float64)
+        if float(np.abs(levels).max() * np.abs(m - 0.5).max()) <= 0.5:  # no hypothesis clips
+            mean_level = np.tensordot(levels, local, axes=1)  # (rows, cols): E[c | x]
+            return np.clip(0.5 + mean_level[None] * (m - 0.5), 0.0, 1.0)
+        out = np.zeros(m.shape)
+        for k, yes in enumerate(self.reliability.p_yes(m)):
+            out += local[k][None] * yes
+        return np.clip(out, 0.0, 1.0)
 
     def entropy(self) -> float:
         return float(entropy(self.p))

@@ -162,3 +162,18 @@ def test_accuracies_of_the_hypotheses() -> None:
 def test_bad_hypotheses_are_refused(levels: tuple, prior: tuple) -> None:
     with pytest.raises(ValueError):
         Reliability(levels=levels, prior=prior)
+
+
+def test_the_per_cell_likelihoods_without_clipping_match_the_sum_over_hypotheses() -> None:
+    """The default hypotheses never clip on the model's likelihoods, and the shortcut through the
+    mean level E[c | x] equals the sum over hypotheses."""
+    rng = np.random.default_rng(9)
+    grid = small_grid()
+    motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
+    belief = TrustBelief.start(grid, motion, None, Reliability())
+    m = HumanErrorModel().p_yes(rng.random((3, ROWS, COLS)))
+    belief = belief.hear(m[0], True).predict().hear(m[1], False)
+    local = belief.joint / np.where(belief.p > 0.0, belief.p, 1.0)
+    expected = np.einsum("krc,knrc->nrc", local, belief.reliability.p_yes(m))
+    feasible = grid.feasible
+    assert np.allclose(belief.answer_p_yes(m)[:, feasible], expected[:, feasible], rtol=1e-12)
