@@ -90,7 +90,9 @@ def _capture_steps(rows: list[dict]) -> list[int | None]:
     return [r["capture_step"] + 1 if r["captured"] else None for r in mine]
 
 
-def _row(rows: list[dict], lone: list[int | None], model: list[int | None] | None, accuracy: float) -> dict:
+def _row(
+    rows: list[dict], lone: list[int | None], model: list[int | None] | None, accuracy: float, limit: int
+) -> dict:
     steps = _capture_steps(rows)
     caught = [s for s in steps if s is not None]
     levels = np.concatenate([_searching(r) for r in rows])
@@ -100,6 +102,7 @@ def _row(rows: list[dict], lone: list[int | None], model: list[int | None] | Non
         "episodes": len(rows),
         "capture_rate": round(len(caught) / len(rows), 3),
         "mean_capture_step": round(float(np.mean(caught)), 2) if caught else None,
+        "mean_steps_censored": round(float(np.mean([limit if s is None else s for s in steps])), 2),
         "capture_steps": steps,
         "statistics": capture_statistics(steps),
         "coverage_50": round(coverage(levels, 0.5), 4),
@@ -117,8 +120,9 @@ def _row(rows: list[dict], lone: list[int | None], model: list[int | None] | Non
     return entry
 
 
-def summarise(rows: list[dict]) -> dict:
-    """Per learning setting and profile, the row of figures (see the module docstring)."""
+def summarise(rows: list[dict], limit: int) -> dict:
+    """Per learning setting and profile, the row of figures (see the module docstring); an episode
+    not captured counts `limit` steps in `mean_steps_censored`."""
     lone_rows = [r for r in rows if r["guard"] == LONE]
     lone = _capture_steps(lone_rows)
     out: dict = {}
@@ -129,7 +133,7 @@ def summarise(rows: list[dict]) -> dict:
         for name, profile in PROFILES.items():
             mine = [r for r in rows if r["guard"] == name and r["learn"] == learn]
             if mine:
-                table[name] = _row(mine, lone, None if name == "model" else model, profile.accuracy)
+                table[name] = _row(mine, lone, None if name == "model" else model, profile.accuracy, limit)
         out[key] = table
     caught = [s for s in lone if s is not None]
     levels = np.concatenate([_searching(r) for r in lone_rows])
@@ -195,8 +199,39 @@ def run(
         "steps": steps,
         "answers_for_reliability": ANSWERS,
         "coverage_over": "the steps before the capture (every step of an episode without one)",
-        **summarise(rows),
+        **summarise(rows, steps),
         "timing": timings(20 if quick else 200),
     }
     figures["episodes"] = [{k: v for k, v in r.items() if k != "levels"} for r in rows]
     return figures
+
+
+def table(figures: dict) -> list[str]:
+    """The Markdown rows of docs/guards.md, made from the benchmark's JSON: per profile, its answers
+    (P(yes | the statement holds), P(yes | it does not), the balanced accuracy), the mean capture step
+    with the learning on and off (captured episodes; the lone robot's on the same seeds in the
+    header), the 90% region's coverage while searching on and off, and the learned reliability
+    after 10 answers (median; in how many episodes the filter heard 10) and at the episode's end."""
+
+    def f(value: float | None, spec: str) -> str:
+        return "-" if value is None else format(value, spec)
+
+    rows = [
+        "| guard | P(yes given true) | P(yes given false) | accuracy | capture step, learning | no learning "
+        "| 90% coverage, learning | no learning | learned after 10 answers (episodes) | at the end |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    lone = figures["lone_robot"]
+    mean, cover = f(lone["mean_capture_step"], ".1f"), f(lone["coverage_90"], ".3f")
+    rows.append(f"| lone robot | | | | {mean} | | {cover} | | | |")
+    for name, on in figures["profiles"].items():
+        off = figures["no_learning"][name]
+        p = PROFILES[name]
+        rows.append(
+            f"| {name} | {p.hit_rate:g} | {p.false_alarm_rate:g} | {p.accuracy:.3f} "
+            f"| {f(on['mean_capture_step'], '.1f')} | {f(off['mean_capture_step'], '.1f')} "
+            f"| {f(on['coverage_90'], '.3f')} | {f(off['coverage_90'], '.3f')} "
+            f"| {f(on['reliability_after_answers_median'], '.3f')} ({on['episodes_with_answers']}) "
+            f"| {f(on['reliability_final_median'], '.3f')} |"
+        )
+    return rows

@@ -151,3 +151,17 @@ def test_a_question_to_a_guard_it_cannot_trust_is_worth_nothing() -> None:
         assert (decision is not None) == asks
         if decision is not None:
             assert decision.query is queries[0] and decision.voi > 0.1
+
+
+def test_the_gymnasium_env_takes_a_guard_and_reports_the_trust() -> None:
+    from sim.gym_env import SearchEnv
+
+    env = SearchEnv("fleming", EpisodeSettings(steps=10), guard="coin", learn_guard=True)
+    try:
+        assert env.episode.settings.guard == "coin" and env.episode.settings.learn_guard
+        env.reset(seed=0)
+        _, _, _, _, info = env.step(3)
+        assert 0.0 <= info["guard_reliability"] <= 1.0
+        assert info["guard_reliability"] != pytest.approx(0.925)  # learned, not the model's accuracy
+    finally:
+        env.close()

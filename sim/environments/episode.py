@@ -16,7 +16,7 @@ from estimation.belief import Belief, gaussian_mixture_prior, uniform_prior
 from estimation.camera import CameraSensor
 from estimation.detector import Detection, DetectorSettings, detect
 from estimation.grid import Grid
-from estimation.guards import ProfiledGuard, guard_profile
+from estimation.guards import GuardProfile, ProfiledGuard, guard_profile
 from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.queries import Query
 from estimation.semantic import Dictionary, Human, SimulatedHuman
@@ -176,7 +176,6 @@ class Episode(QuestionLoop):
         self.dictionary = Dictionary(layout, grid)
         self.filter_human = s.filter_human or s.human
         self.queries = self.dictionary.query_set(self.filter_human)
-        self.guard = guard_profile(s.guard)
         self.camera = CameraSensor.of(grid, layout, frame_size=s.camera_size)
         self.detector = DetectorSettings.for_layout(layout, *s.camera_size)
         self.prior_name = self.scenario.prior_for(layout, s.prior)
@@ -205,8 +204,6 @@ class Episode(QuestionLoop):
         )
         try:
             self.scheduler = self._make_scheduler(s)
-            if s.learn_guard:  # the VOI of a question reads the guard's learned reliability
-                self.scheduler = TrustingScheduler(self.scheduler, self.queries, self._trusted_p_yes)
         except BaseException:
             self.world.close()  # a scheduler that cannot be built (a bad model file) leaves nothing open
             raise
@@ -214,14 +211,13 @@ class Episode(QuestionLoop):
         self.wall_s = 0.0
         self.decision_s: list[float] = []
         self._heard: list[QuestionRecord | StatementRecord] = []
-        self._late: list[tuple[int, Query, bool]] = []  # a late guard's answers: (due step, question, answer)
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
         model = s.model or (
             str(self.scenario.model_for(self.voi_depth)) if self.scheduler_name == "cnn" else None
         )
-        return make_scheduler(
+        scheduler = make_scheduler(
             self.scheduler_name,
             SchedulerInputs(
                 queries=self.queries,
@@ -235,6 +231,9 @@ class Episode(QuestionLoop):
                 plan=s.plan,
             ),
         )
+        if s.learn_guard:  # the VOI of a question reads the guard's learned reliability
+            return TrustingScheduler(scheduler, self.queries, self._trusted_p_yes)
+        return scheduler
 
     def predict_period(self, beliefs: np.ndarray) -> np.ndarray:
         """Motion prediction over one question period (n_q steps), for VOI of depth > 1."""
@@ -277,6 +276,11 @@ class Episode(QuestionLoop):
         return self.queries.p_yes
 
     @property
+    def guard(self) -> GuardProfile:
+        """The simulated guard's profile."""
+        return guard_profile(self.settings.guard)
+
+    @property
     def guard_reliability(self) -> float:
         """The filter's posterior mean probability that the guard's answer is right (with the learning
         off: the accuracy of its human model, which it trusts fully)."""
@@ -307,7 +311,7 @@ class Episode(QuestionLoop):
             else ProfiledGuard(self.dictionary, human_rng, self.guard)
         )
         self._heard = []
-        self._late = []
+        self._late: list[tuple[int, Query, bool]] = []  # a late guard's answers: (due step, question, answer)
         self.scheduler.reset(np.random.default_rng(scheduler_seed))
         self.belief: Belief | TrustBelief = (
             TrustBelief.start(self.grid, self.motion, self.task.start_distribution, s.reliability)
