@@ -18,7 +18,8 @@ from estimation.guards import PROFILES
 from estimation.motion import motion_model
 from estimation.semantic import Dictionary
 from estimation.trust import TrustBelief
-from planning.trust import with_likelihoods
+from planning.schedulers import ExactVOIScheduler
+from planning.trust import TrustingScheduler, with_likelihoods
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
@@ -151,8 +152,8 @@ def summarise(rows: list[dict], limit: int) -> dict:
 def timings(repeats: int = 200) -> dict:
     """Milliseconds (median) of the filter's operations on the Fleming grid, today's (one belief)
     and the learning filter's (the joint over the reliability hypotheses): an update with a
-    likelihood (the camera's or an answer's), a motion prediction, and the per-cell likelihoods a
-    scheduler reads before each decision."""
+    likelihood (the camera's or an answer's), a motion prediction, the per-cell likelihoods a
+    scheduler reads before each decision, and an exact VOI (depth 1) decision without and with them."""
     scene = load_scene("fleming")
     grid = Grid.for_layout(scene.layout)
     motion = motion_model(grid)
@@ -161,6 +162,8 @@ def timings(repeats: int = 200) -> dict:
     likelihood = queries[0].likelihood(True)
     plain = Belief.start(grid, motion, prior)
     trust = TrustBelief.start(grid, motion, prior).hear(queries[3].p_yes, False)
+    exact = ExactVOIScheduler(queries)
+    trusting = TrustingScheduler(exact, queries, lambda: trust.answer_p_yes(queries.p_yes))
     return {
         "hypotheses": len(trust.reliability.levels),
         "update_ms": median_ms(lambda: plain.update(likelihood), repeats),
@@ -171,6 +174,8 @@ def timings(repeats: int = 200) -> dict:
         "trust_likelihoods_for_a_decision_ms": median_ms(
             lambda: with_likelihoods(queries, trust.answer_p_yes(queries.p_yes)), max(5, repeats // 10)
         ),
+        "exact_voi_decision_ms": median_ms(lambda: exact.select(trust.p), max(5, repeats // 10)),
+        "exact_voi_decision_trusting_ms": median_ms(lambda: trusting.select(trust.p), max(5, repeats // 10)),
     }
 
 
