@@ -240,3 +240,69 @@ def table(figures: dict) -> list[str]:
             f"| {f(on['reliability_final_median'], '.3f')} |"
         )
     return rows
+
+
+BETTER_THAN_LONE = ("careful", "careless", "yes-sayer", "fuzzy", "late")
+NO_WORSE_THAN_LONE = ("coin", "liar")
+
+
+def targets(figures: dict) -> list[str]:
+    """The issue's targets, one line each, with the figures they are judged on (from the JSON): the
+    mean steps to capture with an uncaptured episode counted at the step limit, so that a guard who
+    leaves episodes uncaptured is not flattered by the captured ones alone."""
+    on, off, lone = figures["profiles"], figures["no_learning"], figures["lone_robot"]
+    limit = figures["steps"]
+    lone_mean = float(np.mean([limit if s is None else s for s in lone["capture_steps"]]))
+
+    def verdict(ok: bool) -> str:
+        return "met" if ok else "not met"
+
+    lines = []
+    if "model" in on:
+        learned, today = on["model"]["mean_steps_censored"], off["model"]["mean_steps_censored"]
+        ratio = learned / today
+        lines.append(
+            f"- model guard, learning on against off (today's search): mean steps {learned:.2f}"
+            f" against {today:.2f} (ratio {ratio:.3f}; target within 3 %: "
+            f"{verdict(ratio <= 1.03)}); 90 % coverage {on['model']['coverage_90']:.3f} against "
+            f"{off['model']['coverage_90']:.3f}"
+        )
+    for name in BETTER_THAN_LONE:
+        if name in on:
+            mean, without = on[name]["mean_steps_censored"], off[name]["mean_steps_censored"]
+            lines.append(
+                f"- {name}, learning on: mean steps {mean:.2f} against the lone robot's {lone_mean:.2f} "
+                f"(target better: {verdict(mean < lone_mean)}); without learning {without:.2f}"
+            )
+    for name in NO_WORSE_THAN_LONE:
+        if name in on:
+            mean, cover = on[name]["mean_steps_censored"], on[name]["coverage_90"]
+            without, without_cover = off[name]["mean_steps_censored"], off[name]["coverage_90"]
+            lines.append(
+                f"- {name}, learning on: mean steps {mean:.2f} against the lone robot's {lone_mean:.2f} "
+                f"(target within 5 %: {verdict(mean <= 1.05 * lone_mean)}); 90 % coverage {cover:.3f} "
+                f"(target 0.85: {verdict(cover >= 0.85)}); without learning {without:.2f} steps and "
+                f"coverage {without_cover:.3f}"
+            )
+    for name, row in on.items():
+        error, n, answers = (
+            row["reliability_error"],
+            row["episodes_with_answers"],
+            figures["answers_for_reliability"],
+        )
+        if error is None:
+            lines.append(f"- {name}: no episode heard {answers} answers before it ended")
+        else:
+            learned, accuracy = row["reliability_after_answers_median"], row["accuracy"]
+            lines.append(
+                f"- {name}: learned reliability after {answers} answers (median of {n} episodes) "
+                f"{learned:.3f} against the accuracy {accuracy:.3f} (error {error:.3f}; target 0.1: "
+                f"{verdict(error <= 0.1)})"
+            )
+    t = figures["timing"]
+    camera, answer = t["trust_update_ms"], t["trust_answer_ms"]
+    lines.append(
+        f"- an update with the learning on: {camera:.2f} ms (camera), {answer:.2f} ms (answer) against "
+        f"{t['update_ms']:.2f} ms today (target 1 ms: {verdict(max(camera, answer) <= 1.0)})"
+    )
+    return lines
