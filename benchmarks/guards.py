@@ -5,6 +5,8 @@ against the `model` guard), the calibration of the belief while the cop searches
 
 from __future__ import annotations
 
+import json
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -306,3 +308,30 @@ def targets(figures: dict) -> list[str]:
         f"{t['update_ms']:.2f} ms today (target 1 ms: {verdict(max(camera, answer) <= 1.0)})"
     )
     return lines
+
+
+PAGE = Path(__file__).resolve().parent.parent / "docs" / "guards.md"
+BEGIN = (
+    "<!-- guards table: made by benchmarks/guards.py table() and targets() "
+    "from docs/benchmarks/guards.json -->"
+)
+END = "<!-- end of the guards table -->"
+
+
+def page_block(figures: dict) -> str:
+    """What docs/guards.md holds between its markers: the seeds, the table and the targets."""
+    first, seeds = figures["first_seed"], figures["seeds"]
+    head = f"Seeds {first}-{first + seeds - 1} ({seeds} per row), at most {figures['steps']} steps."
+    return "\n".join([head, "", *table(figures), "", *targets(figures)])
+
+
+def write_page(figures: dict, page: Path = PAGE) -> None:
+    """Replace the block between the markers of docs/guards.md with the one made from `figures`."""
+    text = page.read_text()
+    before, rest = text.split(BEGIN, 1)
+    _, after = rest.split(END, 1)
+    page.write_text(f"{before}{BEGIN}\n{page_block(figures)}\n{END}{after}")
+
+
+if __name__ == "__main__":  # python -m benchmarks.guards docs/benchmarks/guards.json: the page's block
+    write_page(json.loads(Path(sys.argv[1]).read_text()))

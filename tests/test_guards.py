@@ -165,3 +165,13 @@ def test_the_gymnasium_env_takes_a_guard_and_reports_the_trust() -> None:
         assert info["guard_reliability"] != pytest.approx(0.925)  # learned, not the model's accuracy
     finally:
         env.close()
+
+
+def test_the_guards_page_is_made_from_its_json() -> None:
+    from benchmarks.guards import PAGE, page_block
+
+    figures = json.loads((DATA.parent.parent / "docs" / "benchmarks" / "guards.json").read_text())
+    assert page_block(figures) in PAGE.read_text()
+    assert set(figures["profiles"]) == set(figures["no_learning"]) == set(PROFILES)
+    for row in (*figures["profiles"].values(), *figures["no_learning"].values()):
+        assert {"mean_capture_step", "capture_steps", "coverage_90", "reliability_error"} <= set(row)
