@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from estimation.guards import PROFILES
 from estimation.semantic import HumanErrorModel
+from estimation.trust import Reliability
 from planning.capture_planning import PlanSettings
 from planning.cop import CopSettings
 from planning.mpc import MPCSettings
@@ -46,6 +48,11 @@ class EpisodeSettings:
     false_alarm_range: tuple[float, float] | None = None
     human: HumanErrorModel = field(default_factory=HumanErrorModel)  # how the simulated person errs
     filter_human: HumanErrorModel | None = None  # what the filter assumes; None: the same model
+    # the simulated guard's profile (estimation/guards.py); `model` answers by `human` above
+    guard: str = "model"
+    # the filter learns the guard's reliability (estimation/trust.py) and the scheduler's VOI uses it
+    learn_guard: bool = False
+    reliability: Reliability = field(default_factory=Reliability)  # the hypotheses it learns among
     world: WorldSettings = field(default_factory=WorldSettings)
     search: SearchSettings = field(default_factory=SearchSettings)
     mpc: MPCSettings = field(default_factory=MPCSettings)
@@ -69,6 +76,8 @@ class EpisodeSettings:
             raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
         if not self.questions:
             raise ValueError("the question set needs a name (paper, testbed)")
+        if self.guard not in PROFILES:
+            raise ValueError(f"unknown guard {self.guard!r}; known: {', '.join(PROFILES)}")
         if self.prior is not None and self.prior not in PRIORS:
             raise ValueError(f"unknown prior {self.prior!r}; known: {', '.join(PRIORS)}")
         if self.capture_range <= 0.0:

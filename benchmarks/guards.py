@@ -1,0 +1,337 @@
+"""Guards who are not the model: seeded Fleming searches with each simulated guard profile, the filter
+learning the guard's reliability and not; the capture step (paired against the lone robot and
+against the `model` guard), the calibration of the belief while the cop searches (coverage of the
+50% and 90% regions), and the learned reliability against the profile's accuracy."""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks._timing import median_ms
+from estimation.belief import Belief, gaussian_mixture_prior
+from estimation.calibration import coverage, randomised_level, true_cell
+from estimation.grid import Grid
+from estimation.guards import PROFILES
+from estimation.motion import motion_model
+from estimation.semantic import Dictionary
+from estimation.trust import TrustBelief
+from planning.schedulers import ExactVOIScheduler
+from planning.trust import TrustingScheduler, with_likelihoods
+from sim.environments.settings import EpisodeSettings
+from sim.environments.task import StepRecord
+from sim.sweeps.runner import Backend, episode, run_sweep
+from sim.sweeps.statistics import capture_statistics, paired_comparison
+from world.scenes import load_scene
+
+STEPS = 400
+SEEDS = 40
+ANSWERS = 10  # the learned reliability is read once this many answers have reached the filter
+LONE = "none"  # the lone robot: no questions at all
+
+
+@dataclass(frozen=True)
+class GuardJob:
+    """One search: a guard profile (or the lone robot), the learning on or off, one seed."""
+
+    guard: str
+    learn: bool
+    seed: int
+    steps: int
+
+
+def _settings(job: GuardJob) -> EpisodeSettings:
+    if job.guard == LONE:
+        return EpisodeSettings(steps=job.steps, scheduler="none")
+    return EpisodeSettings(steps=job.steps, guard=job.guard, learn_guard=job.learn)
+
+
+def _episode(job: GuardJob) -> dict:
+    env = episode(_settings(job))
+    rng = np.random.default_rng(np.random.SeedSequence([job.seed, 2016]))  # ties only; one per episode
+    levels: list[float] = []
+
+    def on_step(record: StepRecord) -> None:
+        cell = true_cell(env.grid, record.robber_pose[:2])
+        levels.append(randomised_level(record.belief, cell, rng))
+
+    result = env.run(job.seed, on_step)
+    # answers that had reached the filter by the end of each step
+    heard = np.zeros(result.steps, dtype=int)
+    for q in result.questions:
+        applied = q.step if q.answer_step is None else q.answer_step
+        if q.answer is not None and applied < result.steps:
+            heard[applied:] += 1
+    reached = np.flatnonzero(heard >= ANSWERS)
+    after = float(result.guard_reliability[int(reached[0])]) if reached.size else None
+    return {
+        "guard": job.guard,
+        "learn": job.learn,
+        "seed": job.seed,
+        "captured": result.captured,
+        "capture_step": result.capture_step,
+        "steps": result.steps,
+        "questions": len(result.questions),
+        "levels": levels,
+        "reliability_after_answers": after,
+        "reliability_final": float(result.guard_reliability[-1]) if result.guard_reliability else None,
+    }
+
+
+def _searching(row: dict) -> np.ndarray:
+    """The truth levels of the steps before the capture (every step of an episode without one)."""
+    cut = row["steps"] if row["capture_step"] is None else row["capture_step"]
+    return np.asarray(row["levels"][:cut], dtype=np.float64)
+
+
+def _capture_steps(rows: list[dict]) -> list[int | None]:
+    mine = sorted(rows, key=lambda r: r["seed"])
+    return [r["capture_step"] + 1 if r["captured"] else None for r in mine]
+
+
+def _row(
+    rows: list[dict], lone: list[int | None], model: list[int | None] | None, accuracy: float, limit: int
+) -> dict:
+    steps = _capture_steps(rows)
+    caught = [s for s in steps if s is not None]
+    levels = np.concatenate([_searching(r) for r in rows])
+    after = [r["reliability_after_answers"] for r in rows if r["reliability_after_answers"] is not None]
+    final = [r["reliability_final"] for r in rows if r["reliability_final"] is not None]
+    entry = {
+        "episodes": len(rows),
+        "capture_rate": round(len(caught) / len(rows), 3),
+        "mean_capture_step": round(float(np.mean(caught)), 2) if caught else None,
+        "mean_steps_censored": round(float(np.mean([limit if s is None else s for s in steps])), 2),
+        "capture_steps": steps,
+        "statistics": capture_statistics(steps),
+        "coverage_50": round(coverage(levels, 0.5), 4),
+        "coverage_90": round(coverage(levels, 0.9), 4),
+        "coverage_steps": int(levels.size),
+        "accuracy": round(accuracy, 4),
+        "episodes_with_answers": len(after),
+        "reliability_after_answers_median": round(float(np.median(after)), 4) if after else None,
+        "reliability_error": round(abs(float(np.median(after)) - accuracy), 4) if after else None,
+        "reliability_final_median": round(float(np.median(final)), 4) if final else None,
+        "vs_lone_robot": paired_comparison(steps, lone),
+    }
+    if model is not None:
+        entry["vs_model_guard"] = paired_comparison(steps, model)
+    return entry
+
+
+def summarise(rows: list[dict], limit: int) -> dict:
+    """Per learning setting and profile, the row of figures (see the module docstring); an episode
+    not captured counts `limit` steps in `mean_steps_censored`."""
+    lone_rows = [r for r in rows if r["guard"] == LONE]
+    lone = _capture_steps(lone_rows)
+    out: dict = {}
+    for learn, key in ((True, "profiles"), (False, "no_learning")):
+        table: dict = {}
+        model_rows = [r for r in rows if r["guard"] == "model" and r["learn"] == learn]
+        model = _capture_steps(model_rows) if model_rows else None
+        for name, profile in PROFILES.items():
+            mine = [r for r in rows if r["guard"] == name and r["learn"] == learn]
+            if mine:
+                table[name] = _row(mine, lone, None if name == "model" else model, profile.accuracy, limit)
+        out[key] = table
+    caught = [s for s in lone if s is not None]
+    levels = np.concatenate([_searching(r) for r in lone_rows])
+    out["lone_robot"] = {
+        "episodes": len(lone_rows),
+        "capture_rate": round(len(caught) / len(lone_rows), 3),
+        "mean_capture_step": round(float(np.mean(caught)), 2) if caught else None,
+        "capture_steps": lone,
+        "coverage_50": round(coverage(levels, 0.5), 4),
+        "coverage_90": round(coverage(levels, 0.9), 4),
+    }
+    return out
+
+
+def timings(repeats: int = 200) -> dict:
+    """Milliseconds (median) of the filter's operations on the Fleming grid, today's (one belief)
+    and the learning filter's (the joint over the reliability hypotheses): an update with a
+    likelihood (the camera's or an answer's), a motion prediction, the per-cell likelihoods a
+    scheduler reads before each decision, and an exact VOI (depth 1) decision without and with them."""
+    scene = load_scene("fleming")
+    grid = Grid.for_layout(scene.layout)
+    motion = motion_model(grid)
+    prior = gaussian_mixture_prior(grid, scene.layout.prior or ())
+    queries = Dictionary(scene.layout, grid).query_set()
+    likelihood = queries[0].likelihood(True)
+    plain = Belief.start(grid, motion, prior)
+    trust = TrustBelief.start(grid, motion, prior).hear(queries[3].p_yes, False)
+    exact = ExactVOIScheduler(queries)
+    trusting = TrustingScheduler(exact, queries, lambda: trust.answer_p_yes(queries.p_yes))
+    return {
+        "hypotheses": len(trust.reliability.levels),
+        "update_ms": median_ms(lambda: plain.update(likelihood), repeats),
+        "trust_update_ms": median_ms(lambda: trust.update(likelihood), repeats),
+        "trust_answer_ms": median_ms(lambda: trust.hear(queries[0].p_yes, True), repeats),
+        "predict_ms": median_ms(plain.predict, max(5, repeats // 10)),
+        "trust_predict_ms": median_ms(trust.predict, max(5, repeats // 10)),
+        "trust_likelihoods_for_a_decision_ms": median_ms(
+            lambda: with_likelihoods(queries, trust.answer_p_yes(queries.p_yes)), max(5, repeats // 10)
+        ),
+        "exact_voi_decision_ms": median_ms(lambda: exact.select(trust.p), max(5, repeats // 10)),
+        "exact_voi_decision_trusting_ms": median_ms(lambda: trusting.select(trust.p), max(5, repeats // 10)),
+    }
+
+
+def run(
+    quick: bool = False,
+    seeds: int | None = None,
+    first_seed: int = 0,
+    backend: Backend | None = None,
+    results: Path | None = None,
+) -> dict:
+    """Seeds first_seed .. first_seed + seeds - 1, every profile with the learning on and off, and the
+    lone robot on the same seeds."""
+    seeds = seeds or (2 if quick else SEEDS)
+    steps = 60 if quick else STEPS
+    jobs: list[GuardJob] = []
+    for seed in range(first_seed, first_seed + seeds):
+        jobs.append(GuardJob(LONE, False, seed, steps))
+        for name in PROFILES:
+            jobs += [GuardJob(name, True, seed, steps), GuardJob(name, False, seed, steps)]
+    rows = run_sweep(
+        _episode, jobs, backend, results=results, settings={"benchmark": "guards", "steps": steps}
+    )
+    figures: dict = {
+        "seeds": seeds,
+        "first_seed": first_seed,
+        "steps": steps,
+        "answers_for_reliability": ANSWERS,
+        "coverage_over": "the steps before the capture (every step of an episode without one)",
+        **summarise(rows, steps),
+        "timing": timings(20 if quick else 200),
+    }
+    figures["episodes"] = [{k: v for k, v in r.items() if k != "levels"} for r in rows]
+    return figures
+
+
+def table(figures: dict) -> list[str]:
+    """The Markdown rows of docs/guards.md, made from the benchmark's JSON: per profile, its answers
+    (P(yes | the statement holds), P(yes | it does not), the balanced accuracy), the mean capture step
+    with the learning on and off (captured episodes; the lone robot's on the same seeds in the
+    header), the 90% region's coverage while searching on and off, and the learned reliability
+    after 10 answers (median; in how many episodes the filter heard 10) and at the episode's end."""
+
+    def f(value: float | None, spec: str) -> str:
+        return "-" if value is None else format(value, spec)
+
+    rows = [
+        "| guard | P(yes given true) | P(yes given false) | accuracy | capture step, learning | no learning "
+        "| 90% coverage, learning | no learning | learned after 10 answers (episodes) | at the end |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    lone = figures["lone_robot"]
+    mean, cover = f(lone["mean_capture_step"], ".1f"), f(lone["coverage_90"], ".3f")
+    rows.append(f"| lone robot | | | | {mean} | | {cover} | | | |")
+    for name, on in figures["profiles"].items():
+        off = figures["no_learning"][name]
+        p = PROFILES[name]
+        rows.append(
+            f"| {name} | {p.hit_rate:g} | {p.false_alarm_rate:g} | {p.accuracy:.3f} "
+            f"| {f(on['mean_capture_step'], '.1f')} | {f(off['mean_capture_step'], '.1f')} "
+            f"| {f(on['coverage_90'], '.3f')} | {f(off['coverage_90'], '.3f')} "
+            f"| {f(on['reliability_after_answers_median'], '.3f')} ({on['episodes_with_answers']}) "
+            f"| {f(on['reliability_final_median'], '.3f')} |"
+        )
+    return rows
+
+
+BETTER_THAN_LONE = ("careful", "careless", "yes-sayer", "fuzzy", "late")
+NO_WORSE_THAN_LONE = ("coin", "liar")
+
+
+def targets(figures: dict) -> list[str]:
+    """The issue's targets, one line each, with the figures they are judged on (from the JSON): the
+    mean steps to capture with an uncaptured episode counted at the step limit, so that a guard who
+    leaves episodes uncaptured is not flattered by the captured ones alone."""
+    on, off, lone = figures["profiles"], figures["no_learning"], figures["lone_robot"]
+    limit = figures["steps"]
+    lone_mean = float(np.mean([limit if s is None else s for s in lone["capture_steps"]]))
+
+    def verdict(ok: bool) -> str:
+        return "met" if ok else "not met"
+
+    lines = []
+    if "model" in on:
+        learned, today = on["model"]["mean_steps_censored"], off["model"]["mean_steps_censored"]
+        ratio = learned / today
+        lines.append(
+            f"- model guard, learning on against off (today's search): mean steps {learned:.2f}"
+            f" against {today:.2f} (ratio {ratio:.3f}; target within 3 %: "
+            f"{verdict(ratio <= 1.03)}); 90 % coverage {on['model']['coverage_90']:.3f} against "
+            f"{off['model']['coverage_90']:.3f}"
+        )
+    for name in BETTER_THAN_LONE:
+        if name in on:
+            mean, without = on[name]["mean_steps_censored"], off[name]["mean_steps_censored"]
+            lines.append(
+                f"- {name}, learning on: mean steps {mean:.2f} against the lone robot's {lone_mean:.2f} "
+                f"(target better: {verdict(mean < lone_mean)}); without learning {without:.2f}"
+            )
+    for name in NO_WORSE_THAN_LONE:
+        if name in on:
+            mean, cover = on[name]["mean_steps_censored"], on[name]["coverage_90"]
+            without, without_cover = off[name]["mean_steps_censored"], off[name]["coverage_90"]
+            lines.append(
+                f"- {name}, learning on: mean steps {mean:.2f} against the lone robot's {lone_mean:.2f} "
+                f"(target within 5 %: {verdict(mean <= 1.05 * lone_mean)}); 90 % coverage {cover:.3f} "
+                f"(target 0.85: {verdict(cover >= 0.85)}); without learning {without:.2f} steps and "
+                f"coverage {without_cover:.3f}"
+            )
+    for name, row in on.items():
+        error, n, answers = (
+            row["reliability_error"],
+            row["episodes_with_answers"],
+            figures["answers_for_reliability"],
+        )
+        if error is None:
+            lines.append(f"- {name}: no episode heard {answers} answers before it ended")
+        else:
+            learned, accuracy = row["reliability_after_answers_median"], row["accuracy"]
+            lines.append(
+                f"- {name}: learned reliability after {answers} answers (median of {n} episodes) "
+                f"{learned:.3f} against the accuracy {accuracy:.3f} (error {error:.3f}; target 0.1: "
+                f"{verdict(error <= 0.1)})"
+            )
+    t = figures["timing"]
+    camera, answer = t["trust_update_ms"], t["trust_answer_ms"]
+    lines.append(
+        f"- an update with the learning on: {camera:.2f} ms (camera), {answer:.2f} ms (answer) against "
+        f"{t['update_ms']:.2f} ms today (target 1 ms: {verdict(max(camera, answer) <= 1.0)})"
+    )
+    return lines
+
+
+PAGE = Path(__file__).resolve().parent.parent / "docs" / "guards.md"
+BEGIN = (
+    "<!-- guards table: made by benchmarks/guards.py table() and targets() "
+    "from docs/benchmarks/guards.json -->"
+)
+END = "<!-- end of the guards table -->"
+
+
+def page_block(figures: dict) -> str:
+    """What docs/guards.md holds between its markers: the seeds, the table and the targets."""
+    first, seeds = figures["first_seed"], figures["seeds"]
+    head = f"Seeds {first}-{first + seeds - 1} ({seeds} per row), at most {figures['steps']} steps."
+    return "\n".join([head, "", *table(figures), "", *targets(figures)])
+
+
+def write_page(figures: dict, page: Path = PAGE) -> None:
+    """Replace the block between the markers of docs/guards.md with the one made from `figures`."""
+    text = page.read_text()
+    before, rest = text.split(BEGIN, 1)
+    _, after = rest.split(END, 1)
+    page.write_text(f"{before}{BEGIN}\n{page_block(figures)}\n{END}{after}")
+
+
+if __name__ == "__main__":  # python -m benchmarks.guards docs/benchmarks/guards.json: the page's block
+    write_page(json.loads(Path(sys.argv[1]).read_text()))
