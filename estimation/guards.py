@@ -126,7 +126,13 @@ class ProfiledGuard(SimulatedHuman):
         self.seen = dictionary
         if not profile.sees_as_filter:
             softmax = profile.softmax or dictionary.softmax
-            self.seen = SeenDictionary(dictionary.layout, dictionary.grid, softmax, profile.grow_m)
+            self.seen = SeenDictionary(
+                dictionary.layout,
+                dictionary.grid,
+                softmax,
+                questions=dictionary.questions,
+                grow_m=profile.grow_m,
+            )
 
     def semantic(self, query: Query, robber_xy: tuple[float, float]) -> float:
         """p'(x): the probability that the statement holds at the robber's position as this guard sees it."""
