@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -22,10 +23,11 @@ from sim.person import cli as live
 from world import names
 from world.cli import Parser, UsageError
 from world.errors import RenderingError, SceneError
-from world.files import OutputError, PendingFile, json_writer
+from world.files import OutputError, PendingFile, is_folder, json_writer
 
 if TYPE_CHECKING:
     from sim.outputs.plots import PlotFolder
+    from sim.outputs.recording import Recorder
     from sim.outputs.video import VideoWriter
 
 DEFAULT_SCENARIO = "fleming"
@@ -173,11 +175,37 @@ def _check_output_file(path: Path | None, what: str, suffix: str) -> None:
         return
     if path.suffix.lower() != suffix:
         raise UsageError(f"{what} {path} must end in {suffix}")
-    if path.is_dir():
+    if is_folder(path):
         raise UsageError(f"{what} {path} is a folder")
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
+    if not is_folder(parent):
         raise UsageError(f"{what} {path}: folder {parent} does not exist")
+
+
+def _check_collisions(args: argparse.Namespace) -> None:
+    """UsageError when two outputs would be one file (or a file a plot goes into), before the run."""
+    from sim.outputs.plots import PLOT_NAMES
+
+    def where(path: Path) -> Path:
+        return Path(os.path.abspath(path))
+
+    named = (("--video", args.video), ("--metrics", args.metrics))  # their suffixes differ
+    files = [(flag, where(path)) for flag, path in named if path is not None]
+    if args.plots is None:
+        return
+    folder = where(args.plots)
+    for flag, path in files:
+        if path == folder or path in folder.parents:
+            raise UsageError(f"{flag} {path} and the --plots folder {args.plots} are one path")
+        if path.parent == folder and path.name in PLOT_NAMES:
+            raise UsageError(f"{flag} {path} is one of the plots --plots writes")
+
+
+def _exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except OSError:  # a name too long to look up: writing it says so
+        return False
 
 
 def settings_from(args: argparse.Namespace) -> EpisodeSettings:
@@ -190,8 +218,9 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
         raise UsageError(f"--horizon of {args.scene!r} must be between 1 and {limit}, got {args.horizon}")
     _check_output_file(args.video, "--video", ".mp4")
     _check_output_file(args.metrics, "--metrics", ".json")
-    if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
+    if args.plots is not None and _exists(args.plots) and not is_folder(args.plots):
         raise UsageError(f"--plots {args.plots} exists and is not a folder")
+    _check_collisions(args)
     live.guard_settings(args)
     try:
         return EpisodeSettings(
@@ -225,23 +254,47 @@ def summary(result: EpisodeResult, tracking: bool = False) -> str:
     )
 
 
-class _StopOnInterrupt:
-    """While active, the first Ctrl-C (SIGINT) asks the episode to stop after the current step, so
-    the video and metrics are finished cleanly; a second one interrupts at once."""
+class _Interrupts:
+    """Ctrl-C (SIGINT) over the whole command, in three phases. Setting up and running, the first
+    Ctrl-C asks the episode to stop after the current step (`self()` is then True) and a second one
+    leaves at once (KeyboardInterrupt, raised once). Writing the outputs, a Ctrl-C only cuts the
+    part marked `cuttable` (the video's encoding, which may take seconds) and is otherwise noted and
+    ignored, so the metrics and the plots are always written and no temporary file is left, however
+    many times it comes."""
 
     def __init__(self) -> None:
         self.requested = False
+        self.writing = False
+        self._cuttable = False
         self._previous: object = None
 
     def __call__(self) -> bool:
         return self.requested
 
     def _handle(self, signum: int, frame: object) -> None:
-        if self.requested:
+        if not self.requested:
+            self.requested = True
+        elif not self.writing:
+            self.writing = True  # from here on nothing is cut but a cuttable part
             raise KeyboardInterrupt
-        self.requested = True
+        elif self._cuttable:
+            self._cuttable = False
+            raise KeyboardInterrupt
 
-    def __enter__(self) -> _StopOnInterrupt:
+    def write_phase(self) -> None:
+        """The run is over: from now on only a cuttable part is interrupted."""
+        self.writing = True
+
+    def cuttable(self, write: Callable[[], object]) -> None:
+        """Run `write`; a Ctrl-C during it (one that comes after the first) raises KeyboardInterrupt
+        out of it, once."""
+        self._cuttable = self.requested
+        try:
+            write()
+        finally:
+            self._cuttable = False
+
+    def __enter__(self) -> _Interrupts:
         self._previous = signal.signal(signal.SIGINT, self._handle)
         return self
 
@@ -315,21 +368,25 @@ class Outputs:
 
 def run(args: argparse.Namespace) -> int:
     settings = settings_from(args)
-    outputs = Outputs.reserve(args)
-    try:
-        episode = build_episode(args, settings)
+    with _Interrupts() as interrupts:
+        outputs = Outputs.reserve(args)
         try:
-            return _run_episode(args, episode, outputs)
+            episode = build_episode(args, settings)
+            try:
+                return _run_episode(args, episode, outputs, interrupts)
+            finally:
+                interrupts.write_phase()
+                episode.close()
         finally:
-            episode.close()
-    finally:
-        outputs.discard()  # what was not finished (nothing, after a whole run)
+            interrupts.write_phase()
+            outputs.discard()  # what was not finished (nothing, after a whole run)
 
 
-def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Outputs) -> int:
-    """Run the episode, then write the video, the metrics and the plots, in that order. A fault
-    during the run (a video that cannot be written) stops it and writes nothing; one while
-    writing leaves the files before it written. Either is one line and exit status 1."""
+def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Outputs, stop: _Interrupts) -> int:
+    """Run the episode, then write the metrics, the video and the plots, in that order (the small
+    and sure first). A fault during the run (a video that cannot be written) stops it and writes
+    nothing; one while writing leaves the files before it written. Either is one line and exit
+    status 1. Ctrl-C: see _Interrupts."""
     from tqdm import tqdm
 
     from sim.outputs.recording import FrameContext, Recorder, answer_word
@@ -344,38 +401,54 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
         if record.question is not None:
             bar.set_postfix_str(f"asked: {record.question.question} -> {answer_word(record.question)}")
 
-    stop = _StopOnInterrupt()
     extra: dict = {}
     try:
-        with stop:
-            if args.human == "simulated":
-                result = episode.run(args.seed, on_step, stop=stop)
-            else:
-                result, extra = live.run_with_person(args, episode, on_step, stop)
+        if args.human == "simulated":
+            result = episode.run(args.seed, on_step, stop=stop)
+        else:
+            result, extra = live.run_with_person(args, episode, on_step, stop)
     except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
+        if episode.seed is None:  # not even reset: nothing ran, nothing to write
+            raise
         result = episode.result()
     except OutputError as err:
         raise RunFault(str(err)) from None
     finally:
+        stop.write_phase()
         bar.close()
+    failures = _write_outputs(outputs, recorder, result, extra, stop)
     interrupted = stop.requested
-    failures = []
-    writes: list[Callable[[], object]] = [recorder.close]
-    if outputs.metrics is not None:
-        metrics = outputs.metrics
-        writes.append(lambda: metrics.commit(json_writer(result.metrics() | extra)))
-    writes.append(lambda: recorder.finish(result))
-    for write in writes:
-        try:
-            write()
-        except OutputError as err:
-            failures.append(str(err))
     if not args.quiet:
         tracking = episode.scenario.kind == "gridworld"
         print(summary(result, tracking) + (" (interrupted)" if interrupted else ""))
     if failures:
         raise RunFault("; ".join(failures), 130 if interrupted else 1)
     return 130 if interrupted else 0
+
+
+def _write_outputs(
+    outputs: Outputs, recorder: Recorder, result: EpisodeResult, extra: dict, stop: _Interrupts
+) -> list[str]:
+    """The metrics, the video (a Ctrl-C now drops it, the old file kept), then the plots; what
+    could not be written, in one line each."""
+    failures = []
+    if outputs.metrics is not None:
+        try:
+            outputs.metrics.commit(json_writer(result.metrics() | extra))
+        except OutputError as err:
+            failures.append(str(err))
+    try:
+        stop.cuttable(recorder.close)
+    except OutputError as err:
+        failures.append(str(err))
+    except KeyboardInterrupt:
+        recorder.abort_video()
+        failures.append(f"the video {outputs.video.path if outputs.video else ''} was dropped: interrupted")
+    try:
+        recorder.finish(result)
+    except OutputError as err:
+        failures.append(str(err))
+    return failures
 
 
 class RunFault(Exception):
@@ -407,4 +480,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    # Ctrl-C is the run's own (_Interrupts) while it runs; before and after, one more changes nothing.
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
     sys.exit(main())

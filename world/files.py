@@ -28,6 +28,15 @@ def reason(err: OSError) -> str:
     return err.strerror or str(err)
 
 
+def is_folder(path: Path) -> bool:
+    """Whether `path` is a folder; False for a path the system cannot even look up (a name too long,
+    a loop of links), which then fails with its own reason when it is written."""
+    try:
+        return path.is_dir()
+    except OSError:
+        return False
+
+
 class PendingFile:
     """An output on its way to `path`. Creating one creates `<name>.part` (replacing a stale one
     left by a killed run) and locks it, so an unusable path fails before any work and two runs
@@ -38,16 +47,20 @@ class PendingFile:
     def __init__(self, path: Path | str) -> None:
         self.path = Path(path)
         self.part = part_path(self.path)
-        if self.path.is_dir():
+        if is_folder(self.path):
             raise OutputError(f"cannot write {self.path}: it is a folder")
         try:
             # A part left by a killed run is taken over only when no live process holds its lock,
             # and then replaced by a new file: an encoder that outlived its run may still write
-            # into the old one.
-            stale = self._locked(os.open(self.part, os.O_WRONLY | os.O_CREAT | os.O_CLOEXEC, 0o666))
+            # into the old one. A symbolic link planted under the part's name is removed, never
+            # followed (its target is left as it was).
+            if self.part.is_symlink():
+                self.part.unlink()
+            flags = os.O_WRONLY | os.O_CREAT | os.O_CLOEXEC | os.O_NOFOLLOW
+            stale = self._locked(os.open(self.part, flags, 0o666))
             try:
                 self.part.unlink()
-                fd = os.open(self.part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+                fd = os.open(self.part, flags | os.O_EXCL, 0o666)
             finally:
                 os.close(stale)
             self._fd: int | None = self._locked(fd)

@@ -102,7 +102,8 @@ def save_snapshots(
         ax.set_axis_on()
         ax.set_aspect("equal")
         ax.tick_params(labelsize=7)
-    axes.ravel()[0].legend(loc="lower left", fontsize=7)
+    if snapshots:  # a run stopped before its first step has none
+        axes.ravel()[0].legend(loc="lower left", fontsize=7)
     fig.suptitle("belief over the robber's position (log10 probability)", fontsize=11)
     fig.tight_layout()
     return _save(fig, path)

@@ -188,6 +188,11 @@ class Recorder:
         if self.video is not None:
             self.video.close()
 
+    def abort_video(self) -> None:
+        """Drop the video (the old file of that name stays)."""
+        if self.video is not None:
+            self.video.abort()
+
     def abort(self) -> None:
         """Write nothing: drop the video and the plots' reservations (a run that failed)."""
         if self.video is not None:
