@@ -100,6 +100,11 @@ class UnknownStatement(ValueError):
     """A sentence outside the dictionary."""
 
 
+def _shown(text: str, limit: int = 80) -> str:
+    """A person's words as an error message quotes them: cut to `limit` characters."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 _STATEMENT = re.compile(
     r"^\s*the\s+robber\s+is\s+(not\s+)?(near|inside)\s+(?:the\s+)?(.+?)\s*[.!]?\s*$", re.IGNORECASE
 )
@@ -150,7 +155,7 @@ class Dictionary:
             if rel == relation.lower() and subj.lower() == " ".join(phrase.lower().split()):
                 return subj
         known = "; ".join(f"{rel} the {subj.lower()}" for rel, subj in self.subjects)
-        raise UnknownStatement(f"{sentence!r} is not in the dictionary; it knows: {known}")
+        raise UnknownStatement(f"{_shown(sentence)!r} is not in the dictionary; it knows: {known}")
 
     def parse(self, sentence: str) -> Statement:
         """'The robber is near the dining table' / 'The robber is not inside the kitchen' -> Statement;
@@ -158,7 +163,8 @@ class Dictionary:
         match = _STATEMENT.match(sentence)
         if match is None:
             raise UnknownStatement(
-                f"cannot read {sentence!r}: expected 'The robber is [not] near|inside the <landmark or room>'"
+                f"cannot read {_shown(sentence)!r}: expected "
+                "'The robber is [not] near|inside the <landmark or room>'"
             )
         negation, relation, phrase = match.groups()
         return Statement(relation.lower(), self._subject(relation, phrase, sentence), negation is None)
@@ -168,7 +174,7 @@ class Dictionary:
         match = _QUESTION.match(text)
         if match is None:
             expected = "expected 'Is the robber near|inside the ...?'"
-            raise UnknownStatement(f"cannot read question {text!r}: {expected}")
+            raise UnknownStatement(f"cannot read question {_shown(text)!r}: {expected}")
         relation, phrase = match.groups()
         return relation.lower(), self._subject(relation, phrase, text)
 

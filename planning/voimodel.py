@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import pickle
+import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,33 +70,62 @@ def save_checkpoint(stream: BinaryIO, model: TrainedModel) -> None:
     )
 
 
-def load_checkpoint(path: Path | str) -> TrainedModel:
-    """Read a checkpoint with `weights_only=True`; ModelError (one line) for anything else."""
-    path = Path(path)
-    if not path.is_file():
-        raise ModelError(f"model file {path} does not exist")
+def _read_blob(path: Path) -> Any:
+    """The checkpoint's contents, read weights-only; ModelError for a file that is not one. Only the
+    zip format that `torch.save` writes is read: torch's older pickle format would run a pickle
+    reader over any text file, with errors of every kind."""
+    if not zipfile.is_zipfile(path):
+        raise ModelError(f"cannot read model file {path}: it is not a checkpoint (a torch.save zip archive)")
     try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch's advice about pickles is not the user's business
+            warnings.simplefilter("ignore")
+            return torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:
         raise ModelError(
             f"model file {path} is not a weights-only checkpoint "
             "(it holds objects besides tensors and plain data)"
         ) from None
-    except (OSError, RuntimeError, EOFError, ValueError, zipfile.BadZipFile) as err:
+    except Exception as err:  # a damaged archive: torch's reader fails in many ways
         reason = " ".join(str(err).split())[:160] or type(err).__name__
         raise ModelError(f"cannot read model file {path}: {reason}") from None
+
+
+def _check_metadata(path: Path, metadata: Any) -> dict[str, Any]:
+    """The checkpoint's metadata, checked for the fields a model is matched by; ModelError otherwise."""
+    if metadata is None:
+        return {}
+    if not isinstance(metadata, dict):
+        raise ModelError(f"model file {path}: its metadata is a {type(metadata).__name__}, not an object")
+    scene, questions = metadata.get("scene"), metadata.get("questions", [])
+    if scene is not None and not isinstance(scene, str):
+        raise ModelError(f"model file {path}: its metadata's scene is not a name")
+    if not isinstance(questions, list | tuple) or not all(isinstance(q, str) for q in questions):
+        raise ModelError(f"model file {path}: its metadata's questions are not a list of texts")
+    return dict(metadata)
+
+
+def load_checkpoint(path: Path | str) -> TrainedModel:
+    """Read a checkpoint with `weights_only=True`; ModelError (one line) for anything else, a
+    network with weights that are not finite numbers included."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"model file {path} does not exist")
+    blob = _read_blob(path)
     if not isinstance(blob, dict) or blob.get("format") != CHECKPOINT_FORMAT:
         raise ModelError(f"model file {path} is not a {CHECKPOINT_FORMAT} checkpoint")
     if blob.get("version") != CHECKPOINT_VERSION:
         raise ModelError(f"model file {path} has version {blob.get('version')!r}, not {CHECKPOINT_VERSION}")
+    metadata = _check_metadata(path, blob.get("metadata"))
     try:
         net = VOINet(NetConfig.from_dict(blob["config"]))
         net.load_state_dict(blob["state"])
-    except (KeyError, TypeError, ValueError, RuntimeError) as err:
+    except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as err:
         reason = " ".join(str(err).split())[:160]
         raise ModelError(f"model file {path} does not hold a whole network: {reason}") from None
+    broken = [name for name, value in net.state_dict().items() if not torch.isfinite(value).all()]
+    if broken:
+        raise ModelError(f"model file {path} holds weights that are not finite numbers ({broken[0]})")
     net.eval()
-    metadata = dict(blob.get("metadata") or {})
     metadata["path"] = str(path)
     return TrainedModel(net, metadata)
 

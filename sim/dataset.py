@@ -32,7 +32,7 @@ from sim.sweeps.runner import (
 )
 from world.cli import Parser, UsageError
 from world.errors import SceneError
-from world.files import write_atomic
+from world.files import OutputError, PendingFile, is_folder
 
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
 TRAINING_SEEDS_FROM = 1000  # evaluation uses seeds below this (python -m sim.run and the benchmarks: 0..)
@@ -167,7 +167,7 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
         raise UsageError(f"--depth must be between 1 and {limit} for scene {args.scene}, got {args.depth}")
     if not 0 <= args.seed < 2**62:
         raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
-    if args.out.suffix != ".npz" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():
+    if args.out.suffix != ".npz" or not is_folder(args.out.parent):
         raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
     if ("cnn" in names) != (args.model is not None):
         raise UsageError("--model goes with the cnn scheduler in --schedulers, and it needs one")
@@ -195,6 +195,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, SceneError, ModelError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
+    try:
+        out = PendingFile(args.out)  # an unusable --out fails now, not after the whole sweep
+    except OutputError as err:
+        env.close()
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
+    try:
+        return _generate(parser.prog, args, jobs, names, env, backend, out)
+    finally:
+        out.discard()  # nothing, once the dataset is written
+
+
+def _generate(
+    prog: str,
+    args: argparse.Namespace,
+    jobs: list[Job],
+    names: tuple[str, ...],
+    env: Environment,
+    backend: Backend,
+    out: PendingFile,
+) -> int:
+    """Run the sweep and write the dataset into `out`; the command's exit status."""
     metadata = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -213,15 +235,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         dataset = make(jobs, metadata, backend, folder, progress=not args.quiet and sys.stderr.isatty())
     except (ResultsError, SweepError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        print(f"{prog}: error: {err}", file=sys.stderr)
         return 2
     except EpisodeFailed as err:
-        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        print(f"{prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted; finished episodes are kept in {folder}", file=sys.stderr)
+        print(f"{prog}: interrupted; finished episodes are kept in {folder}", file=sys.stderr)
         return 130
-    write_atomic(args.out, dataset.write)
+    try:
+        out.commit(dataset.write)
+    except OutputError as err:
+        print(f"{prog}: error: {err}; finished episodes are kept in {folder}", file=sys.stderr)
+        return 1
     if args.results is None:
         shutil.rmtree(folder, ignore_errors=True)
     if not args.quiet:

@@ -29,6 +29,7 @@ from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
+    Backend,
     EpisodeFailed,
     SweepError,
     add_backend_arguments,
@@ -38,7 +39,7 @@ from sim.sweeps.runner import (
 )
 from world.cli import Parser, UsageError
 from world.errors import SceneError
-from world.files import write_json_atomic
+from world.files import OutputError, PendingFile, is_folder, json_writer
 
 if TYPE_CHECKING:
     from planning.voimodel import CNNVOI
@@ -180,7 +181,7 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
             raise UsageError(f"{flag} must be at least 1, got {value}")
     if not 0 <= args.seed < 2**62:
         raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
-    if args.out is not None and (args.out.suffix != ".json" or not (args.out.parent or Path(".")).is_dir()):
+    if args.out is not None and (args.out.suffix != ".json" or not is_folder(args.out.parent)):
         raise UsageError(f"--out {args.out} must be a .json file in an existing folder")
     chosen = scenario(args.scene)
     depth = args.horizon or chosen.horizon
@@ -211,27 +212,42 @@ def main(argv: Sequence[str] | None = None) -> int:
         trials = trials_from(args)
         backend = backend_from(args)
         check_model(trials[0])
-        first = trials[0]
-        settings = {
-            "command": "sim.evaluate",
-            "scene": first.scene,
-            "steps": first.steps,
-            "model": first.model,
-        }
-        rows = run_sweep(run_trial, trials, backend, results=args.results, settings=settings)
-    except (UsageError, SceneError, ModelError, ResultsError, SweepError) as err:
+        out = PendingFile(args.out) if args.out is not None else None  # unusable: fails now
+    except (UsageError, SceneError, ModelError, OutputError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
+    try:
+        return _evaluate(parser.prog, args, trials, backend, out)
+    finally:
+        if out is not None:
+            out.discard()  # nothing, once the report is written
+
+
+def _evaluate(
+    prog: str, args: argparse.Namespace, trials: list[Trial], backend: Backend, out: PendingFile | None
+) -> int:
+    """Run the trials, then print the report and write it into `out`; the command's exit status."""
+    first = trials[0]
+    settings = {"command": "sim.evaluate", "scene": first.scene, "steps": first.steps, "model": first.model}
+    try:
+        rows = run_sweep(run_trial, trials, backend, results=args.results, settings=settings)
+    except (ResultsError, SweepError) as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
     except EpisodeFailed as err:
-        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        print(f"{prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         kept = f"; finished episodes are kept in {args.results}" if args.results is not None else ""
-        print(f"{parser.prog}: interrupted{kept}", file=sys.stderr)
+        print(f"{prog}: interrupted{kept}", file=sys.stderr)
         return 130
     report = summarise(trials, rows)
-    if args.out is not None:
-        write_json_atomic(args.out, report)
+    if out is not None:
+        try:
+            out.commit(json_writer(report))
+        except OutputError as err:
+            print(f"{prog}: error: {err}", file=sys.stderr)
+            return 1
     if args.json:
         print(json.dumps(report))
     else:

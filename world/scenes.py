@@ -30,6 +30,8 @@ if TYPE_CHECKING:
 
 ASSETS_DIR = Path(__file__).resolve().parent.parent / "assets"
 SCENES_DIR = ASSETS_DIR / "scenes"
+MAX_GRID_CELLS = 40_000  # a larger belief grid is refused (the paper's Fleming grid: 9,792 cells)
+MIN_PRIOR_INSIDE = 0.01  # the least share of the prior's mass that must lie inside the map bounds
 
 # An explicit registry: scene name -> MJCF file name under assets/scenes.
 SCENES: dict[str, str] = {
@@ -66,11 +68,22 @@ def compile_model(path: Path | str) -> mujoco.MjModel:
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"scene file {path} does not exist")
+    mj = load_mujoco()
+    # MuJoCo's warnings (a NaN in the XML) would go to the terminal and to MUJOCO_LOG.TXT in the
+    # working folder; they are taken here instead, and a scene that draws one is refused.
+    warned: list[str] = []
+    previous = mj.get_mju_user_warning()
+    mj.set_mju_user_warning(warned.append)
     try:
-        return load_mujoco().MjModel.from_xml_path(str(path))
+        model = mj.MjModel.from_xml_path(str(path))
     except ValueError as err:  # MuJoCo reports XML and compile errors as ValueError
         message = " ".join(str(err).split())
         raise SceneError(f"cannot load scene file {path}: {message}") from None
+    finally:
+        mj.set_mju_user_warning(previous)
+    if warned:
+        raise SceneError(f"cannot load scene file {path}: MuJoCo warns: {' '.join(warned[0].split())}")
+    return model
 
 
 def load_scene(name: str) -> Scene:
@@ -293,6 +306,11 @@ def _grid(
     if len(data) != 3 or not np.all(np.isfinite(data)) or min(data) <= 0 or np.any(data[:2] % 1):
         raise r.fail(f"{names.BELIEF_GRID_NUMERIC} must be 'rows cols cell_size'")
     rows, cols, size = int(data[0]), int(data[1]), float(data[2])
+    if rows * cols > MAX_GRID_CELLS:
+        raise r.fail(
+            f"{names.BELIEF_GRID_NUMERIC} {rows} x {cols} has {rows * cols:,} cells; at most "
+            f"{MAX_GRID_CELLS:,} are allowed (the motion model's memory and build time grow with them)"
+        )
     xmin, xmax, ymin, ymax = bounds
     if cols * size < xmax - xmin - 1e-6 or rows * size < ymax - ymin - 1e-6:
         raise r.fail(
@@ -316,7 +334,7 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
     base = r.require("geom", names.COP_BASE_GEOM, r.geoms)
     bounds = (cx - hx, cx + hx, cy - hy, cy + hy)
     grid_shape, grid_resolution = _grid(r, bounds)
-    return Layout(
+    layout = Layout(
         scene=scene,
         bounds=bounds,
         rooms=rooms,
@@ -332,3 +350,35 @@ def read_layout(model: mujoco.MjModel, scene: str, source: Path | str = "<model>
         grid_shape=grid_shape,
         grid_resolution=grid_resolution,
     )
+    _check_placements(r, layout)
+    return layout
+
+
+def _mass_inside(component: GaussianComponent, bounds: tuple[float, float, float, float]) -> float:
+    """The share of one Gaussian's mass inside the bounds (a product of two normal intervals)."""
+    xmin, xmax, ymin, ymax = bounds
+    share = 1.0
+    (mx, my), (vx, vy) = component.mean, component.variance
+    for lo, hi, mean, var in ((xmin, xmax, mx, vx), (ymin, ymax, my, vy)):
+        scale = math.sqrt(2.0 * var)
+        share *= 0.5 * (math.erf((hi - mean) / scale) - math.erf((lo - mean) / scale))
+    return share
+
+
+def _check_placements(r: _ModelReader, layout: Layout) -> None:
+    """The cop must start where it fits (inside the bounds, off every wall and landmark) and the
+    prior must put some mass on the map: either mistake would run without a sign of it."""
+    x, y, _ = layout.cop_start
+    if not bool(layout.is_clear((x, y), layout.robot_radius)):
+        raise r.fail(
+            f"the cop's start ({x:g}, {y:g}) is outside the map or too close to a wall or landmark for "
+            f"a robot of radius {layout.robot_radius:g} m"
+        )
+    if layout.prior is not None:
+        total = sum(c.weight for c in layout.prior)
+        inside = sum(c.weight * _mass_inside(c, layout.bounds) for c in layout.prior) / total
+        if inside < MIN_PRIOR_INSIDE:
+            raise r.fail(
+                f"{names.PRIOR_NUMERIC} puts {inside:.2g} of its mass inside the map bounds: the robber "
+                "would start outside the map"
+            )

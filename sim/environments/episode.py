@@ -20,6 +20,7 @@ from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.semantic import Dictionary, Human, SimulatedHuman
 from planning.context import SearchContext
 from planning.cop import CopAgent
+from planning.errors import ModelError
 from planning.mpc import MPC
 from planning.navigation import Navigator
 from planning.paths import PathPlanner
@@ -209,6 +210,11 @@ class Episode(QuestionLoop):
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
+        if self.scheduler_name == "amdp" and s.model is None:
+            raise ModelError(
+                f"amdp is the grid world's scheduler (--scene gridworld); scene {self.scenario.name!r} has "
+                "no AMDP policy of its own (give one with --model)"
+            )
         model = s.model or (
             str(self.scenario.model_for(self.voi_depth)) if self.scheduler_name == "cnn" else None
         )

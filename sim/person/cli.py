@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
 import sys
 import tempfile
 import time
@@ -113,9 +114,12 @@ def open_guard(
         from sim.person.terminal import TerminalGuard
 
         folder = Path(tempfile.mkdtemp(prefix="guard-snapshots-"))
-        terminal = TerminalGuard(desk, cameras, folder, stdin, stdout)
-        terminal.start()
-        yield terminal, desk
+        try:
+            terminal = TerminalGuard(desk, cameras, folder, stdin, stdout)
+            terminal.start()
+            yield terminal, desk
+        finally:  # the snapshots served the questions of this run only
+            shutil.rmtree(folder, ignore_errors=True)
         return
     try:
         from sim.person.web.server import Hub, WebGuard, WebServer
@@ -159,4 +163,5 @@ def run_with_person(
     with open_guard(args, episode, sys.stdin, sys.stdout, stop) as (guard, desk):
         loop = GuardLoop(episode, guard, desk, settings)
         result = loop.run(args.seed, on_step, stop)
-    return result, {"human": args.human, "pace": loop.pace().metrics()}
+    extra = {"human": args.human, "pace": loop.pace().metrics(), "repeated_statements": loop.repeated}
+    return result, extra

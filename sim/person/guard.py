@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import queue
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -22,6 +23,7 @@ from sim.outputs.recording import FrameContext, compose_frame, question_line
 from world.layout import CameraSpec, Layout
 
 SECURITY_FRAME = (320, 240)  # width, height of a security-camera frame
+MAX_BATCH = 64  # replies taken together between two steps before the loop looks at the time again
 
 
 @dataclass(frozen=True)
@@ -102,29 +104,50 @@ class Outcome:
 
 class Desk:
     """Where a person's replies wait for the episode loop: any thread submits, the loop takes them
-    in order and settles each reply's future with its Outcome."""
+    in order and settles each reply's future with its Outcome. Before the search begins (`open`)
+    and after it ends (`close`) a reply is refused at once. A reply whose sender stopped waiting
+    (its future cancelled: the page was told the episode did not take it) is dropped unapplied."""
 
     def __init__(self) -> None:
         self._queue: queue.Queue[tuple[Reply, Future[Outcome]]] = queue.Queue()
+        self._open = False
         self._closed = False
+        self._lock = threading.Lock()  # a reply is queued before the desk closes, or refused
+
+    def open(self) -> None:
+        """The search has begun: replies are taken from now on."""
+        self._open = True
 
     def submit(self, reply: Reply) -> Future[Outcome]:
         future: Future[Outcome] = Future()
-        if self._closed:
-            future.set_result(Outcome(False, "the episode is over", -1))
-        else:
-            self._queue.put((reply, future))
+        with self._lock:
+            if self._closed:
+                future.set_result(Outcome(False, "the episode is over", -1))
+            elif not self._open:
+                future.set_result(
+                    Outcome(False, "the search has not begun: it starts when the page is open", -1)
+                )
+            else:
+                self._queue.put((reply, future))
         return future
 
     def take(self, timeout: float) -> tuple[Reply, Future[Outcome]] | None:
-        try:
-            return self._queue.get(timeout=timeout) if timeout > 0 else self._queue.get_nowait()
-        except queue.Empty:
-            return None
+        """The next reply still awaited (its future marked running, so it can no longer be
+        cancelled), waiting up to `timeout` seconds; None when there is none."""
+        deadline = time.monotonic() + max(0.0, timeout)
+        while True:
+            left = deadline - time.monotonic()
+            try:
+                item = self._queue.get(timeout=left) if left > 0 else self._queue.get_nowait()
+            except queue.Empty:
+                return None
+            if item[1].set_running_or_notify_cancel():
+                return item
 
     def close(self) -> None:
         """No more replies: those still waiting are told the episode is over."""
-        self._closed = True
+        with self._lock:
+            self._closed = True
         while (item := self.take(0)) is not None:
             item[1].set_result(Outcome(False, "the episode is over", -1))
 
@@ -206,6 +229,10 @@ class GuardLoop:
         self._last: StepRecord | None = None
         self._line = "(no question yet)"
         self._frame_version = 0
+        self._unshown: str | None = None  # the message of replies taken since the last view
+        self._period = -1  # the question period whose statements `_heard` holds
+        self._heard: set[tuple[str, str, bool]] = set()  # what the person said this period
+        self.repeated = 0  # statements not counted again: said before in their question period
 
     def run(
         self,
@@ -218,6 +245,7 @@ class GuardLoop:
         stopped = stop or (lambda: False)
         self._last = ep.current_record()
         start = time.perf_counter()
+        self.desk.open()
         self._show(fresh=True, message="the search begins")
         self._t0 = time.monotonic()
         try:
@@ -272,19 +300,43 @@ class GuardLoop:
         )
 
     def _wait_until(self, tick: float, stopped: Callable[[], bool]) -> None:
-        """Until the next tick: take replies as they come and close a question whose time is up."""
+        """Until the next tick: take replies as they come (those waiting together at once, shown in
+        one view) and close a question whose time is up."""
         while not stopped():
             now = time.monotonic()
             if self.open is not None and now >= self.open.deadline:
                 self._close_open(timed_out=True)
+                self._flush()
             left = tick - now
             if self.open is not None:
                 left = min(left, self.open.deadline - now)
             item = self.desk.take(min(left, 0.1))
             if item is not None:
-                self._take(*item)
+                taken = 1
+                while item is not None:
+                    self._take(*item)
+                    item = self.desk.take(0) if taken < MAX_BATCH else None
+                    taken += 1
+                self._flush()
             elif time.monotonic() >= tick:
                 return
+
+    def _flush(self) -> None:
+        """One view for the replies taken since the last one."""
+        if self._unshown is not None:
+            message, self._unshown = self._unshown, None
+            self._show(fresh=False, message=message)
+
+    def _said(self, relation: str, subject: str, positive: bool) -> bool:
+        """Note a statement (or answer) of this question period; True when it was said before in it."""
+        period = self.episode.step_index // self.episode.question_period
+        if period != self._period:
+            self._period, self._heard = period, set()
+        key = (relation, subject, positive)
+        if key in self._heard:
+            return True
+        self._heard.add(key)
+        return False
 
     def _close_open(self, timed_out: bool) -> None:
         q = self.open
@@ -310,11 +362,16 @@ class GuardLoop:
         if message is None:
             future.set_result(Outcome(False, "that question is closed", self.version))
             return
-        future.set_result(Outcome(True, message, self.version, float(before), self.episode.belief.entropy()))
+        shown = self.version + (self._unshown is not None)  # the view that will show it
+        future.set_result(Outcome(True, message, shown, float(before), self.episode.belief.entropy()))
 
     def _apply(self, reply: Reply) -> str | None:
         ep = self.episode
         if reply.statement is not None:
+            parsed = ep.dictionary.parse(reply.statement)
+            if self._said(parsed.relation, parsed.subject, parsed.positive):
+                self.repeated += 1  # the same words again are no new evidence: counted once
+                return f"already heard this question period (counted once): {parsed.text}"
             heard = ep.hear_statement(reply.statement, reply.source)
             self._replied(heard, f"heard: {heard.statement}")
             return f"heard: {heard.statement}"
@@ -323,6 +380,9 @@ class GuardLoop:
             return None
         self.open = None
         latency = time.monotonic() - q.asked_at
+        if reply.answer is not None:
+            query = ep.queries[q.index]
+            self._said(query.relation, query.subject, reply.answer)
         answered = ep.hear_answer(
             QuestionRecord(
                 q.step, q.text, reply.answer, q.voi, reply.source, latency, cant_tell=reply.answer is None
@@ -336,7 +396,7 @@ class GuardLoop:
     def _replied(self, heard: object, message: str) -> None:
         assert self._last is not None
         self._line = question_line(replace(self._last, question=None, heard=(heard,)), self._line)  # type: ignore[arg-type]
-        self._show(fresh=False, message=message)
+        self._unshown = message
 
     # --- what the person sees ------------------------------------------------------------------
     def _show(self, fresh: bool, message: str = "", done: bool = False) -> None:
@@ -370,6 +430,7 @@ class GuardLoop:
         ep = self.episode
         if self.open is not None:  # the episode ended before an answer: logged, unanswered
             self._close_open(timed_out=False)
+        self._unshown = None  # the last view below says what is left to say
         caught = f"captured at step {ep.capture_step}" if ep.captured else "not captured"
         self._show(
             fresh=False, message=f"the search is over: {caught} after {ep.step_index} steps", done=True

@@ -14,6 +14,7 @@ from sim.person.guard import Desk, GuardView, Reply
 from world.files import write_atomic
 from world.layout import CameraSpec
 
+MAX_STATEMENT = 200  # characters of a statement, as on the web page
 HIGHLIGHT = (255, 190, 40)  # RGB border of the camera the question is about
 COLUMNS = 3
 
@@ -47,6 +48,7 @@ class TerminalGuard:
         self._frames: dict[str, np.ndarray] = {}
         self._question: int | None = None
         self._shown: int | None = None
+        self._snapshot: Path | None = None  # the latest question's snapshot file
         self._lock = threading.Lock()
         self._reader = threading.Thread(target=self._read, name="guard-terminal", daemon=True)
 
@@ -70,6 +72,9 @@ class TerminalGuard:
             ok, data = cv2.imencode(".png", image[..., ::-1])
             if ok:
                 write_atomic(path, lambda f: f.write(data.tobytes()))
+                if self._snapshot is not None:  # only the open question's snapshot is kept
+                    self._snapshot.unlink(missing_ok=True)
+                self._snapshot = path
             room = f" (about the {q.room.lower()})" if q.room else ""
             self._say(f"step {q.step}: {q.text}{room}  cameras: {path}")
             self._say(f"  y / n / Enter (can't tell), {q.timeout_s:g} s to answer > ")
@@ -90,6 +95,10 @@ class TerminalGuard:
                     continue
                 answer = None if not word else word.startswith("y")
                 self.desk.submit(Reply(self.source, question_id=question, answer=answer))
+            elif len(text) > MAX_STATEMENT:
+                self._say(
+                    f"  [a statement is at most {MAX_STATEMENT} characters; that line had {len(text):,}]"
+                )
             else:
                 outcome = self.desk.submit(Reply(self.source, statement=text)).result()
                 if not outcome.ok:
