@@ -17,7 +17,7 @@ from planning.voi_data import DatasetError, combine, load_dataset
 from planning.voimodel import save_checkpoint
 from planning.voinet import ENCODINGS, FORMULATIONS
 from world.cli import Parser, UsageError
-from world.files import write_atomic
+from world.files import OutputError, PendingFile
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -82,10 +82,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         names = [str(p) for p in args.data]
         dataset = combine([load_dataset(p) for p in args.data], names)
         trainer = Trainer(dataset, settings)
-    except (UsageError, DatasetError, ValueError) as err:
+        out = PendingFile(args.out)  # an unusable --out fails now, not after the training
+    except (UsageError, DatasetError, ValueError, OutputError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
+    try:
+        return _train(args, trainer, names, out)
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted; no checkpoint written", file=sys.stderr)
+        return 130
+    except OutputError as err:  # a full disk: the old checkpoint, if any, is as it was
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 1
+    finally:
+        out.discard()
+
+
+def _train(args: argparse.Namespace, trainer: Trainer, names: list[str], out: PendingFile) -> int:
+    """Fit, test and write the checkpoint into `out`."""
     from tqdm import tqdm
+
+    settings = trainer.settings
 
     progress = not args.quiet and sys.stderr.isatty()
     with tqdm(total=settings.max_epochs, unit="epoch", disable=not progress, dynamic_ncols=True) as bar:
@@ -97,7 +114,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         summary = trainer.fit(on_epoch)
     test = trainer.test()
     model = trainer.model({**summary, "test": test}, " ".join(names))
-    write_atomic(args.out, lambda f: save_checkpoint(f, model))
+    out.commit(lambda f: save_checkpoint(f, model))
     if not args.quiet:
         keys = ("epoch", "epochs_run", "loss", "top1_agreement", "top3_agreement", "regret", "train_s")
         print(json.dumps({"out": str(args.out), **{k: summary[k] for k in keys}, "test": test}))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -19,9 +20,9 @@ from sim.experiments.design import DEPTH, PAPER, QUICK, Sizes
 from sim.experiments.figures import figures
 from sim.experiments.learning import learning
 from sim.experiments.study import Study
-from sim.sweeps.runner import SweepError, add_backend_arguments, backend_from
+from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
 from world.cli import Parser, UsageError
-from world.files import write_json_atomic
+from world.files import OutputError, PendingFile, json_writer, reason
 
 
 def run(study: Study) -> dict:
@@ -71,6 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _usable_folder(folder: Path, flag: str) -> None:
+    """Make the folder (with its parents) now, so that one that cannot be made fails before the study."""
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"{flag} {folder} exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UsageError(f"{flag} {folder}: cannot make the folder: {reason(err)}") from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -79,19 +90,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         work = args.work or Path("build") / (args.study + ("_quick" if args.quick else ""))
         out = args.out or (work if args.quick else Path("docs") / args.study)
         for folder, flag in ((work, "--work"), (out, "--out")):
-            if folder.exists() and not folder.is_dir():
-                raise UsageError(f"{flag} {folder} exists and is not a folder")
-    except UsageError as err:
+            _usable_folder(folder, flag)
+        pending = PendingFile(out / "results.json")  # the results can be written: checked now
+    except (UsageError, OutputError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
     sizes = QUICK if args.quick else Sizes()
     study = Study(args.study, sizes, work, out, backend, sys.stderr.isatty(), reuse=not args.fresh)
     try:
         results = run(study)
+        pending.commit(json_writer(results))
     except SweepError as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
-    write_json_atomic(out / "results.json", results)
+    except OutputError as err:  # a full disk: what was written before stays
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 1
+    except EpisodeFailed as err:
+        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # one more changes nothing now
+        print(f"{parser.prog}: interrupted; results.json not written", file=sys.stderr)
+        signal.signal(signal.SIGINT, previous)
+        return 130
+    finally:
+        pending.discard()
     if args.ship:
         from sim.environments.scenarios import SCENARIOS
 

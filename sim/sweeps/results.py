@@ -146,8 +146,16 @@ class ResultsFolder:
             raise ResultsError(f"episode file {path} is not a {FORMAT} episode file")
         if record.get("sweep") != self.sweep_id or record.get("job") != job_record(job):
             raise ResultsError(f"episode file {path} belongs to another sweep or job; use another folder")
-        plain = record["result"]
-        return {k: arrays[k] if k in arrays else plain[k] for k in record["keys"]}
+        plain, keys = record.get("result"), record.get("keys")
+        if (
+            not isinstance(plain, dict)
+            or not isinstance(keys, list)
+            or not all(isinstance(k, str) and (k in arrays or k in plain) for k in keys)
+        ):
+            raise ResultsError(
+                f"episode file {path} does not hold a whole result; remove it to run that episode again"
+            )
+        return {k: arrays[k] if k in arrays else plain[k] for k in keys}
 
     def save(self, job: Any, result: dict) -> None:
         """Write the finished episode's file (whole or not at all)."""

@@ -13,17 +13,20 @@ optional extra `pip install -e ".[ray]"`, imported only when asked for.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import logging
 import multiprocessing as mp
 import os
 import signal
+import socket
 import sys
+import tempfile
 import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
@@ -319,6 +322,56 @@ def _ray_call(fn: Fn, job: Any) -> dict:
     return fn(job)
 
 
+RAY_PORTS = {"ray://": 10001, "": 6379}  # Ray Client's port, and the cluster's (GCS) port
+REACH_S = 3.0  # seconds to wait for a Ray cluster's address to answer
+RAY_WAIT = "RAY_gcs_server_port_wait_time_s"  # Ray's own setting: tries (about a second each) to join
+RAY_TRIES = 3
+
+
+def _check_reachable(address: str) -> None:
+    """SweepError at once when a cluster address does not take a connection (Ray itself would retry
+    for many seconds, printing its warnings); 'auto' is left to Ray."""
+    if address == "auto":
+        return
+    scheme = "ray://" if address.startswith("ray://") else ""
+    rest = address.removeprefix(scheme)
+    host, _, port_text = rest.rpartition(":") if ":" in rest else (rest, "", "")
+    try:
+        port = int(port_text) if port_text else RAY_PORTS[scheme]
+    except ValueError:
+        raise SweepError(f"cannot join Ray at {address}: {port_text!r} is not a port") from None
+    if not host or not 0 < port < 65536:
+        raise SweepError(f"cannot join Ray at {address}: expected HOST:PORT, ray://HOST:PORT or auto")
+    try:
+        socket.create_connection((host, port), timeout=REACH_S).close()
+    except OSError as err:
+        why = "no answer" if isinstance(err, TimeoutError) else (err.strerror or type(err).__name__)
+        raise SweepError(f"cannot join Ray at {address}: {why}") from None
+
+
+@contextlib.contextmanager
+def _ray_quiet(address: str) -> Iterator[None]:
+    """While Ray starts or joins: its C++ warnings (a line a second while it retries an address
+    that does not answer as a cluster) go nowhere, and a cluster address is tried for RAY_TRIES
+    seconds instead of Ray's twenty, unless RAY_gcs_server_port_wait_time_s says otherwise."""
+    sys.stderr.flush()
+    saved_fd = os.dup(2)
+    override = address != "auto" and RAY_WAIT not in os.environ
+    if override:
+        os.environ[RAY_WAIT] = str(RAY_TRIES)
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(saved_fd, 2)
+    finally:
+        os.close(saved_fd)
+        if override:
+            os.environ.pop(RAY_WAIT, None)
+
+
 def _start_ray(address: str) -> Any:
     """The ray module, connected: to the Ray this process already joined, else `address`."""
     try:
@@ -326,15 +379,17 @@ def _start_ray(address: str) -> Any:
     except ImportError:
         raise SweepError('--ray needs Ray: pip install -e ".[ray]"') from None
     if not ray.is_initialized():
+        _check_reachable(address)
         excludes = [".venv", "docs", "tests", "*.npz", "*.mp4", "*.part"]
         try:
-            ray.init(
-                address=None if address == "auto" else address,
-                runtime_env={"working_dir": str(ROOT), "excludes": excludes, "env_vars": ONE_THREAD},
-                include_dashboard=False,
-                logging_level=logging.WARNING,
-                log_to_driver=False,
-            )
+            with _ray_quiet(address):
+                ray.init(
+                    address=None if address == "auto" else address,
+                    runtime_env={"working_dir": str(ROOT), "excludes": excludes, "env_vars": ONE_THREAD},
+                    include_dashboard=False,
+                    logging_level=logging.WARNING,
+                    log_to_driver=False,
+                )
         except (ConnectionError, ValueError, RuntimeError) as err:
             first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
             raise SweepError(f"cannot join Ray at {address}: {first}") from None
