@@ -96,9 +96,7 @@ class TerminalGuard:
                 answer = None if not word else word.startswith("y")
                 self.desk.submit(Reply(self.source, question_id=question, answer=answer))
             elif len(text) > MAX_STATEMENT:
-                self._say(
-                    f"  [a statement is at most {MAX_STATEMENT} characters; that line had {len(text):,}]"
-                )
+                self._say(f"  [a statement is at most {MAX_STATEMENT} characters, not {len(text):,}]")
             else:
                 outcome = self.desk.submit(Reply(self.source, statement=text)).result()
                 if not outcome.ok:
