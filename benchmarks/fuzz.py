@@ -208,19 +208,24 @@ def _snapshot(folder: Path) -> dict[str, str]:
 
 
 @contextlib.contextmanager
-def _stderr_caught() -> Iterator[list[str]]:
-    """Error output at the file-descriptor level (Python's, and any library's own), as text at the end."""
+def _output_caught() -> Iterator[list[str]]:
+    """The command's error output at the file-descriptor level (Python's, and any library's own), as
+    text at the end; its standard output (a summary, a report) goes nowhere."""
     caught: list[str] = []
+    sys.stdout.flush()
     sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as sink:
+    saved = os.dup(1), os.dup(2)
+    with tempfile.TemporaryFile() as sink, open(os.devnull, "wb") as nowhere:
+        os.dup2(nowhere.fileno(), 1)
         os.dup2(sink.fileno(), 2)
         try:
             yield caught
         finally:
+            sys.stdout.flush()
             sys.stderr.flush()
-            os.dup2(saved, 2)
-            os.close(saved)
+            for fd, copy in zip((1, 2), saved, strict=True):
+                os.dup2(copy, fd)
+                os.close(copy)
             sink.seek(0)
             caught.append(sink.read().decode(errors="replace"))
 
@@ -246,7 +251,7 @@ def run_case(case: FuzzCase) -> dict:
         previous = os.getcwd()
         os.chdir(work)
         try:
-            with _stderr_caught() as said:
+            with _output_caught() as said:
                 try:
                     status = _main_of(plan.command)(argv)
                 except SystemExit as exit_:
@@ -278,9 +283,16 @@ def run_case(case: FuzzCase) -> dict:
     }
 
 
-def fuzz(seeds: range, backend: Backend | None = None, progress: bool | None = None) -> list[dict]:
-    """Every case of `seeds` through the sweep runner, in seed order."""
-    return run_sweep(run_case, [FuzzCase(s) for s in seeds], backend or Backend(1), progress=progress)
+def fuzz(
+    seeds: range, backend: Backend | None = None, progress: bool | None = None, results: Path | None = None
+) -> list[dict]:
+    """Every case of `seeds` through the sweep runner, in seed order (`results`: a folder that keeps
+    each finished case; a rerun resumes)."""
+    jobs = [FuzzCase(s) for s in seeds]
+    settings = {"benchmark": "fuzz"}
+    return run_sweep(
+        run_case, jobs, backend or Backend(1), progress=progress, results=results, settings=settings
+    )
 
 
 def summarise(rows: list[dict]) -> dict:

@@ -408,9 +408,10 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
         else:
             result, extra = live.run_with_person(args, episode, on_step, stop)
     except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
-        if episode.seed is None:  # not even reset: nothing ran, nothing to write
-            raise
-        result = episode.result()
+        try:
+            result = episode.result()
+        except (RuntimeError, AttributeError):  # not even reset: nothing ran, nothing to write
+            raise KeyboardInterrupt from None
     except OutputError as err:
         raise RunFault(str(err)) from None
     finally:

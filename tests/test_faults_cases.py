@@ -13,6 +13,7 @@ import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -360,3 +361,85 @@ def test_ctrl_c_in_the_experiments_is_one_line(tmp_path: Path, capsys: pytest.Ca
         and "Traceback" not in err
     )
     assert not (work / "results.json").exists() and sorted(tmp_path.rglob("*.part")) == []
+
+
+# --- sweeps ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Job:
+    seed: int
+
+
+def test_an_episode_file_without_keys_is_one_line(tmp_path: Path) -> None:
+    import json
+
+    import numpy as np
+
+    from sim.sweeps.results import ResultsError, ResultsFolder
+
+    folder = ResultsFolder(tmp_path / "sweep", {"test": "keys"})
+    folder.save(_Job(1), {"steps": 3, "entropy": np.ones(3)})
+    assert folder.load(_Job(1))["steps"] == 3
+    path = folder.path(_Job(1))
+    with np.load(path) as data:
+        members = {k: data[k] for k in data.files}
+    record = json.loads(str(members["record"]))
+    del record["keys"]  # the checksums stay valid: the file is rewritten whole
+    members["record"] = np.array(json.dumps(record))
+    with path.open("wb") as f:
+        np.savez(f, **members)
+    with pytest.raises(ResultsError, match="does not hold a whole result"):
+        folder.load(_Job(1))
+
+
+def test_ray_at_an_address_that_is_no_cluster_is_one_line_and_quick(
+    capfd: pytest.CaptureFixture[str],
+) -> None:
+    pytest.importorskip("ray")
+    import socket
+
+    from sim.sweeps.runner import SweepError, _start_ray
+
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(8)  # it takes the connection and never speaks Ray's protocol
+    address = f"127.0.0.1:{listener.getsockname()[1]}"
+    started = time.perf_counter()
+    try:
+        with pytest.raises(SweepError, match=f"cannot join Ray at {address}"):
+            _start_ray(address)
+        with pytest.raises(SweepError, match="Connection refused"):
+            _start_ray("127.0.0.1:1")
+    finally:
+        listener.close()
+    assert time.perf_counter() - started < 20  # Ray alone tried for over 20 s
+    assert capfd.readouterr().err == ""  # none of Ray's warning lines
+
+
+# --- planning.train's checkpoint on a full disk ------------------------------------------------------
+
+
+def test_a_checkpoint_that_cannot_be_written_is_one_line_and_exit_1(tmp_path: Path) -> None:
+    """Without root: the file size limit (RLIMIT_FSIZE) makes the write fail after the training, as a
+    full disk would; the old checkpoint stays and no part is left."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "model.pt"
+    out.write_bytes(b"the old checkpoint\n")
+    data = ROOT / "tests" / "data" / "science_gridworld_depth4.npz"
+    code = (
+        "import resource, signal, sys\n"
+        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))\n"
+        "from planning.train import main\n"
+        f"sys.exit(main(['--data', {str(data)!r}, '--epochs', '1', '--hidden', '8', '--out', {str(out)!r}, "
+        "'--quiet']))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.strip().splitlines() == [
+        f"python -m planning.train: error: cannot write {out}: File too large"
+    ]
+    assert out.read_bytes() == b"the old checkpoint\n" and sorted(tmp_path.iterdir()) == [out]
