@@ -318,7 +318,8 @@ def run(
     seeds: int | None = None,
     first_seed: int | None = None,
     backend: Backend | None = None,
+    results: Path | None = None,
 ) -> dict:
     count = seeds or (CI_CASES if quick else FULL_CASES)
     start = first_seed or 0
-    return summarise(fuzz(range(start, start + count), backend))
+    return summarise(fuzz(range(start, start + count), backend, results=results))
