@@ -2,7 +2,8 @@
 endpoint of a real-time run (`python -m sim.run --human web`, one step a second) while the search
 goes on. Figures: the decision pace (target: within 5 % of one step a second), the replies' status
 codes and latency, and how many statements the filter counted (each statement once per question
-period: the same words again are not new evidence)."""
+period: the same words again are not new evidence). The same run without a statement, just before,
+gives the pace this machine keeps anyway (`control_*`)."""
 
 from __future__ import annotations
 
@@ -83,21 +84,21 @@ def _post(url: str, text: str) -> tuple[int, float]:
     return status, time.perf_counter() - started
 
 
-def run(quick: bool = False, steps: int | None = None) -> dict:
-    steps = steps or (15 if quick else 40)
-    count = 64 if quick else 300
+def _flooded_run(steps: int, count: int) -> tuple[dict, list[tuple[int, float]]]:
+    """One real-time run with `count` statements sent BATCH at a time once it has begun (0: none):
+    its metrics and each reply's status and seconds."""
     with tempfile.TemporaryDirectory() as folder:
         metrics_path = Path(folder) / "run.json"
         proc, url = _start(metrics_path, steps)
         done = threading.Event()
+        replies: list[tuple[int, float]] = []
         try:
             threading.Thread(target=_watch, args=(url, done), daemon=True).start()
             deadline = time.monotonic() + 60
-            while _post(url, STATEMENTS[0])[0] != 200:  # until the search has begun
+            while count and _post(url, STATEMENTS[0])[0] != 200:  # until the search has begun
                 if time.monotonic() > deadline:
                     raise RuntimeError("the search did not begin")
                 time.sleep(0.1)
-            replies: list[tuple[int, float]] = []
             with ThreadPoolExecutor(BATCH) as pool:
                 for first in range(0, count, BATCH):
                     texts = [STATEMENTS[i % len(STATEMENTS)] for i in range(first, min(count, first + BATCH))]
@@ -108,7 +109,14 @@ def run(quick: bool = False, steps: int | None = None) -> dict:
                 proc.kill()
         if proc.returncode != 0:
             raise RuntimeError(f"the run failed (exit status {proc.returncode}): {err.strip()}")
-        metrics = json.loads(metrics_path.read_text())
+        return json.loads(metrics_path.read_text()), replies
+
+
+def run(quick: bool = False, steps: int | None = None) -> dict:
+    steps = steps or (15 if quick else 40)
+    count = 64 if quick else 300
+    control, _ = _flooded_run(steps, 0)  # the same run without a statement: the machine's own pace
+    metrics, replies = _flooded_run(steps, count)
     statuses = Counter(status for status, _ in replies)
     seconds = np.asarray([s for _, s in replies])
     pace = metrics["pace"]
@@ -131,4 +139,7 @@ def run(quick: bool = False, steps: int | None = None) -> dict:
         "max_late_s": pace["max_late_s"],
         "pace_error": pace["pace_error"],
         "pace_target": PACE_TARGET,
+        "control_mean_step_s": control["pace"]["mean_step_s"],
+        "control_max_step_s": control["pace"]["max_step_s"],
+        "control_pace_error": control["pace"]["pace_error"],
     }
