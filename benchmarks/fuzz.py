@@ -29,7 +29,7 @@ from sim.sweeps.runner import Backend, run_sweep
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = ROOT / "assets" / "scenes"
 MODEL = ROOT / "assets" / "models" / "fleming_depth1.pt"
-DATASET = ROOT / "tests" / "data" / "science_gridworld_depth4.npz"
+TINY = (15, 18)  # the grid of the small dataset planning.train is given (the grid world's)
 OLD = b'{"old": true}\n'
 COMMANDS = ("sim.run", "sim.run", "sim.run", "sim.dataset", "sim.evaluate", "planning.train")
 CI_CASES = 24  # the test's share (tests/test_fuzz.py)
@@ -155,14 +155,39 @@ def make_case(seed: int) -> Plan:
         outputs = [out]
     else:
         out = _output(rng, ".pt")
-        data = _pick(rng, ("FOLDER/data.npz", str(DATASET)), PATHS)
+        data = _pick(rng, ("FOLDER/data.npz", "FOLDER/data.npz", "FOLDER/old.json"), PATHS)
         argv = ["--data", data, "--epochs", _pick(rng, ("1",), p_bad=0.1), "--hidden", _pick(rng, ("8",)),
                 "--batch", _pick(rng, ("32", "64")), "--out", out, "--quiet"]  # fmt: skip
         if rng.random() < 0.3:
             argv += ["--depth", _pick(rng, ("1", "4"))]
-        flip_data = data == "FOLDER/data.npz"
+        flip_data = data == "FOLDER/data.npz" and rng.random() < 0.5
         outputs = [out]
     return Plan(command, tuple(argv), tuple(outputs), flip_scene, flip_model, flip_data)
+
+
+def write_tiny_dataset(path: Path, beliefs: int = 24, episodes: int = 8) -> None:
+    """A small dataset as sim.dataset writes one (random beliefs and labels on a 15 x 18 grid, three
+    questions), for planning.train to train on in a second."""
+    from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+
+    rng = np.random.default_rng(0)
+    b = rng.random((beliefs, *TINY)).astype(np.float32)
+    metadata = {
+        "format": FORMAT, "format_version": FORMAT_VERSION, "scene": "tiny", "grid_shape": list(TINY),
+        "questions": ["q0", "q1", "q2"], "depth": 1, "question_period": 5, "schedulers": ["exact"],
+        "seeds": [0, episodes - 1],
+    }  # fmt: skip
+    data = VOIDataset(
+        beliefs=b / b.sum(axis=(1, 2), keepdims=True),
+        voi_myopic=rng.random((beliefs, 3)).astype(np.float32),
+        voi_deep=rng.random((beliefs, 3)).astype(np.float32),
+        episode=(np.arange(beliefs) % episodes).astype(np.int32),
+        step=np.zeros(beliefs, dtype=np.int32),
+        scheduler=np.zeros(beliefs, dtype=np.int8),
+        metadata=metadata,
+    )
+    with path.open("wb") as f:
+        data.write(f)
 
 
 def _flip(path: Path, rng: np.random.Generator) -> None:
@@ -190,7 +215,7 @@ def _prepare(folder: Path, plan: Plan, seed: int) -> None:
     shutil.copyfile(MODEL, folder / "model.pt")
     if plan.flip_model:
         _flip(folder / "model.pt", rng)
-    shutil.copyfile(DATASET, folder / "data.npz")
+    write_tiny_dataset(folder / "data.npz")
     if plan.flip_data:
         _flip(folder / "data.npz", rng)
 
@@ -210,19 +235,24 @@ def _snapshot(folder: Path) -> dict[str, str]:
 @contextlib.contextmanager
 def _output_caught() -> Iterator[list[str]]:
     """The command's error output at the file-descriptor level (Python's, and any library's own), as
-    text at the end; its standard output (a summary, a report) goes nowhere."""
+    text at the end; its standard output (a summary, a report) goes nowhere. Python's own streams are
+    pointed there too, wherever they pointed before (a test harness replaces them)."""
     caught: list[str] = []
-    sys.stdout.flush()
-    sys.stderr.flush()
+    streams = sys.stdout, sys.stderr
+    for stream in streams:
+        stream.flush()
     saved = os.dup(1), os.dup(2)
     with tempfile.TemporaryFile() as sink, open(os.devnull, "wb") as nowhere:
         os.dup2(nowhere.fileno(), 1)
         os.dup2(sink.fileno(), 2)
+        sys.stdout = open(1, "w", closefd=False)
+        sys.stderr = open(2, "w", closefd=False)
         try:
             yield caught
         finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
+            for mine in (sys.stdout, sys.stderr):
+                mine.close()
+            sys.stdout, sys.stderr = streams
             for fd, copy in zip((1, 2), saved, strict=True):
                 os.dup2(copy, fd)
                 os.close(copy)

@@ -179,6 +179,8 @@ def test_a_name_too_long_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     long = tmp_path / ("a" * 252 + ".json")  # 257 characters
     err = one_line_exit(run_main, ["--steps", "1", "--metrics", str(long)], capsys)
     assert "File name too long" in err
+    err = one_line_exit(run_main, ["--steps", "1", "--plots", str(tmp_path / ("p" * 256))], capsys)
+    assert "File name too long" in err  # found by the fuzzer (seed 180): a traceback
     assert list(tmp_path.iterdir()) == []
 
 
@@ -403,8 +405,19 @@ def test_ray_at_an_address_that_is_no_cluster_is_one_line_and_quick(
 
     listener = socket.socket()
     listener.bind(("127.0.0.1", 0))
-    listener.listen(8)  # it takes the connection and never speaks Ray's protocol
+    listener.listen(8)
     address = f"127.0.0.1:{listener.getsockname()[1]}"
+
+    def answer_wrongly() -> None:  # it takes each connection and answers no Ray
+        while True:
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                return
+            conn.sendall(b"HTTP/1.1 404 Not Found\r\nContent-Length: 0\r\n\r\n")
+            conn.close()
+
+    threading.Thread(target=answer_wrongly, daemon=True).start()
     started = time.perf_counter()
     try:
         with pytest.raises(SweepError, match=f"cannot join Ray at {address}"):
@@ -428,7 +441,10 @@ def test_a_checkpoint_that_cannot_be_written_is_one_line_and_exit_1(tmp_path: Pa
 
     out = tmp_path / "model.pt"
     out.write_bytes(b"the old checkpoint\n")
-    data = ROOT / "tests" / "data" / "science_gridworld_depth4.npz"
+    from benchmarks.fuzz import write_tiny_dataset
+
+    data = tmp_path / "data.npz"
+    write_tiny_dataset(data)
     code = (
         "import resource, signal, sys\n"
         "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
@@ -442,4 +458,4 @@ def test_a_checkpoint_that_cannot_be_written_is_one_line_and_exit_1(tmp_path: Pa
     assert done.stderr.strip().splitlines() == [
         f"python -m planning.train: error: cannot write {out}: File too large"
     ]
-    assert out.read_bytes() == b"the old checkpoint\n" and sorted(tmp_path.iterdir()) == [out]
+    assert out.read_bytes() == b"the old checkpoint\n" and sorted(tmp_path.iterdir()) == [data, out]

@@ -116,10 +116,10 @@ class PlotFolder:
 
     def __init__(self, folder: Path | str) -> None:
         self.folder = Path(folder)
-        missing = [p for p in (self.folder, *self.folder.parents) if not p.exists()]  # deepest first
         try:
+            missing = [p for p in (self.folder, *self.folder.parents) if not p.exists()]  # deepest first
             self.folder.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
+        except OSError as err:  # a name too long, a parent that is a file, no permission
             raise OutputError(f"cannot make the plots folder {self.folder}: {reason(err)}") from None
         self._made = missing
         self.files: dict[str, PendingFile] = {}
