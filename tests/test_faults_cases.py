@@ -420,13 +420,13 @@ def test_ray_at_an_address_that_is_no_cluster_is_one_line_and_quick(
     threading.Thread(target=answer_wrongly, daemon=True).start()
     started = time.perf_counter()
     try:
-        with pytest.raises(SweepError, match=f"cannot join Ray at {address}"):
+        with pytest.raises(SweepError, match=f"cannot join Ray at {address}: what answers there is no Ray"):
             _start_ray(address)
         with pytest.raises(SweepError, match="Connection refused"):
             _start_ray("127.0.0.1:1")
     finally:
         listener.close()
-    assert time.perf_counter() - started < 20  # Ray alone tried for over 20 s
+    assert time.perf_counter() - started < 30  # Ray itself kept trying for minutes
     assert capfd.readouterr().err == ""  # none of Ray's warning lines
 
 

@@ -324,6 +324,9 @@ def _ray_call(fn: Fn, job: Any) -> dict:
 
 RAY_PORTS = {"ray://": 10001, "": 6379}  # Ray Client's port, and the cluster's (GCS) port
 REACH_S = 3.0  # seconds to wait for a Ray cluster's address to answer
+H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n"  # how an HTTP/2 (gRPC) client opens a connection
+H2_EMPTY_SETTINGS = b"\x00\x00\x00\x04\x00\x00\x00\x00\x00"  # a SETTINGS frame without settings
+H2_SETTINGS = 0x04  # the frame type a server's first frame has
 RAY_WAIT = "RAY_gcs_server_port_wait_time_s"  # Ray's own setting: tries (about a second each) to join
 RAY_TRIES = 3
 
@@ -343,10 +346,15 @@ def _check_reachable(address: str) -> None:
     if not host or not 0 < port < 65536:
         raise SweepError(f"cannot join Ray at {address}: expected HOST:PORT, ray://HOST:PORT or auto")
     try:
-        socket.create_connection((host, port), timeout=REACH_S).close()
+        with socket.create_connection((host, port), timeout=REACH_S) as probe:
+            # Ray speaks gRPC: HTTP/2, whose server answers the client's preface with a SETTINGS frame.
+            probe.sendall(H2_PREFACE + H2_EMPTY_SETTINGS)
+            head = probe.recv(9)
     except OSError as err:
         why = "no answer" if isinstance(err, TimeoutError) else (err.strerror or type(err).__name__)
         raise SweepError(f"cannot join Ray at {address}: {why}") from None
+    if len(head) < 9 or head[3] != H2_SETTINGS:
+        raise SweepError(f"cannot join Ray at {address}: what answers there is no Ray (no gRPC)")
 
 
 @contextlib.contextmanager
