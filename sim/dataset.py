@@ -35,6 +35,7 @@ from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder
 
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
+MAX_EPISODES = 100_000  # a sweep's jobs are listed up front
 TRAINING_SEEDS_FROM = 1000  # evaluation uses seeds below this (python -m sim.run and the benchmarks: 0..)
 
 
@@ -162,6 +163,8 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
     for flag, value, low in (("--episodes", args.episodes, 1), ("--steps", args.steps, 1)):
         if value < low:
             raise UsageError(f"{flag} must be at least {low}, got {value}")
+    if args.episodes > MAX_EPISODES:
+        raise UsageError(f"--episodes must be at most {MAX_EPISODES:,}, got {args.episodes}")
     limit = min(MAX_VOI_DEPTH, scenario(args.scene).max_horizon)  # the scene's own limit (Fleming: 3)
     if not 1 <= args.depth <= limit:
         raise UsageError(f"--depth must be between 1 and {limit} for scene {args.scene}, got {args.depth}")

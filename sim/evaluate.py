@@ -44,6 +44,8 @@ from world.files import OutputError, PendingFile, is_folder, json_writer
 if TYPE_CHECKING:
     from planning.voimodel import CNNVOI
 
+MAX_TRIALS = 100_000  # a sweep's jobs are listed up front
+
 
 @dataclass(frozen=True)
 class Trial:
@@ -179,6 +181,8 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
     for flag, value in (("--trials", args.trials), ("--steps", args.steps)):
         if value < 1:
             raise UsageError(f"{flag} must be at least 1, got {value}")
+    if args.trials > MAX_TRIALS:
+        raise UsageError(f"--trials must be at most {MAX_TRIALS:,}, got {args.trials}")
     if not 0 <= args.seed < 2**62:
         raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.out is not None and (args.out.suffix != ".json" or not is_folder(args.out.parent)):

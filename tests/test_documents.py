@@ -211,6 +211,49 @@ CLAIMS = [
         GRID,
         (("reward_accuracy", F3), ("policy_accuracy", F3)),
     ),
+    Claim(
+        "README.md",
+        "{} cases (seeds {}-{}), exit status 0 in {} and 2 in {}: {} tracebacks, {} changed files, {} failed "
+        "cases not in one line",
+        "docs/benchmarks/fuzz.json",
+        tuple(
+            (key, "d")
+            for key in (
+                "cases",
+                "seeds/0",
+                "seeds/1",
+                "by_exit/0",
+                "by_exit/2",
+                "tracebacks",
+                "changed_files",
+                "not_one_line",
+            )
+        ),
+    ),
+    Claim(
+        "README.md",
+        "{} statements ({} distinct) sent {} at a time to a {}-step run at one step a second (seed {}), "
+        "{} of them answered 200 (median {} ms): mean step {} s (pace error {}; target 0.05), the longest "
+        "gap {} s; the same run without a statement: mean step {} s (pace error {}); the filter counted {} "
+        "statements and not {} repeated ones",
+        "docs/benchmarks/web_flood.json",
+        (
+            ("statements_sent", "d"),
+            ("distinct_statements", "d"),
+            ("batch", "d"),
+            ("steps", "d"),
+            ("seed", "d"),
+            ("status_counts/200", "d"),
+            ("reply_ms_median", ".0f"),
+            ("mean_step_s", F3),
+            ("pace_error", F3),
+            ("max_step_s", F3),
+            ("control_mean_step_s", F3),
+            ("control_pace_error", F3),
+            ("statements_counted", "d"),
+            ("repeated_statements", "d"),
+        ),
+    ),
 ]
 
 

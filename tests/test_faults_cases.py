@@ -459,3 +459,22 @@ def test_a_checkpoint_that_cannot_be_written_is_one_line_and_exit_1(tmp_path: Pa
         f"python -m planning.train: error: cannot write {out}: File too large"
     ]
     assert out.read_bytes() == b"the old checkpoint\n" and sorted(tmp_path.iterdir()) == [data, out]
+
+
+@pytest.mark.parametrize(
+    ("main", "argv", "expected"),
+    [
+        (run_main, ["--steps", "2", "--question-period", str(2**64)], "between 1 and 1,000 steps"),
+        (dataset_main, ["--episodes", str(2**64), "--out", "OUT.npz"], "at most 100,000"),
+        (evaluate_main, ["--trials", str(2**64)], "at most 100,000"),
+    ],
+    ids=["question-period", "dataset-episodes", "evaluate-trials"],
+)
+def test_counts_that_would_hang_are_refused(
+    tmp_path: Path, main: Main, argv: list[str], expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Found by the fuzzer (seeds 333 and 267): 2**64 jobs listed up front, or a motion prediction of
+    2**64 steps for every question, hung the command."""
+    argv = [a.replace("OUT", str(tmp_path / "d")) for a in argv]
+    assert expected in one_line_exit(main, argv, capsys)
+    assert list(tmp_path.iterdir()) == []

@@ -17,6 +17,7 @@ from sim.environments.scenarios import PRIORS
 from world.simulation import WorldSettings
 
 MAX_VOI_DEPTH = 4  # the deepest look-ahead of any scenario (each scenario has its own limit, `max_horizon`)
+MAX_QUESTION_PERIOD = 1_000  # steps: VOI of depth > 1 predicts the belief over whole periods
 
 
 @dataclass(frozen=True)
@@ -61,8 +62,11 @@ class EpisodeSettings:
             raise ValueError(
                 f"voi depth (--horizon) must be between 1 and {MAX_VOI_DEPTH}, got {self.voi_depth}"
             )
-        if self.question_period is not None and self.question_period < 1:
-            raise ValueError(f"question period must be at least 1, got {self.question_period}")
+        if self.question_period is not None and not 1 <= self.question_period <= MAX_QUESTION_PERIOD:
+            raise ValueError(
+                f"question period must be between 1 and {MAX_QUESTION_PERIOD:,} steps, "
+                f"got {self.question_period}"
+            )
         if not (math.isfinite(self.question_cost) and self.question_cost >= 0.0):
             raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
         if self.prior is not None and self.prior not in PRIORS:
