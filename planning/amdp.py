@@ -22,6 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from estimation.belief import entropy
+from world.files import is_file
 
 POLICY_FORMAT = "deepvoi-amdp-policy"
 POLICY_VERSION = 1
@@ -220,7 +221,7 @@ def _fill_unlearned(policy: np.ndarray, learned: np.ndarray, features: BeliefFea
 def load_policy(path: Path | str, n_cells: int, n_actions: int) -> AMDPPolicy:
     """Read a policy file; PolicyError (one line) for anything that is not a whole one for this grid."""
     path = Path(path)
-    if not path.is_file():
+    if not is_file(path):
         raise PolicyError(f"AMDP policy file {path} does not exist")
     try:
         with np.load(path, allow_pickle=False) as data:

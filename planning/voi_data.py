@@ -10,6 +10,8 @@ from typing import BinaryIO
 
 import numpy as np
 
+from world.files import is_file
+
 FORMAT = "deepvoi-voi-dataset"
 FORMAT_VERSION = 1
 ARRAYS = ("beliefs", "voi_myopic", "voi_deep", "episode", "step", "scheduler")
@@ -112,7 +114,7 @@ class VOIDataset:
 def load_dataset(path: Path | str) -> VOIDataset:
     """Read a dataset file; DatasetError (one clear line) for anything that is not a whole one."""
     path = Path(path)
-    if not path.is_file():
+    if not is_file(path):
         raise DatasetError(f"dataset file {path} does not exist")
     try:
         with np.load(path, allow_pickle=False) as data:

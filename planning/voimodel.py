@@ -20,6 +20,7 @@ import torch
 
 from planning.errors import ModelError
 from planning.voinet import NetConfig, VOINet, belief_images
+from world.files import is_file
 
 CHECKPOINT_FORMAT = "deepvoi-cnn"
 CHECKPOINT_VERSION = 1
@@ -108,7 +109,7 @@ def load_checkpoint(path: Path | str) -> TrainedModel:
     """Read a checkpoint with `weights_only=True`; ModelError (one line) for anything else, a
     network with weights that are not finite numbers included."""
     path = Path(path)
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"model file {path} does not exist")
     blob = _read_blob(path)
     if not isinstance(blob, dict) or blob.get("format") != CHECKPOINT_FORMAT:

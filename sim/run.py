@@ -23,7 +23,7 @@ from sim.person import cli as live
 from world import names
 from world.cli import Parser, UsageError
 from world.errors import RenderingError, SceneError
-from world.files import OutputError, PendingFile, is_folder, json_writer
+from world.files import OutputError, PendingFile, exists, is_folder, json_writer
 
 if TYPE_CHECKING:
     from sim.outputs.plots import PlotFolder
@@ -201,13 +201,6 @@ def _check_collisions(args: argparse.Namespace) -> None:
             raise UsageError(f"{flag} {path} is one of the plots --plots writes")
 
 
-def _exists(path: Path) -> bool:
-    try:
-        return path.exists()
-    except OSError:  # a name too long to look up: writing it says so
-        return False
-
-
 def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     if args.scene not in scenario_names() and not args.scene.lower().endswith(".xml"):
         raise UsageError(f"unknown scene {args.scene!r}; known scenes: {', '.join(scenario_names())}")
@@ -218,7 +211,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
         raise UsageError(f"--horizon of {args.scene!r} must be between 1 and {limit}, got {args.horizon}")
     _check_output_file(args.video, "--video", ".mp4")
     _check_output_file(args.metrics, "--metrics", ".json")
-    if args.plots is not None and _exists(args.plots) and not is_folder(args.plots):
+    if args.plots is not None and exists(args.plots) and not is_folder(args.plots):
         raise UsageError(f"--plots {args.plots} exists and is not a folder")
     _check_collisions(args)
     live.guard_settings(args)

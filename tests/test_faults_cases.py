@@ -181,6 +181,10 @@ def test_a_name_too_long_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "File name too long" in err
     err = one_line_exit(run_main, ["--steps", "1", "--plots", str(tmp_path / ("p" * 256))], capsys)
     assert "File name too long" in err  # found by the fuzzer (seed 180): a traceback
+    from planning.train import main as train_main
+
+    err = one_line_exit(train_main, ["--data", str(long), "--out", str(tmp_path / "m.pt")], capsys)
+    assert "does not exist" in err  # found by the fuzzer (seed 409): a traceback
     assert list(tmp_path.iterdir()) == []
 
 

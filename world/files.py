@@ -37,6 +37,22 @@ def is_folder(path: Path) -> bool:
         return False
 
 
+def is_file(path: Path) -> bool:
+    """Whether `path` is a file; False for a path the system cannot even look up (a name too long)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
+def exists(path: Path) -> bool:
+    """Whether `path` exists; False for a path the system cannot even look up (a name too long)."""
+    try:
+        return path.exists()
+    except OSError:
+        return False
+
+
 class PendingFile:
     """An output on its way to `path`. Creating one creates `<name>.part` (replacing a stale one
     left by a killed run) and locks it, so an unusable path fails before any work and two runs

@@ -12,6 +12,7 @@ import numpy as np
 from world import names
 from world.backend import load_mujoco
 from world.errors import SceneError
+from world.files import is_file
 from world.layout import (
     CameraMount,
     CameraSpec,
@@ -66,7 +67,7 @@ def scene_path(name: str) -> Path:
 def compile_model(path: Path | str) -> mujoco.MjModel:
     """Compile an MJCF file; SceneError naming the file and MuJoCo's message on failure."""
     path = Path(path)
-    if not path.is_file():
+    if not is_file(path):
         raise SceneError(f"scene file {path} does not exist")
     mj = load_mujoco()
     # MuJoCo's warnings (a NaN in the XML) would go to the terminal and to MUJOCO_LOG.TXT in the

@@ -22,7 +22,7 @@ from sim.experiments.learning import learning
 from sim.experiments.study import Study
 from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
 from world.cli import Parser, UsageError
-from world.files import OutputError, PendingFile, json_writer, reason
+from world.files import OutputError, PendingFile, exists, json_writer, reason
 
 
 def run(study: Study) -> dict:
@@ -74,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _usable_folder(folder: Path, flag: str) -> None:
     """Make the folder (with its parents) now, so that one that cannot be made fails before the study."""
-    if folder.exists() and not folder.is_dir():
+    if exists(folder) and not folder.is_dir():
         raise UsageError(f"{flag} {folder} exists and is not a folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)

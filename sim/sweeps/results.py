@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from world.files import write_atomic, write_json_atomic
+from world.files import exists, write_atomic, write_json_atomic
 
 FORMAT = "deepvoi-sweep"
 FORMAT_VERSION = 1
@@ -85,7 +85,7 @@ class ResultsFolder:
         parent = folder.parent if str(folder.parent) else Path(".")
         if not parent.is_dir():
             raise ResultsError(f"results folder {folder}: its parent folder {parent} does not exist")
-        if folder.exists() and not folder.is_dir():
+        if exists(folder) and not folder.is_dir():
             raise ResultsError(f"results folder {folder} is a file, not a folder")
         if (folder / HEADER).exists():
             self._check_header(folder / HEADER)
