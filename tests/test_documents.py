@@ -234,8 +234,8 @@ CLAIMS = [
         "README.md",
         "{} statements ({} distinct) sent {} at a time to a {}-step run at one step a second (seed {}), "
         "the {} after the first answered 200 (median {} ms): mean step {} s (pace error {}; target 0.05), "
-        "the longest gap {} s; the same run without a statement: mean step {} s (pace error {}); the filter counted {} "
-        "statements and not {} repeated ones",
+        "the longest gap {} s; the same run without a statement: mean step {} s (pace error {}); "
+        "the filter counted {} statements and not {} repeated ones",
         "docs/benchmarks/web_flood.json",
         (
             ("statements_sent", "d"),
