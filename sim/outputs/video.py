@@ -6,6 +6,7 @@ import collections
 import errno
 import os
 import re
+import signal
 import subprocess
 import threading
 from fractions import Fraction
@@ -107,6 +108,10 @@ class VideoWriter:
             "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", str(crf), "-preset", "veryfast",
             "-movflags", "+faststart", "-f", "mp4", str(self.part),
         ]  # fmt: skip
+        # A Ctrl-C while the encoder starts would leave it running unknown to this writer (and free to
+        # create the temporary file again after it was removed): SIGINT waits until it is known.
+        main = threading.current_thread() is threading.main_thread()
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if main else None
         try:
             self._process = subprocess.Popen(
                 command,
@@ -117,6 +122,9 @@ class VideoWriter:
             )
         except OSError as err:
             raise VideoError(f"cannot start ffmpeg for {self.path}: {err.strerror or err}") from None
+        finally:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         assert self._process.stderr is not None
         self._reader = threading.Thread(
             target=self._read_stderr, args=(self._process.stderr,), name="ffmpeg-stderr", daemon=True
