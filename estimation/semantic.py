@@ -135,6 +135,11 @@ class UnknownStatement(ValueError):
     """A sentence outside the dictionary."""
 
 
+def _shown(text: str, limit: int = 80) -> str:
+    """A person's words as an error message quotes them: cut to `limit` characters."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 _RELATION = (
     r"(near|inside|outside|behind|in\s+front\s+of|(?:to\s+the\s+)?left\s+of|(?:to\s+the\s+)?right\s+of)"
 )
@@ -237,7 +242,7 @@ class Dictionary:
             if subject.lower() == wanted and self.supports(relation, subject):
                 return subject
         known = "; ".join(f"{rel} the {subj.lower()}" for rel, subj in self.subjects)
-        raise UnknownStatement(f"{sentence!r} is not in the dictionary; it knows: {known}")
+        raise UnknownStatement(f"{_shown(sentence)!r} is not in the dictionary; it knows: {known}")
 
     def parse(self, sentence: str) -> Statement:
         """'The robber is near the dining table' / 'The robber is not behind the fridge' -> Statement;
@@ -245,8 +250,8 @@ class Dictionary:
         match = _STATEMENT.match(sentence)
         if match is None:
             raise UnknownStatement(
-                f"cannot read {sentence!r}: expected 'The robber is [not] <{'|'.join(RELATIONS)}> the "
-                "<landmark or room>'"
+                f"cannot read {_shown(sentence)!r}: expected 'The robber is [not] "
+                f"<{'|'.join(RELATIONS)}> the <landmark or room>'"
             )
         negation, relation, phrase = match.groups()
         relation = _relation_of(relation)
@@ -257,7 +262,7 @@ class Dictionary:
         match = _QUESTION.match(text)
         if match is None:
             expected = f"expected 'Is the robber <{'|'.join(RELATIONS)}> the ...?'"
-            raise UnknownStatement(f"cannot read question {text!r}: {expected}")
+            raise UnknownStatement(f"cannot read question {_shown(text)!r}: {expected}")
         relation, phrase = match.groups()
         relation = _relation_of(relation)
         return relation, self._subject(relation, phrase, text)

@@ -23,6 +23,7 @@ from estimation.semantic import Dictionary, Human, SimulatedHuman
 from estimation.trust import TrustBelief
 from planning.context import SearchContext
 from planning.cop import CopAgent
+from planning.errors import ModelError
 from planning.mpc import MPC
 from planning.navigation import Navigator
 from planning.paths import PathPlanner
@@ -223,6 +224,11 @@ class Episode(QuestionLoop):
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
+        if self.scheduler_name == "amdp" and s.model is None:
+            raise ModelError(
+                f"amdp is the grid world's scheduler (--scene gridworld); scene {self.scenario.name!r} has "
+                "no AMDP policy of its own (give one with --model)"
+            )
         shipped = None if s.model else self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
         model = s.model or (None if shipped is None else str(shipped))
         scheduler = make_scheduler(

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from world.files import write_atomic, write_json_atomic
+from world.files import exists, write_atomic, write_json_atomic
 
 FORMAT = "deepvoi-sweep"
 FORMAT_VERSION = 1
@@ -85,7 +85,7 @@ class ResultsFolder:
         parent = folder.parent if str(folder.parent) else Path(".")
         if not parent.is_dir():
             raise ResultsError(f"results folder {folder}: its parent folder {parent} does not exist")
-        if folder.exists() and not folder.is_dir():
+        if exists(folder) and not folder.is_dir():
             raise ResultsError(f"results folder {folder} is a file, not a folder")
         if (folder / HEADER).exists():
             self._check_header(folder / HEADER)
@@ -146,8 +146,16 @@ class ResultsFolder:
             raise ResultsError(f"episode file {path} is not a {FORMAT} episode file")
         if record.get("sweep") != self.sweep_id or record.get("job") != job_record(job):
             raise ResultsError(f"episode file {path} belongs to another sweep or job; use another folder")
-        plain = record["result"]
-        return {k: arrays[k] if k in arrays else plain[k] for k in record["keys"]}
+        plain, keys = record.get("result"), record.get("keys")
+        if (
+            not isinstance(plain, dict)
+            or not isinstance(keys, list)
+            or not all(isinstance(k, str) and (k in arrays or k in plain) for k in keys)
+        ):
+            raise ResultsError(
+                f"episode file {path} does not hold a whole result; remove it to run that episode again"
+            )
+        return {k: arrays[k] if k in arrays else plain[k] for k in keys}
 
     def save(self, job: Any, result: dict) -> None:
         """Write the finished episode's file (whole or not at all)."""
