@@ -1,9 +1,10 @@
-"""`python -m benchmarks.tables [--check]`: write the README's measured tables from their JSON in docs/.
+"""`python -m benchmarks.tables [--check]`: write the measured tables of README.md and docs/RESULTS.md
+from their JSON in docs/.
 
-Each table sits in README.md between `<!-- table:NAME -->` and `<!-- /table:NAME -->`; its rows are
-made here from the JSON a named benchmark command wrote, so the text cannot drift from the
-measurement. `--check` changes nothing and exits 1 when a table differs from its JSON (the test
-suite runs the same check).
+Each table sits in its document between `<!-- table:NAME -->` and `<!-- /table:NAME -->`; its rows are
+made here from the JSON a named command wrote (`TABLES`: one entry per table), so the text cannot
+drift from the measurement. `--check` changes nothing and exits 1 when a table differs from its JSON
+(the test suite runs the same check).
 """
 
 from __future__ import annotations
@@ -12,11 +13,17 @@ import json
 import re
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+
+from world.files import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
+RESULTS = "docs/RESULTS.md"
 DOCS = ROOT / "docs" / "benchmarks"
+EVALUATE = ("docs/benchmarks/evaluate_depth1.json", "docs/benchmarks/evaluate_depth3.json")
+GRID = "docs/gridworld/results.json"
 
 LABELS = {
     "oracle": "oracle (the truth at every step: the limit)",
@@ -65,47 +72,251 @@ def search_table(figures: dict) -> str:
     return "\n".join([head, *rows])
 
 
-# name -> (the JSON it is made from, relative to docs/benchmarks, and its renderer)
-TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
-    "search": ("search.json", search_table),
+# The Fleming formulation study (`python -m benchmarks cnn --data fleming_d3.npz --json`, cnn.json)
+FORMULATION_LABELS = {
+    (3, "policy adam"): "**policy adam max** (shipped)",
+    (3, "reward adam"): "reward adam max (62 classes)",
+    (3, "policy sgd"): "policy sgd max (the paper's optimiser)",
 }
 
 
+def _run_name(run: str) -> str:
+    """'policy adam' -> 'policy adam max': the encoding named, max where the run names none."""
+    return run if run.split()[-1] in ("max", "density", "log") else f"{run} max"
+
+
+def formulations_table(figures: dict) -> str:
+    head = (
+        "| T | formulation, optimiser, encoding | epochs (best) | val top-1 | test top-1 | test top-3 "
+        "| test within 1 % | test regret | ms per decision | train s | MB |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    rows = []
+    for r in (r for r in figures["runs"] if r["fraction"] == 1.0):
+        label = FORMULATION_LABELS.get((r["depth"], r["run"]), _run_name(r["run"]))
+        v, t = r["validation"], r["test"]
+        rows.append(
+            f"| {r['depth']} | {label} | {r['epochs_run']} ({r['best_epoch']}) | {v['top1_agreement']:.3f} "
+            f"| {t['top1_agreement']:.3f} | {t['top3_agreement']:.3f} | {t['within_1pct']:.3f} "
+            f"| {t['regret']:.4f} | {r['cnn_ms']:.2f} | {r['train_s']:.0f} | {r['checkpoint_mb']:g} |"
+        )
+    return "\n".join([head, *rows])
+
+
+def datasize_table(figures: dict) -> str:
+    """The run chosen on validation at each depth, on every fraction of the data (depth 1 first)."""
+    head = (
+        "| T | run | fraction | training beliefs | test top-1 | test top-3 | test within 1 % "
+        "| test regret |\n|---|---|---|---|---|---|---|---|"
+    )
+    rows = []
+    for depth in sorted(figures["depths"]):
+        best = figures["best_on_validation"][str(depth)]
+        runs = [r for r in figures["runs"] if r["depth"] == depth and r["run"] == best]
+        for r in sorted(runs, key=lambda r: r["fraction"]):
+            t = r["test"]
+            rows.append(
+                f"| {depth} | {_run_name(best)} | {r['fraction']} | {r['train_beliefs']} "
+                f"| {t['top1_agreement']:.3f} | {t['top3_agreement']:.3f} | {t['within_1pct']:.3f} "
+                f"| {t['regret']:.4f} |"
+            )
+    return "\n".join([head, *rows])
+
+
+# The closed-loop evaluation (`python -m sim.evaluate ... --json`, evaluate_depth{1,3}.json)
+def evaluation_table(*runs: dict) -> str:
+    head = (
+        "| depth | decisions | distinct beliefs | top-1 | regret | normalised regret | top-1, every decision "
+        "| regret, every decision |\n|---|---|---|---|---|---|---|---|"
+    )
+    rows = [
+        f"| depth {r['horizon']} | {r['decisions']} | {r['unique_decisions']} | {r['top1_agreement']:.3f} "
+        f"| {r['regret']:.4f} | {r['normalised_regret']:.4f} | {r['all_decisions']['top1_agreement']:.3f} "
+        f"| {r['all_decisions']['regret']:.4f} |"
+        for r in runs
+    ]
+    return "\n".join([head, *rows])
+
+
+def evaluation_baselines_table(*runs: dict) -> str:
+    head = "| T | baseline | top-1 | regret | normalised regret |\n|---|---|---|---|---|"
+    rows = [
+        f"| depth {r['horizon']} | {name} | {b['top1_agreement']:.3f} | {b['regret']:.4f} "
+        f"| {b['normalised_regret']:.4f} |"
+        for r in runs
+        for name, b in r["baselines"].items()
+    ]
+    return "\n".join([head, *rows])
+
+
+# The grid-world study (`python -m sim.experiments gridworld --json`, docs/gridworld/results.json)
+GRID_LABELS = {
+    "cnn_policy": "CNN, policy learning (shipped)",
+    "cnn_reward": "CNN, reward learning",
+    "amdp": "AMDP, the paper's (MAP cell and entropy bin)",
+    "amdp_mass": "stronger AMDP (patch masses, entropy decrease, own beliefs)",
+    "most_mass": "most-mass (the most belief mass on a camera's patch)",
+    "uncertain": "uncertain (the report nearest an even chance)",
+    "constant": "constant (the camera most often best in training)",
+    "exact": "exact VOI, 4 steps ahead",
+    "random": "random camera",
+}
+
+
+def _ci(entry: dict, digits: int) -> str:
+    low, high = entry["ci95"]
+    return f"{entry['mean']:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def grid_heldout_table(figures: dict) -> str:
+    head = (
+        f"| held out ({figures['policy_test']['decisions']:,} steps) | best-camera accuracy "
+        "| pick within 1 % of the best | best among the top 3 | regret |\n|---|---|---|---|---|"
+    )
+    rows = [
+        f"| {label} | {t['accuracy']:.3f} | {t['within_1pct']:.3f} | {t['top3']:.3f} | {t['regret']:.4f} |"
+        for label, t in (
+            ("policy learning (shipped, `gridworld_depth4.pt`)", figures["policy_test"]),
+            ("reward learning", figures["reward_test"]),
+        )
+    ]
+    return "\n".join([head, *rows])
+
+
+def grid_datasize_table(figures: dict) -> str:
+    fractions = list(figures["degradation"]["policy"])
+    head = f"| fraction | {' | '.join(fractions)} |\n|---|{'---|' * len(fractions)}"
+    rows = [
+        f"| {formulation} learning | "
+        + " | ".join(f"{figures['degradation'][formulation][f]['accuracy']:.3f}" for f in fractions)
+        + " |"
+        for formulation in ("policy", "reward")
+    ]
+    return "\n".join([head, *rows])
+
+
+def grid_agreement_table(figures: dict) -> str:
+    a = figures["agreement"]
+    head = (
+        f"| {a['beliefs']:,} distinct held-out beliefs | top-1 | pick within 1 % of the best | regret "
+        "| normalised regret |\n|---|---|---|---|---|"
+    )
+    rows = []
+    for name, r in a["rows"].items():
+        label = GRID_LABELS[name] + (f": camera {a['constant_camera']}" if name == "constant" else "")
+        label += " (expected)" if name == "random" else ""
+        rows.append(
+            f"| {label} | {r['top1_agreement']:.3f} | {r['within_1pct']:.3f} | {r['regret']:.4f} "
+            f"| {r['normalised_regret']:.3f} |"
+        )
+    return "\n".join([head, *rows])
+
+
+def grid_loop_table(figures: dict) -> str:
+    head = (
+        "| scheduler | mean entropy (nats) [95 %] | mean MAP error (m) [95 %] | ms per decision |\n"
+        "|---|---|---|---|"
+    )
+    rows = [
+        f"| {GRID_LABELS[name]} | {_ci(r['mean_entropy'], 3)} | {_ci(r['mean_map_error'], 2)} "
+        f"| {r['decision_ms']:.2f} |"
+        for name, r in figures["schedulers"].items()
+    ]
+    return "\n".join([head, *rows])
+
+
+def _pair_cell(entry: dict) -> str:
+    d = entry["difference"]
+    low, high = d["ci95"]
+    text = f"{d['mean']:+.3f} [{low:+.3f}, {high:+.3f}] ({100 * entry['relative']:+.1f} %), {entry['wins']}"
+    if "losses" in entry:
+        text += f"/{entry['losses']}, p = {entry['sign_test_p']:.2g}"
+    return text
+
+
+def grid_paired_table(figures: dict) -> str:
+    head = (
+        "| first - second | entropy (nats) [95 %] (relative), seeds lower/higher, sign test "
+        "| MAP error (m) [95 %] (relative), seeds lower/higher, sign test |\n|---|---|---|"
+    )
+    rows = []
+    for pair, row in figures["paired"].items():
+        first, second = pair.split(" - ")
+        rows.append(f"| {first} - {second} | {_pair_cell(row['entropy'])} | {_pair_cell(row['map_error'])} |")
+    return "\n".join([head, *rows])
+
+
+@dataclass(frozen=True)
+class Table:
+    """One measured table: where it sits, the JSON it is made from and the function that writes it."""
+
+    name: str
+    document: str  # relative to the repository
+    sources: tuple[str, ...]  # the JSON, relative to the repository; the renderer takes one dict each
+    make: Callable[..., str]
+
+
+TABLES: list[Table] = [
+    Table("search", "README.md", ("docs/benchmarks/search.json",), search_table),
+    Table("formulations", RESULTS, ("docs/benchmarks/cnn.json",), formulations_table),
+    Table("evaluation", RESULTS, EVALUATE, evaluation_table),
+    Table("evaluation-baselines", RESULTS, EVALUATE, evaluation_baselines_table),
+    Table("datasize", RESULTS, ("docs/benchmarks/cnn.json",), datasize_table),
+    Table("gridworld-heldout", RESULTS, (GRID,), grid_heldout_table),
+    Table("gridworld-datasize", RESULTS, (GRID,), grid_datasize_table),
+    Table("gridworld-agreement", RESULTS, (GRID,), grid_agreement_table),
+    Table("gridworld-loop", RESULTS, (GRID,), grid_loop_table),
+    Table("gridworld-paired", RESULTS, (GRID,), grid_paired_table),
+]
+DOCUMENTS = tuple(dict.fromkeys(t.document for t in TABLES))
+
+
 def _pattern(name: str) -> re.Pattern[str]:
-    return re.compile(rf"(<!-- table:{name} -->\n)(.*?)(<!-- /table:{name} -->)", re.S)
+    return re.compile(rf"(<!-- table:{re.escape(name)} -->\n)(.*?)(<!-- /table:{re.escape(name)} -->)", re.S)
 
 
 def _replacement(table: str) -> Callable[[re.Match[str]], str]:
     return lambda match: match.group(1) + table + "\n" + match.group(3)
 
 
-def render(text: str) -> str:
-    """`text` with every table replaced by the one made from its JSON."""
-    for name, (source, make) in TABLES.items():
-        figures = json.loads((DOCS / source).read_text())
-        table = make(figures)
-        text, count = _pattern(name).subn(_replacement(table), text)
+def render(text: str, document: str = "README.md", root: Path = ROOT) -> str:
+    """`text` (the document `document`) with every table of it replaced by the one made from its JSON
+    (read under `root`)."""
+    for table in (t for t in TABLES if t.document == document):
+        made = table.make(*(json.loads((root / source).read_text()) for source in table.sources))
+        text, count = _pattern(table.name).subn(_replacement(made), text)
         if count != 1:
-            raise ValueError(f"README.md must hold the table {name!r} once between its markers, not {count}")
+            raise ValueError(
+                f"{document} must hold the table {table.name!r} once between its markers, not {count}"
+            )
     return text
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, root: Path = ROOT) -> int:
     args = sys.argv[1:] if argv is None else argv
-    text = README.read_text()
-    try:
-        new = render(text)
-    except (OSError, ValueError, KeyError) as err:  # a missing or malformed JSON, a marker lost
-        print(f"python -m benchmarks.tables: error: {err}", file=sys.stderr)
-        return 2
-    if "--check" in args:
-        if new != text:
-            message = "the README's tables differ from their JSON: run python -m benchmarks.tables"
-            print(message, file=sys.stderr)
-            return 1
-        return 0
-    if new != text:
-        README.write_text(new)
+    stale = []
+    for document in DOCUMENTS:
+        path = root / document
+        try:
+            text = path.read_text()
+            new = render(text, document, root)
+        except (
+            OSError,
+            ValueError,
+            KeyError,
+            TypeError,
+        ) as err:  # a missing or malformed JSON, a marker lost
+            print(f"python -m benchmarks.tables: error: {err}", file=sys.stderr)
+            return 2
+        if new == text:
+            continue
+        stale.append(document)
+        if "--check" not in args:
+            write_atomic(path, lambda stream, new=new: stream.write(new.encode()))
+    if "--check" in args and stale:
+        message = f"tables in {', '.join(stale)} differ from their JSON: run python -m benchmarks.tables"
+        print(message, file=sys.stderr)
+        return 1
     return 0
 
 

@@ -37,6 +37,7 @@ def camera_queries(
                 p_yes=np.where(in_patch(grid, c), c.detection_rate, rate),
                 relation="in view of",
                 subject=c.name,
+                rates=(rate, c.detection_rate),
             )
             for i, (c, rate) in enumerate(zip(cameras, rates, strict=True))
         ]

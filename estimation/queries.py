@@ -12,13 +12,16 @@ import numpy as np
 class Query:
     """A yes/no question: `p_yes[row, col]` = P(answer is yes | robber in that cell).
 
-    `p_yes` already includes the answerer's error model; it is read-only.
+    `p_yes` already includes the answerer's error model; it is read-only. `rates` are that model's
+    P(yes) where the subject surely does not hold and where it surely holds (a camera's false-alarm
+    and detection rates); None: the least and the most of `p_yes` over the grid.
     """
 
     text: str
     p_yes: np.ndarray
     relation: str = ""  # e.g. "near" or "inside"
     subject: str = ""  # the landmark or room the question is about
+    rates: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         p = np.asarray(self.p_yes, dtype=np.float64)
@@ -26,9 +29,21 @@ class Query:
             raise ValueError(f"p_yes of {self.text!r} must be a (rows, cols) array, got {p.shape}")
         if not np.all(np.isfinite(p)) or p.min() < 0.0 or p.max() > 1.0:
             raise ValueError(f"p_yes of {self.text!r} must lie in [0, 1]")
+        if self.rates is not None:
+            low, high = (float(r) for r in self.rates)
+            if not (0.0 <= low <= 1.0 and 0.0 <= high <= 1.0):
+                raise ValueError(f"the answer rates of {self.text!r} must lie in [0, 1], got {self.rates}")
+            object.__setattr__(self, "rates", (low, high))
         p = p.copy()
         p.flags.writeable = False
         object.__setattr__(self, "p_yes", p)
+
+    @property
+    def answer_rates(self) -> tuple[float, float]:
+        """P(yes) where the subject does not hold and where it holds (see `rates`)."""
+        if self.rates is not None:
+            return self.rates
+        return float(self.p_yes.min()), float(self.p_yes.max())
 
     def likelihood(self, answer: bool) -> np.ndarray:
         """P(this answer | cell) on the grid."""
@@ -70,6 +85,20 @@ class QuerySet:
     @property
     def texts(self) -> tuple[str, ...]:
         return tuple(q.text for q in self.queries)
+
+    def answer_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n_queries,) P(yes) of each query where its subject does not hold, and where it holds."""
+        rates = np.array([q.answer_rates for q in self.queries], dtype=np.float64)
+        return rates[:, 0], rates[:, 1]
+
+    def subject_maps(self) -> np.ndarray:
+        """(n_queries, rows, cols) how surely each query's subject holds at each cell, in [0, 1]:
+        P(yes) rescaled by the query's answer rates (a camera's patch, a room's semantic probability);
+        0 everywhere for a query whose two rates are equal (its answer says nothing)."""
+        low, high = (r[:, None, None] for r in self.answer_rates())
+        span = high - low
+        scaled = np.divide(self.p_yes - low, span, out=np.zeros_like(self.p_yes), where=span != 0)
+        return np.clip(scaled, 0.0, 1.0)
 
     def index(self, text: str) -> int:
         """Position of the query with this exact text."""

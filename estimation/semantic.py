@@ -139,7 +139,8 @@ class Dictionary:
     def query(self, relation: str, subject: str, human: HumanErrorModel = HumanErrorModel()) -> Query:
         p_true = self.truth(relation, subject, self.grid.centres())
         text = question_text(relation, subject)
-        return Query(text, human.p_yes(p_true), relation=relation, subject=subject)
+        rates = (human.false_alarm_rate, human.hit_rate)
+        return Query(text, human.p_yes(p_true), relation=relation, subject=subject, rates=rates)
 
     def query_set(self, human: HumanErrorModel = HumanErrorModel()) -> QuerySet:
         """The scene's questions as a QuerySet (Fleming: 10 'near' landmarks, 6 'inside' rooms)."""

@@ -2,7 +2,10 @@
 
 They are what a learned or planned scheduler must beat to earn its cost:
 
-- `most-mass`: the question whose subject holds the most belief mass, E_b[P(yes | x)] largest.
+- `most-mass`: the question whose subject holds the most belief mass, E_b[s(x)] largest, s the
+  question's subject map (`QuerySet.subject_maps`: a camera's patch, a room's semantic probability).
+  Where every question shares its answer rates (Fleming's 16, one person's error model), P(yes) is the
+  same rising function of that mass for every question, and the scores are E_b[P(yes | x)] itself.
 - `uncertain`: the question whose answer is most uncertain, E_b[P(yes | x)] nearest 1/2 (for a
   binary answer with a fixed error model this is close to the most informative single question).
 - `likely-room`: ask about the room with the most belief mass, then about the landmark with the most
@@ -29,8 +32,14 @@ def p_yes_under(belief: np.ndarray, queries: QuerySet) -> np.ndarray:
 
 
 def most_mass_scores(belief: np.ndarray, queries: QuerySet) -> np.ndarray:
-    """Higher for a question whose subject holds more belief mass."""
-    return p_yes_under(belief, queries)
+    """Higher for a question whose subject holds more belief mass (see the module docstring): the
+    mass itself, or P(yes) where every question shares its answer rates (the same order, the very
+    numbers the Fleming figures were measured with)."""
+    low, high = queries.answer_rates()
+    if np.all(low == low[0]) and np.all(high == high[0]) and high[0] > low[0]:
+        return p_yes_under(belief, queries)
+    b = np.asarray(belief, dtype=np.float64)
+    return np.tensordot(queries.subject_maps(), b, axes=([1, 2], [0, 1]))
 
 
 def uncertain_scores(belief: np.ndarray, queries: QuerySet) -> np.ndarray:

@@ -198,7 +198,8 @@ def _cnn(inputs: SchedulerInputs) -> Scheduler:
 
 @dataclass(eq=False)
 class AMDPScheduler:
-    """Asks the camera (question) the AMDP's stationary policy gives the belief's feature state."""
+    """Asks the camera (question) the AMDP's stationary policy gives the belief's feature state (the
+    paper's MAP cell and entropy bin, or the stronger AMDP's masses on the cameras' patches)."""
 
     queries: QuerySet
     policy: AMDPPolicy
@@ -218,7 +219,7 @@ def _amdp(inputs: SchedulerInputs) -> Scheduler:
         raise ModelError("the amdp scheduler needs a policy file (SchedulerInputs.model)")
     n_cells = int(inputs.queries.p_yes.shape[1] * inputs.queries.p_yes.shape[2])
     try:
-        policy = load_policy(inputs.model, n_cells, len(inputs.queries))
+        policy = load_policy(inputs.model, n_cells, len(inputs.queries), inputs.queries.subject_maps())
     except PolicyError as err:
         raise ModelError(str(err)) from None
     made_for = policy.metadata.get("scene")

@@ -13,6 +13,7 @@ import scipy.sparse as sp
 from planning.amdp import (
     AMDPSettings,
     BeliefFeatures,
+    MassFeatures,
     PolicyError,
     load_policy,
     reward_matrix,
@@ -131,3 +132,71 @@ def test_the_amdp_scheduler_asks_the_policys_camera(tmp_path: Path) -> None:
         assert decision is not None and decision.index == policy.actions[f.state(belief)]
     with pytest.raises(ModelError, match="made for scene 'field'"):
         make_scheduler("amdp", SchedulerInputs(queries, scene="fleming", model=str(path)))
+
+
+def two_patches() -> np.ndarray:
+    """Subject maps on a 2 x 3 grid: camera 0 sees the left column, camera 1 the two right cells below."""
+    maps = np.zeros((2, 2, 3))
+    maps[0, :, 0] = 1.0
+    maps[1, 1, 1:] = 1.0
+    return maps
+
+
+def test_mass_features_are_the_bins_of_each_patchs_mass() -> None:
+    f = MassFeatures(two_patches(), edges=(0.1, 0.5))  # bins [0, 0.1), [0.1, 0.5), [0.5, 1]
+    assert f.n_bins == 3 and f.n_states == 9 and f.n_cells == 6
+    belief = np.array([[0.3, 0.05, 0.05], [0.3, 0.2, 0.1]])  # masses: camera 0 0.6, camera 1 0.3
+    assert f.masses(belief) == pytest.approx([0.6, 0.3])
+    assert f.bins(belief).tolist() == [2, 1]
+    assert f.state(belief) == 2 + 1 * 3
+    edge = np.array([[0.05, 0.45, 0.0], [0.05, 0.25, 0.2]])  # camera 0 0.1 (the edge: bin 1), camera 1 0.45
+    corner = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])  # no mass on either patch: state 0
+    assert f.states(np.stack([belief, edge, corner])).tolist() == [5, 1 + 3, 0]
+    with pytest.raises(ValueError, match="rise strictly"):
+        MassFeatures(two_patches(), edges=(0.5, 0.1))
+
+
+def test_the_stronger_amdp_learns_the_mean_entropy_decrease() -> None:
+    f = MassFeatures(two_patches(), edges=(0.5,))  # 4 states: bin of camera 0 + 2 * bin of camera 1
+    # from state 0, camera 0 twice (decreases 0.4 and 0.2: mean 0.3, both to state 1), camera 1 once
+    # (decrease -0.1, to state 2); from state 1 camera 1 once (0.5, to state 3)
+    states, actions, nxt = np.array([0, 0, 0, 1]), np.array([0, 0, 1, 1]), np.array([1, 1, 2, 3])
+    decrease = np.array([0.4, 0.2, -0.1, 0.5])
+    settings = AMDPSettings(discount=0.5, reward="entropy-decrease")
+    policy = solve(states, actions, nxt, f, 2, settings, metadata={"scene": "test"}, decrease=decrease)
+    # Q(1, camera 1) = 0.5 (state 3 has no action: worth 0); Q(0, camera 0) = 0.3 + 0.5 * 0.5 = 0.55,
+    # Q(0, camera 1) = -0.1 + 0.5 * V(2) = -0.1: camera 0 from state 0, camera 1 from state 1
+    assert policy.actions[0] == 0 and policy.actions[1] == 1
+    assert policy.learned.tolist() == [True, True, False, False]
+    # unseen states copy the seen state nearest in bins: 2 (bins 0, 1) is 1 from state 0 and 2 from
+    # state 1 (bins 1, 0); 3 (bins 1, 1) is 1 from state 1
+    assert policy.actions[2] == policy.actions[0] and policy.actions[3] == policy.actions[1]
+    with pytest.raises(ValueError, match="entropy decrease"):
+        solve(states, actions, nxt, f, 2, settings)
+    with pytest.raises(ValueError, match="MAP-cell and entropy-bin"):
+        solve(states, actions, nxt, f, 2, AMDPSettings(), decrease=decrease)
+
+
+def test_either_policy_file_loads_and_anything_else_is_refused(tmp_path: Path) -> None:
+    f = MassFeatures(two_patches(), edges=(0.5,))
+    rng = np.random.default_rng(2)
+    s, a, t = rng.integers(0, 4, 50), rng.integers(0, 2, 50), rng.integers(0, 4, 50)
+    settings = AMDPSettings(discount=0.5, reward="entropy-decrease")
+    policy = solve(s, a, t, f, 2, settings, metadata={"scene": "test"}, decrease=rng.normal(size=50))
+    path = tmp_path / "mass.npz"
+    with path.open("wb") as out:
+        policy.write(out)
+    again = load_policy(path, n_cells=6, n_actions=2, maps=two_patches())
+    assert isinstance(again.features, MassFeatures) and np.array_equal(again.actions, policy.actions)
+    assert again.features.edges == (0.5,) and again.metadata["settings"]["reward"] == "entropy-decrease"
+    with pytest.raises(PolicyError, match="other cameras' patches"):
+        load_policy(path, 6, 2, maps=two_patches()[::-1])
+    with pytest.raises(PolicyError, match="made for 2 cameras"):
+        load_policy(path, 6, 3)
+    other = tmp_path / "other.npz"  # an archive, but neither kind of policy
+    np.savez(other, actions=np.zeros(4, np.int16), learned=np.ones(4, bool), metadata=np.array("{}"))
+    with pytest.raises(PolicyError, match="is not a deepvoi-amdp-policy"):
+        load_policy(other, 6, 2)
+    shipped = Path(__file__).resolve().parent.parent / "assets/models/gridworld_amdp.npz"
+    faithful = load_policy(shipped, 270, 6)  # a file from before the stronger AMDP names no kind
+    assert isinstance(faithful.features, BeliefFeatures) and faithful.features.n_states == 27_000

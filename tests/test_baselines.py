@@ -55,6 +55,37 @@ def test_uncertain_and_most_mass_on_a_hand_case() -> None:
     assert int(np.argmax(most_mass_scores(belief, queries))) == 0
 
 
+def test_most_mass_is_the_mass_on_each_cameras_patch() -> None:
+    # 2 x 3 grid; camera A sees cell (0, 0) with false alarms 0.3, camera B cells (1, 1) and (1, 2) with
+    # 1e-4; both detect with 0.99. Masses: A 0.3, B 0.2 + 0.15 = 0.35, so B holds more; yet P(yes) is
+    # 0.99 * 0.3 + 0.3 * 0.7 = 0.507 for A against 0.99 * 0.35 + 1e-4 * 0.65 = 0.346565 for B.
+    belief = np.array([[0.3, 0.2, 0.1], [0.05, 0.2, 0.15]])
+    patch_a = np.array([[1, 0, 0], [0, 0, 0]], dtype=bool)
+    patch_b = np.array([[0, 0, 0], [0, 1, 1]], dtype=bool)
+    queries = QuerySet.of(
+        [
+            Query("Camera A", np.where(patch_a, 0.99, 0.3), "in view of", "A", rates=(0.3, 0.99)),
+            Query("Camera B", np.where(patch_b, 0.99, 1e-4), "in view of", "B", rates=(1e-4, 0.99)),
+        ]
+    )
+    assert p_yes_under(belief, queries) == pytest.approx([0.507, 0.346565], rel=1e-12)
+    assert most_mass_scores(belief, queries) == pytest.approx([0.3, 0.35], rel=1e-12)
+    assert queries.subject_maps()[1].tolist() == patch_b.astype(float).tolist()
+    decision = make_scheduler("most-mass", SchedulerInputs(queries)).select(belief)
+    assert decision is not None and decision.index == 1
+
+
+def test_most_mass_with_one_answer_model_is_p_yes_itself() -> None:
+    # one person's error model for every question (Fleming's): P(yes) = 0.1 + 0.85 p(x) orders the
+    # questions as their masses do, and the scores stay the very P(yes) the Fleming runs used
+    belief, plain = hand_set()
+    queries = QuerySet.of([Query(q.text, 0.1 + 0.85 * q.p_yes, rates=(0.1, 0.95)) for q in plain])
+    scores = most_mass_scores(belief, queries)
+    assert np.array_equal(scores, p_yes_under(belief, queries))
+    assert scores == pytest.approx([0.1 + 0.85 * m for m in (0.7, 0.6, 0.1)], rel=1e-12)
+    assert queries.subject_maps() == pytest.approx(plain.p_yes)
+
+
 def test_likely_room_takes_turns_and_rounds() -> None:
     belief, queries = hand_set()
     scheduler = LikelyRoomScheduler(queries)

@@ -230,3 +230,46 @@ def test_the_shipped_depth3_row_is_the_checkpoints_own_record() -> None:
         f"(test {test['top1_agreement']:.3f}, {test['regret']:.4f};"
     )
     assert row in (ROOT / "docs/RESULTS.md").read_text()
+
+
+def test_every_measured_table_is_made_from_its_json(capsys: pytest.CaptureFixture[str]) -> None:
+    from benchmarks.tables import main
+
+    assert main(["--check"]) == 0, capsys.readouterr().err
+
+
+def _copy_documents(to: Path) -> None:
+    from benchmarks.tables import TABLES
+
+    for relative in {t.document for t in TABLES} | {s for t in TABLES for s in t.sources}:
+        (to / relative).parent.mkdir(parents=True, exist_ok=True)
+        (to / relative).write_bytes((ROOT / relative).read_bytes())
+
+
+@pytest.mark.parametrize("table", ["gridworld-agreement", "gridworld-loop", "formulations", "evaluation"])
+def test_the_table_check_fails_when_a_figure_is_edited_by_hand(
+    table: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import re
+
+    from benchmarks.tables import TABLES, main
+
+    _copy_documents(tmp_path)
+    document = tmp_path / next(t.document for t in TABLES if t.name == table)
+    original = document.read_text()
+    start, end = original.index(f"<!-- table:{table} -->"), original.index(f"<!-- /table:{table} -->")
+    number = re.compile(r"\| (\d+\.\d+)")
+    figure = number.search(original, start, end)
+    assert figure is not None
+    edited = original[: figure.start(1)] + f"{float(figure.group(1)) + 1:.3f}" + original[figure.end(1) :]
+    document.write_text(edited)
+    assert main(["--check"], root=tmp_path) == 1
+    assert (
+        document.name in capsys.readouterr().err and document.read_text() == edited
+    )  # --check writes nothing
+    assert main([], root=tmp_path) == 0 and document.read_text() == original  # put back from the JSON
+    assert main(["--check"], root=tmp_path) == 0
+    document.write_text(original.replace(f"<!-- /table:{table} -->", ""))  # a lost marker is one line, 2
+    assert main(["--check"], root=tmp_path) == 2
+    err = capsys.readouterr().err
+    assert table in err and len(err.strip().splitlines()) == 1

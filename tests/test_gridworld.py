@@ -31,7 +31,7 @@ from sim.environments.gridworld import GridworldEpisode, camera_frame_size
 from sim.environments.scenarios import SCENARIOS
 from sim.environments.settings import EpisodeSettings
 from sim.experiments import __main__ as experiments
-from sim.experiments.design import Sizes
+from sim.experiments.design import SCHEDULERS, Sizes
 from sim.run import main as run_main
 from world.errors import SceneError
 from world.field import FieldWorld, load_field_scene
@@ -253,8 +253,8 @@ def test_the_shipped_grid_world_models_drive_it() -> None:
 
 
 # Every stage at a smaller size than --quick's (whose 40-step data episodes at depth 4 take most of a minute)
-TINY = Sizes(data_episodes=4, data_steps=12, amdp_episodes=2, amdp_steps=20, loop_seeds=2, loop_steps=12,
-             max_epochs=1, patience=1)  # fmt: skip
+TINY = Sizes(data_episodes=4, data_steps=12, amdp_episodes=2, amdp_steps=20, amdp_rounds=2, loop_seeds=2,
+             loop_steps=12, max_epochs=1, patience=1)  # fmt: skip
 
 
 def test_the_experiments_smoke_run(
@@ -273,7 +273,8 @@ def test_the_experiments_smoke_run(
     for key in ("policy_accuracy", "reward_accuracy", "degradation", "schedulers", "cnn_ms", "exact_ms"):
         assert key in results
     assert set(results["degradation"]["policy"]) == {"0.4", "0.6", "0.8", "1.0"}
-    for name in ("cnn_policy", "cnn_reward", "amdp", "exact", "random"):
+    assert list(results["schedulers"]) == list(SCHEDULERS)
+    for name in SCHEDULERS:
         row = results["schedulers"][name]
         low, high = row["mean_entropy"]["ci95"]
         assert low <= row["mean_entropy"]["mean"] <= high
@@ -281,5 +282,34 @@ def test_the_experiments_smoke_run(
     assert json.loads((tmp_path / "out" / "results.json").read_text()) == results
     assert {p.name for p in (tmp_path / "out").glob("*.png")} == set(results["figures"])
     assert results["sizes"]["data_steps"] == TINY.data_steps
+    assert [r["seeds"] for r in results["amdp_mass"]["rounds"]] == [[2000, 2000], [2001, 2001]]
+    rows = results["agreement"]["rows"]
+    assert set(rows) == {"cnn_policy", "cnn_reward", "amdp", "amdp_mass", "constant", "most_mass",
+                         "uncertain", "random"}  # fmt: skip
+    assert all(
+        0.0 <= r["top1_agreement"] <= 1.0 and 0.0 <= r["normalised_regret"] <= 1.0 for r in rows.values()
+    )
+    assert all("sign_test_p" in row["entropy"] for row in results["paired"].values())
+    # the closed loop again alone: the other stages' results are kept from results.json
+    again = [
+        "gridworld",
+        "--quick",
+        "--workers",
+        "1",
+        "--work",
+        str(tmp_path / "w"),
+        "--out",
+        str(tmp_path / "out"),
+    ]
+    assert experiments.main([*again, "--stages", "closed-loop"]) == 0
+    rerun = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert rerun["agreement"] == results["agreement"] and rerun["amdp_mass"] == results["amdp_mass"]
+    for name, row in rerun["schedulers"].items():  # the same seeds, the same runs
+        assert row["mean_entropy"] == results["schedulers"][name]["mean_entropy"]
+    capsys.readouterr()
+    assert experiments.main([*again, "--stages", "closed-loop,bogus"]) == 2
+    assert experiments.main([*again, "--work", str(tmp_path / "empty"), "--stages", "agreement"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "--stages takes" in err[0] and "the agreement stage needs" in err[1]
     bad = _cli("sim.experiments", "atlantis")
     assert bad.returncode == 2 and "atlantis" in bad.stderr

@@ -12,7 +12,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import sim.experiments
-from sim.experiments.amdp import amdp
+from sim.experiments.agreement import agreement
+from sim.experiments.amdp import amdp, amdp_mass
 from sim.experiments.closed_loop import paired, schedulers
 from sim.experiments.data import dataset
 from sim.experiments.design import DEPTH, PAPER, QUICK, Sizes
@@ -23,26 +24,73 @@ from sim.sweeps.runner import SweepError, add_backend_arguments, backend_from
 from world.cli import Parser, UsageError
 from world.files import write_json_atomic
 
+# the stages `--stages` may name, in order, and the keys of the results JSON each one writes
+STAGES: dict[str, tuple[str, ...]] = {
+    "learning": ("degradation", "policy_accuracy", "policy_test", "reward_accuracy", "reward_test"),
+    "amdp": ("amdp", "amdp_mass"),
+    "agreement": ("agreement",),
+    "closed-loop": ("schedulers", "paired", "cnn_ms", "exact_ms", "figures"),
+}
 
-def run(study: Study) -> dict:
-    """Every stage in order (data, learning, AMDP, closed loop, figures): the results JSON."""
+
+def run(study: Study, stages: Sequence[str] = tuple(STAGES), previous: dict | None = None) -> dict:
+    """The chosen stages in order (the dataset first where learning or agreement needs it; the figures
+    with the closed loop): the results JSON, the other stages' entries kept from `previous`."""
     started = time.perf_counter()
     study.work.mkdir(parents=True, exist_ok=True)
-    data = dataset(study)
-    study.log(f"dataset: {len(data)} beliefs")
     results: dict = {"scene": study.scene, "depth": DEPTH, "sizes": study.sizes.__dict__.copy()}
-    results |= learning(study)
-    results["amdp"] = amdp(study)
-    results["schedulers"], curves = schedulers(study)
-    results["paired"] = paired(curves)
-    s = results["schedulers"]
-    results["cnn_ms"] = s["cnn_policy"]["decision_ms"]
-    results["exact_ms"] = s["exact"]["decision_ms"]
-    results["figures"] = figures(study.out, curves, results, study.sizes.loop_seeds)
+    previous = previous or {}
+    skipped = [stage for stage in STAGES if stage not in stages]
+    results |= {k: previous[k] for stage in skipped for k in STAGES[stage] if k in previous}
+    made = {stage: day for stage, day in previous.get("stages_made", {}).items() if stage in skipped}
+    if "learning" in stages or "agreement" in stages:
+        data = dataset(study)
+        study.log(f"dataset: {len(data)} beliefs")
+    if "learning" in stages:
+        results |= learning(study)
+    if "amdp" in stages:
+        results["amdp"] = amdp(study)
+        results["amdp_mass"] = amdp_mass(study)
+    if "agreement" in stages:
+        results["agreement"] = agreement(study)
+    if "closed-loop" in stages:
+        results["schedulers"], curves = schedulers(study)
+        results["paired"] = paired(curves)
+        s = results["schedulers"]
+        results["cnn_ms"] = s["cnn_policy"]["decision_ms"]
+        results["exact_ms"] = s["exact"]["decision_ms"]
+        results["figures"] = figures(study.out, curves, results, study.sizes.loop_seeds)
+    today = time.strftime("%Y-%m-%d", time.gmtime())
+    results["stages_made"] = made | {stage: today for stage in stages}
     results["paper"] = PAPER
     study.timing["total"] = round(time.perf_counter() - started, 1)
     results["timing_s"] = study.timing
+    if skipped and "timing_s" in previous:  # the seconds of the run that made the kept stages
+        results["timing_s_kept_stages"] = previous.get("timing_s_kept_stages", previous["timing_s"])
     return results
+
+
+def stage_list(text: str) -> tuple[str, ...]:
+    """`--stages learning,amdp` -> the stages in the study's order; UsageError for an unknown one."""
+    named = [t.strip() for t in text.split(",") if t.strip()]
+    unknown = [t for t in named if t not in STAGES]
+    if unknown or not named:
+        raise UsageError(f"--stages takes a comma-separated list of {', '.join(STAGES)}, got {text!r}")
+    return tuple(stage for stage in STAGES if stage in named)
+
+
+def previous_results(path: Path, stages: Sequence[str]) -> dict | None:
+    """The results JSON the stages not run are kept from; None when every stage runs."""
+    if set(stages) == set(STAGES):
+        return None
+    try:
+        previous = json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        message = f"--stages keeps the other stages' results from {path}: cannot read it: {err}"
+        raise UsageError(message) from None
+    if not isinstance(previous, dict):
+        raise UsageError(f"{path} is not a results JSON object")
+    return previous
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -66,7 +114,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--fresh", action="store_true", help="generate the dataset again even if the work folder holds one"
     )
     p.add_argument(
-        "--ship", action="store_true", help="copy the trained policy CNN and AMDP policy to assets/models"
+        "--stages",
+        default=",".join(STAGES),
+        help=f"the stages to run, comma-separated (default all: {','.join(STAGES)}); the others' results "
+        "are kept from the results.json in --out, and the stages they need (the dataset, the networks, "
+        "the AMDP policies) are read from --work",
+    )
+    p.add_argument(
+        "--ship",
+        action="store_true",
+        help="copy the trained policy CNN and both AMDP policies to assets/models",
     )
     return p
 
@@ -81,13 +138,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         for folder, flag in ((work, "--work"), (out, "--out")):
             if folder.exists() and not folder.is_dir():
                 raise UsageError(f"{flag} {folder} exists and is not a folder")
+        stages = stage_list(args.stages)
+        previous = previous_results(out / "results.json", stages)
+        needed = {"agreement": ("gridworld_policy.pt", "gridworld_reward.pt", "gridworld_amdp.npz",
+                                "gridworld_amdp_mass.npz"),
+                  "closed-loop": ("gridworld_policy.pt", "gridworld_reward.pt", "gridworld_amdp.npz",
+                                  "gridworld_amdp_mass.npz")}  # fmt: skip
+        made_here = {"learning": ("gridworld_policy.pt", "gridworld_reward.pt"),
+                     "amdp": ("gridworld_amdp.npz", "gridworld_amdp_mass.npz")}  # fmt: skip
+        for stage in stages:
+            for name in needed.get(stage, ()):
+                if not (work / name).is_file() and not any(name in made_here.get(s, ()) for s in stages):
+                    raise UsageError(f"the {stage} stage needs {work / name}: run the stage that makes it")
     except UsageError as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
     sizes = QUICK if args.quick else Sizes()
     study = Study(args.study, sizes, work, out, backend, sys.stderr.isatty(), reuse=not args.fresh)
     try:
-        results = run(study)
+        results = run(study, stages, previous)
     except SweepError as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
@@ -99,6 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         shutil.copyfile(work / "gridworld_policy.pt", scenario.model_for(DEPTH))
         assert scenario.amdp is not None
         shutil.copyfile(work / "gridworld_amdp.npz", scenario.amdp)
+        shutil.copyfile(work / "gridworld_amdp_mass.npz", scenario.amdp.with_name("gridworld_amdp_mass.npz"))
     if args.json:
         print(json.dumps(results))
     return 0

@@ -1,6 +1,6 @@
-"""Stage 4, the closed loop: runs with the CNN (policy and reward), AMDP, exact VOI and random schedulers
-on the scene's rates, the same seeds for each; mean entropy and MAP error with 95 % intervals over seeds,
-and scheduler against scheduler seed by seed."""
+"""Stage 5, the closed loop: runs with the CNN (policy and reward), both AMDPs, the mass and uncertainty
+heuristics, exact VOI and random schedulers on the scene's rates, the same seeds for each; mean entropy
+and MAP error with 95 % intervals over seeds, and scheduler against scheduler seed by seed."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ Curves = dict[str, dict[str, np.ndarray]]  # scheduler -> entropy / map_error ->
 class LoopJob:
     scene: str
     seed: int
-    name: str  # the row of the results: cnn_policy, cnn_reward, amdp, exact, random
+    name: str  # the row of the results (design.SCHEDULERS)
     scheduler: str
     model: str | None
     steps: int
@@ -70,6 +70,9 @@ def schedulers(study: Study) -> tuple[dict, Curves]:
         "cnn_policy": ("cnn", str(study.work / "gridworld_policy.pt")),
         "cnn_reward": ("cnn", str(study.work / "gridworld_reward.pt")),
         "amdp": ("amdp", str(study.work / "gridworld_amdp.npz")),
+        "amdp_mass": ("amdp", str(study.work / "gridworld_amdp_mass.npz")),
+        "most_mass": ("most-mass", None),
+        "uncertain": ("uncertain", None),
         "exact": ("exact", None),
         "random": ("random", None),
     }
@@ -98,8 +101,11 @@ def schedulers(study: Study) -> tuple[dict, Curves]:
 
 def paired(curves: Curves) -> dict:
     """Scheduler against scheduler on the same seeds (the same target walk): the per-seed
-    difference of the mean entropy and MAP error, its 95 % interval, and the difference relative
-    to the second scheduler's mean."""
+    difference of the mean entropy and MAP error, its 95 % interval, the difference relative
+    to the second scheduler's mean, the seeds where the first is lower (`wins`) and higher
+    (`losses`), and the two-sided sign test's p of those counts (ties left out)."""
+    from scipy import stats
+
     out = {}
     for a, b in PAIRS:
         row = {}
@@ -107,6 +113,9 @@ def paired(curves: Curves) -> dict:
             first, second = curves[a][key].mean(axis=1), curves[b][key].mean(axis=1)
             diff = interval(first - second)
             row[key] = {"difference": diff, "relative": float((first - second).mean() / second.mean())}
-            row[key]["wins"] = int((first < second).sum())  # seeds where the first is lower
+            wins, losses = int((first < second).sum()), int((first > second).sum())
+            row[key] |= {"wins": wins, "losses": losses}
+            tried = wins + losses
+            row[key]["sign_test_p"] = float(stats.binomtest(wins, tried).pvalue) if tried else 1.0
         out[f"{a} - {b}"] = row
     return out

@@ -13,10 +13,39 @@ HIDDEN = 128
 LABEL_TEMPERATURE = 0.02
 VOI_TOP = 1.0
 DATA_SEEDS_FROM = 1000  # dataset episodes
-AMDP_SEEDS_FROM = 2000  # AMDP exploration episodes
+AMDP_SEEDS_FROM = 2000  # AMDP exploration episodes (both AMDPs)
+# the stronger AMDP: bins of the mass on each camera's patch (inner edges), its discount, and the share
+# of random cameras while it explores on its own policy's beliefs
+MASS_EDGES = (0.02, 0.08, 0.2, 0.4, 0.7)
+MASS_DISCOUNT = 0.5
+MASS_EPSILON = 0.2
+TUNING_SEEDS_FROM = 5000  # where the stronger AMDP's settings were compared (never the closed loop's)
+# the learning stage's split by episode: a quarter for validation, a quarter held out (the tables)
+VALIDATION = 0.25
+TEST = 0.25
+SPLIT_SEED = 0
 # closed-loop runs use seeds 0, 1, ...: never used for data or for the AMDP
-SCHEDULERS = ("cnn_policy", "cnn_reward", "amdp", "exact", "random")
-PAIRS = (("cnn_policy", "exact"), ("cnn_policy", "amdp"), ("cnn_reward", "amdp"), ("amdp", "random"))
+SCHEDULERS = (
+    "cnn_policy",
+    "cnn_reward",
+    "amdp",
+    "amdp_mass",
+    "most_mass",
+    "uncertain",
+    "exact",
+    "random",
+)
+PAIRS = (
+    ("cnn_policy", "exact"),
+    ("cnn_policy", "most_mass"),
+    ("cnn_policy", "amdp_mass"),
+    ("cnn_policy", "amdp"),
+    ("cnn_reward", "amdp"),
+    ("amdp_mass", "amdp"),
+    ("amdp_mass", "most_mass"),
+    ("most_mass", "exact"),
+    ("amdp", "random"),
+)
 PAPER = {
     "policy_accuracy": "policy learning slightly better than reward learning (figure 'degrade')",
     "confusions": "most errors confuse camera 5 and camera 6",
@@ -33,6 +62,7 @@ class Sizes:
     data_steps: int = 500  # 20 x 500 = the paper's 10,000 time steps
     amdp_episodes: int = 200
     amdp_steps: int = 500
+    amdp_rounds: int = 4  # the stronger AMDP's exploration rounds (amdp_episodes shared among them)
     loop_seeds: int = 40
     loop_steps: int = 500
     max_epochs: int = 40
@@ -42,8 +72,9 @@ class Sizes:
 QUICK = Sizes(
     data_episodes=4,
     data_steps=40,
-    amdp_episodes=3,
+    amdp_episodes=4,
     amdp_steps=60,
+    amdp_rounds=2,
     loop_seeds=2,
     loop_steps=30,
     max_epochs=2,

@@ -13,6 +13,9 @@ COLOURS = {
     "cnn_policy": "tab:blue",
     "cnn_reward": "tab:cyan",
     "amdp": "tab:red",
+    "amdp_mass": "tab:orange",
+    "most_mass": "tab:green",
+    "uncertain": "tab:purple",
     "exact": "black",
     "random": "0.6",
 }
@@ -45,7 +48,7 @@ def _curves(out: Path, curves: Curves, seeds: int) -> list[str]:
             ax.plot(runs[key].mean(axis=0), color=COLOURS[scheduler], lw=1.0, label=scheduler)
         ax.set_xlabel("time step")
         ax.set_ylabel(f"{label}, mean over {seeds} seeds")
-        ax.legend(fontsize=8, ncol=5, loc="upper right")
+        ax.legend(fontsize=7, ncol=4, loc="upper right")
         ax.grid(alpha=0.3)
         fig.tight_layout()
         _save_figure(fig, out / name)
@@ -59,7 +62,7 @@ def _distribution(out: Path, curves: Curves) -> str:
 
     fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
     edges = [0.25 * k for k in range(33)]
-    for scheduler in ("cnn_policy", "amdp", "exact"):
+    for scheduler in ("cnn_policy", "amdp", "amdp_mass", "most_mass", "exact"):
         errors = curves[scheduler]["map_error"].ravel()
         ax.hist(errors, bins=edges, density=True, histtype="step", lw=1.5, color=COLOURS[scheduler],
                 label=scheduler)  # fmt: skip

@@ -10,7 +10,15 @@ from pathlib import Path
 import numpy as np
 
 from sim.experiments.data import DATA_FILE
-from sim.experiments.design import FRACTIONS, HIDDEN, LABEL_TEMPERATURE, VOI_TOP
+from sim.experiments.design import (
+    FRACTIONS,
+    HIDDEN,
+    LABEL_TEMPERATURE,
+    SPLIT_SEED,
+    TEST,
+    VALIDATION,
+    VOI_TOP,
+)
 from sim.experiments.study import Study
 from world.files import write_atomic
 
@@ -39,15 +47,15 @@ def train_model(job: TrainJob) -> dict:
     settings = TrainSettings(
         formulation=job.formulation,
         optimiser="adam",
-        validation=0.25,
-        test=0.25,
+        validation=VALIDATION,
+        test=TEST,
         fraction=job.fraction,
         max_epochs=job.max_epochs,
         patience=job.patience,
         hidden=HIDDEN,
         label_temperature=LABEL_TEMPERATURE if job.formulation == "policy" else 0.0,
         voi_top=VOI_TOP if job.formulation == "reward" else None,
-        seed=0,
+        seed=SPLIT_SEED,
     )
     trainer = Trainer(data, settings)
     fitted = trainer.fit()
