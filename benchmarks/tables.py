@@ -9,12 +9,14 @@ drift from the measurement. `--check` changes nothing and exits 1 when a table d
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from world.files import write_atomic
 
@@ -279,6 +281,10 @@ def _replacement(table: str) -> Callable[[re.Match[str]], str]:
     return lambda match: match.group(1) + table + "\n" + match.group(3)
 
 
+def _write_text(stream: BinaryIO, text: str) -> None:
+    stream.write(text.encode())
+
+
 def render(text: str, document: str = "README.md", root: Path = ROOT) -> str:
     """`text` (the document `document`) with every table of it replaced by the one made from its JSON
     (read under `root`)."""
@@ -312,7 +318,7 @@ def main(argv: list[str] | None = None, root: Path = ROOT) -> int:
             continue
         stale.append(document)
         if "--check" not in args:
-            write_atomic(path, lambda stream, new=new: stream.write(new.encode()))
+            write_atomic(path, functools.partial(_write_text, text=new))
     if "--check" in args and stale:
         message = f"tables in {', '.join(stale)} differ from their JSON: run python -m benchmarks.tables"
         print(message, file=sys.stderr)

@@ -279,13 +279,13 @@ def expected_rewards(
         return rewards
     if steps is None:
         raise ValueError("entropy-decrease rewards need each simulated step's entropy decrease")
-    s, a, gain = (np.asarray(x) for x in steps)
-    if not (s.shape == a.shape == gain.shape) or not np.all(np.isfinite(gain)):
+    from_state, action, gain = (np.asarray(x) for x in steps)
+    if not (from_state.shape == action.shape == gain.shape) or not np.all(np.isfinite(gain)):
         raise ValueError("each simulated step needs one finite entropy decrease")
     totals = np.zeros_like(rewards)
     visits = np.zeros_like(rewards)
-    np.add.at(totals, (a, s), gain)
-    np.add.at(visits, (a, s), 1.0)
+    np.add.at(totals, (action, from_state), gain)
+    np.add.at(visits, (action, from_state), 1.0)
     return np.divide(totals, visits, out=np.zeros_like(totals), where=visits > 0)
 
 

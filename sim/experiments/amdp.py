@@ -104,7 +104,7 @@ def record_mass_steps(job: ExploreJob) -> dict[str, np.ndarray]:
             pass
         beliefs.append(env.observation().belief)
     b = np.stack(beliefs)
-    s, h = features.states(b), entropy(b)
+    s, h = features.states(b), np.asarray(entropy(b), dtype=np.float64)
     return {
         "states": s[:-1],
         "actions": np.asarray(actions, dtype=np.int64),
