@@ -154,14 +154,7 @@ def amdp_mass(study: Study) -> dict:
             decrease=steps["decrease"],
         )
         write_atomic(path, policy.write)
-        rounds.append(
-            {
-                "seeds": [seeds[0], seeds[-1]],
-                "explored_by": "random cameras" if k == 0 else f"round {k}'s policy, epsilon {MASS_EPSILON}",
-                "mean_entropy_decrease": float(np.mean(np.concatenate([r["decrease"] for r in explored]))),
-                "learned_states": policy.metadata["learned_states"],
-            }
-        )
+        rounds.append(_round_summary(k, seeds, explored, policy.metadata["learned_states"]))
     assert policy is not None
     meta = policy.metadata
     return {
@@ -173,4 +166,15 @@ def amdp_mass(study: Study) -> dict:
         "discount": MASS_DISCOUNT,
         "rounds": rounds,
         "policy_bytes": path.stat().st_size,
+    }
+
+
+def _round_summary(k: int, seeds: list[int], explored: list[dict[str, np.ndarray]], learned: int) -> dict:
+    """What one exploration round of the stronger AMDP saw: its seeds, who chose the cameras, the mean
+    entropy decrease of its steps, and the feature states learned after it."""
+    return {
+        "seeds": [seeds[0], seeds[-1]],
+        "explored_by": "random cameras" if k == 0 else f"round {k}'s policy, epsilon {MASS_EPSILON}",
+        "mean_entropy_decrease": float(np.mean(np.concatenate([r["decrease"] for r in explored]))),
+        "learned_states": learned,
     }
