@@ -313,3 +313,21 @@ def test_the_experiments_smoke_run(
     assert len(err) == 2 and "--stages takes" in err[0] and "the agreement stage needs" in err[1]
     bad = _cli("sim.experiments", "atlantis")
     assert bad.returncode == 2 and "atlantis" in bad.stderr
+
+
+def test_a_random_cameras_expected_figures_are_the_mean_over_fixed_cameras() -> None:
+    from planning.scoreboard import choice_quality, constant_scores
+    from sim.experiments.agreement import label_statistics, random_quality
+
+    rng = np.random.default_rng(5)
+    exact = rng.random((40, 6)) * 0.1
+    exact[3] = 0.0  # a belief where no camera is worth anything: every pick is best, no regret counted
+    exact[4, :2] = exact[4].max()  # a tie for the best
+    expected = random_quality(exact)
+    fixed = [choice_quality(constant_scores(40, 6, j), exact) for j in range(6)]
+    for key in ("top1_agreement", "within_1pct", "regret", "normalised_regret"):
+        assert expected[key] == pytest.approx(np.mean([f[key] for f in fixed]), rel=1e-12)
+    # the labels' near-ties and the depth-1 / depth-4 disagreement, by hand on three steps
+    deep = np.array([[1.0, 0.995, 0.2], [1.0, 0.5, 0.2], [0.1, 0.3, 0.2]])
+    myopic = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    assert label_statistics(myopic, deep) == {"steps": 3, "near_ties": 1 / 3, "myopic_best_differs": 1 / 3}

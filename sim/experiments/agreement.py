@@ -81,4 +81,18 @@ def agreement(study: Study) -> dict:
         "beliefs": len(keep),
         "constant_camera": constant + 1,  # numbered from 1, as the paper's cameras
         "rows": rows,
+        "labels": label_statistics(data.voi_myopic, data.voi_deep),
+    }
+
+
+def label_statistics(myopic: np.ndarray, deep: np.ndarray) -> dict[str, float | int]:
+    """Over every step of the data: the share whose best and second-best camera (4 steps ahead) lie
+    within 1 % of each other, and the share whose best camera differs between depth 1 and depth 4."""
+    deep, myopic = np.asarray(deep, dtype=np.float64), np.asarray(myopic, dtype=np.float64)
+    ordered = np.sort(deep, axis=1)
+    best, second = ordered[:, -1], ordered[:, -2]
+    return {
+        "steps": len(deep),
+        "near_ties": float(np.mean(second >= 0.99 * best)),
+        "myopic_best_differs": float(np.mean(myopic.argmax(axis=1) != deep.argmax(axis=1))),
     }
