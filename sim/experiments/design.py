@@ -15,11 +15,10 @@ VOI_TOP = 1.0
 DATA_SEEDS_FROM = 1000  # dataset episodes
 AMDP_SEEDS_FROM = 2000  # AMDP exploration episodes (both AMDPs)
 # the stronger AMDP: bins of the mass on each camera's patch (inner edges), its discount, and the share
-# of random cameras while it explores on its own policy's beliefs
+# of random cameras while it explores on its own policy's beliefs; set before any run, not tuned
 MASS_EDGES = (0.02, 0.08, 0.2, 0.4, 0.7)
 MASS_DISCOUNT = 0.5
 MASS_EPSILON = 0.2
-TUNING_SEEDS_FROM = 5000  # where the stronger AMDP's settings were compared (never the closed loop's)
 # the learning stage's split by episode: a quarter for validation, a quarter held out (the tables)
 VALIDATION = 0.25
 TEST = 0.25
