@@ -343,17 +343,20 @@ def load_policy(path: Path | str, n_cells: int, n_actions: int, maps: np.ndarray
         raise PolicyError(f"AMDP policy file {path} does not exist")
     try:
         with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["metadata"]))
+            meta = json.loads(str(data["metadata"])) if "metadata" in data.files else None
+            whole = isinstance(meta, dict) and meta.get("format") == POLICY_FORMAT
+            if not whole or meta.get("version") != POLICY_VERSION:  # type: ignore[union-attr]
+                raise PolicyError(f"{path} is not a {POLICY_FORMAT} file of version {POLICY_VERSION}")
             actions = np.asarray(data["actions"], dtype=np.int64)
             learned = np.asarray(data["learned"], dtype=bool)
             stored = np.asarray(data["maps"], dtype=np.float64) if "maps" in data.files else None
+    except PolicyError:
+        raise
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
         raise PolicyError(
             f"cannot read AMDP policy file {path}: {' '.join(str(err).split())[:160]}"
         ) from None
-    whole = isinstance(meta, dict) and meta.get("version") == POLICY_VERSION
-    if not whole or meta.get("format") != POLICY_FORMAT:
-        raise PolicyError(f"{path} is not a {POLICY_FORMAT} file of version {POLICY_VERSION}")
+    assert isinstance(meta, dict)
     features = _features_of(path, meta.get("features"), stored)
     if features.n_cells != n_cells or len(actions) != features.n_states or len(learned) != features.n_states:
         raise PolicyError(f"AMDP policy {path} was made for {features.n_cells} cells, not {n_cells}")
@@ -361,7 +364,9 @@ def load_policy(path: Path | str, n_cells: int, n_actions: int, maps: np.ndarray
         if features.n_questions != n_actions:
             made = features.n_questions
             raise PolicyError(f"AMDP policy {path} was made for {made} cameras, not {n_actions}")
-        if maps is not None and not np.allclose(features.maps.reshape(np.shape(maps)), maps, atol=1e-6):
+        fits = maps is None or (features.maps.size == np.size(maps) and np.allclose(
+            features.maps.reshape(np.shape(maps)), maps, atol=1e-6))  # fmt: skip
+        if not fits:
             raise PolicyError(f"AMDP policy {path} was made for other cameras' patches")
     if len(actions) and (actions.min() < 0 or actions.max() >= n_actions):
         raise PolicyError(f"AMDP policy {path} names actions outside the {n_actions} cameras")

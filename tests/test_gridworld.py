@@ -234,9 +234,12 @@ def test_sim_run_runs_the_grid_world(tmp_path: Path, capsys: pytest.CaptureFixtu
         "map_error.png",
     ]
     fleming_model = str(ROOT / "assets/models/fleming_depth3.pt")
+    neither = tmp_path / "neither.npz"  # an archive that is neither AMDP policy
+    np.savez(neither, actions=np.zeros(3, np.int16), metadata=np.array('{"format": "something else"}'))
     for args, message in [
         (["--horizon", "5"], "--horizon"),
         (["--scheduler", "amdp", "--model", "nothing.npz"], "does not exist"),
+        (["--scheduler", "amdp", "--model", str(neither)], "is not a deepvoi-amdp-policy file"),
         (["--scheduler", "cnn", "--model", fleming_model, "--horizon", "3"], "fleming"),
     ]:  # the command in this process
         capsys.readouterr()
@@ -246,8 +249,10 @@ def test_sim_run_runs_the_grid_world(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 def test_the_shipped_grid_world_models_drive_it() -> None:
-    for scheduler in ("cnn", "amdp"):
-        with open_episode("gridworld", EpisodeSettings(steps=8, scheduler=scheduler)) as env:
+    stronger = str(ROOT / "assets/models/gridworld_amdp_mass.npz")
+    for scheduler, model in (("cnn", None), ("amdp", None), ("amdp", stronger), ("most-mass", None)):
+        settings = EpisodeSettings(steps=8, scheduler=scheduler, model=model)
+        with open_episode("gridworld", settings) as env:
             result = env.run(0)
             assert len(result.questions) == 8
 
