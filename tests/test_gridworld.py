@@ -311,6 +311,10 @@ def test_the_experiments_smoke_run(
     assert rerun["agreement"] == results["agreement"] and rerun["amdp_mass"] == results["amdp_mass"]
     for name, row in rerun["schedulers"].items():  # the same seeds, the same runs
         assert row["mean_entropy"] == results["schedulers"][name]["mean_entropy"]
+    (tmp_path / "w" / "gridworld_reward.pt").unlink()  # without the reward network its row is left out
+    assert experiments.main([*again, "--stages", "agreement"]) == 0
+    rows = json.loads((tmp_path / "out" / "results.json").read_text())["agreement"]["rows"]
+    assert "cnn_reward" not in rows and "cnn_policy" in rows
     capsys.readouterr()
     assert experiments.main([*again, "--stages", "closed-loop,bogus"]) == 2
     assert experiments.main([*again, "--work", str(tmp_path / "empty"), "--stages", "agreement"]) == 2

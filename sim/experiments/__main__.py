@@ -16,7 +16,7 @@ from sim.experiments.agreement import agreement
 from sim.experiments.amdp import amdp, amdp_mass
 from sim.experiments.closed_loop import paired, schedulers
 from sim.experiments.data import dataset
-from sim.experiments.design import DEPTH, PAPER, QUICK, Sizes
+from sim.experiments.design import DEPTH, PAPER, QUICK, SCHEDULERS, Sizes
 from sim.experiments.figures import figures
 from sim.experiments.learning import learning
 from sim.experiments.study import Study
@@ -29,7 +29,7 @@ STAGES: dict[str, tuple[str, ...]] = {
     "learning": ("degradation", "policy_accuracy", "policy_test", "reward_accuracy", "reward_test"),
     "amdp": ("amdp", "amdp_mass"),
     "agreement": ("agreement",),
-    "closed-loop": ("schedulers", "paired", "cnn_ms", "exact_ms", "figures"),
+    "closed-loop": ("schedulers", "paired", "left_out", "cnn_ms", "exact_ms", "figures"),
 }
 
 
@@ -56,6 +56,7 @@ def run(study: Study, stages: Sequence[str] = tuple(STAGES), previous: dict | No
     if "closed-loop" in stages:
         results["schedulers"], curves = schedulers(study)
         results["paired"] = paired(curves)
+        results["left_out"] = [name for name in SCHEDULERS if name not in results["schedulers"]]
         s = results["schedulers"]
         results["cnn_ms"] = s["cnn_policy"]["decision_ms"]
         results["exact_ms"] = s["exact"]["decision_ms"]
@@ -140,10 +141,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise UsageError(f"{flag} {folder} exists and is not a folder")
         stages = stage_list(args.stages)
         previous = previous_results(out / "results.json", stages)
-        needed = {"agreement": ("gridworld_policy.pt", "gridworld_reward.pt", "gridworld_amdp.npz",
-                                "gridworld_amdp_mass.npz"),
-                  "closed-loop": ("gridworld_policy.pt", "gridworld_reward.pt", "gridworld_amdp.npz",
-                                  "gridworld_amdp_mass.npz")}  # fmt: skip
+        # what a stage needs from the work folder (without the reward network its rows are left out)
+        models = ("gridworld_policy.pt", "gridworld_amdp.npz", "gridworld_amdp_mass.npz")
+        needed = {"agreement": models, "closed-loop": models}
         made_here = {"learning": ("gridworld_policy.pt", "gridworld_reward.pt"),
                      "amdp": ("gridworld_amdp.npz", "gridworld_amdp_mass.npz")}  # fmt: skip
         for stage in stages:

@@ -66,8 +66,11 @@ def agreement(study: Study) -> dict:
     constant = most_often_best(data.voi_deep[train])
     scores: dict[str, np.ndarray] = {}
     for name in ("policy", "reward"):
-        model = CNNVOI(load_checkpoint(study.work / f"gridworld_{name}.pt"))
-        scores[f"cnn_{name}"] = model.scores(beliefs)
+        path = study.work / f"gridworld_{name}.pt"
+        if name == "reward" and not path.is_file():  # the reward network is optional: its row left out
+            study.log(f"agreement: no {path}, the cnn_reward row is left out")
+            continue
+        scores[f"cnn_{name}"] = CNNVOI(load_checkpoint(path)).scores(beliefs)
     for name, file in (("amdp", "gridworld_amdp.npz"), ("amdp_mass", "gridworld_amdp_mass.npz")):
         policy = load_policy(study.work / file, n_cells, n, queries.subject_maps())
         scores[name] = one_hot(np.array([policy.action(b) for b in beliefs]), n)

@@ -8,6 +8,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -76,6 +77,10 @@ def schedulers(study: Study) -> tuple[dict, Curves]:
         "exact": ("exact", None),
         "random": ("random", None),
     }
+    for name, (_, model) in list(rows.items()):  # a network the work folder lacks: its row left out
+        if name == "cnn_reward" and model is not None and not Path(model).is_file():
+            study.log(f"closed loop: no {model}, the {name} row is left out")
+            del rows[name]
     jobs = [
         LoopJob(study.scene, seed, name, scheduler, model, s.loop_steps)
         for name, (scheduler, model) in rows.items()
@@ -107,7 +112,7 @@ def paired(curves: Curves) -> dict:
     from scipy import stats
 
     out = {}
-    for a, b in PAIRS:
+    for a, b in (pair for pair in PAIRS if set(pair) <= set(curves)):
         row = {}
         for key in ("entropy", "map_error"):
             first, second = curves[a][key].mean(axis=1), curves[b][key].mean(axis=1)
