@@ -165,6 +165,11 @@ GRID_LABELS = {
 }
 
 
+def _kept(entry: dict) -> str:
+    """A row kept from an earlier run than the rest of its table says so (`measured`: its date)."""
+    return f" (the run of {entry['measured']})" if "measured" in entry else ""
+
+
 def _ci(entry: dict, digits: int) -> str:
     low, high = entry["ci95"]
     return f"{entry['mean']:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
@@ -220,7 +225,7 @@ def grid_loop_table(figures: dict) -> str:
         "|---|---|---|---|"
     )
     rows = [
-        f"| {GRID_LABELS[name]} | {_ci(r['mean_entropy'], 3)} | {_ci(r['mean_map_error'], 2)} "
+        f"| {GRID_LABELS[name]}{_kept(r)} | {_ci(r['mean_entropy'], 3)} | {_ci(r['mean_map_error'], 2)} "
         f"| {r['decision_ms']:.2f} |"
         for name, r in figures["schedulers"].items()
     ]
@@ -244,7 +249,8 @@ def grid_paired_table(figures: dict) -> str:
     rows = []
     for pair, row in figures["paired"].items():
         first, second = pair.split(" - ")
-        rows.append(f"| {first} - {second} | {_pair_cell(row['entropy'])} | {_pair_cell(row['map_error'])} |")
+        cells = f"{_pair_cell(row['entropy'])} | {_pair_cell(row['map_error'])}"
+        rows.append(f"| {first} - {second}{_kept(row)} | {cells} |")
     return "\n".join([head, *rows])
 
 
