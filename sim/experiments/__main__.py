@@ -66,8 +66,8 @@ def run(study: Study, stages: Sequence[str] = tuple(STAGES), previous: dict | No
     results["paper"] = PAPER
     study.timing["total"] = round(time.perf_counter() - started, 1)
     results["timing_s"] = study.timing
-    if skipped and "timing_s" in previous:  # the seconds of the run that made the kept stages
-        results["timing_s_kept_stages"] = previous.get("timing_s_kept_stages", previous["timing_s"])
+    if skipped and "timing_s" in previous:  # the seconds of the commands that made the kept stages
+        results["timing_s_earlier"] = [*previous.get("timing_s_earlier", []), previous["timing_s"]]
     return results
 
 
