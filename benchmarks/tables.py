@@ -214,7 +214,7 @@ def grid_agreement_table(figures: dict) -> str:
         label += " (expected)" if name == "random" else ""
         rows.append(
             f"| {label} | {r['top1_agreement']:.3f} | {r['within_1pct']:.3f} | {r['regret']:.4f} "
-            f"| {r['normalised_regret']:.3f} |"
+            f"| {r['normalised_regret']:.4f} |"
         )
     return "\n".join([head, *rows])
 

@@ -214,6 +214,115 @@ CLAIMS = [
 ]
 
 
+AGREE = "agreement/rows"
+CLAIMS += [
+    Claim(
+        "docs/RESULTS.md",
+        "counted once: {} beliefs)",
+        GRID,
+        (("agreement/beliefs", ",d"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "most often best on the 10 training episodes (camera {})",
+        GRID,
+        (("agreement/constant_camera", "d"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "normalised regret {} against\n  {} for the mass heuristic, its strongest baseline (a fifth of it), "
+        "top-1 {} against {}.",
+        GRID,
+        (
+            (f"{AGREE}/cnn_policy/normalised_regret", ".4f"),
+            (f"{AGREE}/most_mass/normalised_regret", ".4f"),
+            (f"{AGREE}/cnn_policy/top1_agreement", F3),
+            (f"{AGREE}/most_mass/top1_agreement", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "far ahead of `uncertain` ({}) and both\n  AMDPs; the stronger AMDP ({}) is under half the "
+        "paper's AMDP's ({})",
+        GRID,
+        (
+            (f"{AGREE}/uncertain/normalised_regret", F3),
+            (f"{AGREE}/amdp_mass/normalised_regret", F3),
+            (f"{AGREE}/amdp/normalised_regret", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "`constant` ({}) is worse than a random camera ({}).",
+        GRID,
+        ((f"{AGREE}/constant/normalised_regret", F3), (f"{AGREE}/random/normalised_regret", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "The labels are near-ties at {} of the steps (the best and second-best camera within 1 %), and\n"
+        "the myopic and 4-step-ahead best cameras differ at {} of them",
+        GRID,
+        (("agreement/labels/near_ties", ".2f"), ("agreement/labels/myopic_best_differs", ".2f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "rates): {} transitions, {} states seen; rewards 1 / H'^2 for a move to a lower\n"
+        "entropy bin, -1 / H'^2 otherwise; discount {}; value iteration ({} sweeps)",
+        GRID,
+        (
+            ("amdp/transitions", ",d"),
+            ("amdp/learned_states", ",d"),
+            ("amdp/discount", ""),
+            ("amdp/value_iterations", "d"),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "`assets/models/`, {} bytes;",
+        GRID,
+        (("amdp_mass/policy_bytes", ",d"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "= {} states; the reward of a step is the entropy decrease it brought,\n"
+        "H(b) - H(b'), averaged over the simulated steps of each (state, camera); discount {}.",
+        GRID,
+        (("amdp_mass/feature_states", ",d"), ("amdp_mass/discount", "")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "transitions) in 4 rounds of 50 episodes: the first with random cameras, each later one on the\n"
+        "beliefs of the policy solved on every step so far, a random camera at 0.2 of the steps; {}\n"
+        "states seen ({} after the random round); value iteration ({} sweeps)",
+        GRID,
+        (
+            ("amdp_mass/learned_states", ",d"),
+            ("amdp_mass/rounds/0/learned_states", "d"),
+            ("amdp_mass/value_iterations", "d"),
+        ),
+    ),
+]
+
+
+CLAIMS.append(
+    Claim(
+        "README.md",
+        "against exact VOI on the {} distinct held-out beliefs, the normalised regret (0 the best\n"
+        "  camera, 1 the worst): policy network {}, the mass heuristic (the camera with the most belief\n"
+        "  mass on its patch) {}, the stronger AMDP {}, the paper's AMDP {}, a random camera {};",
+        GRID,
+        (
+            ("agreement/beliefs", ",d"),
+            (f"{AGREE}/cnn_policy/normalised_regret", ".4f"),
+            (f"{AGREE}/most_mass/normalised_regret", ".4f"),
+            (f"{AGREE}/amdp_mass/normalised_regret", F3),
+            (f"{AGREE}/amdp/normalised_regret", F3),
+            (f"{AGREE}/random/normalised_regret", F3),
+        ),
+    )
+)
+
+
 @pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.document}:{c.text[:40]}")
 def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
     assert claim.expected() in (ROOT / claim.document).read_text()
