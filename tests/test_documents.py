@@ -323,6 +323,34 @@ CLAIMS.append(
 )
 
 
+CLAIMS += [
+    Claim(
+        "docs/RESULTS.md",
+        "(normalised regret {}, against {} for the mass heuristic). Its features do not carry the",
+        GRID,
+        ((f"{AGREE}/amdp/normalised_regret", F3), (f"{AGREE}/most_mass/normalised_regret", ".4f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "Its {}\nexploration steps reach {} of its {} feature states",
+        GRID,
+        (("amdp/transitions", ",d"), ("amdp/learned_states", ",d"), ("amdp/feature_states", ",d")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "regret from {} to {}. It still falls short",
+        GRID,
+        ((f"{AGREE}/amdp/normalised_regret", F3), (f"{AGREE}/amdp_mass/normalised_regret", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "decide between two cameras, {} of its\n{} states",
+        GRID,
+        (("amdp_mass/learned_states", ",d"), ("amdp_mass/feature_states", ",d")),
+    ),
+]
+
+
 @pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.document}:{c.text[:40]}")
 def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
     assert claim.expected() in (ROOT / claim.document).read_text()
