@@ -242,9 +242,11 @@ def _pair_cell(entry: dict) -> str:
 
 
 def grid_paired_table(figures: dict) -> str:
+    signs = all("losses" in row["entropy"] for row in figures["paired"].values())  # runs before: wins only
+    seeds = "seeds lower/higher, sign test" if signs else "seeds lower"
     head = (
-        "| first - second | entropy (nats) [95 %] (relative), seeds lower/higher, sign test "
-        "| MAP error (m) [95 %] (relative), seeds lower/higher, sign test |\n|---|---|---|"
+        f"| first - second | entropy (nats) [95 %] (relative), {seeds} "
+        f"| MAP error (m) [95 %] (relative), {seeds} |\n|---|---|---|"
     )
     rows = []
     for pair, row in figures["paired"].items():

@@ -351,6 +351,22 @@ CLAIMS += [
 ]
 
 
+CLAIMS.append(
+    Claim(
+        "docs/RESULTS.md",
+        "beliefs**, normalised regret {} against {} for the best baseline (most-mass) and "
+        "top-1\n  {} against {};",
+        GRID,
+        (
+            (f"{AGREE}/cnn_policy/normalised_regret", ".4f"),
+            (f"{AGREE}/most_mass/normalised_regret", ".4f"),
+            (f"{AGREE}/cnn_policy/top1_agreement", F3),
+            (f"{AGREE}/most_mass/top1_agreement", F3),
+        ),
+    )
+)
+
+
 @pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.document}:{c.text[:40]}")
 def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
     assert claim.expected() in (ROOT / claim.document).read_text()
