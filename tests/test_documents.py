@@ -322,6 +322,159 @@ CLAIMS = [
 ]
 
 
+AGREE = "agreement/rows"
+CLAIMS += [
+    Claim(
+        "docs/RESULTS.md",
+        "counted once: {} beliefs)",
+        GRID,
+        (("agreement/beliefs", ",d"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "most often best on the 10 training episodes (camera {})",
+        GRID,
+        (("agreement/constant_camera", "d"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "normalised regret {} against\n  {} for the mass heuristic, its strongest baseline (a fifth of it), "
+        "top-1 {} against {}.",
+        GRID,
+        (
+            (f"{AGREE}/cnn_policy/normalised_regret", ".4f"),
+            (f"{AGREE}/most_mass/normalised_regret", ".4f"),
+            (f"{AGREE}/cnn_policy/top1_agreement", F3),
+            (f"{AGREE}/most_mass/top1_agreement", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "far ahead of `uncertain` ({}) and both\n  AMDPs; the stronger AMDP ({}) is under half the "
+        "paper's AMDP's ({})",
+        GRID,
+        (
+            (f"{AGREE}/uncertain/normalised_regret", F3),
+            (f"{AGREE}/amdp_mass/normalised_regret", F3),
+            (f"{AGREE}/amdp/normalised_regret", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "`constant` ({}) is worse than a random camera ({}).",
+        GRID,
+        ((f"{AGREE}/constant/normalised_regret", F3), (f"{AGREE}/random/normalised_regret", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "The labels are near-ties at {} of the steps (the best and second-best camera within 1 %), and\n"
+        "the myopic and 4-step-ahead best cameras differ at {} of them",
+        GRID,
+        (("agreement/labels/near_ties", ".2f"), ("agreement/labels/myopic_best_differs", ".2f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "rates): {} transitions, {} states seen; rewards 1 / H'^2 for a move to a lower\n"
+        "entropy bin, -1 / H'^2 otherwise; discount {}; value iteration ({} sweeps)",
+        GRID,
+        (
+            ("amdp/transitions", ",d"),
+            ("amdp/learned_states", ",d"),
+            ("amdp/discount", ""),
+            ("amdp/value_iterations", "d"),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "`assets/models/`, {} bytes;",
+        GRID,
+        (("amdp_mass/policy_bytes", ",d"),),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "= {} states; the reward of a step is the entropy decrease it brought,\n"
+        "H(b) - H(b'), averaged over the simulated steps of each (state, camera); discount {}.",
+        GRID,
+        (("amdp_mass/feature_states", ",d"), ("amdp_mass/discount", "")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "transitions) in 4 rounds of 50 episodes: the first with random cameras, each later one on the\n"
+        "beliefs of the policy solved on every step so far, a random camera at 0.2 of the steps; {}\n"
+        "states seen ({} after the random round); value iteration ({} sweeps)",
+        GRID,
+        (
+            ("amdp_mass/learned_states", ",d"),
+            ("amdp_mass/rounds/0/learned_states", "d"),
+            ("amdp_mass/value_iterations", "d"),
+        ),
+    ),
+]
+
+
+CLAIMS.append(
+    Claim(
+        "README.md",
+        "against exact VOI on the {} distinct held-out beliefs, the normalised regret (0 the best\n"
+        "  camera, 1 the worst): policy network {}, the mass heuristic (the camera with the most belief\n"
+        "  mass on its patch) {}, the stronger AMDP {}, the paper's AMDP {}, a random camera {};",
+        GRID,
+        (
+            ("agreement/beliefs", ",d"),
+            (f"{AGREE}/cnn_policy/normalised_regret", ".4f"),
+            (f"{AGREE}/most_mass/normalised_regret", ".4f"),
+            (f"{AGREE}/amdp_mass/normalised_regret", F3),
+            (f"{AGREE}/amdp/normalised_regret", F3),
+            (f"{AGREE}/random/normalised_regret", F3),
+        ),
+    )
+)
+
+
+CLAIMS += [
+    Claim(
+        "docs/RESULTS.md",
+        "(normalised regret {}, against {} for the mass heuristic). Its features do not carry the",
+        GRID,
+        ((f"{AGREE}/amdp/normalised_regret", F3), (f"{AGREE}/most_mass/normalised_regret", ".4f")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "Its {}\nexploration steps reach {} of its {} feature states",
+        GRID,
+        (("amdp/transitions", ",d"), ("amdp/learned_states", ",d"), ("amdp/feature_states", ",d")),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "regret from {} to {}. It still falls short",
+        GRID,
+        ((f"{AGREE}/amdp/normalised_regret", F3), (f"{AGREE}/amdp_mass/normalised_regret", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "decide between two cameras, {} of its\n{} states",
+        GRID,
+        (("amdp_mass/learned_states", ",d"), ("amdp_mass/feature_states", ",d")),
+    ),
+]
+
+
+CLAIMS.append(
+    Claim(
+        "docs/RESULTS.md",
+        "beliefs**, normalised regret {} against {} for the best baseline (most-mass) and "
+        "top-1\n  {} against {};",
+        GRID,
+        (
+            (f"{AGREE}/cnn_policy/normalised_regret", ".4f"),
+            (f"{AGREE}/most_mass/normalised_regret", ".4f"),
+            (f"{AGREE}/cnn_policy/top1_agreement", F3),
+            (f"{AGREE}/most_mass/top1_agreement", F3),
+        ),
+    )
+)
+
+
 @pytest.mark.parametrize("claim", CLAIMS, ids=lambda c: f"{c.document}:{c.text[:40]}")
 def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
     assert claim.expected() in (ROOT / claim.document).read_text()
@@ -338,3 +491,46 @@ def test_the_shipped_depth3_row_is_the_checkpoints_own_record() -> None:
         f"(test {test['top1_agreement']:.3f}, {test['regret']:.4f};"
     )
     assert row in (ROOT / "docs/RESULTS.md").read_text()
+
+
+def test_every_measured_table_is_made_from_its_json(capsys: pytest.CaptureFixture[str]) -> None:
+    from benchmarks.tables import main
+
+    assert main(["--check"]) == 0, capsys.readouterr().err
+
+
+def _copy_documents(to: Path) -> None:
+    from benchmarks.tables import TABLES
+
+    for relative in {t.document for t in TABLES} | {s for t in TABLES for s in t.sources}:
+        (to / relative).parent.mkdir(parents=True, exist_ok=True)
+        (to / relative).write_bytes((ROOT / relative).read_bytes())
+
+
+@pytest.mark.parametrize("table", ["gridworld-agreement", "gridworld-loop", "formulations", "evaluation"])
+def test_the_table_check_fails_when_a_figure_is_edited_by_hand(
+    table: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import re
+
+    from benchmarks.tables import TABLES, main
+
+    _copy_documents(tmp_path)
+    document = tmp_path / next(t.document for t in TABLES if t.name == table)
+    original = document.read_text()
+    start, end = original.index(f"<!-- table:{table} -->"), original.index(f"<!-- /table:{table} -->")
+    number = re.compile(r"\| (\d+\.\d+)")
+    figure = number.search(original, start, end)
+    assert figure is not None
+    edited = original[: figure.start(1)] + f"{float(figure.group(1)) + 1:.3f}" + original[figure.end(1) :]
+    document.write_text(edited)
+    assert main(["--check"], root=tmp_path) == 1
+    assert (
+        document.name in capsys.readouterr().err and document.read_text() == edited
+    )  # --check writes nothing
+    assert main([], root=tmp_path) == 0 and document.read_text() == original  # put back from the JSON
+    assert main(["--check"], root=tmp_path) == 0
+    document.write_text(original.replace(f"<!-- /table:{table} -->", ""))  # a lost marker is one line, 2
+    assert main(["--check"], root=tmp_path) == 2
+    err = capsys.readouterr().err
+    assert table in err and len(err.strip().splitlines()) == 1

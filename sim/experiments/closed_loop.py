@@ -1,6 +1,6 @@
-"""Stage 4, the closed loop: runs with the CNN (policy and reward), AMDP, exact VOI and random schedulers
-on the scene's rates, the same seeds for each; mean entropy and MAP error with 95 % intervals over seeds,
-and scheduler against scheduler seed by seed."""
+"""Stage 5, the closed loop: runs with the CNN (policy and reward), both AMDPs, the mass and uncertainty
+heuristics, exact VOI and random schedulers on the scene's rates, the same seeds for each; mean entropy
+and MAP error with 95 % intervals over seeds, and scheduler against scheduler seed by seed."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -23,7 +24,7 @@ Curves = dict[str, dict[str, np.ndarray]]  # scheduler -> entropy / map_error ->
 class LoopJob:
     scene: str
     seed: int
-    name: str  # the row of the results: cnn_policy, cnn_reward, amdp, exact, random
+    name: str  # the row of the results (design.SCHEDULERS)
     scheduler: str
     model: str | None
     steps: int
@@ -70,9 +71,16 @@ def schedulers(study: Study) -> tuple[dict, Curves]:
         "cnn_policy": ("cnn", str(study.work / "gridworld_policy.pt")),
         "cnn_reward": ("cnn", str(study.work / "gridworld_reward.pt")),
         "amdp": ("amdp", str(study.work / "gridworld_amdp.npz")),
+        "amdp_mass": ("amdp", str(study.work / "gridworld_amdp_mass.npz")),
+        "most_mass": ("most-mass", None),
+        "uncertain": ("uncertain", None),
         "exact": ("exact", None),
         "random": ("random", None),
     }
+    for name, (_, model) in list(rows.items()):  # a network the work folder lacks: its row left out
+        if name == "cnn_reward" and model is not None and not Path(model).is_file():
+            study.log(f"closed loop: no {model}, the {name} row is left out")
+            del rows[name]
     jobs = [
         LoopJob(study.scene, seed, name, scheduler, model, s.loop_steps)
         for name, (scheduler, model) in rows.items()
@@ -98,15 +106,21 @@ def schedulers(study: Study) -> tuple[dict, Curves]:
 
 def paired(curves: Curves) -> dict:
     """Scheduler against scheduler on the same seeds (the same target walk): the per-seed
-    difference of the mean entropy and MAP error, its 95 % interval, and the difference relative
-    to the second scheduler's mean."""
+    difference of the mean entropy and MAP error, its 95 % interval, the difference relative
+    to the second scheduler's mean, the seeds where the first is lower (`wins`) and higher
+    (`losses`), and the two-sided sign test's p of those counts (ties left out)."""
+    from scipy import stats
+
     out = {}
-    for a, b in PAIRS:
+    for a, b in (pair for pair in PAIRS if set(pair) <= set(curves)):
         row = {}
         for key in ("entropy", "map_error"):
             first, second = curves[a][key].mean(axis=1), curves[b][key].mean(axis=1)
             diff = interval(first - second)
             row[key] = {"difference": diff, "relative": float((first - second).mean() / second.mean())}
-            row[key]["wins"] = int((first < second).sum())  # seeds where the first is lower
+            wins, losses = int((first < second).sum()), int((first > second).sum())
+            row[key] |= {"wins": wins, "losses": losses}
+            tried = wins + losses
+            row[key]["sign_test_p"] = float(stats.binomtest(wins, tried).pvalue) if tried else 1.0
         out[f"{a} - {b}"] = row
     return out
