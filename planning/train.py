@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from planning.training import OPTIMISERS, Trainer, TrainSettings
+from planning.training import CLASS_EDGES, OPTIMISERS, REWARD_LOSSES, Trainer, TrainSettings
 from planning.voi_data import DatasetError, combine, load_dataset
 from planning.voimodel import save_checkpoint
 from planning.voinet import ENCODINGS, FORMULATIONS
@@ -43,6 +43,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--test", type=float, default=0.15, help="share of episodes held out for testing")
     p.add_argument("--encoding", choices=ENCODINGS, default="max", help="belief image scaling (default max)")
     p.add_argument("--hidden", type=int, default=64, help="hidden units per fully connected layer")
+    p.add_argument(
+        "--class-edges",
+        choices=CLASS_EDGES,
+        default="square",
+        help="reward: the 62 classes' edges, top (k/62)^2 (default) or the training labels' quantiles",
+    )
+    p.add_argument(
+        "--reward-loss",
+        choices=REWARD_LOSSES,
+        default="nll",
+        help="reward: the class likelihood (nll, the paper's; default) or a two-hot target",
+    )
+    p.add_argument("--voi-top", type=float, default=None, help="reward: the top class edge in nats")
+    p.add_argument(
+        "--rank-weight", type=float, default=0.0, help="weight of a listwise ranking term (not policy)"
+    )
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
     p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
@@ -68,6 +84,10 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
             test=args.test,
             hidden=args.hidden,
             encoding=args.encoding,
+            class_edges=args.class_edges,
+            reward_loss=args.reward_loss,
+            voi_top=args.voi_top,
+            rank_weight=args.rank_weight,
             seed=args.seed,
         )
     except ValueError as err:

@@ -10,12 +10,27 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from planning.scoreboard import choice_quality
+from planning.scoreboard import belief_key, choice_quality, first_of_each
 from planning.voi_data import VOIDataset
 from planning.voimodel import TrainedModel
-from planning.voinet import ENCODINGS, FORMULATIONS, NetConfig, VOINet, belief_images, trunk_for, voi_classes
+from planning.voinet import (
+    ENCODINGS,
+    FORMULATIONS,
+    NetConfig,
+    VOINet,
+    belief_images,
+    quantile_edges,
+    trunk_for,
+    two_hot,
+    voi_classes,
+)
 
 OPTIMISERS = ("sgd", "adam")
+CLASS_EDGES = ("square", "quantile")  # reward: top (k / n)^2 (the default), or the training labels' quantiles
+REWARD_LOSSES = (
+    "nll",
+    "two-hot",
+)  # reward: the paper's class likelihood, or a two-hot target (its mean the VOI)
 
 
 MAX_HIDDEN = 4096  # units a hidden layer: the paper's networks use 64-128; more is a typo, not a model
@@ -39,10 +54,12 @@ class TrainSettings:
     fraction: float = 1.0  # share of the training and validation episodes used (the data-size study)
     hidden: int = 64
     encoding: str = "max"  # how a belief becomes an image (planning.voinet.ENCODINGS)
-    rank_weight: float = 0.0  # weight of the listwise ranking term (regression and vector)
+    rank_weight: float = 0.0  # weight of the listwise ranking term (reward, regression and vector)
     rank_temperature: float = 0.02  # its softmax temperature, in units of depth ln 2
     label_temperature: float = 0.0  # policy: 0 for the best question as the label, else softmax(VOI / t)
     voi_top: float | None = None  # reward: the top class edge in nats (None: depth ln 2)
+    class_edges: str = "square"  # reward: CLASS_EDGES
+    reward_loss: str = "nll"  # reward: REWARD_LOSSES
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -52,6 +69,14 @@ class TrainSettings:
             raise ValueError(f"unknown encoding {self.encoding!r}; known: {', '.join(ENCODINGS)}")
         if self.optimiser not in OPTIMISERS:
             raise ValueError(f"unknown optimiser {self.optimiser!r}; known: {', '.join(OPTIMISERS)}")
+        if self.class_edges not in CLASS_EDGES:
+            raise ValueError(f"unknown class edges {self.class_edges!r}; known: {', '.join(CLASS_EDGES)}")
+        if self.reward_loss not in REWARD_LOSSES:
+            raise ValueError(f"unknown reward loss {self.reward_loss!r}; known: {', '.join(REWARD_LOSSES)}")
+        if self.class_edges == "quantile" and self.voi_top is not None:
+            raise ValueError("quantile class edges take no top edge (voi_top)")
+        if not self.rank_weight >= 0.0 or not self.rank_temperature > 0.0:
+            raise ValueError("the ranking weight must be non-negative and its temperature positive")
         if self.learning_rate is not None and not self.learning_rate > 0.0:
             raise ValueError(f"learning rate must be positive, got {self.learning_rate}")
         if (
@@ -81,9 +106,16 @@ class TrainSettings:
         return 0.01 if self.optimiser == "sgd" else 0.001
 
 
+def distinct(dataset: VOIDataset, idx: np.ndarray) -> np.ndarray:
+    """The first of each distinct belief among `idx`: a belief seen in several episodes (the prior
+    every episode starts from, and the beliefs after it while the episodes agree) is one decision."""
+    return idx[first_of_each([belief_key(dataset.beliefs[i]) for i in idx])]
+
+
 def split_episodes(dataset: VOIDataset, settings: TrainSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Belief indices of the training, validation and test splits: whole episodes drawn with the seed.
-    The test split does not depend on `fraction`; the other two keep their first `fraction` of episodes."""
+    The test split does not depend on `fraction`; the other two keep their first `fraction` of episodes.
+    Validation and test hold each distinct belief once (`distinct`); training holds every belief."""
     episodes = np.unique(dataset.episode)
     order = np.random.default_rng([settings.seed, 1]).permutation(episodes)
     n_test = round(settings.test * len(episodes))
@@ -93,7 +125,8 @@ def split_episodes(dataset: VOIDataset, settings: TrainSettings) -> tuple[np.nda
     test, val, train = order[:n_test], order[n_test : n_test + n_val], order[n_test + n_val :]
     val = val[: max(1, round(settings.fraction * len(val)))]
     train = train[: max(1, round(settings.fraction * len(train)))]
-    return tuple(np.flatnonzero(np.isin(dataset.episode, part)) for part in (train, val, test))  # type: ignore[return-value]
+    train_idx, val_idx, test_idx = (np.flatnonzero(np.isin(dataset.episode, p)) for p in (train, val, test))
+    return train_idx, distinct(dataset, val_idx), distinct(dataset, test_idx)
 
 
 class Trainer:
@@ -111,6 +144,9 @@ class Trainer:
             self.train_idx = self.train_idx[self.labels[self.train_idx].max(axis=1) > 0.0]
         grid_shape = tuple(dataset.metadata["grid_shape"])
         conv1, conv2 = trunk_for(grid_shape)  # type: ignore[arg-type]
+        edges = None
+        if settings.formulation == "reward" and settings.class_edges == "quantile":
+            edges = tuple(float(e) for e in quantile_edges(self.labels[self.train_idx]))
         config = NetConfig(
             formulation=settings.formulation,
             grid_shape=grid_shape,  # type: ignore[arg-type]
@@ -122,6 +158,7 @@ class Trainer:
             conv2=conv2,
             action_map="nodes" if dataset.question_maps is None else "sensor",  # the dataset's sensor maps
             voi_top=settings.voi_top,
+            class_edges=edges,
         )
         with torch.random.fork_rng(devices=[]):  # seeded initial weights, the global generator untouched
             torch.manual_seed(settings.seed)
@@ -145,14 +182,19 @@ class Trainer:
                 scaled = torch.from_numpy((labels / (self.net.config.voi_scale * t)).astype(np.float32))
                 return F.cross_entropy(out, torch.softmax(scaled, -1))
             return F.cross_entropy(out, torch.from_numpy(labels.argmax(axis=1)))
-        if formulation == "reward":
-            classes = torch.from_numpy(
-                voi_classes(labels, self.depth, self.net.config.voi_top).astype(np.int64)
-            )
-            return F.cross_entropy(out.flatten(0, 1), classes.flatten())
         target = torch.from_numpy((labels / self.net.config.voi_scale).astype(np.float32))
-        predicted = out.squeeze(-1) if formulation == "regression" else out
-        loss = F.mse_loss(predicted, target)
+        if formulation == "reward":
+            edges = self.net.config.edges()
+            if self.settings.reward_loss == "two-hot":
+                soft = torch.from_numpy(two_hot(labels, edges).astype(np.float32))
+                loss = F.cross_entropy(out.flatten(0, 1), soft.flatten(0, 1))
+            else:
+                classes = torch.from_numpy(voi_classes(labels, self.depth, edges=edges).astype(np.int64))
+                loss = F.cross_entropy(out.flatten(0, 1), classes.flatten())
+            predicted = self.net.voi(out) / self.net.config.voi_scale
+        else:
+            predicted = out.squeeze(-1) if formulation == "regression" else out
+            loss = F.mse_loss(predicted, target)
         if self.settings.rank_weight > 0.0:  # listwise: the softmax of the predictions against the truth's
             t = self.settings.rank_temperature
             loss = loss + self.settings.rank_weight * F.cross_entropy(

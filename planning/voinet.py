@@ -6,7 +6,8 @@ its maximum, a grayscale image) on top, `PADDING_ROWS` rows of zeros, and an act
 across the width. Three formulations share the convolutional trunk (10 filters of 7 x 9, 2 x 2
 max-pool, 25 filters of 5 x 5, 2 x 2 max-pool):
 
-- `reward`: (belief, question) -> 62 classes of discretised VOI (`vo_bin_edges`), two hidden layers;
+- `reward`: (belief, question) -> 62 classes of discretised VOI (`voi_bin_edges`, or edges given in the
+  config, e.g. `quantile_edges` of the training labels), two hidden layers;
 - `regression`: (belief, question) -> VOI in units of `voi_scale` nats, two hidden layers;
 - `policy`: belief alone -> 16-way best question, one hidden layer;
 - `vector`: belief alone -> the VOI of all 16 questions at once (regression), two hidden layers.
@@ -74,6 +75,7 @@ class NetConfig:
     conv2: tuple[int, int, int] = CONV2
     action_map: str = "nodes"
     voi_top: float | None = None  # the reward classes' top edge (nats); None: depth ln 2
+    class_edges: tuple[float, ...] | None = None  # the reward classes' edges (nats); None: `voi_bin_edges`
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
@@ -95,6 +97,16 @@ class NetConfig:
             raise ValueError(f"the top VOI class edge must be positive, got {self.voi_top}")
         if self.depth < 1 or self.hidden < 1:
             raise ValueError("depth and hidden size must be positive")
+        if self.class_edges is not None:
+            edges = np.asarray(self.class_edges, dtype=np.float64)
+            if len(edges) != N_CLASSES + 1 or edges[0] != 0.0 or not np.all(np.diff(edges) > 0.0):
+                raise ValueError(f"class edges must be {N_CLASSES + 1} increasing values from 0")
+
+    def edges(self) -> np.ndarray:
+        """The reward classes' edges (nats): the explicit ones, else `voi_bin_edges` of the depth."""
+        if self.class_edges is not None:
+            return np.asarray(self.class_edges, dtype=np.float64)
+        return voi_bin_edges(self.depth, top=self.voi_top)
 
     @property
     def voi_scale(self) -> float:
@@ -110,6 +122,8 @@ class NetConfig:
         d = asdict(self)
         for key in ("grid_shape", "conv1", "conv2"):
             d[key] = list(getattr(self, key))
+        if self.class_edges is not None:
+            d["class_edges"] = [float(e) for e in self.class_edges]
         return d
 
     @classmethod
@@ -125,6 +139,7 @@ class NetConfig:
             conv2=tuple(int(v) for v in d.get("conv2", CONV2)),  # type: ignore[arg-type]
             action_map=str(d.get("action_map", "nodes")),
             voi_top=None if d.get("voi_top") is None else float(d["voi_top"]),
+            class_edges=None if d.get("class_edges") is None else tuple(float(e) for e in d["class_edges"]),
         )
 
 
@@ -136,10 +151,41 @@ def voi_bin_edges(depth: int, n_classes: int = N_CLASSES, top: float | None = No
     return scale * (np.arange(n_classes + 1) / n_classes) ** 2
 
 
-def voi_classes(voi: np.ndarray, depth: int, top: float | None = None) -> np.ndarray:
-    """The class index of each VOI value."""
-    edges = voi_bin_edges(depth, top=top)
+def voi_classes(
+    voi: np.ndarray, depth: int, top: float | None = None, edges: np.ndarray | None = None
+) -> np.ndarray:
+    """The class index of each VOI value (of `edges`, default `voi_bin_edges(depth, top=top)`)."""
+    edges = voi_bin_edges(depth, top=top) if edges is None else np.asarray(edges)
     return np.clip(np.searchsorted(edges, voi, side="right") - 1, 0, N_CLASSES - 1)
+
+
+def quantile_edges(voi: np.ndarray, n_classes: int = N_CLASSES) -> np.ndarray:
+    """Class edges (nats) that share the VOI values `voi` equally among the classes: 0, the
+    1/n .. (n-1)/n quantiles, and the largest value; raised where needed to increase strictly (many
+    equal values share one class, the next classes start just above them)."""
+    v = np.asarray(voi, dtype=np.float64).ravel()
+    if v.size == 0 or not np.all(np.isfinite(v)) or v.min() < 0.0 or not v.max() > 0.0:
+        raise ValueError("quantile edges need finite, non-negative VOI values, some positive")
+    edges = np.concatenate([[0.0], np.quantile(v, np.arange(1, n_classes) / n_classes), [v.max()]])
+    step = v.max() * 1e-9
+    for k in range(1, len(edges)):
+        edges[k] = max(edges[k], edges[k - 1] + step)
+    return edges
+
+
+def two_hot(voi: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(..., n_classes) target distributions over the classes of `edges`: each VOI split between the
+    two classes whose centres bracket it, so that the distribution's mean over the centres is the VOI
+    itself (all on the first or last class outside the centres' range)."""
+    centres = (edges[1:] + edges[:-1]) / 2
+    v = np.clip(np.asarray(voi, dtype=np.float64), centres[0], centres[-1])
+    upper = np.clip(np.searchsorted(centres, v, side="right"), 1, len(centres) - 1)
+    lower = upper - 1
+    w_upper = (v - centres[lower]) / (centres[upper] - centres[lower])
+    out = np.zeros((*v.shape, len(centres)))
+    np.put_along_axis(out, lower[..., None], (1.0 - w_upper)[..., None], axis=-1)
+    np.put_along_axis(out, upper[..., None], w_upper[..., None], axis=-1)
+    return out
 
 
 ENCODINGS = ("max", "density", "log")
@@ -330,9 +376,7 @@ class VOINet(nn.Module):
     def voi(self, outputs: torch.Tensor) -> torch.Tensor:
         """Estimated VOI (nats) from the outputs of `forward` (reward, regression, vector), (B, K)."""
         if self.config.formulation == "reward":
-            edges = torch.as_tensor(
-                voi_bin_edges(self.config.depth, top=self.config.voi_top), dtype=outputs.dtype
-            )
+            edges = torch.as_tensor(self.config.edges(), dtype=outputs.dtype)
             centres = (edges[1:] + edges[:-1]) / 2
             return torch.softmax(outputs, dim=-1) @ centres.to(outputs.device)
         if self.config.formulation == "regression":
