@@ -71,6 +71,123 @@ TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
 }
 
 
+def _figures(entry: dict, keys: tuple[str, ...]) -> str:
+    return " | ".join(f"{entry[k]:.3f}" if k != "regret" else f"{entry[k]:.4f}" for k in keys)
+
+
+def fleming_reward_table(figures: dict) -> str:
+    """The paper's Fleming comparison on the held-out episodes (`python -m benchmarks fleming_reward`):
+    the best reward and policy runs on validation, the paper's reward settings, the shipped network
+    and the baselines, each on the same distinct validation and test beliefs."""
+    split = figures["split"]
+    val, test = split["validation"], split["test"]
+    keys = ("top1_agreement", "top3_agreement", "within_1pct", "regret", "normalised_regret")
+    head = (
+        f"| scored on the same beliefs | validation top-1 ({val['beliefs']}) "
+        f"| test top-1 ({test['beliefs']}) | test top-3 | test within 1 % | test regret "
+        "| test normalised regret |\n|---|---|---|---|---|---|---|"
+    )
+    paper = next(r for stage in figures["reward_stages"] for r in stage if r["run"] == PAPER_REWARD_RUN)
+    rows = [
+        (
+            f"**reward learning, best on validation** ({figures['best_reward']['run']})",
+            figures["best_reward"],
+        ),
+        (f"reward learning, the paper's settings ({paper['run']})", paper),
+        (
+            f"**policy learning, best on validation** ({figures['best_policy']['run']})",
+            figures["best_policy"],
+        ),
+    ]
+    lines = [head]
+    for label, entry in rows:
+        lines.append(
+            f"| {label} | {entry['validation']['top1_agreement']:.3f} | {_figures(entry['test'], keys)} |"
+        )
+    if "shipped" in test and "shipped" in val:
+        lines.append(
+            f"| the shipped `fleming_depth1.pt` | {val['shipped']['top1_agreement']:.3f} "
+            f"| {_figures(test['shipped'], keys)} |"
+        )
+    for name, entry in test["baselines"].items():
+        label = f'{name} ("{split["constant_question"]}")' if name == "constant" else name
+        v = val["baselines"][name]["top1_agreement"]
+        lines.append(f"| baseline: {label} | {v:.3f} | {_figures(entry, keys)} |")
+    return "\n".join(lines)
+
+
+PAPER_REWARD_RUN = "reward adam max h64 square nll"
+
+
+def fleming_reward_runs_table(figures: dict) -> str:
+    """Every run of the study, in the order tried: what reward learning was given."""
+    head = (
+        "| stage | run | training beliefs | epochs (best) | validation top-1 | validation regret "
+        "| test top-1 | train s |\n|---|---|---|---|---|---|---|---|"
+    )
+    stages = [(f"reward {i + 1}", r) for i, stage in enumerate(figures["reward_stages"]) for r in stage]
+    stages += [("policy", r) for r in figures["policy_runs"]]
+    rows = [
+        f"| {stage} | {r['run']} | {r['train_beliefs']} | {r['epochs_run']} ({r['best_epoch']}) "
+        f"| {r['validation']['top1_agreement']:.3f} | {r['validation']['regret']:.4f} "
+        f"| {r['test']['top1_agreement']:.3f} | {r['train_s']:.0f} |"
+        for stage, r in stages
+    ]
+    return "\n".join([head, *rows])
+
+
+def closed_loop_table(runs: list[dict]) -> str:
+    """`python -m sim.evaluate` runs side by side: each network's agreement on the distinct beliefs of
+    its own episodes, beside the baselines' on the same beliefs, and its captures."""
+    head = (
+        "| driven and scored | depth | seeds | decisions | distinct beliefs | top-1 | constant | most-mass "
+        "| uncertain | normalised regret | best baseline's | capture rate | mean capture step |"
+        "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    rows = []
+    for r in runs:
+        board = r["baselines"]
+        best = min(board, key=lambda name: board[name]["normalised_regret"])
+        step = "-" if r["mean_capture_step"] is None else f"{r['mean_capture_step']:.1f}"
+        rows.append(
+            f"| `{Path(r['model']).name}` | {r['horizon']} | {r['seeds'][0]}-{r['seeds'][1]} "
+            f"| {r['decisions']} "
+            f"| {r['unique_decisions']} | {r['top1_agreement']:.3f} "
+            + " | ".join(f"{board[n]['top1_agreement']:.3f}" for n in ("constant", "most-mass", "uncertain"))
+            + f" | {r['normalised_regret']:.4f} | {board[best]['normalised_regret']:.4f} ({best}) "
+            f"| {r['capture_rate']:.2f} | {step} |"
+        )
+    return "\n".join([head, *rows])
+
+
+RESULTS = ROOT / "docs" / "RESULTS.md"
+# docs/RESULTS.md's tables of the paper's Fleming comparison: name -> (JSON files, renderer of their list)
+FLEMING_REWARD_TABLES: dict[str, tuple[tuple[str, ...], Callable[[list[dict]], str]]] = {
+    "fleming-reward": (("fleming_reward.json",), lambda f: fleming_reward_table(f[0])),
+    "fleming-reward-runs": (("fleming_reward.json",), lambda f: fleming_reward_runs_table(f[0])),
+    "fleming-reward-closed-loop": (
+        (
+            "evaluate_depth1_reward.json",
+            "evaluate_depth1_policy_candidate.json",
+            "evaluate_depth1_shipped_rerun.json",
+        ),
+        closed_loop_table,
+    ),
+}
+
+
+def render_fleming_reward(text: str) -> str:
+    """docs/RESULTS.md's text with the Fleming comparison's tables made from their JSON."""
+    for name, (sources, make) in FLEMING_REWARD_TABLES.items():
+        table = make([json.loads((DOCS / source).read_text()) for source in sources])
+        text, count = _pattern(name).subn(_replacement(table), text)
+        if count != 1:
+            raise ValueError(
+                f"docs/RESULTS.md must hold the table {name!r} once between its markers, not {count}"
+            )
+    return text
+
+
 def _pattern(name: str) -> re.Pattern[str]:
     return re.compile(rf"(<!-- table:{name} -->\n)(.*?)(<!-- /table:{name} -->)", re.S)
 
@@ -92,20 +209,25 @@ def render(text: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    text = README.read_text()
+    text, results = README.read_text(), RESULTS.read_text()
     try:
         new = render(text)
+        new_results = render_fleming_reward(results)
     except (OSError, ValueError, KeyError) as err:  # a missing or malformed JSON, a marker lost
         print(f"python -m benchmarks.tables: error: {err}", file=sys.stderr)
         return 2
     if "--check" in args:
-        if new != text:
-            message = "the README's tables differ from their JSON: run python -m benchmarks.tables"
+        if new != text or new_results != results:
+            message = (
+                "the README's or RESULTS.md's tables differ from their JSON: run python -m benchmarks.tables"
+            )
             print(message, file=sys.stderr)
             return 1
         return 0
     if new != text:
         README.write_text(new)
+    if new_results != results:
+        RESULTS.write_text(new_results)
     return 0
 
 
