@@ -3,25 +3,26 @@ beside policy learning, on one depth-1 dataset.
 
 Reward learning is the paper's Fleming network: the belief (72 x 136, scaled to its maximum), 10 rows
 of padding and the action map (8 x 136, the asked question's node lit) make one 90 x 136 image per
-belief and question; the network maps it to 62 classes of VOI. It is given a fair chance: its loss,
-class edges, capacity, image encoding and a ranking term are tried in stages, each stage keeping the
-best run so far on the validation episodes (top-1 agreement, then regret). Policy learning (the belief
-alone to the best question) is trained on the same split. Every figure counts each distinct belief of
-a split once (the prior that every episode starts from is one decision); the baselines `constant` (the
-question most often best on the training episodes), `most-mass` and `uncertain`, and the shipped
-depth-1 network, are scored on the same validation and test beliefs.
+belief and question; the network maps it to 62 classes of VOI. It is given a fair chance: its class
+edges, its loss and its capacity are varied (`REWARD_RUNS`), and the run with the best validation
+figures (top-1 agreement, then regret) is the one reported. Policy learning (the belief alone to the
+best question) is trained on the same split and chosen the same way. Every figure counts each
+distinct belief of a split once (the prior that every episode starts from is one decision); the
+baselines `constant` (the question most often best on the training episodes), `most-mass` and
+`uncertain`, and the shipped depth-1 network, are scored on the same validation and test beliefs.
 
 `python -m benchmarks fleming_reward --data FILE.npz[,FILE2.npz ...] --json`: depth-1 datasets of
 `python -m sim.dataset` (several are combined, as `python -m planning.train` combines them) whose seeds
 the shipped network was not trained on. Each run's checkpoint and figures are
 kept under `build/fleming_reward/`, keyed by the dataset's content, so an interrupted study goes on
-where it stopped. `--quick` makes a tiny dataset and trains one epoch of the first stage's runs.
+where it stopped, and runs may be trained in parallel processes first (`train_one`).
+`--quick` makes a tiny dataset and trains one epoch of the paper's reward run and one policy run.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,7 +37,7 @@ if TYPE_CHECKING:
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "fleming_reward"
 SHIPPED = ROOT / "assets" / "models" / "fleming_depth1.pt"
-MAX_EPOCHS, PATIENCE = 15, 3
+MAX_EPOCHS, PATIENCE = 10, 3  # the 2-core machine's budget: a reward epoch costs 0.2 s a belief there
 QUALITY = ("top1_agreement", "top3_agreement", "within_1pct", "regret", "normalised_regret")
 
 
@@ -62,26 +63,16 @@ class Run:
         return " ".join(parts)
 
 
-PAPER = Run("reward")  # the paper's formulation: 62 classes, their likelihood, the grayscale image
-POLICY_RUNS = (Run("policy"), Run("policy", encoding="log"))  # the shipped depth-1 network's: log
-
-
-def _stages(best: Run) -> list[list[Run]]:
-    """The reward stages after the first; each varies the best run so far in one respect."""
-    return [
-        [replace(best, hidden=128), replace(best, hidden=256)],
-        [replace(best, encoding="log")],
-        [replace(best, rank_weight=1.0)],
-    ]
-
-
-FIRST_STAGE = [
+PAPER = Run("reward")  # the paper's formulation: 62 classes of square edges, their likelihood, grayscale
+# reward learning's chance: class edges that share the training labels equally (most depth-1 VOI lies
+# below the square edges' first class), a two-hot target (its mean the VOI), twice the hidden units
+REWARD_RUNS = (
     PAPER,
     Run("reward", class_edges="quantile"),
-    Run("reward", reward_loss="two-hot"),
     Run("reward", class_edges="quantile", reward_loss="two-hot"),
-    Run("reward", optimiser="sgd"),  # the paper's optimiser: SGD, learning rate 0.01, batch 10
-]
+    Run("reward", class_edges="quantile", reward_loss="two-hot", hidden=128),
+)
+POLICY_RUNS = (Run("policy", encoding="log"), Run("policy"))  # the shipped depth-1 network's: log
 
 
 def _data_key(files: list[Path]) -> str:
@@ -218,20 +209,15 @@ def run(quick: bool = False, data: str | None = None) -> dict:
             f"the fleming_reward study needs a Fleming dataset, not {dataset.metadata['scene']!r}"
         )
     epochs = 1 if quick else None
-    stages = [[train_one(files, r, epochs) for r in FIRST_STAGE]]
-    best = min(stages[0], key=_rank)
-    for variants in [] if quick else _stages(Run(**best["settings"])):
-        stage = [train_one(files, r, epochs) for r in variants]
-        stages.append(stage)
-        best = min([best, *stage], key=_rank)
-    policy = [train_one(files, r, epochs) for r in POLICY_RUNS]
-    best_policy = min(policy, key=_rank)
+    rewards = [train_one(files, r, epochs) for r in (REWARD_RUNS[:1] if quick else REWARD_RUNS)]
+    policy = [train_one(files, r, epochs) for r in (POLICY_RUNS[:1] if quick else POLICY_RUNS)]
+    best, best_policy = min(rewards, key=_rank), min(policy, key=_rank)
     return {
         "data": [str(f) for f in files],
         "dataset_seeds": dataset.metadata["seeds"],
         "beliefs": len(dataset),
         "split": reference(files),
-        "reward_stages": stages,
+        "reward_runs": rewards,
         "policy_runs": policy,
         "best_on_validation": {"reward": best["run"], "policy": best_policy["run"]},
         "best_reward": best,

@@ -87,7 +87,7 @@ def fleming_reward_table(figures: dict) -> str:
         f"| test top-1 ({test['beliefs']}) | test top-3 | test within 1 % | test regret "
         "| test normalised regret |\n|---|---|---|---|---|---|---|"
     )
-    paper = next(r for stage in figures["reward_stages"] for r in stage if r["run"] == PAPER_REWARD_RUN)
+    paper = next(r for r in figures["reward_runs"] if r["run"] == PAPER_REWARD_RUN)
     rows = [
         (
             f"**reward learning, best on validation** ({figures['best_reward']['run']})",
@@ -120,18 +120,16 @@ PAPER_REWARD_RUN = "reward adam max h64 square nll"
 
 
 def fleming_reward_runs_table(figures: dict) -> str:
-    """Every run of the study, in the order tried: what reward learning was given."""
+    """Every run of the study: what reward learning was given, and policy learning beside it."""
     head = (
-        "| stage | run | training beliefs | epochs (best) | validation top-1 | validation regret "
-        "| test top-1 | train s |\n|---|---|---|---|---|---|---|---|"
+        "| run | training beliefs | epochs (best) | validation top-1 | validation regret "
+        "| test top-1 | train s |\n|---|---|---|---|---|---|---|"
     )
-    stages = [(f"reward {i + 1}", r) for i, stage in enumerate(figures["reward_stages"]) for r in stage]
-    stages += [("policy", r) for r in figures["policy_runs"]]
     rows = [
-        f"| {stage} | {r['run']} | {r['train_beliefs']} | {r['epochs_run']} ({r['best_epoch']}) "
+        f"| {r['run']} | {r['train_beliefs']} | {r['epochs_run']} ({r['best_epoch']}) "
         f"| {r['validation']['top1_agreement']:.3f} | {r['validation']['regret']:.4f} "
         f"| {r['test']['top1_agreement']:.3f} | {r['train_s']:.0f} |"
-        for stage, r in stages
+        for r in [*figures["reward_runs"], *figures["policy_runs"]]
     ]
     return "\n".join([head, *rows])
 
