@@ -65,14 +65,14 @@ class Run:
 
 PAPER = Run("reward")  # the paper's formulation: 62 classes of square edges, their likelihood, grayscale
 # reward learning's chance: class edges that share the training labels equally (most depth-1 VOI lies
-# below the square edges' first class), a two-hot target (its mean the VOI), twice the hidden units
+# below the square edges' first class), with a two-hot target (its mean the VOI) and twice the hidden
+# units (the same with 64 units did not finish its training in the time the shared machine left)
 REWARD_RUNS = (
     PAPER,
     Run("reward", class_edges="quantile"),
-    Run("reward", class_edges="quantile", reward_loss="two-hot"),
     Run("reward", class_edges="quantile", reward_loss="two-hot", hidden=128),
 )
-POLICY_RUNS = (Run("policy", encoding="log"), Run("policy"))  # the shipped depth-1 network's: log
+POLICY_RUNS = (Run("policy", encoding="log"),)  # the shipped depth-1 network's settings
 
 
 def _data_key(files: list[Path]) -> str:

@@ -150,7 +150,7 @@ def closed_loop_table(runs: list[dict]) -> str:
         rows.append(
             f"| `{Path(r['model']).name}` | {r['horizon']} | {r['seeds'][0]}-{r['seeds'][1]} "
             f"| {r['decisions']} "
-            f"| {r['unique_decisions']} | {r['top1_agreement']:.3f} "
+            f"| {r['unique_decisions']} | {r['top1_agreement']:.3f} | "
             + " | ".join(f"{board[n]['top1_agreement']:.3f}" for n in ("constant", "most-mass", "uncertain"))
             + f" | {r['normalised_regret']:.4f} | {board[best]['normalised_regret']:.4f} ({best}) "
             f"| {r['capture_rate']:.2f} | {step} |"
@@ -166,7 +166,7 @@ FLEMING_REWARD_TABLES: dict[str, tuple[tuple[str, ...], Callable[[list[dict]], s
     "fleming-reward-closed-loop": (
         (
             "evaluate_depth1_reward.json",
-            "evaluate_depth1_policy_candidate.json",
+            "evaluate_depth1_shipped_seeds0-30.json",
             "evaluate_depth1_shipped_rerun.json",
         ),
         closed_loop_table,

@@ -175,3 +175,17 @@ def test_class_edges_that_do_not_make_62_increasing_classes_are_refused() -> Non
         NetConfig("reward", (72, 136), 16, depth=1, class_edges=(0.0, 1.0, 0.5))
     with pytest.raises(ValueError, match="quantile"):
         TrainSettings(formulation="reward", class_edges="quantile", voi_top=0.2)
+
+
+def test_the_results_tables_of_the_comparison_match_their_json() -> None:
+    from benchmarks.tables import RESULTS, render_fleming_reward
+
+    text = RESULTS.read_text()
+    assert render_fleming_reward(text) == text, (
+        "a RESULTS.md table differs from its JSON: python -m benchmarks.tables"
+    )
+    start = text.index("<!-- table:fleming-reward -->")
+    row = text.index("| baseline: most-mass |", start)
+    end = text.index("\n", row)
+    edited = text[:row] + "| baseline: most-mass | 0.999 |" + text[end:]
+    assert edited != text and render_fleming_reward(edited) == text  # a figure edited by hand is put back
