@@ -26,6 +26,14 @@ RESULTS = "docs/RESULTS.md"
 DOCS = ROOT / "docs" / "benchmarks"
 EVALUATE = ("docs/benchmarks/evaluate_depth1.json", "docs/benchmarks/evaluate_depth3.json")
 GRID = "docs/gridworld/results.json"
+FLEMING_CLOSED_LOOP = tuple(
+    f"docs/benchmarks/{name}.json"
+    for name in (
+        "evaluate_depth1_reward",
+        "evaluate_depth1_shipped_seeds0-30",
+        "evaluate_depth1_shipped_rerun",
+    )
+)
 
 LABELS = {
     "oracle": "oracle (the truth at every step: the limit)",
@@ -261,6 +269,93 @@ def grid_paired_table(figures: dict) -> str:
     return "\n".join([head, *rows])
 
 
+def _figures(entry: dict, keys: tuple[str, ...]) -> str:
+    return " | ".join(f"{entry[k]:.3f}" if k != "regret" else f"{entry[k]:.4f}" for k in keys)
+
+
+def fleming_reward_table(figures: dict) -> str:
+    """The paper's Fleming comparison on the held-out episodes (`python -m benchmarks fleming_reward`):
+    the best reward and policy runs on validation, the paper's reward settings, the shipped network
+    and the baselines, each on the same distinct validation and test beliefs."""
+    split = figures["split"]
+    val, test = split["validation"], split["test"]
+    keys = ("top1_agreement", "top3_agreement", "within_1pct", "regret", "normalised_regret")
+    head = (
+        f"| scored on the same beliefs | validation top-1 ({val['beliefs']}) "
+        f"| test top-1 ({test['beliefs']}) | test top-3 | test within 1 % | test regret "
+        "| test normalised regret |\n|---|---|---|---|---|---|---|"
+    )
+    paper = next(r for r in figures["reward_runs"] if r["run"] == PAPER_REWARD_RUN)
+    rows = [
+        (
+            f"**reward learning, best on validation** ({figures['best_reward']['run']})",
+            figures["best_reward"],
+        ),
+        (f"reward learning, the paper's settings ({paper['run']})", paper),
+        (
+            f"**policy learning, best on validation** ({figures['best_policy']['run']})",
+            figures["best_policy"],
+        ),
+    ]
+    lines = [head]
+    for label, entry in rows:
+        lines.append(
+            f"| {label} | {entry['validation']['top1_agreement']:.3f} | {_figures(entry['test'], keys)} |"
+        )
+    if "shipped" in test and "shipped" in val:
+        lines.append(
+            f"| the shipped `fleming_depth1.pt` | {val['shipped']['top1_agreement']:.3f} "
+            f"| {_figures(test['shipped'], keys)} |"
+        )
+    for name, entry in test["baselines"].items():
+        label = f'{name} ("{split["constant_question"]}")' if name == "constant" else name
+        v = val["baselines"][name]["top1_agreement"]
+        lines.append(f"| baseline: {label} | {v:.3f} | {_figures(entry, keys)} |")
+    return "\n".join(lines)
+
+
+PAPER_REWARD_RUN = "reward adam max h64 square nll"
+
+
+def fleming_reward_runs_table(figures: dict) -> str:
+    """Every run of the study: what reward learning was given, and policy learning beside it."""
+    head = (
+        "| run | training beliefs | epochs (best) | validation top-1 | validation regret "
+        "| test top-1 | train s |\n|---|---|---|---|---|---|---|"
+    )
+    rows = [
+        f"| {r['run']} | {r['train_beliefs']} | {r['epochs_run']} ({r['best_epoch']}) "
+        f"| {r['validation']['top1_agreement']:.3f} | {r['validation']['regret']:.4f} "
+        f"| {r['test']['top1_agreement']:.3f} | {r['train_s']:.0f} |"
+        for r in [*figures["reward_runs"], *figures["policy_runs"]]
+    ]
+    return "\n".join([head, *rows])
+
+
+def fleming_closed_loop_table(*runs: dict) -> str:
+    """`python -m sim.evaluate` runs side by side: each network's agreement on the distinct beliefs of
+    its own episodes, beside the baselines' on the same beliefs, and its captures."""
+    head = (
+        "| driven and scored | depth | seeds | decisions | distinct beliefs | top-1 | constant | most-mass "
+        "| uncertain | normalised regret | best baseline's | capture rate | mean capture step |"
+        "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    rows = []
+    for r in runs:
+        board = r["baselines"]
+        best = min(board, key=lambda name: board[name]["normalised_regret"])
+        step = "-" if r["mean_capture_step"] is None else f"{r['mean_capture_step']:.1f}"
+        rows.append(
+            f"| `{Path(r['model']).name}` | {r['horizon']} | {r['seeds'][0]}-{r['seeds'][1]} "
+            f"| {r['decisions']} "
+            f"| {r['unique_decisions']} | {r['top1_agreement']:.3f} | "
+            + " | ".join(f"{board[n]['top1_agreement']:.3f}" for n in ("constant", "most-mass", "uncertain"))
+            + f" | {r['normalised_regret']:.4f} | {board[best]['normalised_regret']:.4f} ({best}) "
+            f"| {r['capture_rate']:.2f} | {step} |"
+        )
+    return "\n".join([head, *rows])
+
+
 @dataclass(frozen=True)
 class Table:
     """One measured table: where it sits, the JSON it is made from and the function that writes it."""
@@ -282,6 +377,11 @@ TABLES: list[Table] = [
     Table("gridworld-agreement", RESULTS, (GRID,), grid_agreement_table),
     Table("gridworld-loop", RESULTS, (GRID,), grid_loop_table),
     Table("gridworld-paired", RESULTS, (GRID,), grid_paired_table),
+    Table("fleming-reward", RESULTS, ("docs/benchmarks/fleming_reward.json",), fleming_reward_table),
+    Table(
+        "fleming-reward-runs", RESULTS, ("docs/benchmarks/fleming_reward.json",), fleming_reward_runs_table
+    ),
+    Table("fleming-reward-closed-loop", RESULTS, FLEMING_CLOSED_LOOP, fleming_closed_loop_table),
 ]
 DOCUMENTS = tuple(dict.fromkeys(t.document for t in TABLES))
 

@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from planning.training import OPTIMISERS, Trainer, TrainSettings
+from planning.training import CLASS_EDGES, OPTIMISERS, REWARD_LOSSES, Trainer, TrainSettings
 from planning.voi_data import DatasetError, combine, load_dataset
 from planning.voimodel import save_checkpoint
 from planning.voinet import ENCODINGS, FORMULATIONS
@@ -57,6 +57,22 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.0,
         help="policy: 0 for the best question as the label, else soft labels softmax(VOI / (t x unit))",
     )
+    p.add_argument(
+        "--class-edges",
+        choices=CLASS_EDGES,
+        default="square",
+        help="reward: the 62 classes' edges, top (k/62)^2 (default) or the training labels' quantiles",
+    )
+    p.add_argument(
+        "--reward-loss",
+        choices=REWARD_LOSSES,
+        default="nll",
+        help="reward: the class likelihood (nll, the paper's; default) or a two-hot target",
+    )
+    p.add_argument("--voi-top", type=float, default=None, help="reward: the top class edge in nats")
+    p.add_argument(
+        "--rank-weight", type=float, default=0.0, help="weight of a listwise ranking term (not policy)"
+    )
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
     p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
@@ -86,6 +102,10 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
             encoding=args.encoding,
             labels=args.labels,
             label_temperature=args.label_temperature,
+            class_edges=args.class_edges,
+            reward_loss=args.reward_loss,
+            voi_top=args.voi_top,
+            rank_weight=args.rank_weight,
             seed=args.seed,
         )
     except ValueError as err:
