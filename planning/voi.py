@@ -14,6 +14,17 @@ Predict = Callable[[np.ndarray], np.ndarray]
 """Motion prediction between two questions: (B, rows, cols) -> (B, rows, cols), linear, mass-preserving."""
 
 
+def question_likelihoods(queries: QuerySet | np.ndarray) -> np.ndarray:
+    """The questions' P(yes | cell), (n, rows, cols), from a QuerySet or the array itself; ValueError
+    unless it has that shape and lies in [0, 1]."""
+    p_yes = queries.p_yes if isinstance(queries, QuerySet) else np.asarray(queries, dtype=np.float64)
+    if p_yes.ndim != 3:
+        raise ValueError(f"question likelihoods must be (n, rows, cols), got shape {p_yes.shape}")
+    if not np.all(np.isfinite(p_yes)) or p_yes.min() < 0.0 or p_yes.max() > 1.0:
+        raise ValueError("question likelihoods must lie in [0, 1]")
+    return p_yes
+
+
 def _entropy(belief: np.ndarray) -> float:
     """Shannon entropy in nats of a belief array (any shape, summing to 1); 0 log 0 = 0."""
     p = np.asarray(belief, dtype=np.float64).ravel()
@@ -69,11 +80,7 @@ class ExactVOI:
         dtype: type[np.floating] = np.float32,
         max_chunk_mb: float = 256.0,
     ) -> None:
-        p_yes = queries.p_yes if isinstance(queries, QuerySet) else np.asarray(queries, dtype=np.float64)
-        if p_yes.ndim != 3:
-            raise ValueError(f"question likelihoods must be (n, rows, cols), got shape {p_yes.shape}")
-        if not np.all(np.isfinite(p_yes)) or p_yes.min() < 0.0 or p_yes.max() > 1.0:
-            raise ValueError("question likelihoods must lie in [0, 1]")
+        p_yes = question_likelihoods(queries)
         if depth < 1:
             raise ValueError(f"depth must be at least 1, got {depth}")
         if depth > 1 and predict is None:

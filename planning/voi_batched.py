@@ -15,7 +15,7 @@ from scipy.special import xlogy
 
 from estimation.motion import MotionModel
 from estimation.queries import QuerySet
-from planning.voi import VOIResult
+from planning.voi import VOIResult, question_likelihoods
 
 PRUNE_MODES = ("none", "per_question", "best")
 PRUNE_MARGIN = 1e-5  # nats: a sequence is skipped only when its bound is below the best by more than this
@@ -71,11 +71,7 @@ class BatchedVOI:
         dtype: torch.dtype = torch.float32,
         max_chunk_mb: float = 256.0,
     ) -> None:
-        p_yes = queries.p_yes if isinstance(queries, QuerySet) else np.asarray(queries, dtype=np.float64)
-        if p_yes.ndim != 3:
-            raise ValueError(f"question likelihoods must be (n, rows, cols), got shape {p_yes.shape}")
-        if not np.all(np.isfinite(p_yes)) or p_yes.min() < 0.0 or p_yes.max() > 1.0:
-            raise ValueError("question likelihoods must lie in [0, 1]")
+        p_yes = question_likelihoods(queries)
         if depth < 1:
             raise ValueError(f"depth must be at least 1, got {depth}")
         if depth > 1 and transition is None:
