@@ -110,8 +110,28 @@ def room_mass(belief: np.ndarray, grid: Grid) -> dict[str, float]:
     return {room.name: float(b[index == i].sum()) for i, room in enumerate(grid.layout.rooms)}
 
 
+class BeliefSummary:
+    """What is read off a filter's state `p` over the cells of `grid`: its entropy, MAP cell and point,
+    and mass per room (shared by Belief and the guard-learning estimation.trust.TrustBelief)."""
+
+    p: np.ndarray
+    grid: Grid
+
+    def entropy(self) -> float:
+        return float(entropy(self.p))
+
+    def map_cell(self) -> tuple[int, int]:
+        return map_cell(self.p)
+
+    def map_point(self) -> tuple[float, float]:
+        return map_point(self.p, self.grid)
+
+    def room_mass(self) -> dict[str, float]:
+        return room_mass(self.p, self.grid)
+
+
 @dataclass(frozen=True, eq=False)
-class Belief:
+class Belief(BeliefSummary):
     """The filter's state: the current belief `p` and `previous`, the belief before the last update.
 
     Immutable: predict and update return new Belief objects."""
@@ -144,15 +164,3 @@ class Belief:
         if likelihood is None:
             return self
         return Belief(self.grid, self.motion, update(self.p, likelihood), self.p)
-
-    def entropy(self) -> float:
-        return float(entropy(self.p))
-
-    def map_cell(self) -> tuple[int, int]:
-        return map_cell(self.p)
-
-    def map_point(self) -> tuple[float, float]:
-        return map_point(self.p, self.grid)
-
-    def room_mass(self) -> dict[str, float]:
-        return room_mass(self.p, self.grid)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from estimation.belief import OUTLIER_PROBABILITY, entropy, map_cell, map_point, normalise, room_mass
+from estimation.belief import OUTLIER_PROBABILITY, BeliefSummary, normalise
 from estimation.grid import Grid
 from estimation.motion import MotionModel
 from estimation.semantic import HumanErrorModel
@@ -91,7 +91,7 @@ def joint_update(
 
 
 @dataclass(frozen=True, eq=False)
-class TrustBelief:
+class TrustBelief(BeliefSummary):
     """The filter's state with the guard's reliability: the joint (K, rows, cols), the marginal `p`
     over cells and `previous`, the marginal before the last update. Immutable, with the interface of
     estimation.belief.Belief (predict, update) and `hear` for an answer of the guard."""
@@ -174,15 +174,3 @@ class TrustBelief:
         for k, yes in enumerate(self.reliability.p_yes(m)):
             out += local[k][None] * yes
         return np.clip(out, 0.0, 1.0)
-
-    def entropy(self) -> float:
-        return float(entropy(self.p))
-
-    def map_cell(self) -> tuple[int, int]:
-        return map_cell(self.p)
-
-    def map_point(self) -> tuple[float, float]:
-        return map_point(self.p, self.grid)
-
-    def room_mass(self) -> dict[str, float]:
-        return room_mass(self.p, self.grid)
