@@ -7,13 +7,14 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from benchmarks._web_run import start_web_run
 
 if TYPE_CHECKING:
     from playwright.sync_api import Page
@@ -27,17 +28,10 @@ SEED = 11
 
 
 def _start(metrics: Path, steps: int) -> tuple[subprocess.Popen, str]:
-    command = [
-        sys.executable, "-m", "sim.run", "--scene", "fleming", "--human", "web", "--view", "supervisor",
-        "--seed", str(SEED), "--steps", str(steps), "--continue-after-capture", "--question-period", "2",
-        "--realtime-factor", "1", "--metrics", str(metrics), "--quiet",
-    ]  # fmt: skip
-    proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    for line in proc.stdout:
-        if line.startswith("security desk ("):
-            return proc, line.split(": ", 1)[1].strip()
-    raise RuntimeError(f"the run printed no address: {proc.communicate()[1]}")
+    return start_web_run(
+        "--view", "supervisor", "--seed", str(SEED), "--steps", str(steps), "--continue-after-capture",
+        "--question-period", "2", "--realtime-factor", "1", "--metrics", str(metrics), "--quiet",
+    )  # fmt: skip
 
 
 def _play(page: Page, answers: int) -> None:

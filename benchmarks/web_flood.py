@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -21,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+from benchmarks._web_run import start_web_run
+
 PACE_TARGET = 0.05
 SEED = 11
 BATCH = 32
@@ -38,17 +38,10 @@ STATEMENTS = (  # a person repeating what they see, and contradicting themselves
 
 
 def _start(metrics: Path, steps: int) -> tuple[subprocess.Popen, str]:
-    command = [
-        sys.executable, "-m", "sim.run", "--scene", "fleming", "--human", "web", "--seed", str(SEED),
-        "--steps", str(steps), "--continue-after-capture", "--realtime-factor", "1",
+    return start_web_run(
+        "--seed", str(SEED), "--steps", str(steps), "--continue-after-capture", "--realtime-factor", "1",
         "--answer-timeout", "3", "--metrics", str(metrics), "--quiet",
-    ]  # fmt: skip
-    proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    for line in proc.stdout:
-        if line.startswith("security desk ("):
-            return proc, line.split(": ", 1)[1].strip()
-    raise RuntimeError(f"the run printed no address: {proc.communicate()[1]}")
+    )  # fmt: skip
 
 
 def _watch(url: str, done: threading.Event) -> None:

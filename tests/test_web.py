@@ -8,7 +8,6 @@ import json
 import shutil
 import signal
 import subprocess
-import sys
 import time
 import urllib.error
 import urllib.request
@@ -18,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import pytest
 
+from benchmarks._web_run import start_web_run
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 from sim.outputs.video import read_video_info
@@ -26,7 +26,6 @@ from tests.replay import replay
 if TYPE_CHECKING:
     from playwright.sync_api import Browser
 
-ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 pytestmark = pytest.mark.skipif(
     not Path(CHROMIUM).exists(), reason="needs Debian's chromium (.ci/run installs it)"
@@ -46,20 +45,12 @@ def browser() -> Iterator[Browser]:
 
 def start_run(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     """`python -m sim.run --human web` in real time (4x); returns the process and its page address."""
-    command = [
-        sys.executable, "-m", "sim.run", "--scene", "fleming", "--human", "web", "--seed", "5",
-        "--steps", str(STEPS), "--continue-after-capture", "--realtime-factor", "4",
+    return start_web_run(
+        "--seed", "5", "--steps", str(STEPS), "--continue-after-capture", "--realtime-factor", "4",
         "--answer-timeout", "4", "--metrics", str(tmp_path / "run.json"),
         "--video", str(tmp_path / "run.mp4"),
         *extra,
-    ]  # fmt: skip
-    proc = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    for line in proc.stdout:
-        if line.startswith("security desk ("):
-            return proc, line.split(": ", 1)[1].strip()
-    proc.kill()
-    raise AssertionError(f"no address printed: {proc.communicate()[1]}")
+    )  # fmt: skip
 
 
 def status_of(url: str, body: bytes | None = None, headers: dict | None = None) -> int:
