@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import shutil
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -91,15 +91,10 @@ def record_decision_labels(
 
     context = env.search_context  # type: ignore[union-attr]
     tour = SearchTour(context)
-    myopic = ExactVOI(env.queries)
-    deep = ExactVOI(env.queries, env.predict_period, depth)
     rows: dict[str, list] = {k: [] for k in ("beliefs", "voi_myopic", "voi_deep", "step")}
     rows |= {"voi_decision": [], "cop_maps": [], "cop_xy": [], "pose_sample": []}
     grid = context.grid
-    while not env.done:
-        belief = env.observation().belief
-        voi1 = myopic(belief).per_question
-        voi_t = deep(belief).per_question if depth > 1 else voi1
+    for belief, voi1, voi_t in question_times(env, depth):
         here = context.cop_pose()[:2]
         reach = context.chooser.reach(here)
         cells = np.flatnonzero(reach > 0.0)
@@ -115,8 +110,6 @@ def record_decision_labels(
             rows["cop_maps"].append((reach if k == 0 else context.chooser.reach(xy)).astype(np.float16))
             rows["cop_xy"].append(xy)
             rows["pose_sample"].append(k)
-        for _ in env.period(env.scheduler.select(belief)):
-            pass
     types: dict[str, type] = {
         "beliefs": np.float32,
         "voi_myopic": np.float32,
@@ -132,20 +125,28 @@ def record_decision_labels(
     return {k: np.asarray(v, dtype=types[k]) for k, v in rows.items()}  # step 0 is always a question time
 
 
-def record_labels(env: Environment, depth: int) -> dict[str, np.ndarray]:
+def question_times(env: Environment, depth: int) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """The rest of a reset episode driven by its own scheduler: at each question time, the belief and
-    the exact VOI of every question at depth 1 and at `depth` (on the episode's own question set)."""
+    the exact VOI of every question at depth 1 and at `depth` (on the episode's own question set);
+    the episode runs on to the next question time once the caller has taken them."""
     myopic = ExactVOI(env.queries)
     deep = ExactVOI(env.queries, env.predict_period, depth)
-    beliefs, voi1, voi_t, steps = [], [], [], []
     while not env.done:
         belief = env.observation().belief
-        beliefs.append(belief.astype(np.float32))
-        voi1.append(myopic(belief).per_question)
-        voi_t.append(deep(belief).per_question if depth > 1 else voi1[-1])
-        steps.append(env.step_index)
+        voi1 = myopic(belief).per_question
+        yield belief, voi1, deep(belief).per_question if depth > 1 else voi1
         for _ in env.period(env.scheduler.select(belief)):
             pass
+
+
+def record_labels(env: Environment, depth: int) -> dict[str, np.ndarray]:
+    """The beliefs and VOI labels of every question time (`question_times`), with their steps."""
+    beliefs, voi1, voi_t, steps = [], [], [], []
+    for belief, myopic, deep in question_times(env, depth):
+        beliefs.append(belief.astype(np.float32))
+        voi1.append(myopic)
+        voi_t.append(deep)
+        steps.append(env.step_index)
     return {
         "beliefs": np.stack(beliefs),
         "voi_myopic": np.stack(voi1).astype(np.float32),
