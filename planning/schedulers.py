@@ -16,6 +16,7 @@ from planning.errors import ModelError
 from planning.voi import ExactVOI, Predict, VOIResult
 
 if TYPE_CHECKING:
+    from estimation.motion import MotionModel
     from planning.amdp import AMDPPolicy
     from planning.capture_planning import PlanSettings
     from planning.context import SearchContext
@@ -133,6 +134,20 @@ class SchedulerInputs:
 
 
 BATCHED_FROM = 17  # questions: larger sets use the batched kernel; the paper's 16 keep planning.voi's
+
+
+def exact_kernel(
+    queries: QuerySet, predict: Predict, motion: MotionModel, steps: int, depth: int
+) -> Callable[[np.ndarray], VOIResult]:
+    """The exact VOI of every question of `queries` at `depth`, `steps` motion steps between two
+    questions: planning.voi's kernel for the paper's 16 (every 16-question figure as measured), the
+    batched one for more (each first question's score exact: it prunes only within a first
+    question, `prune='per_question'`)."""
+    if len(queries) < BATCHED_FROM:
+        return ExactVOI(queries, predict, depth)
+    from planning.voi_batched import BatchedVOI  # torch: on demand
+
+    return BatchedVOI.for_motion(queries, motion, steps, depth, prune="per_question")
 
 
 def _exact(inputs: SchedulerInputs) -> Scheduler:

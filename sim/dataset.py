@@ -18,13 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS
-from planning.voi import ExactVOI
+from planning.schedulers import SCHEDULERS, exact_kernel
 from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
 from sim.environments.by_scenario import Environment
 from sim.environments.episode import Episode
 from sim.environments.scenarios import scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, EpisodeSettings
+from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     Backend,
@@ -57,6 +56,7 @@ class Job:
     drive_depth: int = 1  # the depth the driving scheduler runs at (the model's, for cnn)
     labels: str = "entropy"  # "decision": also the decision VOI, until the capture
     cop_samples: int = 0  # decision labels: other places of the cop drawn per belief
+    questions: str = "paper"  # the scene's question set (--questions)
 
 
 def drive_settings(job: Job) -> EpisodeSettings:
@@ -68,6 +68,7 @@ def drive_settings(job: Job) -> EpisodeSettings:
         voi_depth=job.drive_depth if job.scheduler == "cnn" else 1,
         model=job.model,
         continue_after_capture=job.labels != "decision",  # a decision after the capture decides nothing
+        questions=job.questions,
     )
 
 
@@ -129,8 +130,8 @@ def question_times(env: Environment, depth: int) -> Iterator[tuple[np.ndarray, n
     """The rest of a reset episode driven by its own scheduler: at each question time, the belief and
     the exact VOI of every question at depth 1 and at `depth` (on the episode's own question set);
     the episode runs on to the next question time once the caller has taken them."""
-    myopic = ExactVOI(env.queries)
-    deep = ExactVOI(env.queries, env.predict_period, depth)
+    myopic = exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, 1)
+    deep = exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, depth)
     while not env.done:
         belief = env.observation().belief
         voi1 = myopic(belief).per_question
@@ -205,6 +206,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated schedulers that drive the episodes, in turn (default exact,random,none)",
     )
     p.add_argument(
+        "--questions",
+        choices=QUESTION_SETS,
+        default="paper",
+        help="the scene's question set the labels are of (default paper, the 16; testbed: the 68)",
+    )
+    p.add_argument(
         "--model", type=Path, help="checkpoint for the cnn scheduler among --schedulers (dataset aggregation)"
     )
     p.add_argument(
@@ -275,6 +282,7 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
             drive_depth,
             args.labels,
             args.cop_samples,
+            args.questions,
         )
         for i, s in enumerate(seeds)
     ], names
@@ -286,7 +294,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         jobs, names = jobs_from(args)
         backend = backend_from(args)
-        env = Episode(scenario(args.scene), EpisodeSettings(steps=1, scheduler="none"))
+        env = Episode(
+            scenario(args.scene), EpisodeSettings(steps=1, scheduler="none", questions=args.questions)
+        )
         if args.model is not None:
             Episode(scenario(args.scene), drive_settings(replace(jobs[0], scheduler="cnn"))).close()
     except (UsageError, SceneError, ModelError) as err:

@@ -22,9 +22,9 @@ import numpy as np
 
 from planning.baselines import most_mass_scores, uncertain_scores
 from planning.errors import ModelError
-from planning.schedulers import BATCHED_FROM, SCHEDULERS
+from planning.schedulers import SCHEDULERS, exact_kernel
 from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
-from planning.voi import ExactVOI, VOIResult
+from planning.voi import VOIResult
 from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
 from sim.sweeps.results import ResultsError
@@ -81,13 +81,7 @@ def _comparer(path: str) -> CNNVOI:
 
 
 def _exact_kernel(env: Environment, depth: int) -> Callable[[np.ndarray], VOIResult]:
-    """planning.voi's exact VOI for the paper's 16 questions; the batched kernel for more (each first
-    question's score exact: it prunes only within a first question, `prune='per_question'`)."""
-    if len(env.queries) < BATCHED_FROM:
-        return ExactVOI(env.queries, env.predict_period, depth)
-    from planning.voi_batched import BatchedVOI
-
-    return BatchedVOI.for_motion(env.queries, env.motion, env.question_period, depth, prune="per_question")
+    return exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, depth)
 
 
 def run_trial(trial: Trial) -> dict:

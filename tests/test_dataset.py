@@ -49,6 +49,25 @@ def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> N
     assert np.allclose(data.beliefs.sum(axis=(1, 2)), 1.0, atol=1e-5)
 
 
+def test_testbed_labels_are_the_plain_kernels_voi_of_all_68(tmp_path: Path) -> None:
+    """--questions testbed labels every one of the 68 questions with the batched kernel; planning.voi's
+    plain enumeration of the same beliefs is the oracle (float32 rounding apart)."""
+    out = tmp_path / "voi68.npz"
+    args = ["--episodes", "1", "--steps", "6", "--depth", "2", "--schedulers", "exact", "--workers", "1"]
+    assert main([*args, "--questions", "testbed", "--out", str(out), "--quiet"]) == 0
+    data = load_dataset(out)
+    assert len(data.metadata["questions"]) == 68 and data.voi_deep.shape == (2, 68)
+    with Episode("fleming", EpisodeSettings(steps=6, questions="testbed")) as env:
+        data.check_fits("fleming", env.grid.shape, env.queries.texts)
+        myopic = ExactVOI(env.queries)
+        deep = ExactVOI(env.queries, env.predict_period, 2)
+        for i in range(len(data)):
+            belief = data.beliefs[i].astype(np.float64)
+            assert np.allclose(data.voi_myopic[i], myopic(belief).per_question, atol=2e-5)
+            assert np.allclose(data.voi_deep[i], deep(belief).per_question, atol=2e-5)
+            assert data.voi_deep[i].max() > data.voi_myopic[i].max() > 0.0
+
+
 def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
     again = tmp_path / "again.npz"
     assert main([*ARGS, "--out", str(again), "--quiet"]) == 0
