@@ -41,7 +41,9 @@ def build_parser(names: list[str]) -> argparse.ArgumentParser:
     parser.add_argument("--data", help="a dataset file, for benchmarks that train on one (cnn)")
     parser.add_argument("--steps", type=int, help="decision steps, for benchmarks that run one long episode")
     parser.add_argument(
-        "--questions", choices=("paper", "testbed"), help="the Fleming question set (voi; default paper)"
+        "--questions",
+        choices=("paper", "testbed"),
+        help="the Fleming question set (voi, belief; default paper)",
     )
     return parser
 

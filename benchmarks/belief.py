@@ -32,12 +32,15 @@ class BeliefJob:
     scheduler: str
     seed: int
     steps: int
+    questions: str = "paper"  # the scene's question set (the paper's 16: docs/benchmarks/belief_*.json)
 
 
 def _episode(job: BeliefJob) -> dict:
     """One episode's per-step randomised truth levels, log p(true cell) and MAP errors."""
     scheduler, seed, steps = job.scheduler, job.seed, job.steps
-    settings = EpisodeSettings(steps=steps, scheduler=scheduler, voi_depth=1, continue_after_capture=True)
+    settings = EpisodeSettings(
+        steps=steps, scheduler=scheduler, voi_depth=1, continue_after_capture=True, questions=job.questions
+    )
     env = episode(settings)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 2016]))  # ties only; one per episode
     levels: list[float] = []
@@ -158,18 +161,25 @@ def run(
     episodes: int | None = None,
     backend: Backend | None = None,
     results: Path | None = None,
+    questions: str = "paper",
 ) -> dict:
     episodes = episodes or (2 if quick else EPISODES)
     steps = 40 if quick else STEPS
-    jobs = [BeliefJob(name, seed, steps) for seed in range(episodes) for name in SCHEDULERS]
-    rows = run_sweep(
-        _episode, jobs, backend, results=results, settings={"benchmark": "belief", "steps": steps}
+    jobs = [BeliefJob(name, seed, steps, questions) for seed in range(episodes) for name in SCHEDULERS]
+    settings = {"benchmark": "belief", "steps": steps} | (
+        {} if questions == "paper" else {"questions": questions}
     )
+    rows = run_sweep(_episode, jobs, backend, results=results, settings=settings)
     table = summarise(rows, steps)
     if not quick:
         plot(table, PLOT)
         print(f"reliability diagram: {PLOT}", file=sys.stderr)
-    figures: dict = {"episodes": episodes, "steps_per_episode": steps, "schedulers": table}
+    figures: dict = {
+        "episodes": episodes,
+        "steps_per_episode": steps,
+        "questions": questions,
+        "schedulers": table,
+    }
     default = table[SCHEDULERS[0]]
     figures.update({k: default[k] for k in ("coverage", "coverage_by_steps", "log_score")})
     figures.update(

@@ -121,7 +121,7 @@ def run(quick: bool = False, data: str | None = None) -> dict:
     labels = trainer.labels
     for name, (other, _) in trainers.items():
         runs[name]["test"] = _quality(other.scores(test), labels[test])
-    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none")) as env:
+    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none", questions="paper")) as env:
         queries = env.queries
         beliefs = dataset.beliefs[test].astype(np.float64)
         constant = most_often_best(labels[train])

@@ -19,7 +19,9 @@ def _metrics(result: object) -> dict:
 
 def _periods_per_s(info_voi: bool, periods: int, seed: int) -> float:
     env = SearchEnv(
-        "fleming", EpisodeSettings(steps=5 * periods, scheduler="exact", voi_depth=1), info_voi=info_voi
+        "fleming",
+        EpisodeSettings(steps=5 * periods, scheduler="exact", voi_depth=1, questions="paper"),
+        info_voi=info_voi,
     )
     rng = np.random.default_rng(seed)
     try:
@@ -42,7 +44,11 @@ def run(quick: bool = False) -> dict:
     episode = Episode(
         "fleming",
         EpisodeSettings(
-            steps=30 if quick else 100, scheduler="exact", voi_depth=1, continue_after_capture=True
+            steps=30 if quick else 100,
+            scheduler="exact",
+            voi_depth=1,
+            questions="paper",
+            continue_after_capture=True,
         ),
     )
     build_ms = 1e3 * (time.perf_counter() - start)
@@ -60,7 +66,11 @@ def run(quick: bool = False) -> dict:
     fresh = [_metrics(run_episode("fleming", seed, episode.settings)) for seed in range(resets)]
     # A whole exact-VOI run (going on after the capture), repeated with the same seed.
     whole = EpisodeSettings(
-        steps=60 if quick else 400, scheduler="exact", voi_depth=1, continue_after_capture=True
+        steps=60 if quick else 400,
+        scheduler="exact",
+        voi_depth=1,
+        questions="paper",
+        continue_after_capture=True,
     )
     first, second = (_metrics(run_episode("fleming", 0, whole)) for _ in range(2))
     periods = 10 if quick else 40

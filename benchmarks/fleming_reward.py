@@ -161,7 +161,9 @@ def reference(files: list[Path]) -> dict:
 
     dataset = load(files)
     trainer = Trainer(dataset, TrainSettings(formulation="policy", depth=1, hidden=1))  # the split only
-    queries = episode(EpisodeSettings(steps=1, scheduler="none", voi_depth=1), "fleming").queries
+    queries = episode(
+        EpisodeSettings(steps=1, scheduler="none", voi_depth=1, questions="paper"), "fleming"
+    ).queries
     labels = trainer.labels
     constant = most_often_best(labels[distinct(dataset, trainer.train_idx)])  # fitted on training only
     seeds = dataset.episode_seeds()

@@ -47,7 +47,8 @@ class GuardJob:
 def _settings(job: GuardJob) -> EpisodeSettings:
     if job.guard == LONE:
         return EpisodeSettings(steps=job.steps, scheduler="none")
-    return EpisodeSettings(steps=job.steps, guard=job.guard, learn_guard=job.learn)
+    # the paper's 16 questions, as docs/benchmarks/guards.json was measured
+    return EpisodeSettings(steps=job.steps, guard=job.guard, learn_guard=job.learn, questions="paper")
 
 
 def _episode(job: GuardJob) -> dict:

@@ -34,7 +34,9 @@ def _timed_run(settings: EpisodeSettings, video: Path | None) -> tuple[float, in
 def run(quick: bool = False) -> dict:
     steps = 60 if quick else 400
     # Exact myopic VOI asks every 5 steps; the run goes on after a capture so that every step is timed.
-    settings = EpisodeSettings(steps=steps, scheduler="exact", voi_depth=1, continue_after_capture=True)
+    settings = EpisodeSettings(
+        steps=steps, scheduler="exact", voi_depth=1, continue_after_capture=True, questions="paper"
+    )
     wall_plain, n_plain = _timed_run(settings, None)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "loop.mp4"

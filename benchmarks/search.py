@@ -36,21 +36,25 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "most-mass": ("most-mass", 1),
     "random": ("random", 1),
     "none": ("none", 1),
-    "default 68": (None, None),
+    "decision 68": ("decision", 1),
     "uncertain 68": ("uncertain", 1),
     "likely-room 68": ("likely-room", 1),
     "random 68": ("random", 1),
 }
-# Rows that ask another question set of the scene than the paper's 16 (sim.run --questions).
-QUESTIONS: dict[str, str] = {
-    name: "testbed" for name in ("default 68", "uncertain 68", "likely-room 68", "random 68")
+# The question set of each row (sim.run --questions): the paper's 16 unless named here; the default row
+# asks the scenario's default set (the testbed's 68 in Fleming, since they catch sooner: "decision 68"
+# against "decision").
+QUESTIONS: dict[str, str | None] = {
+    "default": None,
+    **{name: "testbed" for name in ("decision 68", "uncertain 68", "likely-room 68", "random 68")},
 }
 # The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
 # any machine (its decision times are still measured).
 PLAN_SETTINGS = PlanSettings(budget_s=None, simulations=500)
 DEFAULT = "default"
 REFERENCE = "oracle"  # the limit: a cop whose belief is the robber's true cell at every step
-BASELINES = ("random", "uncertain", "likely-room", "most-mass")  # cheap schedulers to beat
+# cheap schedulers to beat, with either question set
+BASELINES = ("random", "uncertain", "likely-room", "most-mass", "uncertain 68", "likely-room 68", "random 68")
 # Run unless --schedulers says otherwise; exact T=3 (about 1.4 s a decision) only when named.
 DEFAULT_SCHEDULERS = (
     "default", "oracle", "decision", "cnn-decision", "cnn T=1", "uncertain", "likely-room", "random", "none"
@@ -70,7 +74,7 @@ class SearchJob:
 
 def _episode(job: SearchJob) -> dict:
     scheduler, depth = VARIANTS[job.variant]
-    questions = QUESTIONS.get(job.variant, "paper")
+    questions = QUESTIONS.get(job.variant, "paper")  # None: the scenario's
     settings = EpisodeSettings(
         steps=job.steps, scheduler=scheduler, voi_depth=depth, plan=PLAN_SETTINGS, questions=questions
     )
@@ -202,9 +206,19 @@ def run(
     steps = 100 if quick else STEPS
     jobs = [SearchJob(name, seed, steps) for seed in range(first_seed, first_seed + seeds) for name in names]
     rows = run_sweep(
-        _episode, jobs, backend, results=results, settings={"benchmark": "search", "steps": steps}
+        _episode,
+        jobs,
+        backend,
+        results=results,
+        settings=sweep_settings(steps),
     )
     return figures_from(rows, names, seeds, first_seed, steps)
+
+
+def sweep_settings(steps: int) -> dict:
+    """The settings a results folder of this benchmark is kept under; a folder kept before the default
+    row asked the scenario's default question set (the paper's 16 then) is refused, not resumed."""
+    return {"benchmark": "search", "steps": steps, "default_questions": "scenario"}
 
 
 def figures_from(rows: list[dict], names: list[str], seeds: int, first_seed: int, steps: int) -> dict:

@@ -39,7 +39,7 @@ LABELS = {
     "oracle": "oracle (the truth at every step: the limit)",
     "none": "none (the lone robot)",
     "random": "random question",
-    "default 68": "decision, the testbed's 68 questions",
+    "decision 68": "decision, the testbed's 68 questions",
     "uncertain 68": "uncertain, 68 questions",
     "likely-room 68": "likely-room, 68 questions",
     "random 68": "random, 68 questions",

@@ -340,6 +340,9 @@ SCHEDULERS: dict[str, SchedulerFactory] = {
 }
 
 
+NETWORK_SCHEDULERS = ("cnn", "cnn-decision")  # schedulers that score questions with a trained network
+
+
 def make_scheduler(name: str, inputs: SchedulerInputs) -> Scheduler:
     """The scheduler registered under `name`, built from `inputs`."""
     try:

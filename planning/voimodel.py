@@ -107,6 +107,11 @@ def _check_metadata(path: Path, metadata: Any) -> dict[str, Any]:
     return dict(metadata)
 
 
+def checkpoint_questions(path: Path | str) -> int:
+    """How many questions the checkpoint at `path` scores; ModelError as `load_checkpoint`."""
+    return load_checkpoint(path).config.n_questions
+
+
 def load_checkpoint(path: Path | str) -> TrainedModel:
     """Read a checkpoint with `weights_only=True`; ModelError (one line) for anything else, a
     network with weights that are not finite numbers included."""

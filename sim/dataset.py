@@ -56,7 +56,7 @@ class Job:
     drive_depth: int = 1  # the depth the driving scheduler runs at (the model's, for cnn)
     labels: str = "entropy"  # "decision": also the decision VOI, until the capture
     cop_samples: int = 0  # decision labels: other places of the cop drawn per belief
-    questions: str = "paper"  # the scene's question set (--questions)
+    questions: str | None = None  # the scene's question set (--questions); None: the scenario's
 
 
 def drive_settings(job: Job) -> EpisodeSettings:
@@ -167,8 +167,15 @@ def generate(
     return run_sweep(record_episode, jobs, backend, results=results, settings=settings, progress=progress)
 
 
-def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], metadata: dict) -> VOIDataset:
-    """One dataset from the episodes' records (episode index and scheduler index per belief)."""
+def assemble(
+    jobs: Sequence[Job],
+    records: Sequence[dict[str, np.ndarray]],
+    metadata: dict,
+    question_maps: np.ndarray | None = None,
+) -> VOIDataset:
+    """One dataset from the episodes' records (episode index and scheduler index per belief), with
+    each question's likelihood map where the questions are too many for the reward network's node
+    strip (it takes them as its action maps)."""
     schedulers = list(metadata["schedulers"])
     counts = [len(r["beliefs"]) for r in records]
     decision = {
@@ -184,6 +191,7 @@ def assemble(jobs: Sequence[Job], records: Sequence[dict[str, np.ndarray]], meta
         step=np.concatenate([r["step"] for r in records]),
         scheduler=np.repeat(np.array([schedulers.index(j.scheduler) for j in jobs], dtype=np.int8), counts),
         metadata=metadata,
+        question_maps=question_maps,
         **decision,
     )
 
@@ -208,8 +216,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--questions",
         choices=QUESTION_SETS,
-        default="paper",
-        help="the scene's question set the labels are of (default paper, the 16; testbed: the 68)",
+        help="the scene's question set the labels are of: paper (the 16) or testbed (the 68) "
+        "(default: the scene's, testbed in fleming)",
     )
     p.add_argument(
         "--model", type=Path, help="checkpoint for the cnn scheduler among --schedulers (dataset aggregation)"
@@ -339,10 +347,12 @@ def _generate(
         "labels": args.labels,
         "cop_samples": args.cop_samples,
     }
+    maps = question_maps(env)
     env.close()
     folder = args.results or args.out.with_name(args.out.name + ".episodes")
+    progress = not args.quiet and sys.stderr.isatty()
     try:
-        dataset = make(jobs, metadata, backend, folder, progress=not args.quiet and sys.stderr.isatty())
+        dataset = make(jobs, metadata, backend, folder, progress, maps)
     except (ResultsError, SweepError) as err:
         print(f"{prog}: error: {err}", file=sys.stderr)
         return 2
@@ -365,10 +375,27 @@ def _generate(
     return 0
 
 
-def make(jobs: Sequence[Job], metadata: dict, backend: Backend, folder: Path, progress: bool) -> VOIDataset:
+def question_maps(env: Environment) -> np.ndarray | None:
+    """Each question's P(yes | cell) map, (n, rows, cols), when the questions do not fit the reward
+    network's strip of question nodes (the testbed's 68): its action maps; else None."""
+    from planning.voinet import NODE_WIDTH  # torch: on demand
+
+    if len(env.queries) * NODE_WIDTH <= env.grid.shape[1]:
+        return None
+    return np.asarray(env.queries.p_yes, dtype=np.float32)
+
+
+def make(
+    jobs: Sequence[Job],
+    metadata: dict,
+    backend: Backend,
+    folder: Path,
+    progress: bool,
+    question_maps: np.ndarray | None = None,
+) -> VOIDataset:
     """The dataset of `jobs`, each finished episode kept in `folder` (a rerun resumes from it)."""
     settings = {"command": "sim.dataset", **{k: v for k, v in metadata.items() if k != "seeds"}}
-    return assemble(jobs, generate(jobs, backend, progress, folder, settings), metadata)
+    return assemble(jobs, generate(jobs, backend, progress, folder, settings), metadata, question_maps)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS, exact_kernel
 from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
 from planning.voi import VOIResult
+from sim.environments.episode import network_question_set, scenario_question_set
 from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
 from sim.sweeps.results import ResultsError
@@ -40,6 +41,7 @@ from sim.sweeps.runner import (
 from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder, json_writer
+from world.layout import DEFAULT_QUESTIONS
 
 if TYPE_CHECKING:
     from planning.voimodel import CNNVOI
@@ -58,7 +60,7 @@ class Trial:
     depth: int
     steps: int
     model: str  # the checkpoint compared with exact VOI (and driving, for the cnn scheduler)
-    questions: str = "paper"  # the scene's question set
+    questions: str = "paper"  # the scene's question set (the model's, unless --questions names one)
 
 
 def _settings(trial: Trial) -> EpisodeSettings:
@@ -157,6 +159,7 @@ def summarise(trials: Sequence[Trial], rows: Sequence[dict]) -> dict:
         "scene": first.scene,
         "scheduler": first.scheduler,
         "horizon": first.depth,
+        "question_set": first.questions,
         "model": first.model,
         "seeds": [first.seed, trials[-1].seed],
         "trials": len(rows),
@@ -181,7 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", type=Path, help="the checkpoint (default: the scene's shipped one for T)")
     p.add_argument("--steps", type=int, default=400, help="decision steps per episode at most (default 400)")
     p.add_argument(
-        "--questions", choices=QUESTION_SETS, default="paper", help="the scene's question set (default paper)"
+        "--questions",
+        choices=QUESTION_SETS,
+        help="the scene's question set (default: the one the model was trained on)",
     )
     add_backend_arguments(p, workers=1)  # one worker by default: timings unshared
     p.add_argument("--results", type=Path, help="keep each finished episode in this folder; a rerun resumes")
@@ -207,9 +212,21 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
     limit = min(MAX_VOI_DEPTH, chosen.max_horizon)  # the scene's own limit (Fleming: 3)
     if not 1 <= depth <= limit:
         raise UsageError(f"--horizon must be between 1 and {limit} for scene {args.scene}, got {depth}")
-    model = str(args.model) if args.model is not None else str(chosen.model_for(depth))
+    questions = args.questions
+    if args.model is not None:
+        model = str(args.model)
+        if questions is None:  # the set the checkpoint was trained on
+            layout = chosen.load().layout
+            questions = network_question_set(layout, model) or scenario_question_set(chosen, layout)
+    else:
+        if (
+            questions is None
+        ):  # the scenario's default set where a network is shipped for it, else the paper's
+            preferred = scenario_question_set(chosen, chosen.load().layout)
+            questions = preferred if chosen.ships_model(depth, preferred) else DEFAULT_QUESTIONS
+        model = str(chosen.model_for(depth, questions))
     return [
-        Trial(args.scene, s, args.scheduler, depth, args.steps, model, args.questions)
+        Trial(args.scene, s, args.scheduler, depth, args.steps, model, questions)
         for s in range(args.seed, args.seed + args.trials)
     ]
 

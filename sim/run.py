@@ -160,9 +160,9 @@ def _add_questions_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--questions",
         choices=QUESTION_SETS,
-        default="paper",
         help="the scene's question set: paper (the 16 the paper asked) or testbed (the 68 of the testbed: "
-        "5 relations of each landmark, 3 of each room) (default paper)",
+        "5 relations of each landmark, 3 of each room) (default: the scene's, testbed in fleming; a "
+        "network scheduler's default is the set its checkpoint was trained on)",
     )
 
 
@@ -242,7 +242,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     if args.horizon is not None and args.horizon > MAX_VOI_DEPTH:
         limit = SCENARIOS[args.scene].max_horizon if args.scene in SCENARIOS else MAX_VOI_DEPTH
         raise UsageError(f"--horizon of {args.scene!r} must be between 1 and {limit}, got {args.horizon}")
-    if args.questions != "paper" and args.scene in SCENARIOS and SCENARIOS[args.scene].kind != "search":
+    if args.questions is not None and args.scene in SCENARIOS and SCENARIOS[args.scene].kind != "search":
         raise UsageError(
             f"--questions {args.questions} is a search scene's question set; {args.scene!r} asks none"
         )

@@ -16,6 +16,7 @@ from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 
 ARGS = ["--episodes", "2", "--steps", "10", "--depth", "2", "--schedulers", "exact,none", "--workers", "1"]
+ARGS += ["--questions", "paper"]
 
 
 @pytest.fixture(scope="module")
@@ -35,10 +36,11 @@ def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> N
         ["exact", "none"],
     )
     assert len(m["questions"]) == 16 and tuple(m["grid_shape"]) == (72, 136)
+    assert data.question_maps is None  # 16 nodes fit the reward network's strip
     assert len(data) == 4  # a question time every 5 steps: steps 0 and 5 of each episode
     assert data.step.tolist() == [0, 5, 0, 5] and data.episode.tolist() == [0, 0, 1, 1]
     assert data.scheduler.tolist() == [0, 0, 1, 1]
-    with Episode("fleming", EpisodeSettings(steps=10)) as env:
+    with Episode("fleming", EpisodeSettings(steps=10, questions="paper")) as env:
         data.check_fits("fleming", env.grid.shape, env.queries.texts)
         myopic = ExactVOI(env.queries)
         deep = ExactVOI(env.queries, env.predict_period, 2)
@@ -50,15 +52,17 @@ def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> N
 
 
 def test_testbed_labels_are_the_plain_kernels_voi_of_all_68(tmp_path: Path) -> None:
-    """--questions testbed labels every one of the 68 questions with the batched kernel; planning.voi's
-    plain enumeration of the same beliefs is the oracle (float32 rounding apart)."""
+    """The default question set in Fleming, the testbed's 68: every one labelled by the batched kernel;
+    planning.voi's plain enumeration of the same beliefs is the oracle (float32 rounding apart)."""
     out = tmp_path / "voi68.npz"
     args = ["--episodes", "1", "--steps", "6", "--depth", "2", "--schedulers", "exact", "--workers", "1"]
-    assert main([*args, "--questions", "testbed", "--out", str(out), "--quiet"]) == 0
+    assert main([*args, "--out", str(out), "--quiet"]) == 0
     data = load_dataset(out)
     assert len(data.metadata["questions"]) == 68 and data.voi_deep.shape == (2, 68)
     with Episode("fleming", EpisodeSettings(steps=6, questions="testbed")) as env:
         data.check_fits("fleming", env.grid.shape, env.queries.texts)
+        assert data.question_maps is not None  # 68 nodes do not fit the strip: the reward network's maps
+        assert np.allclose(data.question_maps, env.queries.p_yes, atol=1e-6)
         myopic = ExactVOI(env.queries)
         deep = ExactVOI(env.queries, env.predict_period, 2)
         for i in range(len(data)):

@@ -138,7 +138,7 @@ def test_a_decision_network_trains_and_drives_the_cnn_decision_scheduler(
     scheduler = make_scheduler("cnn-decision", inputs)
     env.reset(0)
     decision = scheduler.select(env.belief.p)
-    assert decision is not None and 0 <= decision.index < 16
+    assert decision is not None and 0 <= decision.index < len(env.queries) == 68  # the default set
     reach = env.search_context.chooser.reach(env.search_context.cop_pose()[:2])
     expected = CNNVOI(loaded).scores(env.belief.p, reach)  # the cop's reach where it stands now
     assert np.array_equal(decision.scores, expected)

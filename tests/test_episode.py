@@ -95,7 +95,7 @@ def test_misuse_is_refused() -> None:
             env.step()
         env.reset(0)
         with pytest.raises(ValueError, match="question index"):
-            env.step(16)
+            env.step(len(env.queries))
         env.step()
         assert env.done
         with pytest.raises(RuntimeError, match="over"):

@@ -82,13 +82,16 @@ def test_the_late_guard_answers_one_to_three_steps_late(scene: Scene, grid: Grid
 
 
 def test_the_model_guard_without_learning_is_todays_run() -> None:
-    """The default search of seed 1 as main's code ran it before the profiles (the stored run)."""
+    """The default search of seed 1 (with the paper's 16 questions, the default then) as main's code ran
+    it before the profiles (the stored run). The figures are held to 1e-12, not to the bit: the
+    stored run's last digit can differ on another machine (seen once: 0.9624423462372388 against the
+    stored ...389), while every answer, step and capture is the same."""
     before = json.loads((DATA / "model_guard_seed1.json").read_text())
-    result = run_episode("fleming", 1, EpisodeSettings(steps=before["steps"], guard="model"))
+    settings = EpisodeSettings(steps=before["steps"], guard="model", questions="paper")
+    result = run_episode("fleming", 1, settings)
     assert result.capture_step == before["capture_step"]
-    assert list(result.entropy) == before["entropy"]
-    assert list(result.truth_log_p) == before["truth_log_p"]
-    assert list(result.map_error_m) == before["map_error_m"]
+    for name in ("entropy", "truth_log_p", "map_error_m"):
+        assert np.allclose(getattr(result, name), before[name], rtol=0.0, atol=1e-12), name
     assert [[q.step, q.question, q.answer, q.voi] for q in result.questions] == before["questions"]
     # it trusts the model: its accuracy, throughout
     assert result.guard_reliability == pytest.approx([0.925] * result.steps)

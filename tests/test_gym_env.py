@@ -64,12 +64,13 @@ def test_one_step_is_one_question_period_with_the_information_reward() -> None:
     before = env.episode.belief.p
     episode = env.episode
     expected_voi = ExactVOI(episode.queries, episode.predict_period, episode.voi_depth)(before).per_question
-    obs, reward, _, _, info = env.step(12)
+    obs, reward, _, _, info = env.step(episode.queries.texts.index("Is the robber inside the kitchen?"))
     assert np.allclose(info["voi"], expected_voi)
     assert info["question"] == "Is the robber inside the kitchen?" and isinstance(info["answer"], bool)
     assert obs["step"] == 5  # n_q = 5 decision steps
     assert reward == pytest.approx(entropy(before) - entropy(env.episode.belief.p))
-    obs, reward, *_, info = env.step(16)  # ask nothing
+    assert env.n_questions == 68  # the default question set: the testbed's
+    obs, reward, *_, info = env.step(68)  # ask nothing
     assert info["question"] is None and obs["step"] == 10
     env.close()
 
@@ -79,14 +80,14 @@ def test_capture_reward_counts_the_steps_to_the_capture() -> None:
     env.reset(seed=15)  # asking nothing, captured at step 8
     total, terminated, truncated, info = 0.0, False, False, {}
     while not (terminated or truncated):
-        _, reward, terminated, truncated, info = env.step(16)
+        _, reward, terminated, truncated, info = env.step(env.n_questions)  # ask nothing
         total += reward
     assert terminated and info["captured"]
     assert total == -(info["capture_step"] + 1)
     with pytest.raises(RuntimeError, match="over"):
         env.step(0)
     with pytest.raises(ValueError, match="action"):
-        SearchEnv("fleming", SHORT).step(17)
+        SearchEnv("fleming", SHORT).step(69)
     env.close()
 
 

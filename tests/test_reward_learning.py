@@ -42,6 +42,8 @@ def data_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "5000",
         "--schedulers",
         "exact,random",
+        "--questions",
+        "paper",
     ]
     assert make_dataset([*args, "--workers", "1", "--out", str(out), "--quiet"]) == 0
     return out

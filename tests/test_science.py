@@ -96,7 +96,7 @@ def baseline_quality(name: str) -> dict[str, dict]:
     """Each baseline's choice figures on the set (`constant`: the question most often best on the set
     itself, so no fixed question does better on it)."""
     data = science_set(name)
-    queries = episode(EpisodeSettings(steps=1, scheduler="none"), data.scene).queries
+    queries = episode(EpisodeSettings(steps=1, scheduler="none", questions="paper"), data.scene).queries
     scores = {
         "constant": constant_scores(*data.voi.shape, most_often_best(data.voi)),
         "most-mass": np.stack([most_mass_scores(b, queries) for b in data.beliefs]),

@@ -18,6 +18,7 @@ import pytest
 
 from benchmarks.__main__ import main as benchmarks_main
 from benchmarks.search import SearchJob, _episode
+from benchmarks.search import sweep_settings as search_sweep_settings
 from sim.sweeps.results import FORMAT, ResultsError, ResultsFolder
 from sim.sweeps.runner import Backend, run_sweep
 
@@ -171,7 +172,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_finished(tmp_path: Path) -> None:
     ]
     kept = list((folder / "episodes").glob("*.npz"))
     assert 1 <= len(kept) < 12 and not list((folder / "episodes").glob(".*"))
-    folder_results = ResultsFolder(folder, {"benchmark": "search", "steps": 100})
+    folder_results = ResultsFolder(folder, search_sweep_settings(100))
     assert sum(folder_results.load(SearchJob("none", s, 100)) is not None for s in range(12)) == len(kept)
 
 

@@ -3,6 +3,7 @@ against its formula, the parser, and the commands' --questions."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -181,7 +182,12 @@ def test_an_episode_asks_the_68_and_a_16_question_checkpoint_is_refused(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     capsys.readouterr()
-    assert evaluate_main(["--questions", "testbed", "--horizon", "1", "--trials", "1"]) == 2
+    from sim.environments.scenarios import SCENARIOS
+
+    sixteen = str(SCENARIOS["fleming"].model_for(1))
+    assert (
+        evaluate_main(["--questions", "testbed", "--horizon", "1", "--trials", "1", "--model", sixteen]) == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "another question list (16 questions, not these 68" in err[0]
     env = episode(
@@ -193,3 +199,34 @@ def test_an_episode_asks_the_68_and_a_16_question_checkpoint_is_refused(
     )
     env.reset(0)
     assert env.hear_statement("The robber is not behind the fridge", "test").relation == "behind"
+
+
+def test_the_default_set_is_the_68_and_a_network_asks_the_set_it_was_trained_on(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """Fleming's default question set is the testbed's (the default scheduler catches sooner with it);
+    a network scheduler left to the default asks the set of its checkpoint (the shipped ones: the 16);
+    a named set is asked as named, and a checkpoint of the other set is refused in one line."""
+    from planning.errors import ModelError
+    from sim.environments.episode import Episode
+    from sim.environments.scenarios import SCENARIOS
+
+    cases = [({}, "testbed", 68), ({"scheduler": "uncertain"}, "testbed", 68)]
+    cases += [
+        ({"scheduler": "cnn", "voi_depth": 1}, "paper", 16),
+        ({"scheduler": "cnn-decision"}, "paper", 16),
+    ]
+    cases += [({"questions": "paper"}, "paper", 16)]
+    for settings, name, n in cases:
+        with Episode("fleming", EpisodeSettings(steps=1, **settings)) as env:
+            assert (env.question_set, len(env.queries)) == (name, n), settings
+    sixteen = str(SCENARIOS["fleming"].model_for(3))
+    with pytest.raises(ModelError, match="16 questions, not these 68"):
+        Episode("fleming", EpisodeSettings(steps=1, scheduler="cnn", questions="testbed", model=sixteen))
+    with pytest.raises(SceneError, match="ships no cnn model of the testbed questions for depth 3"):
+        Episode("fleming", EpisodeSettings(steps=1, scheduler="cnn", questions="testbed"))
+    with Episode("fleming", EpisodeSettings(steps=1, questions="testbed")) as env:
+        assert env.run(0).metrics()["question_set"] == "testbed"
+    capsys.readouterr()
+    assert evaluate_main(["--horizon", "1", "--trials", "1", "--steps", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["question_set"] == "paper"  # the shipped network's

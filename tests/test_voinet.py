@@ -61,6 +61,8 @@ def data_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "exact,random",
         "--workers",
         "1",
+        "--questions",
+        "paper",
     ]
     assert make_dataset([*args, "--out", str(out), "--quiet"]) == 0
     return out
@@ -172,7 +174,7 @@ def test_a_checkpoint_round_trip_gives_identical_outputs(trained: tuple[Trainer,
     assert np.allclose(original, trainer.scores(np.arange(5)), rtol=1e-4, atol=1e-6)  # other thread count
     m = model.metadata
     assert m["scene"] == "fleming" and len(m["questions"]) == 16 and model.config.depth == 1
-    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none")) as env:
+    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none", questions="paper")) as env:
         model.check_fits("fleming", env.grid.shape, env.queries.texts, 1)
         with pytest.raises(ModelError, match="depth 1, not 3"):
             model.check_fits("fleming", env.grid.shape, env.queries.texts, 3)
@@ -243,6 +245,7 @@ def test_the_cnn_scheduler_drives_a_short_episode(trained: tuple[Trainer, Path])
 def test_dataset_files_combine_only_when_they_fit(data_file: Path, tmp_path: Path) -> None:
     other = tmp_path / "other.npz"
     args = ["--episodes", "1", "--steps", "10", "--depth", "1", "--schedulers", "none", "--seed", "2000"]
+    args += ["--questions", "paper"]
     assert make_dataset([*args, "--workers", "1", "--out", str(other), "--quiet"]) == 0
     a, b = load_dataset(data_file), load_dataset(other)
     both = combine([a, b], [str(data_file), str(other)])
@@ -255,6 +258,7 @@ def test_dataset_files_combine_only_when_they_fit(data_file: Path, tmp_path: Pat
         combine([a, a], ["x", "y"])
     deeper = tmp_path / "deeper.npz"
     args = ["--episodes", "1", "--steps", "10", "--depth", "2", "--schedulers", "none", "--seed", "3000"]
+    args += ["--questions", "paper"]
     assert make_dataset([*args, "--workers", "1", "--out", str(deeper), "--quiet"]) == 0
     with pytest.raises(DatasetError, match="depth differ"):
         combine([a, load_dataset(deeper)], ["x", "y"])
@@ -267,6 +271,6 @@ def test_the_shipped_models_fit_their_scene(depth: int) -> None:
     path = SCENARIOS["fleming"].model_for(depth)
     assert path.stat().st_size < 5 * 2**20
     model = load_checkpoint(path)
-    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none")) as env:
+    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none", questions="paper")) as env:
         model.check_fits("fleming", env.grid.shape, env.queries.texts, depth)
     assert set(model.metadata["training_seeds"] + model.metadata["validation_seeds"]).isdisjoint(range(1000))

@@ -9,6 +9,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +29,7 @@ from planning.mpc import MPC
 from planning.navigation import Navigator
 from planning.paths import PathPlanner
 from planning.robber import RandomGoalRobber
-from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
+from planning.schedulers import NETWORK_SCHEDULERS, Decision, Scheduler, SchedulerInputs, make_scheduler
 from planning.search import GoalChooser
 from planning.trust import TrustingScheduler
 from sim.environments.scenarios import Scenario, scenario
@@ -44,7 +45,7 @@ from sim.environments.task import (
 from world import names
 from world.errors import SceneError
 from world.geometry import Point, Pose
-from world.layout import Layout
+from world.layout import DEFAULT_QUESTIONS, Layout
 from world.simulation import World
 
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
@@ -140,6 +141,26 @@ def _search_scenario(chosen: Scenario) -> Scenario:
     return chosen
 
 
+def _question_sets(layout: Layout) -> dict[str, tuple]:
+    return dict(layout.question_sets) or {DEFAULT_QUESTIONS: layout.questions}
+
+
+def network_question_set(layout: Layout, model: str | Path) -> str | None:
+    """The scene's question set with as many questions as the checkpoint at `model` scores (the set
+    it was trained on); None when no one set fits. ModelError for a checkpoint that does not read."""
+    from planning.voimodel import checkpoint_questions  # torch: on demand
+
+    n = checkpoint_questions(model)
+    fits = [name for name, questions in _question_sets(layout).items() if len(questions) == n]
+    return fits[0] if len(fits) == 1 else None
+
+
+def scenario_question_set(chosen: Scenario, layout: Layout) -> str:
+    """The scenario's default question set where its scene has it, else the scene's first (the paper's)."""
+    sets = _question_sets(layout)
+    return chosen.questions if chosen.questions in sets else next(iter(sets))
+
+
 def _dictionary(layout: Layout, grid: Grid, questions: str) -> Dictionary:
     """The scene's dictionary of the named question set; SceneError for a set the scene lacks."""
     try:
@@ -183,7 +204,7 @@ class Episode(QuestionLoop):
         self.motion = motion_model(grid)
         self.spread_motion = motion_model(grid, LOCAL_SPREAD)  # the goal chooser's smoothing
         self.planner = PathPlanner(grid)
-        self.dictionary = _dictionary(layout, grid, s.questions)
+        self.dictionary = self._choose_questions(layout, grid, s)
         self.filter_human = s.filter_human or s.human
         self.queries = self.dictionary.query_set(self.filter_human)
         self.camera = CameraSensor.of(grid, layout, frame_size=s.camera_size)
@@ -192,9 +213,6 @@ class Episode(QuestionLoop):
         mixture = layout.prior if self.prior_name == "mixture" else None
         prior = gaussian_mixture_prior(grid, mixture) if mixture else uniform_prior(grid)
         self.task = SearchTask(grid, layout, prior, s)
-        self.scheduler_name = s.scheduler or self.scenario.scheduler
-        self.voi_depth = s.voi_depth or self.scenario.horizon
-        self.scenario.check_horizon(self.voi_depth)
         self.question_period = s.question_period or self.scenario.question_period
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
@@ -223,13 +241,45 @@ class Episode(QuestionLoop):
         self._heard: list[QuestionRecord | StatementRecord] = []
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
 
+    def _choose_questions(self, layout: Layout, grid: Grid, s: EpisodeSettings) -> Dictionary:
+        """The scheduler, its depth and the question set of the settings or the scenario's defaults;
+        the dictionary of that set."""
+        self.scheduler_name = s.scheduler or self.scenario.scheduler
+        self.voi_depth = s.voi_depth or self.scenario.horizon
+        self.scenario.check_horizon(self.voi_depth)
+        self.question_set = s.questions or self._default_questions(layout, s)
+        return _dictionary(layout, grid, self.question_set)
+
+    def _default_questions(self, layout: Layout, s: EpisodeSettings) -> str:
+        """The question set of a run that names none: the scenario's default where the scene has it,
+        else the scene's first (the paper's); for a network scheduler the set its checkpoint was
+        trained on (the scene's set with as many questions as it scores): the given checkpoint's, else
+        the scenario's default set if a checkpoint for it is shipped at this depth, else the set of
+        the paper's shipped one."""
+        preferred = scenario_question_set(self.scenario, layout)
+        if self.scheduler_name not in NETWORK_SCHEDULERS:
+            return preferred
+        if (
+            s.model is None
+            and self.scheduler_name == "cnn"
+            and self.scenario.ships_model(self.voi_depth, preferred)
+        ):
+            return preferred
+        model = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
+        trained = None if model is None else network_question_set(layout, model)
+        return preferred if trained is None else trained  # no fit: the checkpoint's check refuses it
+
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
         if self.scheduler_name == "amdp" and s.model is None:
             raise ModelError(
                 f"amdp is the grid world's scheduler (--scene gridworld); scene {self.scenario.name!r} has "
                 "no AMDP policy of its own (give one with --model)"
             )
-        shipped = None if s.model else self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
+        shipped = (
+            None
+            if s.model
+            else self.scenario.shipped_model(self.scheduler_name, self.voi_depth, self.question_set)
+        )
         model = s.model or (None if shipped is None else str(shipped))
         scheduler = make_scheduler(
             self.scheduler_name,
@@ -507,6 +557,7 @@ class Episode(QuestionLoop):
             truth_log_p=tuple(log.truth_log_p),
             guard=self.guard.name,
             guard_reliability=tuple(log.guard_reliability),
+            question_set=self.question_set,
             questions=tuple(log.questions),
             statements=tuple(log.statements),
             detections=log.detections,

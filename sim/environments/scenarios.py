@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from world.errors import SceneError
-from world.layout import Layout
+from world.layout import DEFAULT_QUESTIONS, Layout
 from world.scenes import SCENES_DIR, Scene, load_scene_file, scene_path
 
 PRIORS = ("mixture", "uniform")
@@ -23,7 +23,9 @@ class Scenario:
     `models` maps a depth to the shipped checkpoint of the cnn scheduler for it, `amdp` is the shipped
     policy of the amdp scheduler. `kind` says which environment runs it: 'search' (episode.py: the
     cop, the robber, the human) or 'gridworld' (gridworld.py: a target watched by cameras, no cop).
-    `question_period` is the default n_q and `max_horizon` the deepest exact VOI it allows."""
+    `question_period` is the default n_q and `max_horizon` the deepest exact VOI it allows.
+    `questions` is the default question set (where the scene has it; a learned scheduler asks the set
+    its checkpoint was trained on)."""
 
     name: str
     scene_file: Path
@@ -31,27 +33,42 @@ class Scenario:
     scheduler: str = "exact"
     horizon: int = 1
     models: tuple[tuple[int, Path], ...] = ()
+    # the cnn checkpoints of the scene's other question sets: (set, depth, file)
+    set_models: tuple[tuple[str, int, Path], ...] = ()
     amdp: Path | None = None
     decision_model: Path | None = None  # the cnn-decision scheduler's shipped checkpoint
     kind: str = "search"
     question_period: int = 5
     max_horizon: int = 3
+    questions: str = "paper"
 
-    def model_for(self, depth: int) -> Path:
-        """The shipped cnn checkpoint for `depth`; SceneError when there is none."""
-        for d, path in self.models:
+    def _models_of(self, questions: str) -> tuple[tuple[int, Path], ...]:
+        if questions == DEFAULT_QUESTIONS:
+            return self.models
+        return tuple((d, path) for name, d, path in self.set_models if name == questions)
+
+    def ships_model(self, depth: int, questions: str = DEFAULT_QUESTIONS) -> bool:
+        """Whether a cnn checkpoint for `depth` and the question set `questions` is shipped."""
+        return any(d == depth for d, _ in self._models_of(questions))
+
+    def model_for(self, depth: int, questions: str = DEFAULT_QUESTIONS) -> Path:
+        """The shipped cnn checkpoint for `depth` and the question set `questions` (the paper's by
+        default); SceneError when there is none."""
+        table = self._models_of(questions)
+        for d, path in table:
             if d == depth:
                 return path
-        known = ", ".join(str(d) for d, _ in self.models) or "none"
+        known = ", ".join(str(d) for d, _ in table) or "none"
+        of = "" if questions == DEFAULT_QUESTIONS else f" of the {questions} questions"
         raise SceneError(
-            f"scenario {self.name!r} ships no cnn model for depth {depth} (depths: {known}); give --model"
+            f"scenario {self.name!r} ships no cnn model{of} for depth {depth} (depths: {known}); give --model"
         )
 
-    def shipped_model(self, scheduler: str, depth: int) -> Path | None:
+    def shipped_model(self, scheduler: str, depth: int, questions: str = DEFAULT_QUESTIONS) -> Path | None:
         """The shipped checkpoint a learned scheduler uses by default (None for the others);
         SceneError when this scenario ships none for it."""
         if scheduler == "cnn":
-            return self.model_for(depth)
+            return self.model_for(depth, questions)
         if scheduler == "cnn-decision":
             if self.decision_model is None:
                 raise SceneError(f"scenario {self.name!r} ships no cnn-decision model; give --model")
@@ -97,6 +114,9 @@ SCENARIOS: dict[str, Scenario] = {
         horizon=3,
         models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
         decision_model=MODELS / "fleming_decision.pt",
+        # The decision scheduler catches sooner with the testbed's 68 questions than with the paper's
+        # 16 on seeds 0-99 (21.93 against 25.36 steps, docs/benchmarks/search.json).
+        questions="testbed",
     ),
     # The paper's grid world (section 2, figure 1): a camera every step, exact VOI four steps ahead.
     "gridworld": Scenario(

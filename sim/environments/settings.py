@@ -40,7 +40,9 @@ class EpisodeSettings:
     # None: the scenario's (5 in Fleming, the paper's; 1 in the grid world, a camera every step)
     question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
     prior: str | None = None
-    questions: str = "paper"  # the scene's question set: 'paper' (the 16) or 'testbed' (the 68)
+    # the scene's question set: 'paper' (the 16) or 'testbed' (the 68); None: the scenario's default,
+    # or for a learned scheduler the set its checkpoint was trained on (Episode.question_set)
+    questions: str | None = None
     camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
     capture_range: float = 1.0  # m: a detection this close is a capture
     continue_after_capture: bool = False
@@ -78,7 +80,7 @@ class EpisodeSettings:
             )
         if not (math.isfinite(self.question_cost) and self.question_cost >= 0.0):
             raise ValueError(f"question cost must be a non-negative number, got {self.question_cost}")
-        if not self.questions:
+        if self.questions is not None and not self.questions:
             raise ValueError("the question set needs a name (paper, testbed)")
         if self.guard not in PROFILES:
             raise ValueError(f"unknown guard {self.guard!r}; known: {', '.join(PROFILES)}")

@@ -133,6 +133,7 @@ class EpisodeResult:
     statements: tuple[StatementRecord, ...] = ()
     guard: str | None = None  # the simulated guard's profile (None: an environment without one)
     guard_reliability: tuple[float, ...] = ()  # per step, the filter's trust in the guard's answers
+    question_set: str | None = None  # the scene's question set asked from (None: one without sets)
 
     def _guard_metrics(self) -> dict:
         if self.guard is None:
@@ -150,6 +151,7 @@ class EpisodeResult:
             "seed": self.seed,
             "scheduler": self.scheduler,
             "horizon": self.voi_depth,
+            **({} if self.question_set is None else {"question_set": self.question_set}),
             "steps": self.steps,
             "dt_s": self.dt_s,
             "captured": self.captured,

@@ -89,7 +89,9 @@ def make(name: str) -> Path:
     spec = SETS[name]
     beliefs, seeds, steps = distinct_beliefs(spec)
     keep = np.sort(np.random.default_rng(len(name)).permutation(len(beliefs))[: spec.size])
-    env = episode(EpisodeSettings(steps=1, scheduler="none", voi_depth=spec.depth), spec.scene)
+    env = episode(
+        EpisodeSettings(steps=1, scheduler="none", voi_depth=spec.depth, questions="paper"), spec.scene
+    )
     exact = ExactVOI(env.queries, env.predict_period, spec.depth)
     voi = np.stack([exact(belief_of(beliefs[i])).per_question for i in keep])
     metadata = {
