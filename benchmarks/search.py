@@ -37,6 +37,9 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "random": ("random", 1),
     "none": ("none", 1),
     "decision 68": ("decision", 1),
+    "exact 68": ("exact", 1),
+    "cnn T=1 68": ("cnn", 1),
+    "cnn T=2 68": ("cnn", 2),
     "uncertain 68": ("uncertain", 1),
     "likely-room 68": ("likely-room", 1),
     "random 68": ("random", 1),
@@ -46,7 +49,18 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
 # against "decision").
 QUESTIONS: dict[str, str | None] = {
     "default": None,
-    **{name: "testbed" for name in ("decision 68", "uncertain 68", "likely-room 68", "random 68")},
+    **{
+        name: "testbed"
+        for name in (
+            "decision 68",
+            "exact 68",
+            "cnn T=1 68",
+            "cnn T=2 68",
+            "uncertain 68",
+            "likely-room 68",
+            "random 68",
+        )
+    },
 }
 # The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
 # any machine (its decision times are still measured).

@@ -218,12 +218,8 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
         if questions is None:  # the set the checkpoint was trained on
             layout = chosen.load().layout
             questions = network_question_set(layout, model) or scenario_question_set(chosen, layout)
-    else:
-        if (
-            questions is None
-        ):  # the scenario's default set where a network is shipped for it, else the paper's
-            preferred = scenario_question_set(chosen, chosen.load().layout)
-            questions = preferred if chosen.ships_model(depth, preferred) else DEFAULT_QUESTIONS
+    else:  # the shipped network of the named set, else the paper's
+        questions = questions or DEFAULT_QUESTIONS
         model = str(chosen.model_for(depth, questions))
     return [
         Trial(args.scene, s, args.scheduler, depth, args.steps, model, questions)

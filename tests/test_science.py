@@ -56,6 +56,7 @@ class Check:
 
 D1, D3 = "docs/benchmarks/evaluate_depth1.json", "docs/benchmarks/evaluate_depth3.json"
 GRIDWORLD = "docs/gridworld/results.json"
+E1, E2 = "docs/benchmarks/evaluate68_depth1.json", "docs/benchmarks/evaluate68_depth2.json"  # the 68
 CHECKS = {
     "fleming_depth1": (
         Check("top1_agreement", D1, ("top1_agreement",), 0.1, True),
@@ -63,6 +64,11 @@ CHECKS = {
     ),
     "fleming_depth3": (Check("normalised_regret", D3, ("normalised_regret",), 0.03, False),),
     "gridworld_depth4": (Check("top1_agreement", GRIDWORLD, ("policy_accuracy",), 0.1, True),),
+    "fleming68_depth1": (
+        Check("top1_agreement", E1, ("top1_agreement",), 0.1, True),
+        Check("normalised_regret", E1, ("normalised_regret",), 0.03, False),
+    ),
+    "fleming68_depth2": (Check("normalised_regret", E2, ("normalised_regret",), 0.03, False),),
 }
 
 
@@ -84,7 +90,7 @@ def science_set(name: str) -> ScienceSet:
 @cache
 def shipped(name: str) -> TrainedModel:
     spec = SETS[name]
-    return load_checkpoint(scenario(spec.scene).model_for(spec.depth))
+    return load_checkpoint(scenario(spec.scene).model_for(spec.depth, spec.questions))
 
 
 def network_quality(model: TrainedModel, data: ScienceSet) -> dict:
@@ -96,7 +102,10 @@ def baseline_quality(name: str) -> dict[str, dict]:
     """Each baseline's choice figures on the set (`constant`: the question most often best on the set
     itself, so no fixed question does better on it)."""
     data = science_set(name)
-    queries = episode(EpisodeSettings(steps=1, scheduler="none", questions="paper"), data.scene).queries
+    spec = SETS[name]
+    queries = episode(
+        EpisodeSettings(steps=1, scheduler="none", questions=spec.questions), data.scene
+    ).queries
     scores = {
         "constant": constant_scores(*data.voi.shape, most_often_best(data.voi)),
         "most-mass": np.stack([most_mass_scores(b, queries) for b in data.beliefs]),

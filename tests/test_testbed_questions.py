@@ -220,6 +220,11 @@ def test_the_default_set_is_the_68_and_a_network_asks_the_set_it_was_trained_on(
     for settings, name, n in cases:
         with Episode("fleming", EpisodeSettings(steps=1, **settings)) as env:
             assert (env.question_set, len(env.queries)) == (name, n), settings
+    for depth in (1, 2):  # the shipped 68-question networks, for the set named
+        settings = EpisodeSettings(steps=1, scheduler="cnn", voi_depth=depth, questions="testbed")
+        with Episode("fleming", settings) as env:
+            env.reset(0)
+            assert len(env.queries) == 68 and env.scheduler.select(env.belief.p) is not None
     sixteen = str(SCENARIOS["fleming"].model_for(3))
     with pytest.raises(ModelError, match="16 questions, not these 68"):
         Episode("fleming", EpisodeSettings(steps=1, scheduler="cnn", questions="testbed", model=sixteen))

@@ -264,13 +264,13 @@ def test_dataset_files_combine_only_when_they_fit(data_file: Path, tmp_path: Pat
         combine([a, load_dataset(deeper)], ["x", "y"])
 
 
-@pytest.mark.parametrize("depth", [1, 3])
-def test_the_shipped_models_fit_their_scene(depth: int) -> None:
+@pytest.mark.parametrize(("questions", "depth"), [("paper", 1), ("paper", 3), ("testbed", 1), ("testbed", 2)])
+def test_the_shipped_models_fit_their_scene(questions: str, depth: int) -> None:
     """Their file, scene, grid, questions and seeds; how well they choose is tests/test_science.py's
     (on held-out beliefs, and failing for shuffled weights)."""
-    path = SCENARIOS["fleming"].model_for(depth)
+    path = SCENARIOS["fleming"].model_for(depth, questions)
     assert path.stat().st_size < 5 * 2**20
     model = load_checkpoint(path)
-    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none", questions="paper")) as env:
+    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none", questions=questions)) as env:
         model.check_fits("fleming", env.grid.shape, env.queries.texts, depth)
     assert set(model.metadata["training_seeds"] + model.metadata["validation_seeds"]).isdisjoint(range(1000))

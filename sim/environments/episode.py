@@ -254,16 +254,10 @@ class Episode(QuestionLoop):
         """The question set of a run that names none: the scenario's default where the scene has it,
         else the scene's first (the paper's); for a network scheduler the set its checkpoint was
         trained on (the scene's set with as many questions as it scores): the given checkpoint's, else
-        the scenario's default set if a checkpoint for it is shipped at this depth, else the set of
-        the paper's shipped one."""
+        the shipped one's for the paper's questions (the paper's networks; the shipped networks of
+        another set are asked for by naming the set)."""
         preferred = scenario_question_set(self.scenario, layout)
         if self.scheduler_name not in NETWORK_SCHEDULERS:
-            return preferred
-        if (
-            s.model is None
-            and self.scheduler_name == "cnn"
-            and self.scenario.ships_model(self.voi_depth, preferred)
-        ):
             return preferred
         model = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
         trained = None if model is None else network_question_set(layout, model)

@@ -47,10 +47,6 @@ class Scenario:
             return self.models
         return tuple((d, path) for name, d, path in self.set_models if name == questions)
 
-    def ships_model(self, depth: int, questions: str = DEFAULT_QUESTIONS) -> bool:
-        """Whether a cnn checkpoint for `depth` and the question set `questions` is shipped."""
-        return any(d == depth for d, _ in self._models_of(questions))
-
     def model_for(self, depth: int, questions: str = DEFAULT_QUESTIONS) -> Path:
         """The shipped cnn checkpoint for `depth` and the question set `questions` (the paper's by
         default); SceneError when there is none."""
@@ -113,6 +109,10 @@ SCENARIOS: dict[str, Scenario] = {
         scheduler="decision",
         horizon=3,
         models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
+        set_models=(
+            ("testbed", 1, MODELS / "fleming68_depth1.pt"),
+            ("testbed", 2, MODELS / "fleming68_depth2.pt"),
+        ),
         decision_model=MODELS / "fleming_decision.pt",
         # The decision scheduler catches sooner with the testbed's 68 questions than with the paper's
         # 16 on seeds 0-99 (21.93 against 25.36 steps, docs/benchmarks/search.json).

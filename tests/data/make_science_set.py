@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from planning.schedulers import exact_kernel
 from planning.scoreboard import belief_key
-from planning.voi import ExactVOI
 from sim.environments.scenarios import scenario
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import episode
@@ -39,12 +39,15 @@ class SetSpec:
     seeds: tuple[int, int]  # first, last (inclusive)
     steps: int  # decision steps per episode at most
     size: int  # beliefs kept
+    questions: str = "paper"  # the scene's question set the network was trained on
 
 
 SETS = {
     "fleming_depth1": SetSpec("fleming", 1, (100, 139), 400, 80),
     "fleming_depth3": SetSpec("fleming", 3, (100, 119), 400, 60),
     "gridworld_depth4": SetSpec("gridworld", 4, (100, 103), 100, 300),
+    "fleming68_depth1": SetSpec("fleming", 1, (100, 129), 400, 30, "testbed"),
+    "fleming68_depth2": SetSpec("fleming", 2, (100, 129), 400, 30, "testbed"),
 }
 
 
@@ -66,8 +69,10 @@ def belief_of(kept: np.ndarray) -> np.ndarray:
 
 def distinct_beliefs(spec: SetSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every distinct belief at the question times of the set's episodes, with its seed and step."""
-    model = str(scenario(spec.scene).model_for(spec.depth))
-    settings = EpisodeSettings(steps=spec.steps, scheduler="cnn", voi_depth=spec.depth, model=model)
+    model = str(scenario(spec.scene).model_for(spec.depth, spec.questions))
+    settings = EpisodeSettings(
+        steps=spec.steps, scheduler="cnn", voi_depth=spec.depth, model=model, questions=spec.questions
+    )
     env = episode(settings, spec.scene)
     beliefs, seeds, steps, seen = [], [], [], set()
     for seed in range(spec.seeds[0], spec.seeds[1] + 1):
@@ -90,13 +95,14 @@ def make(name: str) -> Path:
     beliefs, seeds, steps = distinct_beliefs(spec)
     keep = np.sort(np.random.default_rng(len(name)).permutation(len(beliefs))[: spec.size])
     env = episode(
-        EpisodeSettings(steps=1, scheduler="none", voi_depth=spec.depth, questions="paper"), spec.scene
+        EpisodeSettings(steps=1, scheduler="none", voi_depth=spec.depth, questions=spec.questions), spec.scene
     )
-    exact = ExactVOI(env.queries, env.predict_period, spec.depth)
+    exact = exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, spec.depth)
     voi = np.stack([exact(belief_of(beliefs[i])).per_question for i in keep])
     metadata = {
         "scene": spec.scene,
         "depth": spec.depth,
+        "question_set": spec.questions,
         "seeds": list(spec.seeds),
         "steps": spec.steps,
         "distinct_beliefs": len(beliefs),
