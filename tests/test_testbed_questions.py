@@ -228,7 +228,10 @@ def test_the_default_set_is_the_68_and_a_network_asks_the_set_it_was_trained_on(
     sixteen = str(SCENARIOS["fleming"].model_for(3))
     with pytest.raises(ModelError, match="16 questions, not these 68"):
         Episode("fleming", EpisodeSettings(steps=1, scheduler="cnn", questions="testbed", model=sixteen))
-    with pytest.raises(SceneError, match="ships no cnn model of the testbed questions for depth 3"):
+    with pytest.raises(
+        SceneError,
+        match=r"testbed questions for depth 3 \(depths: 1, 2\); give --model, or --questions paper",
+    ):
         Episode("fleming", EpisodeSettings(steps=1, scheduler="cnn", questions="testbed"))
     with Episode("fleming", EpisodeSettings(steps=1, questions="testbed")) as env:
         assert env.run(0).metrics()["question_set"] == "testbed"
