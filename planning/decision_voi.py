@@ -102,4 +102,6 @@ class DecisionVOIScheduler:
         ranked = values + TIE_BREAK * uncertain_scores(belief, self.queries)
         index = int(np.argmax(ranked))
         voi = float(values[index]) if values[index] > 0.0 else math.nan
-        return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=values)
+        return Decision(
+            query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=values, voi_unit="s"
+        )

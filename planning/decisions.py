@@ -13,7 +13,8 @@ from estimation.queries import Query
 
 @dataclass(frozen=True, eq=False)
 class Decision:
-    """The question to ask: the query, its index in the set and its VOI in nats (NaN if not computed).
+    """The question to ask: the query, its index in the set and its VOI (NaN if not computed), in
+    `voi_unit`: 'nats' (entropy VOI) or 's' (the decision VOI: seconds of search saved).
 
     `sequence` is the planned open-loop question sequence that starts with it (just `(index,)` at
     depth 1); `scores` holds the VOI of every question where the scheduler computed them. `goal`,
@@ -26,6 +27,7 @@ class Decision:
     sequence: tuple[int, ...] = ()
     scores: np.ndarray | None = field(default=None, repr=False)
     goal: tuple[float, float] | None = None
+    voi_unit: str = "nats"
 
 
 @runtime_checkable

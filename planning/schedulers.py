@@ -201,7 +201,10 @@ class CNNScheduler:
         if not policy and not scores[index] > self.cost:
             return None
         voi = math.nan if policy else float(scores[index])
-        return Decision(query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores)
+        unit = "nats" if self.search is None else "s"  # a decision network estimates seconds saved
+        return Decision(
+            query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores, voi_unit=unit
+        )
 
 
 def _search_of(inputs: SchedulerInputs, who: str) -> SearchContext:

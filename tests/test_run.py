@@ -100,6 +100,22 @@ def test_the_capture_aware_schedulers_run_with_the_same_metrics(tmp_path: Path) 
     assert data["scheduler"] == "decision" and data["steps"] == 7
     assert [q["step"] for q in data["questions"]] == [0, 5]
     assert all(q["voi"] is None or q["voi"] >= 0.0 for q in data["questions"])  # seconds saved
+    assert {q["voi_unit"] for q in data["questions"]} == {"s"}
+
+
+def test_the_frame_names_the_unit_of_the_schedulers_voi() -> None:
+    """The decision VOI is seconds of search saved, the entropy VOI nats: the video's question line
+    and the metrics say which."""
+    from sim.environments.episode import Episode
+    from sim.environments.settings import EpisodeSettings
+    from sim.outputs.recording import question_line
+
+    for scheduler, unit in (("decision", "s"), ("exact", "nats")):
+        with Episode("fleming", EpisodeSettings(steps=2, scheduler=scheduler, voi_depth=1)) as env:
+            env.reset(1)
+            _, record = env.step(env.scheduler.select(env.observation().belief))
+            assert record.question is not None and record.question.voi_unit == unit
+            assert question_line(record, "").endswith(f"{record.question.voi:.3f} {unit})")
 
 
 def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:

@@ -469,9 +469,9 @@ class Episode(QuestionLoop):
 
     def _ask(self, question: Decision | int, step: int) -> QuestionRecord:
         if isinstance(question, Decision):
-            index, voi = question.index, float(question.voi)
+            index, voi, unit = question.index, float(question.voi), question.voi_unit
         else:
-            index, voi = int(question), math.nan
+            index, voi, unit = int(question), math.nan, "nats"
         if not 0 <= index < len(self.queries):
             raise ValueError(f"question index must lie in [0, {len(self.queries)}), got {index}")
         query = self.queries[index]
@@ -483,7 +483,9 @@ class Episode(QuestionLoop):
         elif answer is not None:  # "can't tell" is no measurement
             self._answered(query, answer)
         due = None if delay == 0 else step + delay
-        return QuestionRecord(step, query.text, answer, voi, cant_tell=answer is None, answer_step=due)
+        return QuestionRecord(
+            step, query.text, answer, voi, cant_tell=answer is None, answer_step=due, voi_unit=unit
+        )
 
     def _deliver_late(self, step: int) -> None:
         """The late guard's answers due by this step, in the order they were given."""

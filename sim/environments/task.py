@@ -36,6 +36,7 @@ class QuestionRecord:
     cant_tell: bool = False
     timed_out: bool = False
     answer_step: int | None = None
+    voi_unit: str = "nats"  # 's' for the decision VOI (seconds of search saved)
 
     def metrics(self) -> dict:
         return {
@@ -43,6 +44,7 @@ class QuestionRecord:
             "question": self.question,
             "answer": self.answer,
             "voi": _rounded((self.voi,), 6)[0],
+            "voi_unit": self.voi_unit,
             "source": self.source,
             "latency_s": round(self.latency_s, 4),
             "cant_tell": self.cant_tell,

@@ -91,7 +91,7 @@ def question_line(record: StepRecord, previous: str) -> str:
         if isinstance(reply, StatementRecord):
             line = f"step {reply.step}: told '{reply.statement}'"
         elif reply is not None:
-            voi = f"{reply.voi:.3f} nats" if np.isfinite(reply.voi) else "n/a"
+            voi = f"{reply.voi:.3f} {reply.voi_unit}" if np.isfinite(reply.voi) else "n/a"
             line = f"step {reply.step}: {reply.question} -> {answer_word(reply)} (VOI {voi})"
     return line
 

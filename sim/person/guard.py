@@ -71,6 +71,7 @@ class OpenQuestion:
     camera: str | None  # the security camera of that room
     asked_at: float  # time.monotonic()
     timeout_s: float
+    voi_unit: str = "nats"
 
     @property
     def deadline(self) -> float:
@@ -298,6 +299,7 @@ class GuardLoop:
             camera,
             time.monotonic(),
             self.settings.answer_timeout_s,
+            decision.voi_unit,
         )
 
     def _wait_until(self, tick: float, stopped: Callable[[], bool]) -> None:
@@ -347,7 +349,16 @@ class GuardLoop:
             min(time.monotonic() - q.asked_at, q.timeout_s) if timed_out else time.monotonic() - q.asked_at
         )
         record = self.episode.hear_answer(
-            QuestionRecord(q.step, q.text, None, q.voi, self.guard.source, latency, timed_out=timed_out)
+            QuestionRecord(
+                q.step,
+                q.text,
+                None,
+                q.voi,
+                self.guard.source,
+                latency,
+                timed_out=timed_out,
+                voi_unit=q.voi_unit,
+            )
         )
         self._replied(record, "no answer in time: the cop goes on" if timed_out else "")
 
@@ -386,7 +397,14 @@ class GuardLoop:
             self._said(query.relation, query.subject, reply.answer)
         answered = ep.hear_answer(
             QuestionRecord(
-                q.step, q.text, reply.answer, q.voi, reply.source, latency, cant_tell=reply.answer is None
+                q.step,
+                q.text,
+                reply.answer,
+                q.voi,
+                reply.source,
+                latency,
+                cant_tell=reply.answer is None,
+                voi_unit=q.voi_unit,
             )
         )
         word = "can't tell: no update" if reply.answer is None else ("yes" if reply.answer else "no")
