@@ -20,7 +20,8 @@ class Scenario:
     and defaults. `prior` is the default belief over the robber's start: 'mixture' (the scene's
     Gaussian mixture), 'uniform', or None for the scene's mixture when it has one, else uniform.
     `scheduler` is the default question scheduler and `horizon` its default look-ahead depth T;
-    `models` maps a depth to the shipped checkpoint of the cnn scheduler for it, `amdp` is the shipped
+    `models` maps a depth to the shipped checkpoint of the cnn scheduler for it (the paper's question
+    set; `set_models` those of the scene's other sets), `amdp` is the shipped
     policy of the amdp scheduler. `kind` says which environment runs it: 'search' (episode.py: the
     cop, the robber, the human) or 'gridworld' (gridworld.py: a target watched by cameras, no cop).
     `question_period` is the default n_q and `max_horizon` the deepest exact VOI it allows.
