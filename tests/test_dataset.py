@@ -19,6 +19,17 @@ ARGS = ["--episodes", "2", "--steps", "10", "--depth", "2", "--schedulers", "exa
 ARGS += ["--questions", "paper"]
 
 
+def assert_labels_are_plain_voi(data: VOIDataset, env: Episode) -> None:
+    """Each stored belief's labels against planning.voi's plain enumeration at depths 1 and 2 (the
+    oracle; float32 rounding apart)."""
+    myopic = ExactVOI(env.queries)
+    deep = ExactVOI(env.queries, env.predict_period, 2)
+    for i in range(len(data)):
+        belief = data.beliefs[i].astype(np.float64)
+        assert np.allclose(data.voi_myopic[i], myopic(belief).per_question, atol=2e-5)
+        assert np.allclose(data.voi_deep[i], deep(belief).per_question, atol=2e-5)
+
+
 @pytest.fixture(scope="module")
 def dataset_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("data") / "voi.npz"
@@ -42,12 +53,7 @@ def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> N
     assert data.scheduler.tolist() == [0, 0, 1, 1]
     with Episode("fleming", EpisodeSettings(steps=10, questions="paper")) as env:
         data.check_fits("fleming", env.grid.shape, env.queries.texts)
-        myopic = ExactVOI(env.queries)
-        deep = ExactVOI(env.queries, env.predict_period, 2)
-        for i in range(len(data)):
-            belief = data.beliefs[i].astype(np.float64)
-            assert np.allclose(data.voi_myopic[i], myopic(belief).per_question, atol=2e-5)
-            assert np.allclose(data.voi_deep[i], deep(belief).per_question, atol=2e-5)
+        assert_labels_are_plain_voi(data, env)
     assert np.allclose(data.beliefs.sum(axis=(1, 2)), 1.0, atol=1e-5)
 
 
@@ -63,13 +69,10 @@ def test_testbed_labels_are_the_plain_kernels_voi_of_all_68(tmp_path: Path) -> N
         data.check_fits("fleming", env.grid.shape, env.queries.texts)
         assert data.question_maps is not None  # 68 nodes do not fit the strip: the reward network's maps
         assert np.allclose(data.question_maps, env.queries.p_yes, atol=1e-6)
-        myopic = ExactVOI(env.queries)
-        deep = ExactVOI(env.queries, env.predict_period, 2)
-        for i in range(len(data)):
-            belief = data.beliefs[i].astype(np.float64)
-            assert np.allclose(data.voi_myopic[i], myopic(belief).per_question, atol=2e-5)
-            assert np.allclose(data.voi_deep[i], deep(belief).per_question, atol=2e-5)
-            assert data.voi_deep[i].max() > data.voi_myopic[i].max() > 0.0
+        assert_labels_are_plain_voi(data, env)
+        assert (data.voi_deep.max(axis=1) > data.voi_myopic.max(axis=1)).all() and (
+            data.voi_myopic.max(axis=1) > 0.0
+        ).all()
 
 
 def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
