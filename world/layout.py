@@ -174,9 +174,14 @@ class Layout:
     # every named question set of the scene (`questions` is "paper", `questions_<name>` is <name>)
     question_sets: tuple[tuple[str, tuple[Question, ...]], ...] = ()
 
+    def named_question_sets(self) -> dict[str, tuple[Question, ...]]:
+        """Every question set of the scene by name, the paper's first (a scene without named sets:
+        its `questions` as the paper's)."""
+        return dict(self.question_sets) or {DEFAULT_QUESTIONS: self.questions}
+
     def question_set(self, name: str = DEFAULT_QUESTIONS) -> tuple[Question, ...]:
         """A named question list; KeyError naming the scene's sets for an unknown one."""
-        sets = dict(self.question_sets) or {DEFAULT_QUESTIONS: self.questions}
+        sets = self.named_question_sets()
         if name not in sets:
             raise KeyError(f"scene {self.scene!r} has no question set {name!r}; it has: {', '.join(sets)}")
         return sets[name]

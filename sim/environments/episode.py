@@ -45,7 +45,7 @@ from sim.environments.task import (
 from world import names
 from world.errors import SceneError
 from world.geometry import Point, Pose
-from world.layout import DEFAULT_QUESTIONS, Layout
+from world.layout import Layout
 from world.simulation import World
 
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
@@ -141,23 +141,19 @@ def _search_scenario(chosen: Scenario) -> Scenario:
     return chosen
 
 
-def _question_sets(layout: Layout) -> dict[str, tuple]:
-    return dict(layout.question_sets) or {DEFAULT_QUESTIONS: layout.questions}
-
-
 def network_question_set(layout: Layout, model: str | Path) -> str | None:
     """The scene's question set with as many questions as the checkpoint at `model` scores (the set
     it was trained on); None when no one set fits. ModelError for a checkpoint that does not read."""
     from planning.voimodel import checkpoint_questions  # torch: on demand
 
     n = checkpoint_questions(model)
-    fits = [name for name, questions in _question_sets(layout).items() if len(questions) == n]
+    fits = [name for name, questions in layout.named_question_sets().items() if len(questions) == n]
     return fits[0] if len(fits) == 1 else None
 
 
 def scenario_question_set(chosen: Scenario, layout: Layout) -> str:
     """The scenario's default question set where its scene has it, else the scene's first (the paper's)."""
-    sets = _question_sets(layout)
+    sets = layout.named_question_sets()
     return chosen.questions if chosen.questions in sets else next(iter(sets))
 
 
