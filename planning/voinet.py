@@ -67,6 +67,11 @@ def _trunk_shape(
     return conv2[0], h, w
 
 
+def nodes_fit(n_questions: int, cols: int) -> bool:
+    """Whether `n_questions` question nodes fit a `nodes` action map `cols` wide (else: sensor maps)."""
+    return n_questions * NODE_WIDTH <= cols
+
+
 @dataclass(frozen=True)
 class NetConfig:
     """Everything that fixes the network's shape: the grid, the questions, the formulation."""
@@ -97,7 +102,7 @@ class NetConfig:
             raise ValueError(f"the first filter may be at most {PADDING_ROWS} rows tall (the padding)")
         if self.n_questions < 2:
             raise ValueError("a network chooses among at least 2 questions")
-        if self.action_map == "nodes" and self.n_questions * NODE_WIDTH > cols:
+        if self.action_map == "nodes" and not nodes_fit(self.n_questions, cols):
             raise ValueError(f"{self.n_questions} question nodes do not fit an action map {cols} wide")
         if self.encoding not in ENCODINGS:
             raise ValueError(f"unknown encoding {self.encoding!r}; known: {', '.join(ENCODINGS)}")

@@ -378,9 +378,9 @@ def _generate(
 def question_maps(env: Environment) -> np.ndarray | None:
     """Each question's P(yes | cell) map, (n, rows, cols), when the questions do not fit the reward
     network's strip of question nodes (the testbed's 68): its action maps; else None."""
-    from planning.voinet import NODE_WIDTH  # torch: on demand
+    from planning.voinet import nodes_fit  # torch: on demand
 
-    if len(env.queries) * NODE_WIDTH <= env.grid.shape[1]:
+    if nodes_fit(len(env.queries), env.grid.shape[1]):
         return None
     return np.asarray(env.queries.p_yes, dtype=np.float32)
 
