@@ -57,17 +57,15 @@ class Scenario:
                 return path
         known = ", ".join(str(d) for d, _ in table) or "none"
         of = "" if questions == DEFAULT_QUESTIONS else f" of the {questions} questions"
-        others = sorted({name for name, d, _ in self.set_models if d == depth and name != questions})
-        if questions != DEFAULT_QUESTIONS and self._ships_paper(depth):
-            others = [DEFAULT_QUESTIONS, *others]
+        sets = dict.fromkeys([DEFAULT_QUESTIONS, *(name for name, _, _ in self.set_models)])
+        others = [
+            name for name in sets if name != questions and any(d == depth for d, _ in self._models_of(name))
+        ]
         hint = "".join(f", or --questions {name}" for name in others)
         raise SceneError(
             f"scenario {self.name!r} ships no cnn model{of} for depth {depth} (depths: {known}); "
             f"give --model{hint}"
         )
-
-    def _ships_paper(self, depth: int) -> bool:
-        return any(d == depth for d, _ in self.models)
 
     def shipped_model(self, scheduler: str, depth: int, questions: str = DEFAULT_QUESTIONS) -> Path | None:
         """The shipped checkpoint a learned scheduler uses by default (None for the others);
