@@ -44,24 +44,7 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "likely-room 68": ("likely-room", 1),
     "random 68": ("random", 1),
 }
-# The question set of each row (sim.run --questions): the paper's 16 unless named here; the default row
-# asks the scenario's default set (the testbed's 68 in Fleming, since they catch sooner: "decision 68"
-# against "decision").
-QUESTIONS: dict[str, str | None] = {
-    "default": None,
-    **{
-        name: "testbed"
-        for name in (
-            "decision 68",
-            "exact 68",
-            "cnn T=1 68",
-            "cnn T=2 68",
-            "uncertain 68",
-            "likely-room 68",
-            "random 68",
-        )
-    },
-}
+TESTBED_ROWS = " 68"  # a row named so asks the testbed's 68 questions (sim.run --questions testbed)
 # The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
 # any machine (its decision times are still measured).
 PLAN_SETTINGS = PlanSettings(budget_s=None, simulations=500)
@@ -86,9 +69,18 @@ class SearchJob:
     steps: int
 
 
+def row_questions(name: str) -> str | None:
+    """The question set a row asks: the testbed's 68 for a row named '... 68', the scenario's default
+    for the default row (the testbed's 68 in Fleming, since they catch sooner: "decision 68" against
+    "decision"), else the paper's 16."""
+    if name == DEFAULT:
+        return None
+    return "testbed" if name.endswith(TESTBED_ROWS) else "paper"
+
+
 def _episode(job: SearchJob) -> dict:
     scheduler, depth = VARIANTS[job.variant]
-    questions = QUESTIONS.get(job.variant, "paper")  # None: the scenario's
+    questions = row_questions(job.variant)
     settings = EpisodeSettings(
         steps=job.steps, scheduler=scheduler, voi_depth=depth, plan=PLAN_SETTINGS, questions=questions
     )
