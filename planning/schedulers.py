@@ -201,7 +201,7 @@ class CNNScheduler:
         if not policy and not scores[index] > self.cost:
             return None
         voi = math.nan if policy else float(scores[index])
-        unit = "nats" if self.search is None else "s"  # a decision network estimates seconds saved
+        unit = "s" if self.estimator.model.config.labels == "decision" else "nats"  # seconds saved, or nats
         return Decision(
             query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=scores, voi_unit=unit
         )
