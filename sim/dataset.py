@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS, exact_kernel
+from planning.schedulers import SCHEDULERS
 from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
-from sim.environments.by_scenario import Environment
+from sim.environments.by_scenario import Environment, exact_voi
 from sim.environments.episode import Episode
 from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
@@ -130,8 +130,7 @@ def question_times(env: Environment, depth: int) -> Iterator[tuple[np.ndarray, n
     """The rest of a reset episode driven by its own scheduler: at each question time, the belief and
     the exact VOI of every question at depth 1 and at `depth` (on the episode's own question set);
     the episode runs on to the next question time once the caller has taken them."""
-    myopic = exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, 1)
-    deep = exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, depth)
+    myopic, deep = exact_voi(env, 1), exact_voi(env, depth)
     while not env.done:
         belief = env.observation().belief
         voi1 = myopic(belief).per_question

@@ -13,7 +13,7 @@ import functools
 import json
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,9 +22,9 @@ import numpy as np
 
 from planning.baselines import most_mass_scores, uncertain_scores
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS, exact_kernel
+from planning.schedulers import SCHEDULERS
 from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
-from planning.voi import VOIResult
+from sim.environments.by_scenario import exact_voi
 from sim.environments.episode import network_question_set, scenario_question_set
 from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
@@ -45,7 +45,6 @@ from world.layout import DEFAULT_QUESTIONS
 
 if TYPE_CHECKING:
     from planning.voimodel import CNNVOI
-    from sim.environments.by_scenario import Environment
 
 MAX_TRIALS = 100_000  # a sweep's jobs are listed up front
 
@@ -82,16 +81,12 @@ def _comparer(path: str) -> CNNVOI:
     return CNNVOI(load_checkpoint(path))
 
 
-def _exact_kernel(env: Environment, depth: int) -> Callable[[np.ndarray], VOIResult]:
-    return exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, depth)
-
-
 def run_trial(trial: Trial) -> dict:
     """Run one episode; per decision the CNN's scores, the exact VOI and the time each took, the
     baselines' scores and a digest of the belief."""
     env = episode(_settings(trial), trial.scene)
     cnn = _comparer(trial.model)
-    exact = _exact_kernel(env, trial.depth)
+    exact = exact_voi(env, trial.depth)
     env.reset(trial.seed)
     scores, voi, cnn_s, exact_s, keys, mass, uncertain = [], [], [], [], [], [], []
     while not env.done:

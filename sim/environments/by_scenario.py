@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy as np
+
+from planning.schedulers import exact_kernel
+from planning.voi import VOIResult
 from sim.environments.episode import Episode
 from sim.environments.gridworld import GridworldEpisode
 from sim.environments.scenarios import Scenario, scenario
@@ -21,3 +27,9 @@ def open_episode(
     if chosen.kind == "gridworld":
         return GridworldEpisode(chosen, settings, overhead_size=overhead_size)
     return Episode(chosen, settings, overhead_size=overhead_size)
+
+
+def exact_voi(env: Environment, depth: int) -> Callable[[np.ndarray], VOIResult]:
+    """Exact VOI of every question of `env` at `depth`, the environment's motion model between two
+    questions (planning.schedulers.exact_kernel: the batched kernel past the paper's 16)."""
+    return exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, depth)

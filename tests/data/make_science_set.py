@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from planning.schedulers import exact_kernel
 from planning.scoreboard import belief_key
+from sim.environments.by_scenario import exact_voi
 from sim.environments.scenarios import scenario
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import episode
@@ -97,7 +97,7 @@ def make(name: str) -> Path:
     env = episode(
         EpisodeSettings(steps=1, scheduler="none", voi_depth=spec.depth, questions=spec.questions), spec.scene
     )
-    exact = exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, spec.depth)
+    exact = exact_voi(env, spec.depth)
     voi = np.stack([exact(belief_of(beliefs[i])).per_question for i in keep])
     metadata = {
         "scene": spec.scene,
