@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 import zipfile
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import BinaryIO
 
@@ -232,4 +233,40 @@ def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
             name: np.concatenate([getattr(d, name) for d in datasets]) if decision else None
             for name in DECISION_ARRAYS
         },
+    )
+
+
+def select_questions(
+    data: VOIDataset, questions: Sequence[str], question_maps: np.ndarray | None = None
+) -> VOIDataset:
+    """The dataset's beliefs with the labels of `questions` alone (each among its questions; in the
+    given order): a smaller question set trained on the beliefs of a larger one. Only the depth-1
+    labels carry over, since a question's myopic VOI (and its decision VOI) does not depend on the
+    other questions, while its deep VOI is of its best sequence among all of them: the result has
+    depth 1. `question_maps` are the new set's action maps (None: the node strip)."""
+    known = list(data.metadata["questions"])
+    missing = [q for q in questions if q not in known]
+    if missing or not questions:
+        raise DatasetError(
+            f"the dataset does not hold the question {missing[0]!r}" if missing else "no questions to select"
+        )
+    if len(set(questions)) != len(questions):
+        raise DatasetError("the questions to select repeat one")
+    cols = np.asarray([known.index(q) for q in questions])
+    if question_maps is not None and question_maps.shape != (len(cols), *data.beliefs.shape[1:]):
+        raise DatasetError("the selected questions' action maps do not fit the beliefs")
+    myopic = np.ascontiguousarray(data.voi_myopic[:, cols])
+    metadata = data.metadata | {
+        "questions": list(questions),
+        "depth": 1,
+        "selected_from": {"questions": len(known), "depth": data.depth},
+    }
+    decision = None if data.voi_decision is None else np.ascontiguousarray(data.voi_decision[:, cols])
+    return replace(
+        data,
+        voi_myopic=myopic,
+        voi_deep=myopic,
+        metadata=metadata,
+        question_maps=question_maps,
+        voi_decision=decision,
     )

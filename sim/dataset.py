@@ -19,7 +19,15 @@ import numpy as np
 
 from planning.errors import ModelError
 from planning.schedulers import SCHEDULERS
-from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+from planning.voi_data import (
+    FORMAT,
+    FORMAT_VERSION,
+    DatasetError,
+    VOIDataset,
+    combine,
+    load_dataset,
+    select_questions,
+)
 from sim.environments.by_scenario import Environment, exact_voi
 from sim.environments.episode import Episode
 from sim.environments.scenarios import scenario, scenario_names
@@ -234,6 +242,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         help="--labels decision: other places of the cop drawn per belief (default 0)",
     )
+    p.add_argument(
+        "--from",
+        dest="sources",
+        type=Path,
+        nargs="+",
+        metavar="FILE",
+        help="run no episodes: write the depth-1 labels of the --questions set from these dataset "
+        "files of a larger set (the paper's 16 from the testbed's 68)",
+    )
     add_backend_arguments(p)
     p.add_argument("--out", type=Path, required=True, help="the dataset file to write (.npz)")
     p.add_argument(
@@ -299,6 +316,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        if args.sources is not None:
+            return select(parser.prog, args)
         jobs, names = jobs_from(args)
         backend = backend_from(args)
         env = Episode(
@@ -371,6 +390,44 @@ def _generate(
     if not args.quiet:
         seeds = metadata["seeds"]
         print(f"{args.out}: {len(dataset)} beliefs, {len(jobs)} episodes (seeds {seeds}), depth {args.depth}")
+    return 0
+
+
+def select(prog: str, args: argparse.Namespace) -> int:
+    """`--from`: the named question set's labels from existing dataset files (select_questions),
+    with the action maps that set needs; the command's exit status."""
+    try:
+        if args.questions is None:
+            raise UsageError("--from needs --questions, the set to write")
+        if args.out.suffix != ".npz" or not is_folder(args.out.parent):
+            raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
+        names = [str(p) for p in args.sources]
+        data = combine([load_dataset(p) for p in args.sources], names)
+        env = Episode(
+            scenario(data.metadata["scene"]),
+            EpisodeSettings(steps=1, scheduler="none", questions=args.questions),
+        )
+        try:
+            data.check_fits(env.scenario.name, env.grid.shape, tuple(data.metadata["questions"]))
+            maps = question_maps(env)
+            selected = select_questions(data, env.queries.texts, maps)
+        finally:
+            env.close()
+        out = PendingFile(args.out)
+    except (UsageError, SceneError, DatasetError, OutputError) as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
+    try:
+        out.commit(selected.write)
+    except OutputError as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 1
+    finally:
+        out.discard()
+    if not args.quiet:
+        print(
+            f"{args.out}: {len(selected)} beliefs, {len(selected.metadata['questions'])} questions, depth 1"
+        )
     return 0
 
 

@@ -75,6 +75,38 @@ def test_testbed_labels_are_the_plain_kernels_voi_of_all_68(tmp_path: Path) -> N
         ).all()
 
 
+def test_the_papers_16_selected_from_the_testbeds_68_are_their_plain_voi(
+    tmp_path: Path, dataset_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--from`: the paper's 16 are among the testbed's 68, and a question's myopic VOI does not
+    depend on the others, so the 16's labels are the 68's columns: planning.voi's plain enumeration
+    with the 16's own likelihoods is the oracle. The result is depth 1 (a deep label is of a
+    sequence among all 68) with the node strip's action maps (no sensor maps)."""
+    wide, narrow = tmp_path / "voi68.npz", tmp_path / "voi16.npz"
+    args = ["--episodes", "1", "--steps", "6", "--depth", "2", "--schedulers", "random", "--workers", "1"]
+    assert main([*args, "--out", str(wide), "--quiet"]) == 0
+    assert main(["--from", str(wide), "--questions", "paper", "--out", str(narrow), "--quiet"]) == 0
+    data = load_dataset(narrow)
+    assert data.metadata["depth"] == 1 and data.question_maps is None
+    assert data.metadata["selected_from"] == {"questions": 68, "depth": 2}
+    with Episode("fleming", EpisodeSettings(steps=6, questions="paper")) as env:
+        data.check_fits("fleming", env.grid.shape, env.queries.texts)  # the 16 in the paper's order
+        myopic = ExactVOI(env.queries)
+        for i in range(len(data)):
+            per_question = myopic(data.beliefs[i].astype(np.float64)).per_question
+            assert np.allclose(data.voi_myopic[i], per_question, atol=2e-5)
+    assert np.array_equal(data.voi_deep, data.voi_myopic)
+    assert np.array_equal(data.beliefs, load_dataset(wide).beliefs)
+    # the 16's file holds none of the 68's other questions: one line, exit 2, nothing written
+    capsys.readouterr()
+    assert (
+        main(["--from", str(dataset_file), "--questions", "testbed", "--out", str(tmp_path / "x.npz")]) == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "does not hold the question" in err[0]
+    assert not (tmp_path / "x.npz").exists()
+
+
 def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
     again = tmp_path / "again.npz"
     assert main([*ARGS, "--out", str(again), "--quiet"]) == 0
@@ -92,8 +124,8 @@ def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
     ("args", "message"),
     [(["--schedulers", "psychic"], "unknown psychic"), (["--depth", "4"], "--depth"),
      (["--episodes", "0"], "--episodes"), (["--scene", "atlantis"], "unknown scene"),
-     (["--out", "data.txt"], ".npz")],
-    ids=["scheduler", "depth", "episodes", "scene", "suffix"],
+     (["--out", "data.txt"], ".npz"), (["--from", "voi68.npz"], "--from needs --questions")],
+    ids=["scheduler", "depth", "episodes", "scene", "suffix", "from-without-set"],
 )  # fmt: skip
 def test_bad_input_exits_2_with_one_line(
     args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
