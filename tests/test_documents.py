@@ -204,13 +204,32 @@ CLAIMS = [
     ),
     Claim(
         "docs/RESULTS.md",
-        "| top-1 {}; most-mass {} | **no** (neither) |",
+        "| top-1 {}; most-mass {} | **no** (neither;",
         D1,
         (("top1_agreement", F3), ("baselines/most-mass/top1_agreement", F3)),
     ),
     Claim(
         "docs/RESULTS.md",
-        "| {} against {} (most-mass) | **no** (0.75 of it) |",
+        "normalised regret {} against {} for most-mass (0.83 of it; the target was at most half),\n"
+        "  top-1 {} against {}, on {} distinct beliefs",
+        D3,
+        (
+            ("normalised_regret", F3),
+            ("baselines/most-mass/normalised_regret", F3),
+            ("top1_agreement", F3),
+            ("baselines/most-mass/top1_agreement", F3),
+            ("unique_decisions", "d"),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "On seeds 0-19 alone it had been {} against\n  {} (0.75 of it)",
+        "docs/benchmarks/evaluate_depth3_seeds0-19.json",
+        (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "| {} against {} (most-mass) | **no** (0.83 of it) |",
         D3,
         (("normalised_regret", F3), ("baselines/most-mass/normalised_regret", F3)),
     ),
@@ -260,13 +279,13 @@ CLAIMS = [
     ),
     Claim(
         "docs/RESULTS.md",
-        "`evaluate_depth3_before_close_range.json`: top-1 {}, normalised regret\n{})",
+        "`evaluate_depth3_before_close_range.json`: top-1 {}, normalised regret\n{}, seeds 0-19)",
         "docs/benchmarks/evaluate_depth3_before_close_range.json",
         (("top1_agreement", F3), ("normalised_regret", ".4f")),
     ),
     Claim(
         "docs/RESULTS.md",
-        "the timings of these runs (`cnn_ms` {},\n`exact_ms` {})",
+        "The timings of the 40-seed run (`cnn_ms` {}, `exact_ms` {})",
         D3,
         (("cnn_ms", ".1f"), ("exact_ms", ",.0f")),
     ),
