@@ -1,12 +1,16 @@
 """The guard's reliability as a latent variable beside the robber's cell: the exact joint filter.
 
 The filter's human model says P(yes | x) = m(x) for a question (its `Query.p_yes`). A guard who is
-not the model is one of K hypotheses c_k about how far their answers follow it:
+not the model is one of K hypotheses (c_k, d_k) about how far their answers follow it:
 
-    P_k(yes | x) = clip(1/2 + c_k (m(x) - 1/2), 0, 1),
+    P_k(yes | x) = clip(1/2 + c_k (m(x) - 1/2) + d_k, 0, 1),
 
 c = 1 the model itself, c = 0 a coin, c < 0 a guard who answers against the model (c = -1: the
-model's answer turned round), c > 1 a guard more certain than the model. The state is the joint
+model's answer turned round), c > 1 a guard more certain than the model; the shift d_k > 0 a guard
+who says yes more readily than the model (d_k < 0: no). The shift leaves the balanced accuracy
+1/2 + c_k (h - f) / 2 as it is (h, f the model's hit and false alarm rates) wherever nothing clips:
+a guard who says yes too readily is as reliable as one who errs both ways alike, but the filter
+must know which of them it hears to weigh a yes and a no rightly. The state is the joint
 posterior b(k, x) over (hypothesis, cell), exact under these hypotheses: the reliability does not
 move, so the motion model predicts each b(k, .) alone; the camera's likelihood multiplies every
 b(k, .) alike; an answer multiplies b(k, .) by P_k(answer | x). Evidence that contradicts an
@@ -25,26 +29,43 @@ from estimation.grid import Grid
 from estimation.motion import MotionModel
 from estimation.semantic import HumanErrorModel
 
-# The hypotheses' levels c_k and prior weights: most weight on the model (the default guard is the
-# model, and it captures the robber in about 5 answers, too few to learn from), the rest spread
-# from a guard against the model (the liar) through a coin to one more certain than the model.
-LEVELS = (-1.1, -0.5, 0.0, 0.5, 1.0, 1.1)
-PRIOR = (0.05, 0.05, 0.1, 0.1, 0.6, 0.1)
+# The hypotheses' levels c_k, shifts d_k and prior weights: most weight on the model (the default
+# guard is the model, and it captures the robber in about 5 answers, too few to learn from), the
+# rest spread from a guard who always answers wrong (c = -1.18: P(yes) = 0 where the model says
+# 0.95, 0.97 where it says 0.1) through a coin and a guard half as sure as the model (as often
+# leaning to yes or to no as not) to one who is always right (c = 1.18, the mirror of the first).
+LEVELS = (-1.18, -0.5, 0.0, 0.5, 0.5, 0.5, 1.0, 1.18)
+SHIFTS = (0.0, 0.0, 0.0, 0.0, 0.2, -0.2, 0.0, 0.0)
+PRIOR = (0.05, 0.05, 0.1, 0.04, 0.03, 0.03, 0.6, 0.1)
 
 
 @dataclass(frozen=True)
 class Reliability:
-    """The hypotheses about the guard (see the module docstring): levels c_k and prior weights."""
+    """The hypotheses about the guard (see the module docstring): levels c_k, shifts d_k (None: no
+    shift) and prior weights."""
 
     levels: tuple[float, ...] = LEVELS
     prior: tuple[float, ...] = PRIOR
+    shifts: tuple[float, ...] | None = SHIFTS
 
     def __post_init__(self) -> None:
         levels, prior = np.asarray(self.levels, float), np.asarray(self.prior, float)
         if levels.ndim != 1 or levels.size < 1 or levels.shape != prior.shape:
             raise ValueError("reliability hypotheses need one prior weight per level")
-        if not (np.all(np.isfinite(levels)) and np.all(np.isfinite(prior)) and prior.min() >= 0.0):
-            raise ValueError("reliability levels must be finite and their weights non-negative")
+        if self.shifts is None:
+            object.__setattr__(self, "shifts", (0.0,) * levels.size)
+        if len(self.shifts) != levels.size:
+            raise ValueError("reliability hypotheses need one shift per level (shifts=None: none)")
+        shifts = np.asarray(self.shifts, float)
+        if not (
+            np.all(np.isfinite(levels))
+            and np.all(np.isfinite(shifts))
+            and np.all(np.isfinite(prior))
+            and prior.min() >= 0.0
+        ):
+            raise ValueError("reliability levels and shifts must be finite and their weights non-negative")
+        if np.abs(shifts).max() >= 0.5:
+            raise ValueError("a reliability shift must lie inside (-0.5, 0.5)")
         if not prior.sum() > 0.0:
             raise ValueError("reliability prior weights must not all be zero")
 
@@ -57,7 +78,8 @@ class Reliability:
         """(K, ...) P_k(yes | x) from the filter's model m(x) (...)."""
         m = np.asarray(model_p_yes, dtype=np.float64)
         c = np.asarray(self.levels, dtype=np.float64).reshape((-1,) + (1,) * m.ndim)
-        return np.clip(0.5 + c * (m - 0.5), 0.0, 1.0)
+        d = np.asarray(self.shifts, dtype=np.float64).reshape((-1,) + (1,) * m.ndim)
+        return np.clip(0.5 + c * (m - 0.5) + d, 0.0, 1.0)
 
     def likelihood(self, model_p_yes: np.ndarray, answer: bool) -> np.ndarray:
         """(K, ...) P_k(answer | x)."""
@@ -167,9 +189,11 @@ class TrustBelief(BeliefSummary):
         safe = np.where(mass > 0.0, mass, 1.0)
         local = np.where(mass[None] > 0.0, self.joint / safe[None], w[:, None, None])  # P(k | x)
         levels = np.asarray(self.reliability.levels, dtype=np.float64)
-        if float(np.abs(levels).max() * np.abs(m - 0.5).max()) <= 0.5:  # no hypothesis clips
+        shifts = np.asarray(self.reliability.shifts, dtype=np.float64)
+        if float(np.max(np.abs(levels) * np.abs(m - 0.5).max() + np.abs(shifts))) <= 0.5:  # none clips
             mean_level = np.tensordot(levels, local, axes=1)  # (rows, cols): E[c | x]
-            return np.clip(0.5 + mean_level[None] * (m - 0.5), 0.0, 1.0)
+            mean_shift = np.tensordot(shifts, local, axes=1)  # E[d | x]
+            return np.clip(0.5 + mean_level[None] * (m - 0.5) + mean_shift[None], 0.0, 1.0)
         out = np.zeros(m.shape)
         for k, yes in enumerate(self.reliability.p_yes(m)):
             out += local[k][None] * yes

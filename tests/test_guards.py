@@ -148,7 +148,7 @@ def test_a_question_to_a_guard_it_cannot_trust_is_worth_nothing() -> None:
     queries = QuerySet.of([Query("Is it on the left?", HumanErrorModel().p_yes(left))])
     inner = ExactVOIScheduler(queries, cost=0.01)
     for weights, asks in (((1.0, 0.0), False), ((0.0, 1.0), True)):
-        belief = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=weights))
+        belief = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=weights, shifts=None))
         scheduler = TrustingScheduler(inner, queries, lambda b=belief: b.answer_p_yes(queries.p_yes))
         decision = scheduler.select(belief.p)
         assert (decision is not None) == asks

@@ -34,7 +34,7 @@ def enumerate_posterior(
     Events: ('move', _, None), ('camera', likelihood, None), ('answer', model p_yes, answer)."""
     cells = [(r, c) for r, c in itertools.product(range(ROWS), range(COLS))]
     n = len(cells)
-    levels, weights = reliability.levels, reliability.weights
+    levels, shifts, weights = reliability.levels, reliability.shifts, reliability.weights
     moves = sum(1 for e in events if e[0] == "move")
     joint = np.zeros((len(levels), n))
     for k, level in enumerate(levels):
@@ -50,7 +50,7 @@ def enumerate_posterior(
                 if kind == "camera":
                     p *= data[r, c]
                 else:
-                    yes = min(1.0, max(0.0, 0.5 + level * (data[r, c] - 0.5)))
+                    yes = min(1.0, max(0.0, 0.5 + level * (data[r, c] - 0.5) + shifts[k]))
                     p *= yes if answer else 1.0 - yes
             joint[k, path[-1]] += p
     joint /= joint.sum()
@@ -64,7 +64,11 @@ def test_the_joint_posterior_matches_enumeration(seed: int) -> None:
     motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
     prior = np.where(grid.feasible, rng.random((ROWS, COLS)), 0.0)
     prior /= prior.sum()
-    reliability = Reliability(levels=(-1.0, 0.0, 0.6, 1.0, 1.2), prior=(0.1, 0.2, 0.2, 0.4, 0.1))
+    reliability = Reliability(
+        levels=(-1.0, 0.0, 0.6, 0.6, 1.0, 1.2),
+        prior=(0.1, 0.2, 0.1, 0.1, 0.4, 0.1),
+        shifts=(0.0, 0.0, 0.25, -0.1, 0.0, 0.05),  # the last clips where m is near 1
+    )
     events: list[tuple[str, np.ndarray, bool | None]] = [
         ("answer", 0.1 + 0.85 * rng.random((ROWS, COLS)), True),
         ("move", np.empty(0), None),
@@ -100,7 +104,7 @@ def test_the_model_hypothesis_alone_is_todays_filter() -> None:
     rng = np.random.default_rng(5)
     grid = small_grid()
     motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
-    only_model = Reliability(levels=(1.0,), prior=(1.0,))
+    only_model = Reliability(levels=(1.0,), prior=(1.0,), shifts=None)
     trust = TrustBelief.start(grid, motion, None, only_model)
     plain = Belief.start(grid, motion)
     for _ in range(3):
@@ -140,8 +144,8 @@ def test_an_untrusted_guards_answers_carry_less() -> None:
     left = np.zeros((ROWS, COLS))
     left[:, :2] = 1.0
     m = HumanErrorModel().p_yes(left)
-    coin = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.9, 0.1)))
-    model = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.1, 0.9)))
+    coin = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.9, 0.1), shifts=None))
+    model = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.1, 0.9), shifts=None))
     mass_left = [b.hear(m, True).p[:, :2].sum() for b in (coin, model)]
     assert 0.4 < mass_left[0] < mass_left[1]
     # the per-cell likelihood a VOI reads sits between the coin's 1/2 and the model's
@@ -151,26 +155,55 @@ def test_an_untrusted_guards_answers_carry_less() -> None:
 
 def test_accuracies_of_the_hypotheses() -> None:
     human = HumanErrorModel()
-    acc = Reliability(levels=(-1.0, 0.0, 1.0), prior=(1, 1, 1)).accuracies(human)
+    acc = Reliability(levels=(-1.0, 0.0, 1.0), prior=(1, 1, 1), shifts=None).accuracies(human)
     assert np.allclose(acc, [0.075, 0.5, 0.925])
+    # a shift that clips nowhere leaves the balanced accuracy as it is: 1/2 + c (0.95 - 0.1) / 2
+    shifted = Reliability(levels=(0.5, 0.5, 0.5), prior=(1, 1, 1), shifts=(0.2, 0.0, -0.2))
+    assert np.allclose(shifted.accuracies(human), 0.5 + 0.5 * 0.85 / 2)
+    # the default's extremes: always wrong and always right, to the clip
+    extremes = Reliability().accuracies(human)
+    assert extremes.min() == pytest.approx(0.5 * (0.0 + 1.0 - 0.972), abs=1e-12)
+    assert extremes.max() == pytest.approx(0.5 * (1.0 + 1.0 - 0.028), abs=1e-12)
 
 
 @pytest.mark.parametrize(
-    "levels, prior",
-    [((1.0,), (1.0, 2.0)), ((1.0, np.nan), (1.0, 1.0)), ((0.0, 1.0), (-1.0, 2.0)), ((0.0,), (0.0,))],
+    "levels, prior, shifts",
+    [
+        ((1.0,), (1.0, 2.0), None),
+        ((1.0, np.nan), (1.0, 1.0), None),
+        ((0.0, 1.0), (-1.0, 2.0), None),
+        ((0.0,), (0.0,), None),
+        ((0.0, 1.0), (1.0, 1.0), (0.1,)),
+        ((0.0, 1.0), (1.0, 1.0), (0.1, np.inf)),
+        ((0.0, 1.0), (1.0, 1.0), (0.5, 0.0)),
+        ((0.0, 1.0), (1.0, 1.0), (0.0, 0.0, 0.0)),
+    ],
 )
-def test_bad_hypotheses_are_refused(levels: tuple, prior: tuple) -> None:
+def test_bad_hypotheses_are_refused(levels: tuple, prior: tuple, shifts: tuple | None) -> None:
     with pytest.raises(ValueError):
-        Reliability(levels=levels, prior=prior)
+        Reliability(levels=levels, prior=prior, shifts=shifts)
 
 
-def test_the_per_cell_likelihoods_without_clipping_match_the_sum_over_hypotheses() -> None:
-    """The default hypotheses never clip on the model's likelihoods, and the shortcut through the
-    mean level E[c | x] equals the sum over hypotheses."""
+def test_hypotheses_given_without_shifts_are_refused_unless_said() -> None:
+    """The default shifts belong to the default levels: other levels need their own or None."""
+    with pytest.raises(ValueError, match="one shift per level"):
+        Reliability(levels=(0.0, 1.0), prior=(1.0, 1.0))
+    assert Reliability(levels=(0.0, 1.0), prior=(1.0, 1.0), shifts=None).shifts == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    "reliability",
+    [
+        # none clips on the model's likelihoods: the shortcut through E[c | x] and E[d | x]
+        Reliability(levels=(-1.1, 0.0, 0.5, 0.5, 1.0), prior=(1, 1, 1, 1, 4), shifts=(0, 0, 0.2, -0.2, 0)),
+        Reliability(),  # the default's extremes clip: the sum over hypotheses itself
+    ],
+)
+def test_the_per_cell_likelihoods_match_the_sum_over_hypotheses(reliability: Reliability) -> None:
     rng = np.random.default_rng(9)
     grid = small_grid()
     motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
-    belief = TrustBelief.start(grid, motion, None, Reliability())
+    belief = TrustBelief.start(grid, motion, None, reliability)
     m = HumanErrorModel().p_yes(rng.random((3, ROWS, COLS)))
     belief = belief.hear(m[0], True).predict().hear(m[1], False)
     local = belief.joint / np.where(belief.p > 0.0, belief.p, 1.0)
