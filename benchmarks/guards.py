@@ -264,10 +264,14 @@ def targets(figures: dict) -> list[str]:
     if "model" in on:
         learned, today = on["model"]["mean_steps_censored"], off["model"]["mean_steps_censored"]
         ratio = learned / today
+        paired = paired_comparison(on["model"]["capture_steps"], off["model"]["capture_steps"])
+        low, high = paired["mean_difference_ci95"]
         lines.append(
             f"- model guard, learning on against off (today's search): mean steps {learned:.2f}"
             f" against {today:.2f} (ratio {ratio:.3f}; target within 3 %: "
-            f"{verdict(ratio <= 1.03)}); 90 % coverage {on['model']['coverage_90']:.3f} against "
+            f"{verdict(ratio <= 1.03)}; seed by seed {paired['mean_difference']:+.2f} steps, 95 % "
+            f"[{low:+.2f}, {high:+.2f}], sooner on {paired['wins']} seeds and later on "
+            f"{paired['losses']}); 90 % coverage {on['model']['coverage_90']:.3f} against "
             f"{off['model']['coverage_90']:.3f}"
         )
     for name in BETTER_THAN_LONE:
