@@ -315,6 +315,29 @@ def targets(figures: dict) -> list[str]:
     return lines
 
 
+def hypotheses_comparison(adopted: dict, tried: dict) -> list[str]:
+    """The Markdown rows of docs/guards.md that set two runs of the benchmark on the same seeds side
+    by side, the learning on: the default hypotheses' (`adopted`) and another set's (`tried`)."""
+    if (adopted["first_seed"], adopted["seeds"]) != (tried["first_seed"], tried["seeds"]):
+        raise ValueError("the two runs must be on the same seeds")
+    rows = [
+        "| guard | capture step, six levels | eight with shifts | 90% coverage, six | eight "
+        "| reliability error, six | eight |",
+        "|---|---|---|---|---|---|---|",
+    ]
+
+    def error(row: dict) -> str:
+        return "" if row["reliability_error"] is None else f"{row['reliability_error']:.3f}"
+
+    for name, a in adopted["profiles"].items():
+        b = tried["profiles"][name]
+        rows.append(
+            f"| {name} | {a['mean_steps_censored']:.1f} | {b['mean_steps_censored']:.1f} "
+            f"| {a['coverage_90']:.3f} | {b['coverage_90']:.3f} | {error(a)} | {error(b)} |"
+        )
+    return rows
+
+
 PAGE = Path(__file__).resolve().parent.parent / "docs" / "guards.md"
 BEGIN = (
     "<!-- guards table: made by benchmarks/guards.py table() and targets() "

@@ -29,14 +29,20 @@ from estimation.grid import Grid
 from estimation.motion import MotionModel
 from estimation.semantic import HumanErrorModel
 
-# The hypotheses' levels c_k, shifts d_k and prior weights: most weight on the model (the default
-# guard is the model, and it captures the robber in about 5 answers, too few to learn from), the
-# rest spread from a guard who always answers wrong (c = -1.18: P(yes) = 0 where the model says
-# 0.95, 0.97 where it says 0.1) through a coin and a guard half as sure as the model (as often
-# leaning to yes or to no as not) to one who is always right (c = 1.18, the mirror of the first).
-LEVELS = (-1.18, -0.5, 0.0, 0.5, 0.5, 0.5, 1.0, 1.18)
-SHIFTS = (0.0, 0.0, 0.0, 0.0, 0.2, -0.2, 0.0, 0.0)
-PRIOR = (0.05, 0.05, 0.1, 0.04, 0.03, 0.03, 0.6, 0.1)
+# The hypotheses' levels c_k and prior weights: most weight on the model (the default guard is the
+# model, and it captures the robber in about 5 answers, too few to learn from), the rest spread
+# from a guard against the model (the liar) through a coin to one more certain than the model.
+LEVELS = (-1.1, -0.5, 0.0, 0.5, 1.0, 1.1)
+PRIOR = (0.05, 0.05, 0.1, 0.1, 0.6, 0.1)
+
+# Eight hypotheses with shifts, measured against the six above and not adopted (docs/guards.md): a
+# guard who always answers wrong and one always right (c = -1.18 / 1.18, clipped), and a guard half
+# as sure as the model split three ways, leaning to yes, to no, or neither. Reliability(**WITH_SHIFTS).
+WITH_SHIFTS = {
+    "levels": (-1.18, -0.5, 0.0, 0.5, 0.5, 0.5, 1.0, 1.18),
+    "shifts": (0.0, 0.0, 0.0, 0.0, 0.2, -0.2, 0.0, 0.0),
+    "prior": (0.05, 0.05, 0.1, 0.04, 0.03, 0.03, 0.6, 0.1),
+}
 
 
 @dataclass(frozen=True)
@@ -46,7 +52,7 @@ class Reliability:
 
     levels: tuple[float, ...] = LEVELS
     prior: tuple[float, ...] = PRIOR
-    shifts: tuple[float, ...] | None = SHIFTS
+    shifts: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         levels, prior = np.asarray(self.levels, float), np.asarray(self.prior, float)

@@ -148,7 +148,7 @@ def test_a_question_to_a_guard_it_cannot_trust_is_worth_nothing() -> None:
     queries = QuerySet.of([Query("Is it on the left?", HumanErrorModel().p_yes(left))])
     inner = ExactVOIScheduler(queries, cost=0.01)
     for weights, asks in (((1.0, 0.0), False), ((0.0, 1.0), True)):
-        belief = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=weights, shifts=None))
+        belief = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=weights))
         scheduler = TrustingScheduler(inner, queries, lambda b=belief: b.answer_p_yes(queries.p_yes))
         decision = scheduler.select(belief.p)
         assert (decision is not None) == asks
@@ -178,3 +178,17 @@ def test_the_guards_page_is_made_from_its_json() -> None:
     assert set(figures["profiles"]) == set(figures["no_learning"]) == set(PROFILES)
     for row in (*figures["profiles"].values(), *figures["no_learning"].values()):
         assert {"mean_capture_step", "capture_steps", "coverage_90", "reliability_error"} <= set(row)
+
+
+def test_the_hypotheses_comparison_on_the_page_is_made_from_its_json() -> None:
+    from benchmarks.guards import PAGE, hypotheses_comparison
+
+    bench = DATA.parent.parent / "docs" / "benchmarks"
+    adopted = json.loads((bench / "guards.json").read_text())
+    tried = json.loads((bench / "guards_with_shifts.json").read_text())
+    assert "\n".join(hypotheses_comparison(adopted, tried)) in PAGE.read_text()
+    # the two runs differ only where the learning is on: the same episodes without it
+    for name in adopted["no_learning"]:
+        assert adopted["no_learning"][name]["capture_steps"] == tried["no_learning"][name]["capture_steps"]
+    with pytest.raises(ValueError, match="same seeds"):
+        hypotheses_comparison(adopted, {**tried, "seeds": 20})

@@ -12,7 +12,7 @@ from estimation.belief import Belief
 from estimation.grid import Grid
 from estimation.motion import RandomWalk, motion_model
 from estimation.semantic import HumanErrorModel
-from estimation.trust import Reliability, TrustBelief
+from estimation.trust import WITH_SHIFTS, Reliability, TrustBelief
 
 ROWS, COLS = 4, 5
 
@@ -104,7 +104,7 @@ def test_the_model_hypothesis_alone_is_todays_filter() -> None:
     rng = np.random.default_rng(5)
     grid = small_grid()
     motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
-    only_model = Reliability(levels=(1.0,), prior=(1.0,), shifts=None)
+    only_model = Reliability(levels=(1.0,), prior=(1.0,))
     trust = TrustBelief.start(grid, motion, None, only_model)
     plain = Belief.start(grid, motion)
     for _ in range(3):
@@ -144,8 +144,8 @@ def test_an_untrusted_guards_answers_carry_less() -> None:
     left = np.zeros((ROWS, COLS))
     left[:, :2] = 1.0
     m = HumanErrorModel().p_yes(left)
-    coin = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.9, 0.1), shifts=None))
-    model = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.1, 0.9), shifts=None))
+    coin = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.9, 0.1)))
+    model = TrustBelief.start(grid, motion, None, Reliability(levels=(0.0, 1.0), prior=(0.1, 0.9)))
     mass_left = [b.hear(m, True).p[:, :2].sum() for b in (coin, model)]
     assert 0.4 < mass_left[0] < mass_left[1]
     # the per-cell likelihood a VOI reads sits between the coin's 1/2 and the model's
@@ -155,13 +155,13 @@ def test_an_untrusted_guards_answers_carry_less() -> None:
 
 def test_accuracies_of_the_hypotheses() -> None:
     human = HumanErrorModel()
-    acc = Reliability(levels=(-1.0, 0.0, 1.0), prior=(1, 1, 1), shifts=None).accuracies(human)
+    acc = Reliability(levels=(-1.0, 0.0, 1.0), prior=(1, 1, 1)).accuracies(human)
     assert np.allclose(acc, [0.075, 0.5, 0.925])
     # a shift that clips nowhere leaves the balanced accuracy as it is: 1/2 + c (0.95 - 0.1) / 2
     shifted = Reliability(levels=(0.5, 0.5, 0.5), prior=(1, 1, 1), shifts=(0.2, 0.0, -0.2))
     assert np.allclose(shifted.accuracies(human), 0.5 + 0.5 * 0.85 / 2)
-    # the default's extremes: always wrong and always right, to the clip
-    extremes = Reliability().accuracies(human)
+    # the eight hypotheses' extremes: always wrong and always right, to the clip
+    extremes = Reliability(**WITH_SHIFTS).accuracies(human)
     assert extremes.min() == pytest.approx(0.5 * (0.0 + 1.0 - 0.972), abs=1e-12)
     assert extremes.max() == pytest.approx(0.5 * (1.0 + 1.0 - 0.028), abs=1e-12)
 
@@ -184,19 +184,14 @@ def test_bad_hypotheses_are_refused(levels: tuple, prior: tuple, shifts: tuple |
         Reliability(levels=levels, prior=prior, shifts=shifts)
 
 
-def test_hypotheses_given_without_shifts_are_refused_unless_said() -> None:
-    """The default shifts belong to the default levels: other levels need their own or None."""
-    with pytest.raises(ValueError, match="one shift per level"):
-        Reliability(levels=(0.0, 1.0), prior=(1.0, 1.0))
-    assert Reliability(levels=(0.0, 1.0), prior=(1.0, 1.0), shifts=None).shifts == (0.0, 0.0)
-
 
 @pytest.mark.parametrize(
     "reliability",
     [
-        # none clips on the model's likelihoods: the shortcut through E[c | x] and E[d | x]
+        Reliability(),  # the default: none clips on the model's likelihoods, the shortcut through E[c | x]
+        # shifts that clip nowhere either: the shortcut through E[c | x] and E[d | x]
         Reliability(levels=(-1.1, 0.0, 0.5, 0.5, 1.0), prior=(1, 1, 1, 1, 4), shifts=(0, 0, 0.2, -0.2, 0)),
-        Reliability(),  # the default's extremes clip: the sum over hypotheses itself
+        Reliability(**WITH_SHIFTS),  # its extremes clip: the sum over hypotheses itself
     ],
 )
 def test_the_per_cell_likelihoods_match_the_sum_over_hypotheses(reliability: Reliability) -> None:
