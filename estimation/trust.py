@@ -60,9 +60,9 @@ class Reliability:
             raise ValueError("reliability hypotheses need one prior weight per level")
         if self.shifts is None:
             object.__setattr__(self, "shifts", (0.0,) * levels.size)
-        if len(self.shifts) != levels.size:
-            raise ValueError("reliability hypotheses need one shift per level (shifts=None: none)")
         shifts = np.asarray(self.shifts, float)
+        if shifts.shape != levels.shape:
+            raise ValueError("reliability hypotheses need one shift per level (shifts=None: none)")
         if not (
             np.all(np.isfinite(levels))
             and np.all(np.isfinite(shifts))

@@ -202,6 +202,7 @@ def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
     seeds = [s for d in datasets for s in d.episode_seeds()]
     if len(set(seeds)) != len(seeds):
         raise DatasetError(f"the dataset files {', '.join(names)} share episode seeds")
+    union = sorted({s for d in datasets for s in d.metadata["schedulers"]})
     metadata = {k: first[k] for k in FITTING_KEYS} | {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -211,9 +212,8 @@ def combine(datasets: list[VOIDataset], names: list[str]) -> VOIDataset:
             {"file": n, **{k: d.metadata.get(k) for k in ("seeds", "schedulers", "model")}}
             for d, n in zip(datasets, names, strict=True)
         ],
-        "schedulers": sorted({s for d in datasets for s in d.metadata["schedulers"]}),
+        "schedulers": union,
     }
-    union = metadata["schedulers"]
     schedulers = [  # each part's indices into its own list, as indices into the union
         np.asarray([union.index(n) for n in d.metadata["schedulers"]], dtype=np.int8)[d.scheduler]
         for d in datasets

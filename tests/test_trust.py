@@ -184,7 +184,6 @@ def test_bad_hypotheses_are_refused(levels: tuple, prior: tuple, shifts: tuple |
         Reliability(levels=levels, prior=prior, shifts=shifts)
 
 
-
 @pytest.mark.parametrize(
     "reliability",
     [
