@@ -34,6 +34,12 @@ FLEMING_CLOSED_LOOP = tuple(
         "evaluate_depth1_shipped_rerun",
     )
 )
+# the same study on the paper's 100 episodes (seeds 5000-5099), and its networks in the closed loop
+FLEMING_100 = "docs/benchmarks/fleming_reward_100.json"
+FLEMING_CLOSED_LOOP_100 = tuple(
+    f"docs/benchmarks/{name}.json"
+    for name in ("evaluate_depth1_reward_100", "evaluate_depth1_policy_100", "evaluate_depth1")
+)
 
 LABELS = {
     "oracle": "oracle (the truth at every step: the limit)",
@@ -385,6 +391,9 @@ TABLES: list[Table] = [
         "fleming-reward-runs", RESULTS, ("docs/benchmarks/fleming_reward.json",), fleming_reward_runs_table
     ),
     Table("fleming-reward-closed-loop", RESULTS, FLEMING_CLOSED_LOOP, fleming_closed_loop_table),
+    Table("fleming-reward-100", RESULTS, (FLEMING_100,), fleming_reward_table),
+    Table("fleming-reward-runs-100", RESULTS, (FLEMING_100,), fleming_reward_runs_table),
+    Table("fleming-reward-closed-loop-100", RESULTS, FLEMING_CLOSED_LOOP_100, fleming_closed_loop_table),
 ]
 DOCUMENTS = tuple(dict.fromkeys(t.document for t in TABLES))
 

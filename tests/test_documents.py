@@ -209,6 +209,63 @@ CLAIMS = [
         (("top1_agreement", F3), ("baselines/most-mass/top1_agreement", F3)),
     ),
     Claim(
+        "README.md",
+        "on the {} distinct beliefs of the\n15 test episodes reward learning (the paper's settings) "
+        "scores {} top-1 and the run best on\nvalidation {}, below the most-mass question's {}; policy "
+        "learning on the same 70 training\nepisodes scores {} and the shipped network {}",
+        "docs/benchmarks/fleming_reward_100.json",
+        (
+            ("split/test/beliefs", "d"),
+            ("reward_runs/0/test/top1_agreement", F3),
+            ("best_reward/test/top1_agreement", F3),
+            ("split/test/baselines/most-mass/top1_agreement", F3),
+            ("best_policy/test/top1_agreement", F3),
+            ("split/test/shipped/top1_agreement", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "the paper's settings reach {} on test (0.330 with 20 episodes), the run best on\n"
+        "  validation (quantile edges, two-hot target, 128 units) {}; both are below most-mass ({})\n"
+        "  and far below policy learning on the same episodes ({})",
+        "docs/benchmarks/fleming_reward_100.json",
+        (
+            ("reward_runs/0/test/top1_agreement", F3),
+            ("best_reward/test/top1_agreement", F3),
+            ("split/test/baselines/most-mass/top1_agreement", F3),
+            ("best_policy/test/top1_agreement", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "reaches {} on test, against the best baseline's\n  {} (most-mass) and the shipped network's {} "
+        "on the same beliefs",
+        "docs/benchmarks/fleming_reward_100.json",
+        (
+            ("best_policy/test/top1_agreement", F3),
+            ("split/test/baselines/most-mass/top1_agreement", F3),
+            ("split/test/shipped/top1_agreement", F3),
+        ),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "exact VOI on {} of its {} distinct beliefs, against most-mass's {} on the same",
+        "docs/benchmarks/evaluate_depth1_reward_100.json",
+        (("top1_agreement", F3), ("unique_decisions", "d"), ("baselines/most-mass/top1_agreement", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "({} on {} distinct\n  beliefs against 0.900 on 90, most-mass {} and 0.900 on the same beliefs)",
+        "docs/benchmarks/evaluate_depth1_policy_100.json",
+        (("top1_agreement", F3), ("unique_decisions", "d"), ("baselines/most-mass/top1_agreement", F3)),
+    ),
+    Claim(
+        "docs/RESULTS.md",
+        "Its normalised regret there, {}, is\n  the baseline's ({})",
+        "docs/benchmarks/evaluate_depth1_policy_100.json",
+        (("normalised_regret", ".4f"), ("baselines/most-mass/normalised_regret", ".4f")),
+    ),
+    Claim(
         "docs/RESULTS.md",
         "normalised regret {} against {} for most-mass (0.83 of it; the target was at most half),\n"
         "  top-1 {} against {}, on {} distinct beliefs",
