@@ -224,6 +224,32 @@ CLAIMS = [
         ),
     ),
     Claim(
+        "docs/voi_scaling.md",
+        "it picks the best question on {} of {}\ndistinct beliefs against the shipped network's 0.859 of 85, "
+        "with the lower normalised regret ({}\nagainst 0.046) and a later mean capture "
+        "({} steps against 26.5)",
+        "docs/benchmarks/evaluate68_depth1_finetuned.json",
+        (
+            ("top1_agreement", F3),
+            ("unique_decisions", "d"),
+            ("normalised_regret", F3),
+            ("mean_capture_step", ".1f"),
+        ),
+    ),
+    Claim(
+        "docs/voi_scaling.md",
+        "trained afresh, validation\ntop-1 {} against the shipped network's {} on the same beliefs; "
+        "fine-tuned from the shipped\nweights (learning rate 0.0003), {}, chosen (test {} against {})",
+        "docs/benchmarks/fleming68_search_finetune.json",
+        (
+            ("runs/2/validation/new", F3),
+            ("runs/2/validation/shipped", F3),
+            ("runs/3/validation/new", F3),
+            ("runs/3/test/new", F3),
+            ("runs/3/test/shipped", F3),
+        ),
+    ),
+    Claim(
         "docs/RESULTS.md",
         "the paper's settings reach {} on test (0.330 with 20 episodes), the run best on\n"
         "  validation (quantile edges, two-hot target, 128 units) {}; both are below most-mass ({})\n"
