@@ -13,9 +13,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from planning.errors import ModelError
 from planning.training import CLASS_EDGES, OPTIMISERS, REWARD_LOSSES, Trainer, TrainSettings
 from planning.voi_data import DatasetError, combine, load_dataset
-from planning.voimodel import save_checkpoint
+from planning.voimodel import load_checkpoint, save_checkpoint
 from planning.voinet import ENCODINGS, FORMULATIONS
 from world.cli import Parser, UsageError
 from world.files import OutputError, PendingFile
@@ -74,6 +75,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--rank-weight", type=float, default=0.0, help="weight of a listwise ranking term (not policy)"
     )
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
+    p.add_argument(
+        "--init",
+        type=Path,
+        default=None,
+        help="a checkpoint of the same network to start from (fine-tuning; default: seeded random weights)",
+    )
     p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     return p
@@ -119,9 +126,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings = settings_from(args)
         names = [str(p) for p in args.data]
         dataset = combine([load_dataset(p) for p in args.data], names)
-        trainer = Trainer(dataset, settings)
+        init = None if args.init is None else load_checkpoint(args.init)
+        trainer = Trainer(dataset, settings, init)
         out = PendingFile(args.out)  # an unusable --out fails now, not after the training
-    except (UsageError, DatasetError, ValueError, OutputError) as err:
+    except (UsageError, DatasetError, ModelError, ValueError, OutputError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
     try:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -139,7 +140,11 @@ def split_episodes(dataset: VOIDataset, settings: TrainSettings) -> tuple[np.nda
 class Trainer:
     """Trains one network on a dataset with early stopping on the validation regret."""
 
-    def __init__(self, dataset: VOIDataset, settings: TrainSettings) -> None:
+    def __init__(
+        self, dataset: VOIDataset, settings: TrainSettings, init: TrainedModel | None = None
+    ) -> None:
+        """`init`: a checkpoint of the same network (shape, formulation, questions) whose weights
+        training starts from (fine-tuning) instead of seeded random ones."""
         depth = settings.depth or dataset.depth
         if depth not in {1, dataset.depth}:
             raise ValueError(f"the dataset holds VOI labels of depth 1 and {dataset.depth}, not {depth}")
@@ -179,6 +184,9 @@ class Trainer:
         with torch.random.fork_rng(devices=[]):  # seeded initial weights, the global generator untouched
             torch.manual_seed(settings.seed)
             self.net = VOINet(config, dataset.question_maps)
+        self.init = init
+        if init is not None:
+            self._start_from(init)
         params = self.net.parameters()
         self.optimiser = (
             torch.optim.SGD(params, lr=settings.lr)
@@ -187,6 +195,19 @@ class Trainer:
         )
         self.rng = np.random.default_rng([settings.seed, 2])
         self.history: list[dict[str, float]] = []
+
+    def _start_from(self, init: TrainedModel) -> None:
+        """Copy `init`'s weights into the new network; ValueError (one line) unless it is the same one."""
+        path = init.metadata.get("path", "the checkpoint")
+        if list(init.metadata.get("questions", ())) != list(self.dataset.metadata["questions"]):
+            raise ValueError(f"--init {path} was trained on another question list than the dataset's")
+        mine, theirs = (json.loads(json.dumps(asdict(c))) for c in (self.net.config, init.config))
+        differ = [k for k in mine if mine[k] != theirs.get(k)]
+        if differ:
+            k = differ[0]
+            theirs_k, mine_k = theirs.get(k), mine[k]
+            raise ValueError(f"--init {path} is another network: its {k} is {theirs_k!r}, not {mine_k!r}")
+        self.net.load_state_dict(init.net.state_dict())
 
     def loss(self, idx: np.ndarray) -> torch.Tensor:
         out = self.net(self.images[idx])
@@ -304,6 +325,7 @@ class Trainer:
             "validation_seeds": val_seeds,
             "test_seeds": test_seeds,
             "settings": asdict(self.settings),
+            "init": None if self.init is None else self.init.metadata.get("path"),
             "validation": summary,
             "history": self.history,
             "torch": torch.__version__,

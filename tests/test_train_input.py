@@ -31,10 +31,10 @@ def metadata(**changes: object) -> dict:
     return {**base, **changes}
 
 
-def write(path: Path, meta: object, n: int = 4, **arrays: np.ndarray) -> Path:
+def write(path: Path, meta: object, n: int = 4, shape: tuple[int, int] = SHAPE, **arrays: np.ndarray) -> Path:
     """A dataset file written as sim.dataset writes one, with any metadata and arrays."""
     rng = np.random.default_rng(0)
-    beliefs = rng.random((n, *SHAPE)).astype(np.float32)
+    beliefs = rng.random((n, *shape)).astype(np.float32)
     content = {
         "beliefs": beliefs / beliefs.sum(axis=(1, 2), keepdims=True),
         "voi_myopic": rng.random((n, 3)),
@@ -104,3 +104,45 @@ def test_train_refuses_in_one_line(
     assert len(lines) == 1 and lines[0].startswith("python -m planning.train: error: ")
     assert expected in lines[0]
     assert not out.exists()
+
+
+def test_init_starts_from_the_checkpoints_weights_and_a_foreign_one_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--init`: the network starts from the checkpoint's weights (not seeded random ones), the new
+    checkpoint names it, and one of another shape or question list is one line and exit 2."""
+    import torch
+
+    from planning.training import Trainer, TrainSettings
+    from planning.voimodel import load_checkpoint
+
+    grid = (24, 32)  # big enough for the network's filters
+    data = write(tmp_path / "sound.npz", metadata(grid_shape=list(grid)), n=8, shape=grid)
+    first = tmp_path / "first.pt"
+    assert main(["--data", str(data), "--out", str(first), "--quiet", "--epochs", "1", "--hidden", "8"]) == 0
+    model = load_checkpoint(first)
+    settings = TrainSettings(formulation="regression", hidden=8, seed=5)
+    started = Trainer(load_dataset(data), settings, model).net.state_dict()
+    fresh = Trainer(load_dataset(data), settings).net.state_dict()
+    for name, value in model.net.state_dict().items():
+        assert torch.equal(started[name], value)
+    assert any(not torch.equal(fresh[n], v) for n, v in model.net.state_dict().items())
+    tuned = tmp_path / "tuned.pt"
+    argv = ["--data", str(data), "--quiet", "--epochs", "1", "--hidden", "8", "--init", str(first)]
+    assert main([*argv, "--out", str(tuned)]) == 0
+    assert load_checkpoint(tuned).metadata["init"] == str(first)
+    capsys.readouterr()
+    other = write(
+        tmp_path / "other.npz", metadata(grid_shape=list(grid), questions=["a", "b", "c"]), n=8, shape=grid
+    )
+    cases = [
+        ([*argv[:-4], "--hidden", "16", "--init", str(first)], str(data), "its hidden is 8, not 16"),
+        (argv, str(other), "another question list"),
+        ([*argv[:-1], str(tmp_path / "missing.pt")], str(data), "does not exist"),
+    ]
+    for args, path, expected in cases:
+        out = tmp_path / "refused.pt"
+        assert main([*args[:1], path, *args[2:], "--out", str(out)]) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0], lines
+        assert not out.exists()
