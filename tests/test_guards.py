@@ -192,3 +192,26 @@ def test_the_hypotheses_comparison_on_the_page_is_made_from_its_json() -> None:
         assert adopted["no_learning"][name]["capture_steps"] == tried["no_learning"][name]["capture_steps"]
     with pytest.raises(ValueError, match="same seeds"):
         hypotheses_comparison(adopted, {**tried, "seeds": 20})
+
+
+def test_the_hypotheses_validation_on_the_page_is_its_json() -> None:
+    """docs/guards.md's account of the validation run: how many profiles each set won, from its JSON."""
+    from benchmarks.guards import PAGE
+
+    figures = json.loads(
+        (DATA.parent.parent / "docs" / "benchmarks" / "guards_hypotheses_validation.json").read_text()
+    )
+    six, eight = figures["results"]["six_levels"], figures["results"]["eight_with_shifts"]
+    sooner = [p for p in PROFILES if eight[p]["mean_steps_censored"] < six[p]["mean_steps_censored"]]
+    covered = [p for p in PROFILES if eight[p]["coverage_90"] > six[p]["coverage_90"]]
+    assert (len(sooner), len(covered)) == (7, 7)
+    assert set(PROFILES) - set(sooner) == {"liar"} and set(PROFILES) - set(covered) == {"careful"}
+    text = " ".join(PAGE.read_text().split())
+    liar, careful = (eight["liar"], six["liar"]), (eight["careful"], six["careful"])
+    assert (
+        f"(all but the liar: {liar[0]['mean_steps_censored']:.1f} steps against "
+        f"{liar[1]['mean_steps_censored']:.1f})" in text
+    )
+    covers = (careful[0]["coverage_90"], careful[1]["coverage_90"])
+    assert f"(all but the careful guard: {covers[0]:.3f} against {covers[1]:.3f})" in text
+    assert f"({eight['mean_reliability_error']:.3f} against {six['mean_reliability_error']:.3f}," in text
