@@ -75,12 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--rank-weight", type=float, default=0.0, help="weight of a listwise ranking term (not policy)"
     )
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
-    p.add_argument(
-        "--init",
-        type=Path,
-        default=None,
-        help="a checkpoint of the same network to start from (fine-tuning; default: seeded random weights)",
-    )
+    p.add_argument("--init", type=Path, help="a checkpoint of the same network to start from (fine-tuning)")
     p.add_argument("--out", type=Path, required=True, help="the checkpoint to write (.pt)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     return p
