@@ -197,11 +197,13 @@ class Trainer:
         self.history: list[dict[str, float]] = []
 
     def _start_from(self, init: TrainedModel) -> None:
-        """Copy `init`'s weights into the new network; ValueError (one line) unless it is the same one."""
+        """Copy `init`'s weights into the new network; ModelError (its scene, grid, questions or depth)
+        or ValueError (its shape or settings), one line each, unless it is the same one."""
+        config = self.net.config
+        questions = tuple(self.dataset.metadata["questions"])
+        init.check_fits(self.dataset.metadata["scene"], config.grid_shape, questions, self.depth)
         path = init.metadata.get("path", "the checkpoint")
-        if list(init.metadata.get("questions", ())) != list(self.dataset.metadata["questions"]):
-            raise ValueError(f"--init {path} was trained on another question list than the dataset's")
-        mine, theirs = (json.loads(json.dumps(asdict(c))) for c in (self.net.config, init.config))
+        mine, theirs = (json.loads(json.dumps(asdict(c))) for c in (config, init.config))
         differ = [k for k in mine if mine[k] != theirs.get(k)]
         if differ:
             k = differ[0]
