@@ -214,6 +214,11 @@ def run(
     return figures
 
 
+def _cell(value: float | None, spec: str) -> str:
+    """A table cell: the figure in `spec`, or "-" where there is none."""
+    return "-" if value is None else format(value, spec)
+
+
 def table(figures: dict) -> list[str]:
     """The Markdown rows of docs/guards.md, made from the benchmark's JSON: per profile, its answers
     (P(yes | the statement holds), P(yes | it does not), the balanced accuracy), the mean capture step
@@ -221,26 +226,23 @@ def table(figures: dict) -> list[str]:
     header), the 90% region's coverage while searching on and off, and the learned reliability
     after 10 answers (median; in how many episodes the filter heard 10) and at the episode's end."""
 
-    def f(value: float | None, spec: str) -> str:
-        return "-" if value is None else format(value, spec)
-
     rows = [
         "| guard | P(yes given true) | P(yes given false) | accuracy | capture step, learning | no learning "
         "| 90% coverage, learning | no learning | learned after 10 answers (episodes) | at the end |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     lone = figures["lone_robot"]
-    mean, cover = f(lone["mean_capture_step"], ".1f"), f(lone["coverage_90"], ".3f")
+    mean, cover = _cell(lone["mean_capture_step"], ".1f"), _cell(lone["coverage_90"], ".3f")
     rows.append(f"| lone robot | | | | {mean} | | {cover} | | | |")
     for name, on in figures["profiles"].items():
         off = figures["no_learning"][name]
         p = PROFILES[name]
         rows.append(
             f"| {name} | {p.hit_rate:g} | {p.false_alarm_rate:g} | {p.accuracy:.3f} "
-            f"| {f(on['mean_capture_step'], '.1f')} | {f(off['mean_capture_step'], '.1f')} "
-            f"| {f(on['coverage_90'], '.3f')} | {f(off['coverage_90'], '.3f')} "
-            f"| {f(on['reliability_after_answers_median'], '.3f')} ({on['episodes_with_answers']}) "
-            f"| {f(on['reliability_final_median'], '.3f')} |"
+            f"| {_cell(on['mean_capture_step'], '.1f')} | {_cell(off['mean_capture_step'], '.1f')} "
+            f"| {_cell(on['coverage_90'], '.3f')} | {_cell(off['coverage_90'], '.3f')} "
+            f"| {_cell(on['reliability_after_answers_median'], '.3f')} ({on['episodes_with_answers']}) "
+            f"| {_cell(on['reliability_final_median'], '.3f')} |"
         )
     return rows
 
@@ -325,15 +327,12 @@ def hypotheses_comparison(adopted: dict, tried: dict) -> list[str]:
         "| reliability error, six | eight |",
         "|---|---|---|---|---|---|---|",
     ]
-
-    def error(row: dict) -> str:
-        return "" if row["reliability_error"] is None else f"{row['reliability_error']:.3f}"
-
     for name, a in adopted["profiles"].items():
         b = tried["profiles"][name]
+        errors = (_cell(a["reliability_error"], ".3f"), _cell(b["reliability_error"], ".3f"))
         rows.append(
             f"| {name} | {a['mean_steps_censored']:.1f} | {b['mean_steps_censored']:.1f} "
-            f"| {a['coverage_90']:.3f} | {b['coverage_90']:.3f} | {error(a)} | {error(b)} |"
+            f"| {a['coverage_90']:.3f} | {b['coverage_90']:.3f} | {errors[0]} | {errors[1]} |"
         )
     return rows
 
