@@ -198,8 +198,10 @@ class TrustBelief(BeliefSummary):
         shifts = np.asarray(self.reliability.shifts, dtype=np.float64)
         if float(np.max(np.abs(levels) * np.abs(m - 0.5).max() + np.abs(shifts))) <= 0.5:  # none clips
             mean_level = np.tensordot(levels, local, axes=1)  # (rows, cols): E[c | x]
-            mean_shift = np.tensordot(shifts, local, axes=1)  # E[d | x]
-            return np.clip(0.5 + mean_level[None] * (m - 0.5) + mean_shift[None], 0.0, 1.0)
+            p_yes = 0.5 + mean_level[None] * (m - 0.5)
+            if np.any(shifts):  # E[d | x]; none in the default hypotheses
+                p_yes += np.tensordot(shifts, local, axes=1)[None]
+            return np.clip(p_yes, 0.0, 1.0)
         out = np.zeros(m.shape)
         for k, yes in enumerate(self.reliability.p_yes(m)):
             out += local[k][None] * yes
