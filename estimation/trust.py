@@ -100,6 +100,43 @@ class Reliability:
         false_alarm = self.p_yes(np.asarray(human.false_alarm_rate))
         return 0.5 * (hit + 1.0 - false_alarm)
 
+    def posterior(self, model_p_yes: np.ndarray, answers: np.ndarray) -> np.ndarray:
+        """(K,) the hypotheses' weights after answers heard where the robber's cell was known: the
+        prior times prod_i P_k(answer_i | x_i), with m(x_i) (`model_p_yes`, (n,)) the model's
+        P(yes) of each question at the robber's cell when it was asked. What the answers alone can
+        teach about the guard, the bound on what the joint filter, which must also infer the cells,
+        learns from them."""
+        m = np.asarray(model_p_yes, dtype=np.float64).reshape(-1)
+        yes = np.asarray(answers, dtype=bool).reshape(-1)
+        if m.shape != yes.shape:
+            raise ValueError("one answer per model probability")
+        p = self.p_yes(m)  # (K, n)
+        with np.errstate(divide="ignore"):
+            log_w = np.log(self.weights) + np.log(np.where(yes[None], p, 1.0 - p)).sum(axis=1)
+        if not np.isfinite(log_w.max()):
+            raise ValueError("no hypothesis can give these answers")
+        w = np.exp(log_w - log_w.max())
+        return w / w.sum()
+
+
+def fitted_accuracy(human: HumanErrorModel, model_p_yes: np.ndarray, answers: np.ndarray) -> float:
+    """The guard as the filter's model can describe it: the accuracy (Reliability.accuracies) of the
+    level c, on a grid of 401 from always wrong to always right (c = -/+ 1 / (h - f)), whose
+    P_c(yes | x) = 1/2 + c (m(x) - 1/2) (clipped) gives these answers, heard at the robber's known
+    cells, the highest likelihood. For a guard who answers as the model with other rates (careful,
+    careless, coin, liar) it is that guard's accuracy; for one who does not (says yes too readily,
+    draws the rooms differently) it is what a filter that knew the cells would learn at best."""
+    reach = 1.0 / (human.hit_rate - human.false_alarm_rate)
+    levels = np.linspace(-reach, reach, 401)
+    fine = Reliability(levels=tuple(levels), prior=(1.0,) * levels.size)
+    m = np.asarray(model_p_yes, dtype=np.float64).reshape(-1)
+    yes = np.asarray(answers, dtype=bool).reshape(-1)
+    if m.shape != yes.shape or m.size == 0:
+        raise ValueError("one answer per model probability, and at least one")
+    p = np.clip(fine.p_yes(m), 1e-9, 1.0 - 1e-9)
+    log_lik = np.log(np.where(yes[None], p, 1.0 - p)).sum(axis=1)
+    return float(fine.accuracies(human)[int(np.argmax(log_lik))])
+
 
 def joint_update(
     joint: np.ndarray, likelihood: np.ndarray, outlier: float = OUTLIER_PROBABILITY

@@ -12,7 +12,7 @@ from estimation.belief import Belief
 from estimation.grid import Grid
 from estimation.motion import RandomWalk, motion_model
 from estimation.semantic import HumanErrorModel
-from estimation.trust import WITH_SHIFTS, Reliability, TrustBelief
+from estimation.trust import WITH_SHIFTS, Reliability, TrustBelief, fitted_accuracy
 
 ROWS, COLS = 4, 5
 
@@ -204,3 +204,50 @@ def test_the_per_cell_likelihoods_match_the_sum_over_hypotheses(reliability: Rel
     expected = np.einsum("krc,knrc->nrc", local, belief.reliability.p_yes(m))
     feasible = grid.feasible
     assert np.allclose(belief.answer_p_yes(m)[:, feasible], expected[:, feasible], rtol=1e-12)
+
+
+@pytest.mark.parametrize("reliability", [Reliability(), Reliability(**WITH_SHIFTS)])
+def test_what_answers_at_known_cells_teach(reliability: Reliability) -> None:
+    """Reliability.posterior against a plain loop over the hypotheses, and against the joint filter
+    when it knows the robber's cell (all its mass on one cell, no motion between the answers)."""
+    rng = np.random.default_rng(11)
+    grid = small_grid()
+    motion = motion_model(grid, RandomWalk(radius=0.6, stay=0.3))
+    cell = (2, 3)
+    at_cell = np.zeros((ROWS, COLS))
+    at_cell[cell] = 1.0
+    belief = TrustBelief.start(grid, motion, at_cell, reliability)
+    m, answers = [], []
+    for _ in range(7):
+        model_p_yes = 0.1 + 0.85 * rng.random((ROWS, COLS))
+        answer = bool(rng.random() < 0.5)
+        belief = belief.hear(model_p_yes, answer)
+        m.append(model_p_yes[cell])
+        answers.append(answer)
+    loop = []
+    for c, d, w in zip(reliability.levels, reliability.shifts or (), reliability.weights, strict=True):
+        for m_i, yes in zip(m, answers, strict=True):
+            p = min(max(0.5 + c * (m_i - 0.5) + d, 0.0), 1.0)
+            w *= p if yes else 1.0 - p
+        loop.append(w)
+    expected = np.asarray(loop) / sum(loop)
+    posterior = reliability.posterior(np.asarray(m), np.asarray(answers))
+    assert np.allclose(posterior, expected, rtol=1e-10, atol=1e-15)
+    assert np.allclose(posterior, belief.weights, rtol=1e-6, atol=1e-12)
+    with pytest.raises(ValueError):
+        reliability.posterior(np.asarray(m), np.asarray(answers[:-1]))
+
+
+def test_the_guard_as_the_model_reads_it() -> None:
+    """fitted_accuracy on answers in the exact proportions of a guard half as sure as the model
+    (c = 0.5: P(yes) 0.3 where m = 0.1, 0.725 where m = 0.95) finds its accuracy 1/2 + 0.5 * 0.85 / 2;
+    on a liar's answers (yes where m = 0.1, no where m = 0.95) the most hostile level, to the clip."""
+    human = HumanErrorModel()
+    m = np.array([0.1] * 100 + [0.95] * 40)
+    half_sure = np.array([True] * 30 + [False] * 70 + [True] * 29 + [False] * 11)
+    step = 2.0 / (human.hit_rate - human.false_alarm_rate) / 400 * 0.85 / 2  # one grid level's accuracy
+    assert fitted_accuracy(human, m, half_sure) == pytest.approx(0.7125, abs=step)
+    liar = m < 0.5
+    assert fitted_accuracy(human, m, liar) == pytest.approx(0.5 * (0.0 + 1.0 - 0.97), abs=1e-3)
+    with pytest.raises(ValueError):
+        fitted_accuracy(human, m[:0], liar[:0])
