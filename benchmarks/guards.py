@@ -18,10 +18,11 @@ from estimation.calibration import coverage, randomised_level, true_cell
 from estimation.grid import Grid
 from estimation.guards import PROFILES
 from estimation.motion import motion_model
-from estimation.semantic import Dictionary
-from estimation.trust import TrustBelief
+from estimation.semantic import Dictionary, HumanErrorModel
+from estimation.trust import Reliability, TrustBelief, fitted_accuracy
 from planning.schedulers import ExactVOIScheduler
 from planning.trust import TrustingScheduler, with_likelihoods
+from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
@@ -53,22 +54,28 @@ def _settings(job: GuardJob) -> EpisodeSettings:
 
 def _episode(job: GuardJob) -> dict:
     env = episode(_settings(job))
+    assert isinstance(env, Episode)  # the Fleming search
     rng = np.random.default_rng(np.random.SeedSequence([job.seed, 2016]))  # ties only; one per episode
     levels: list[float] = []
+    asked_from: list[tuple[int, int]] = []  # the robber's cell before the coming step (its question's)
+    heard_m: list[float] = []  # per answer, the model's P(yes) at the robber's cell when asked
+    heard_yes: list[bool] = []
+    by_text = {q.text: q for q in env.queries}
+
+    def before_step() -> bool:  # `stop` is called before every step: where the robber is when asked
+        x, y, _ = env.world.robber_pose()
+        asked_from[:] = [true_cell(env.grid, (x, y))]
+        return False
 
     def on_step(record: StepRecord) -> None:
         cell = true_cell(env.grid, record.robber_pose[:2])
         levels.append(randomised_level(record.belief, cell, rng))
+        asked = record.question
+        if asked is not None and asked.answer is not None:
+            heard_m.append(float(by_text[asked.question].p_yes[asked_from[0]]))
+            heard_yes.append(asked.answer)
 
-    result = env.run(job.seed, on_step)
-    # answers that had reached the filter by the end of each step
-    heard = np.zeros(result.steps, dtype=int)
-    for q in result.questions:
-        applied = q.step if q.answer_step is None else q.answer_step
-        if q.answer is not None and applied < result.steps:
-            heard[applied:] += 1
-    reached = np.flatnonzero(heard >= ANSWERS)
-    after = float(result.guard_reliability[int(reached[0])]) if reached.size else None
+    result = env.run(job.seed, on_step, before_step)
     return {
         "guard": job.guard,
         "learn": job.learn,
@@ -78,9 +85,36 @@ def _episode(job: GuardJob) -> dict:
         "steps": result.steps,
         "questions": len(result.questions),
         "levels": levels,
-        "reliability_after_answers": after,
+        "reliability_after_answers": _after_answers(result.guard_reliability, result.questions, result.steps),
         "reliability_final": float(result.guard_reliability[-1]) if result.guard_reliability else None,
+        "known_cells_after_answers": _known_cells(
+            env.settings.reliability, env.filter_human, heard_m, heard_yes
+        ),
+        "answers_model_p_yes": [round(m, 6) for m in heard_m],
+        "answers": heard_yes,
     }
+
+
+def _after_answers(reliability: tuple[float, ...], questions: tuple, steps: int) -> float | None:
+    """The filter's learned reliability at the step the ANSWERS-th answer reached it (None: never)."""
+    heard = np.zeros(steps, dtype=int)
+    for q in questions:
+        applied = q.step if q.answer_step is None else q.answer_step
+        if q.answer is not None and applied < steps:
+            heard[applied:] += 1
+    reached = np.flatnonzero(heard >= ANSWERS)
+    return float(reliability[int(reached[0])]) if reached.size else None
+
+
+def _known_cells(
+    reliability: Reliability, human: HumanErrorModel, m: list[float], yes: list[bool]
+) -> float | None:
+    """The reliability that the first ANSWERS answers teach where the robber's cells are known (the
+    filter's hypotheses and prior; Reliability.posterior); None for an episode with fewer answers."""
+    if len(m) < ANSWERS:
+        return None
+    weights = reliability.posterior(np.asarray(m[:ANSWERS]), np.asarray(yes[:ANSWERS]))
+    return float(weights @ reliability.accuracies(human))
 
 
 def _searching(row: dict) -> np.ndarray:
@@ -117,11 +151,34 @@ def _row(
         "reliability_after_answers_median": round(float(np.median(after)), 4) if after else None,
         "reliability_error": round(abs(float(np.median(after)) - accuracy), 4) if after else None,
         "reliability_final_median": round(float(np.median(final)), 4) if final else None,
+        **_reading(rows, after, accuracy),
         "vs_lone_robot": paired_comparison(steps, lone),
     }
     if model is not None:
         entry["vs_model_guard"] = paired_comparison(steps, model)
     return entry
+
+
+def _reading(rows: list[dict], after: list[float], accuracy: float) -> dict:
+    """What the answers themselves say of the guard, the robber's cells known: the reliability after
+    ANSWERS answers (median; Reliability.posterior) and its error against the accuracy, and the
+    accuracy of the guard as the filter's model reads it from every answer of these episodes
+    (trust.fitted_accuracy) with the learned reliability's error against that."""
+    known = [r["known_cells_after_answers"] for r in rows if r.get("known_cells_after_answers") is not None]
+    m = [v for r in rows for v in r.get("answers_model_p_yes", [])]
+    yes = [v for r in rows for v in r.get("answers", [])]
+    by_model = fitted_accuracy(HumanErrorModel(), np.asarray(m), np.asarray(yes)) if m else None
+    learned = float(np.median(after)) if after else None
+    median = float(np.median(known)) if known else None
+    return {
+        "episodes_with_known_cells": len(known),
+        "known_cells_after_answers_median": None if median is None else round(median, 4),
+        "known_cells_error": None if median is None else round(abs(median - accuracy), 4),
+        "accuracy_by_model": None if by_model is None else round(by_model, 4),
+        "reliability_error_by_model": (
+            None if learned is None or by_model is None else round(abs(learned - by_model), 4)
+        ),
+    }
 
 
 def summarise(rows: list[dict], limit: int) -> dict:
@@ -306,7 +363,7 @@ def targets(figures: dict) -> list[str]:
             lines.append(
                 f"- {name}: learned reliability after {answers} answers (median of {n} episodes) "
                 f"{learned:.3f} against the accuracy {accuracy:.3f} (error {error:.3f}; target 0.1: "
-                f"{verdict(error <= 0.1)})"
+                f"{verdict(error <= 0.1)}){_known_clause(row)}"
             )
     t = figures["timing"]
     camera, answer = t["trust_update_ms"], t["trust_answer_ms"]
@@ -315,6 +372,39 @@ def targets(figures: dict) -> list[str]:
         f"{t['update_ms']:.2f} ms today (target 1 ms: {verdict(max(camera, answer) <= 1.0)})"
     )
     return lines
+
+
+def _known_clause(row: dict) -> str:
+    """The reliability line's second half: what the same answers teach with the cells known."""
+    known = row.get("known_cells_after_answers_median")
+    if known is None:
+        return ""
+    return (
+        f"; with the robber's cells known {known:.3f} (error {row['known_cells_error']:.3f}, "
+        f"{row['episodes_with_known_cells']} episodes)"
+    )
+
+
+def reading_table(figures: dict) -> list[str]:
+    """The Markdown rows of docs/guards.md on what the answers say of each guard (the learning on):
+    its accuracy; the accuracy of the guard as the filter's model reads it from all its answers at
+    the robber's true cells (trust.fitted_accuracy); the reliability the filter learned after 10
+    answers and the one the same hypotheses learn from those answers with the cells known (medians;
+    episodes in brackets); and the learned reliability's error against the model's reading."""
+    rows = [
+        "| guard | accuracy | as the model reads it | learned after 10 answers | with the cells known "
+        "| error against the model's reading |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, on in figures["profiles"].items():
+        known = _cell(on.get("known_cells_after_answers_median"), ".3f")
+        rows.append(
+            f"| {name} | {on['accuracy']:.3f} | {_cell(on.get('accuracy_by_model'), '.3f')} "
+            f"| {_cell(on['reliability_after_answers_median'], '.3f')} ({on['episodes_with_answers']}) "
+            f"| {known} ({on.get('episodes_with_known_cells', 0)}) "
+            f"| {_cell(on.get('reliability_error_by_model'), '.3f')} |"
+        )
+    return rows
 
 
 def hypotheses_comparison(adopted: dict, tried: dict) -> list[str]:
@@ -349,7 +439,7 @@ def page_block(figures: dict) -> str:
     """What docs/guards.md holds between its markers: the seeds, the table and the targets."""
     first, seeds = figures["first_seed"], figures["seeds"]
     head = f"Seeds {first}-{first + seeds - 1} ({seeds} per row), at most {figures['steps']} steps."
-    return "\n".join([head, "", *table(figures), "", *targets(figures)])
+    return "\n".join([head, "", *table(figures), "", *targets(figures), "", *reading_table(figures)])
 
 
 def write_page(figures: dict, page: Path = PAGE) -> None:
