@@ -428,27 +428,34 @@ def hypotheses_comparison(adopted: dict, tried: dict) -> list[str]:
 
 
 PAGE = Path(__file__).resolve().parent.parent / "docs" / "guards.md"
-BEGIN = (
-    "<!-- guards table: made by benchmarks/guards.py table() and targets() "
-    "from docs/benchmarks/guards.json -->"
-)
-END = "<!-- end of the guards table -->"
+
+
+def markers(name: str = "guards.json") -> tuple[str, str]:
+    """The comments of docs/guards.md around the block made from docs/benchmarks/`name`."""
+    return (
+        "<!-- guards table: made by benchmarks/guards.py table() and targets() from "
+        f"docs/benchmarks/{name} -->",
+        f"<!-- end of the guards table from {name} -->",
+    )
 
 
 def page_block(figures: dict) -> str:
-    """What docs/guards.md holds between its markers: the seeds, the table and the targets."""
+    """What docs/guards.md holds between a pair of markers: the seeds, the table and the targets."""
     first, seeds = figures["first_seed"], figures["seeds"]
     head = f"Seeds {first}-{first + seeds - 1} ({seeds} per row), at most {figures['steps']} steps."
     return "\n".join([head, "", *table(figures), "", *targets(figures), "", *reading_table(figures)])
 
 
-def write_page(figures: dict, page: Path = PAGE) -> None:
-    """Replace the block between the markers of docs/guards.md with the one made from `figures`."""
+def write_page(figures: dict, name: str = "guards.json", page: Path = PAGE) -> None:
+    """Replace the block between the markers for docs/benchmarks/`name` with the one made from
+    `figures`."""
+    begin, end = markers(name)
     text = page.read_text()
-    before, rest = text.split(BEGIN, 1)
-    _, after = rest.split(END, 1)
-    page.write_text(f"{before}{BEGIN}\n{page_block(figures)}\n{END}{after}")
+    before, rest = text.split(begin, 1)
+    _, after = rest.split(end, 1)
+    page.write_text(f"{before}{begin}\n{page_block(figures)}\n{end}{after}")
 
 
-if __name__ == "__main__":  # python -m benchmarks.guards docs/benchmarks/guards.json: the page's block
-    write_page(json.loads(Path(sys.argv[1]).read_text()))
+if __name__ == "__main__":  # python -m benchmarks.guards docs/benchmarks/NAME.json ...: the page's blocks
+    for path in map(Path, sys.argv[1:]):
+        write_page(json.loads(path.read_text()), path.name)

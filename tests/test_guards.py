@@ -215,3 +215,46 @@ def test_the_hypotheses_validation_on_the_page_is_its_json() -> None:
     covers = (careful[0]["coverage_90"], careful[1]["coverage_90"])
     assert f"(all but the careful guard: {covers[0]:.3f} against {covers[1]:.3f})" in text
     assert f"({eight['mean_reliability_error']:.3f} against {six['mean_reliability_error']:.3f}," in text
+
+
+def test_the_hundred_seed_run_on_the_page_is_its_json_and_extends_the_forty() -> None:
+    """docs/guards.md's seeds 0-99 block is made from its JSON, whose first 40 seeds are the 40-seed
+    run episode for episode; and the page's account of it (the learning's cost seed by seed, what
+    the answers teach with the cells known) is those figures."""
+    from benchmarks.guards import PAGE, page_block
+    from sim.sweeps.statistics import paired_comparison
+
+    bench = DATA.parent.parent / "docs" / "benchmarks"
+    forty = json.loads((bench / "guards.json").read_text())
+    hundred = json.loads((bench / "guards_seeds0-99.json").read_text())
+    page = PAGE.read_text()
+    assert page_block(hundred) in page
+    assert (hundred["first_seed"], hundred["seeds"], forty["seeds"]) == (0, 100, 40)
+    for key in ("profiles", "no_learning"):
+        for name, row in forty[key].items():
+            assert hundred[key][name]["capture_steps"][:40] == row["capture_steps"]
+    text = " ".join(page.split())
+
+    def paired(name: str) -> str:
+        on, off = hundred["profiles"][name], hundred["no_learning"][name]
+        c = paired_comparison(on["capture_steps"], off["capture_steps"])
+        low, high = c["mean_difference_ci95"]
+        return (
+            f"{on['mean_steps_censored']:.1f} steps learned against {off['mean_steps_censored']:.1f} "
+            f"trusted ({c['mean_difference']:+.1f} [{low:+.1f}, {high:+.1f}])"
+        )
+
+    assert f"careless takes {paired('careless')}" in text
+    on, off = hundred["profiles"]["model"], hundred["no_learning"]["model"]
+    ratio = on["mean_steps_censored"] / off["mean_steps_censored"] - 1.0
+    assert (
+        f"{on['mean_steps_censored']:.2f} against {off['mean_steps_censored']:.2f} ({100 * ratio:.1f} %)"
+        in text
+    )
+    known = {
+        name: [f["profiles"][name]["known_cells_after_answers_median"] for f in (forty, hundred)]
+        for name in ("liar", "yes-sayer")
+    }
+    liar, yes_sayer = known["liar"], known["yes-sayer"]
+    assert f"learn the liar to {liar[0]:.3f} after ten answers (seeds 0-39; {liar[1]:.3f} on 0-99)" in text
+    assert f"the six hypotheses learn {yes_sayer[0]:.3f} ({yes_sayer[1]:.3f})" in text
