@@ -38,7 +38,7 @@ class EpisodeSettings:
     model: str | None = None  # the cnn scheduler's checkpoint; None: the scenario's shipped one for T
     question_period: int | None = None  # n_q: one question every this many steps (the first at step 0);
     # None: the scenario's (5 in Fleming, the paper's; 1 in the grid world, a camera every step)
-    question_cost: float = 0.0  # nats; a question is asked only when its VOI exceeds it
+    question_cost: float = 0.0  # in the VOI's units (s: decision VOI; nats); asked only above it
     prior: str | None = None
     # the scene's question set: 'paper' (the 16) or 'testbed' (the 68); None: the scenario's default,
     # or for a learned scheduler the set its checkpoint was trained on (Episode.question_set)
