@@ -407,14 +407,20 @@ def reading_table(figures: dict) -> list[str]:
     return rows
 
 
-def hypotheses_comparison(adopted: dict, tried: dict) -> list[str]:
+def hypotheses_comparison(
+    adopted: dict,
+    tried: dict,
+    names: tuple[str, str, str, str] = ("six levels", "eight with shifts", "six", "eight"),
+) -> list[str]:
     """The Markdown rows of docs/guards.md that set two runs of the benchmark on the same seeds side
-    by side, the learning on: the default hypotheses' (`adopted`) and another set's (`tried`)."""
+    by side, the learning on: the default hypotheses' (`adopted`) and another set's or prior's
+    (`tried`); `names`: the two runs' names in the first column header and in the others."""
     if (adopted["first_seed"], adopted["seeds"]) != (tried["first_seed"], tried["seeds"]):
         raise ValueError("the two runs must be on the same seeds")
+    first, second, short_first, short_second = names
     rows = [
-        "| guard | capture step, six levels | eight with shifts | 90% coverage, six | eight "
-        "| reliability error, six | eight |",
+        f"| guard | capture step, {first} | {second} | 90% coverage, {short_first} | {short_second} "
+        f"| reliability error, {short_first} | {short_second} |",
         "|---|---|---|---|---|---|---|",
     ]
     for name, a in adopted["profiles"].items():
