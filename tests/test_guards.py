@@ -258,3 +258,51 @@ def test_the_hundred_seed_run_on_the_page_is_its_json_and_extends_the_forty() ->
     liar, yes_sayer = known["liar"], known["yes-sayer"]
     assert f"learn the liar to {liar[0]:.3f} after ten answers (seeds 0-39; {liar[1]:.3f} on 0-99)" in text
     assert f"the six hypotheses learn {yes_sayer[0]:.3f} ({yes_sayer[1]:.3f})" in text
+
+
+def test_the_share_of_question_periods_asked_by_hand() -> None:
+    """benchmarks.guards_cost.asked_share: periods of 5 steps; one episode of 30 steps asked at 0, 5 and
+    25 (6 periods, 2 of them from step 10), one of 12 steps asked at 0 (3 periods, 1 from step 10)."""
+    from benchmarks.guards_cost import asked_share
+
+    rows = [
+        {"steps": 30, "period": 5, "asked_at": [0, 5, 25]},
+        {"steps": 12, "period": 5, "asked_at": [0]},
+    ]
+    assert asked_share(rows, 0) == round(4 / 9, 4)
+    assert asked_share(rows, 10) == round(1 / 5, 4)  # from step 10: 10, 15, 20, 25 and 10
+    assert asked_share(rows, 0, 10) == round(3 / 4, 4)  # steps 0 and 5 of each
+    assert asked_share(rows, 40) is None
+
+
+def test_the_prior_tried_on_the_page_is_its_json() -> None:
+    """docs/guards.md's comparison of the default prior with coin+ on seeds 0-99 is made from the two
+    JSONs, which differ only where the learning is on; and the validation's account is its JSON."""
+    from benchmarks.guards import PAGE, hypotheses_comparison, targets
+
+    bench = DATA.parent.parent / "docs" / "benchmarks"
+    adopted = json.loads((bench / "guards_seeds0-99.json").read_text())
+    tried = json.loads((bench / "guards_prior_coin_seeds0-99.json").read_text())
+    page = PAGE.read_text()
+    names = ("default prior", "coin+", "default", "coin+")
+    assert "\n".join(hypotheses_comparison(adopted, tried, names)) in page
+    for name in adopted["no_learning"]:
+        assert adopted["no_learning"][name]["capture_steps"] == tried["no_learning"][name]["capture_steps"]
+    missed = [sum("not met" in line for line in targets(f)) for f in (adopted, tried)]
+    text = " ".join(page.split())
+    on, off = tried["profiles"]["model"], tried["no_learning"]["model"]
+    cost = 100 * (on["mean_steps_censored"] / off["mean_steps_censored"] - 1.0)
+    assert f"the model guard pays {cost:.1f} %" in text
+    assert missed == [4, 9] and "nine targets are missed instead of four" in text
+    validation = json.loads((bench / "guards_prior_validation.json").read_text())["results"]
+    five = ("model", "coin", "liar", "careless", "yes-sayer")
+    steps = {k: [validation[k][p]["mean_steps_censored"] for p in five] for k in validation}
+    for k in ("coin+", "hostile+"):
+        assert all(a < b for a, b in zip(steps[k], steps["default"], strict=True))
+    assert [a < b for a, b in zip(steps["coin+"], steps["hostile+"], strict=True)] == [
+        False,
+        True,
+        True,
+        True,
+        True,
+    ]
