@@ -1,7 +1,8 @@
 """Guards who are not the model: seeded Fleming searches with each simulated guard profile, the filter
 learning the guard's reliability and not; the capture step (paired against the lone robot and
 against the `model` guard), the calibration of the belief while the cop searches (coverage of the
-50% and 90% regions), and the learned reliability against the profile's accuracy."""
+50% and 90% regions), and the learned reliability against the profile's accuracy, beside what the
+same answers teach where the robber's cells are known (the bound on what the filter can learn)."""
 
 from __future__ import annotations
 
@@ -167,7 +168,8 @@ def _reading(rows: list[dict], after: list[float], accuracy: float) -> dict:
     known = [r["known_cells_after_answers"] for r in rows if r.get("known_cells_after_answers") is not None]
     m = [v for r in rows for v in r.get("answers_model_p_yes", [])]
     yes = [v for r in rows for v in r.get("answers", [])]
-    by_model = fitted_accuracy(HumanErrorModel(), np.asarray(m), np.asarray(yes)) if m else None
+    model = HumanErrorModel()  # the filter's, as `_settings` leaves it
+    by_model = fitted_accuracy(model, np.asarray(m), np.asarray(yes)) if m else None
     learned = float(np.median(after)) if after else None
     median = float(np.median(known)) if known else None
     return {

@@ -117,3 +117,23 @@ def run(
         **summarise(rows, steps),
         "episodes": rows,
     }
+
+
+def table(figures: dict) -> list[str]:
+    """The Markdown rows of docs/guards.md: per guard, with the learning on and off, the share of
+    question periods asked before and after AFTER steps (episodes past it) and the mean steps."""
+    after = figures["after_step"]
+    rows = [
+        f"| guard | asked before step {after}, learning | no learning | after it, learning | no learning "
+        "| mean steps, learning | no learning |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, on in figures["learning"].items():
+        off = figures["no_learning"][name]
+        rows.append(
+            f"| {name} | {on['asked_share_before']:.3f} | {off['asked_share_before']:.3f} "
+            f"| {on['asked_share_after']:.3f} ({on['episodes_past']}) "
+            f"| {off['asked_share_after']:.3f} ({off['episodes_past']}) "
+            f"| {on['mean_steps_censored']:.1f} | {off['mean_steps_censored']:.1f} |"
+        )
+    return rows

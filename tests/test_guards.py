@@ -306,3 +306,32 @@ def test_the_prior_tried_on_the_page_is_its_json() -> None:
         True,
         True,
     ]
+
+
+def test_a_question_that_costs_more_than_any_is_worth_is_never_asked() -> None:
+    """benchmarks.guards_cost runs the real search with the cost: at 0 the cop asks at every period,
+    at a cost above any decision VOI it asks nothing."""
+    from benchmarks.guards_cost import CostJob, _episode
+
+    free = _episode(CostJob("liar", True, 0, 12, 0.0))
+    dear = _episode(CostJob("liar", True, 0, 12, 1e9))
+    assert free["asked_at"] == list(range(0, free["steps"], free["period"]))
+    assert dear["asked_at"] == []
+
+
+def test_the_question_cost_table_on_the_page_is_its_json() -> None:
+    from benchmarks.guards import PAGE
+    from benchmarks.guards_cost import table
+
+    figures = json.loads((DATA.parent.parent / "docs" / "benchmarks" / "guards_cost.json").read_text())
+    page = PAGE.read_text()
+    assert "\n".join(table(figures)) in page
+    on, off = figures["learning"], figures["no_learning"]
+    text = " ".join(page.split())
+    assert (
+        f"asks it in {on['coin']['asked_share_after']:.3f} of the periods with the learning, against "
+        f"{off['coin']['asked_share_after']:.3f}" in text
+    )
+    assert f"asks the liar in {on['liar']['asked_share_after']:.3f} of the periods" in text
+    assert on["coin"]["asked_share_after"] < off["coin"]["asked_share_after"]
+    assert on["liar"]["mean_steps_censored"] < off["liar"]["mean_steps_censored"]
