@@ -421,6 +421,25 @@ CLAIMS = [
             ("repeated_statements", "d"),
         ),
     ),
+    Claim(
+        "README.md",
+        "On seeds 0-99\n(400 steps at most, the paper's 16 questions), it costs the model guard {} "
+        "steps against {}\n"
+        "trusted. It brings the liar from {} steps to {} (the lone robot: {}), and the liar's 90 %\n"
+        "region from holding the robber at {} of the searching steps to {}. The coin's coverage stays\n"
+        "at {}, short of 0.85.",
+        "docs/benchmarks/guards_seeds0-99.json",
+        (
+            ("profiles/model/mean_steps_censored", F2),
+            ("no_learning/model/mean_steps_censored", F2),
+            ("no_learning/liar/mean_steps_censored", F2),
+            ("profiles/liar/mean_steps_censored", F2),
+            ("lone_robot/mean_capture_step", F2),
+            ("no_learning/liar/coverage_90", F3),
+            ("profiles/liar/coverage_90", F3),
+            ("profiles/coin/coverage_90", F3),
+        ),
+    ),
 ]
 
 
