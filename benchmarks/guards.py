@@ -10,6 +10,7 @@ import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +26,7 @@ from planning.schedulers import ExactVOIScheduler
 from planning.trust import TrustingScheduler, with_likelihoods
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
-from sim.environments.task import StepRecord
+from sim.environments.task import EpisodeResult, StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import capture_statistics, paired_comparison
 from world.scenes import load_scene
@@ -78,12 +79,7 @@ def _episode(job: GuardJob) -> dict:
 
     result = env.run(job.seed, on_step, before_step)
     return {
-        "guard": job.guard,
-        "learn": job.learn,
-        "seed": job.seed,
-        "captured": result.captured,
-        "capture_step": result.capture_step,
-        "steps": result.steps,
+        **episode_head(job, result),
         "questions": len(result.questions),
         "levels": levels,
         "reliability_after_answers": _after_answers(result.guard_reliability, result.questions, result.steps),
@@ -93,6 +89,19 @@ def _episode(job: GuardJob) -> dict:
         ),
         "answers_model_p_yes": [round(m, 6) for m in heard_m],
         "answers": heard_yes,
+    }
+
+
+def episode_head(job: Any, result: EpisodeResult) -> dict:
+    """The first figures of a guard episode's record (`job`: a GuardJob or a guards_cost.CostJob): who
+    answered, whether the filter learned, the seed, and how the search ended."""
+    return {
+        "guard": job.guard,
+        "learn": job.learn,
+        "seed": job.seed,
+        "captured": result.captured,
+        "capture_step": result.capture_step,
+        "steps": result.steps,
     }
 
 

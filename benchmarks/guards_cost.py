@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.guards import episode_head
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import Backend, episode, run_sweep
@@ -43,12 +44,7 @@ def _episode(job: CostJob) -> dict:
     result = env.run(job.seed)
     period = env.question_period
     return {
-        "guard": job.guard,
-        "learn": job.learn,
-        "seed": job.seed,
-        "captured": result.captured,
-        "capture_step": result.capture_step,
-        "steps": result.steps,
+        **episode_head(job, result),
         "period": period,
         "asked_at": [q.step for q in result.questions],
     }
