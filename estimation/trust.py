@@ -124,8 +124,9 @@ def fitted_accuracy(human: HumanErrorModel, model_p_yes: np.ndarray, answers: np
     level c, on a grid of 401 from always wrong to always right (c = -/+ 1 / (h - f)), whose
     P_c(yes | x) = 1/2 + c (m(x) - 1/2) (clipped) gives these answers, heard at the robber's known
     cells, the highest likelihood. For a guard who answers as the model with other rates (careful,
-    careless, coin, liar) it is that guard's accuracy; for one who does not (says yes too readily,
-    draws the rooms differently) it is what a filter that knew the cells would learn at best."""
+    careless, coin, liar) it is near that guard's accuracy (other rates are a level and a small
+    shift); for one who does not (says yes too readily, draws the rooms differently) it is the
+    nearest the one-level family comes."""
     reach = 1.0 / (human.hit_rate - human.false_alarm_rate)
     levels = np.linspace(-reach, reach, 401)
     fine = Reliability(levels=tuple(levels), prior=(1.0,) * levels.size)
