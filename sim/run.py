@@ -82,6 +82,12 @@ def _seed(text: str) -> int:
     return value
 
 
+COST_HELP = (
+    "cost of a question in its VOI's units: seconds of search saved for decision and cnn-decision, "
+    "nats for exact and cnn (default 0)"
+)
+
+
 def _cost(text: str) -> float:
     value = _number(text)
     if value < 0.0:
@@ -137,13 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="ask every n_q steps (default: the scene's, 5 for fleming, 1 for gridworld)",
     )
-    p.add_argument(
-        "--question-cost",
-        type=_cost,
-        default=0.0,
-        help="cost of a question in its VOI's units: seconds of search saved for decision and "
-        "cnn-decision, nats for exact and cnn (default 0)",
-    )
+    p.add_argument("--question-cost", type=_cost, default=0.0, help=COST_HELP)
     p.add_argument(
         "--prior",
         choices=PRIORS,
