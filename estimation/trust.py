@@ -100,19 +100,25 @@ class Reliability:
         false_alarm = self.p_yes(np.asarray(human.false_alarm_rate))
         return 0.5 * (hit + 1.0 - false_alarm)
 
+    def log_likelihoods(self, model_p_yes: np.ndarray, answers: np.ndarray, floor: float = 0.0) -> np.ndarray:
+        """(K,) sum_i log P_k(answer_i | x_i) of answers heard where the robber's cell was known (m(x_i)
+        in `model_p_yes`, (n,)), each P_k kept within [floor, 1 - floor] (0: an impossible answer is
+        -inf)."""
+        m = np.asarray(model_p_yes, dtype=np.float64).reshape(-1)
+        yes = np.asarray(answers, dtype=bool).reshape(-1)
+        if m.shape != yes.shape:
+            raise ValueError("one answer per model probability")
+        p = np.clip(self.p_yes(m), floor, 1.0 - floor)  # (K, n)
+        return np.log(np.where(yes[None], p, 1.0 - p)).sum(axis=1)
+
     def posterior(self, model_p_yes: np.ndarray, answers: np.ndarray) -> np.ndarray:
         """(K,) the hypotheses' weights after answers heard where the robber's cell was known: the
         prior times prod_i P_k(answer_i | x_i), with m(x_i) (`model_p_yes`, (n,)) the model's
         P(yes) of each question at the robber's cell when it was asked. What the answers alone can
         teach about the guard, the bound on what the joint filter, which must also infer the cells,
         learns from them."""
-        m = np.asarray(model_p_yes, dtype=np.float64).reshape(-1)
-        yes = np.asarray(answers, dtype=bool).reshape(-1)
-        if m.shape != yes.shape:
-            raise ValueError("one answer per model probability")
-        p = self.p_yes(m)  # (K, n)
         with np.errstate(divide="ignore"):
-            log_w = np.log(self.weights) + np.log(np.where(yes[None], p, 1.0 - p)).sum(axis=1)
+            log_w = np.log(self.weights) + self.log_likelihoods(model_p_yes, answers)
         if not np.isfinite(log_w.max()):
             raise ValueError("no hypothesis can give these answers")
         w = np.exp(log_w - log_w.max())
@@ -130,12 +136,9 @@ def fitted_accuracy(human: HumanErrorModel, model_p_yes: np.ndarray, answers: np
     reach = 1.0 / (human.hit_rate - human.false_alarm_rate)
     levels = np.linspace(-reach, reach, 401)
     fine = Reliability(levels=tuple(levels), prior=(1.0,) * levels.size)
-    m = np.asarray(model_p_yes, dtype=np.float64).reshape(-1)
-    yes = np.asarray(answers, dtype=bool).reshape(-1)
-    if m.shape != yes.shape or m.size == 0:
+    if np.size(model_p_yes) == 0:
         raise ValueError("one answer per model probability, and at least one")
-    p = np.clip(fine.p_yes(m), 1e-9, 1.0 - 1e-9)
-    log_lik = np.log(np.where(yes[None], p, 1.0 - p)).sum(axis=1)
+    log_lik = fine.log_likelihoods(model_p_yes, answers, floor=1e-9)
     return float(fine.accuracies(human)[int(np.argmax(log_lik))])
 
 
