@@ -133,7 +133,8 @@ def _searching(row: dict) -> np.ndarray:
     return np.asarray(row["levels"][:cut], dtype=np.float64)
 
 
-def _capture_steps(rows: list[dict]) -> list[int | None]:
+def capture_steps(rows: list[dict]) -> list[int | None]:
+    """The episodes' capture steps counted from 1, in seed order (None: not captured)."""
     mine = sorted(rows, key=lambda r: r["seed"])
     return [r["capture_step"] + 1 if r["captured"] else None for r in mine]
 
@@ -141,7 +142,7 @@ def _capture_steps(rows: list[dict]) -> list[int | None]:
 def _row(
     rows: list[dict], lone: list[int | None], model: list[int | None] | None, accuracy: float, limit: int
 ) -> dict:
-    steps = _capture_steps(rows)
+    steps = capture_steps(rows)
     caught = [s for s in steps if s is not None]
     levels = np.concatenate([_searching(r) for r in rows])
     after = [r["reliability_after_answers"] for r in rows if r["reliability_after_answers"] is not None]
@@ -196,12 +197,12 @@ def summarise(rows: list[dict], limit: int) -> dict:
     """Per learning setting and profile, the row of figures (see the module docstring); an episode
     not captured counts `limit` steps in `mean_steps_censored`."""
     lone_rows = [r for r in rows if r["guard"] == LONE]
-    lone = _capture_steps(lone_rows)
+    lone = capture_steps(lone_rows)
     out: dict = {}
     for learn, key in ((True, "profiles"), (False, "no_learning")):
         table: dict = {}
         model_rows = [r for r in rows if r["guard"] == "model" and r["learn"] == learn]
-        model = _capture_steps(model_rows) if model_rows else None
+        model = capture_steps(model_rows) if model_rows else None
         for name, profile in PROFILES.items():
             mine = [r for r in rows if r["guard"] == name and r["learn"] == learn]
             if mine:

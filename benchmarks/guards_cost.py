@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.guards import episode_head
+from benchmarks.guards import capture_steps, episode_head
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import Backend, episode, run_sweep
@@ -72,7 +72,7 @@ def summarise(rows: list[dict], limit: int) -> dict:
             mine = [r for r in rows if r["guard"] == name and r["learn"] == learn]
             if not mine:
                 continue
-            steps = [limit if r["capture_step"] is None else r["capture_step"] + 1 for r in mine]
+            steps = [limit if s is None else s for s in capture_steps(mine)]
             table[name] = {
                 "episodes": len(mine),
                 "mean_steps_censored": round(float(np.mean(steps)), 2),
