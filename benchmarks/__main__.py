@@ -13,7 +13,7 @@ import threading
 from pathlib import Path
 
 import benchmarks
-from planning.voi_data import DatasetError
+from planning.learned.data import DatasetError
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
 from world.cli import Parser, UsageError

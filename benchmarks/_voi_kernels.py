@@ -1,5 +1,5 @@
 """The Fleming decision both VOI benchmarks time (voi, scaling): the belief, the question sets, the two
-exact kernels (planning.voi's and the batched one), estimates from a sample, and peak memory."""
+exact kernels (planning.voi.exact's and the batched one), estimates from a sample, and peak memory."""
 
 from __future__ import annotations
 
@@ -14,11 +14,11 @@ from estimation.grid import Grid
 from estimation.motion import MotionModel, motion_model
 from estimation.queries import QuerySet
 from estimation.semantic import Dictionary
-from planning.voi import ExactVOI
+from planning.voi.exact import ExactVOI
 from world.scenes import load_scene
 
 N_Q = 5  # motion steps between two questions (the paper's question period)
-SAMPLE_ROWS = 2  # first-level nodes timed to estimate a depth-3 decision of planning.voi's kernel
+SAMPLE_ROWS = 2  # first-level nodes timed to estimate a depth-3 decision of planning.voi.exact's kernel
 # The documented 32-question subset of the testbed's 68: each landmark near and in front of (20),
 # each room inside and near (12).
 SUBSET_32 = {"near", "in front of", "inside"}
@@ -75,7 +75,7 @@ def timed(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
 
 
 def reference_depth3_ms_estimated(d: Decision) -> float:
-    """planning.voi's depth-3 decision (CPU ms), estimated: the first level (n + 1 predictions)
+    """planning.voi.exact's depth-3 decision (CPU ms), estimated: the first level (n + 1 predictions)
     measured, then SAMPLE_ROWS of its 2 n nodes expanded through the two last levels, scaled to all 2 n."""
     voi = ExactVOI(d.queries, d.predict, 3)
     n, cells = len(d.queries), d.grid.size

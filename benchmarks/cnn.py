@@ -47,7 +47,7 @@ def _digest(path: Path) -> str:
 
 def inference_ms(checkpoint: Path, beliefs: np.ndarray, repeats: int = 200) -> float:
     """Median time of one decision (all questions of one belief, one batched call), in ms."""
-    from planning.voimodel import CNNVOI, load_checkpoint
+    from planning.learned.model import CNNVOI, load_checkpoint
 
     cnn = CNNVOI(load_checkpoint(checkpoint))
     times = []
@@ -60,9 +60,9 @@ def inference_ms(checkpoint: Path, beliefs: np.ndarray, repeats: int = 200) -> f
 
 def train_one(data_file: Path, depth: int, name: str, fraction: float, epochs: int | None) -> dict:
     """Train (or read back) one run; its validation and test figures, time and size."""
-    from planning.training import Trainer, TrainSettings
-    from planning.voi_data import load_dataset
-    from planning.voimodel import save_checkpoint
+    from planning.learned.data import load_dataset
+    from planning.learned.model import save_checkpoint
+    from planning.learned.training import Trainer, TrainSettings
 
     formulation, optimiser, encoding = RUNS[name]
     key = f"{_digest(data_file)}-d{depth}-{name.replace(' ', '-')}-f{fraction}-e{epochs}"
@@ -147,7 +147,7 @@ def run(quick: bool = False, data: str | None = None) -> dict:
     if data is None and not quick:
         raise UsageError("the cnn study needs --data FILE.npz (python -m sim.dataset), or --quick")
     data_file = _quick_data() if quick else Path(data or "")
-    from planning.voi_data import load_dataset
+    from planning.learned.data import load_dataset
 
     deep = load_dataset(data_file).depth
     epochs = 1 if quick else None

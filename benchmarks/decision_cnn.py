@@ -21,7 +21,7 @@ import numpy as np
 from world.cli import UsageError
 
 if TYPE_CHECKING:
-    from planning.voi_data import VOIDataset
+    from planning.learned.data import VOIDataset
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "decision_cnn"
@@ -36,7 +36,7 @@ QUALITY = ("top1_agreement", "top3_agreement", "mean_loss", "regret", "normalise
 
 
 def _quality(scores: np.ndarray, labels: np.ndarray) -> dict[str, float]:
-    from planning.scoreboard import choice_quality
+    from planning.learned.scoreboard import choice_quality
 
     q = choice_quality(scores, labels)
     return {("seconds_lost" if k == "mean_loss" else k): float(q[k]) for k in QUALITY} | {
@@ -46,7 +46,7 @@ def _quality(scores: np.ndarray, labels: np.ndarray) -> dict[str, float]:
 
 def _where_the_cop_stood(data: VOIDataset, idx: np.ndarray) -> np.ndarray:
     """The rows of `idx` where the cop stood in the episode, each distinct belief once."""
-    from planning.scoreboard import belief_key, first_of_each
+    from planning.learned.scoreboard import belief_key, first_of_each
 
     assert data.pose_sample is not None
     idx = idx[data.pose_sample[idx] == 0]
@@ -69,11 +69,11 @@ def _quick_data() -> Path:
 def run(quick: bool = False, data: str | None = None) -> dict:
     import torch
 
-    from planning.baselines import most_mass_scores, uncertain_scores
-    from planning.scoreboard import constant_scores, most_often_best
-    from planning.training import Trainer, TrainSettings
-    from planning.voi_data import load_dataset
-    from planning.voimodel import CNNVOI, save_checkpoint
+    from planning.learned.data import load_dataset
+    from planning.learned.model import CNNVOI, save_checkpoint
+    from planning.learned.scoreboard import constant_scores, most_often_best
+    from planning.learned.training import Trainer, TrainSettings
+    from planning.questions.baselines import most_mass_scores, uncertain_scores
     from sim.environments.episode import Episode
     from sim.environments.settings import EpisodeSettings
     from world.files import write_atomic

@@ -12,7 +12,7 @@ baselines `constant` (the question most often best on the training episodes), `m
 `uncertain`, and the shipped depth-1 network, are scored on the same validation and test beliefs.
 
 `python -m benchmarks fleming_reward --data FILE.npz[,FILE2.npz ...] --json`: depth-1 datasets of
-`python -m sim.dataset` (several are combined, as `python -m planning.train` combines them) whose seeds
+`python -m sim.dataset` (several are combined, as `python -m sim.train` combines them) whose seeds
 the shipped network was not trained on. Each run's checkpoint and figures are
 kept under `build/fleming_reward/`, keyed by the dataset's content, so an interrupted study goes on
 where it stopped, and runs may be trained in parallel processes first (`train_one`).
@@ -32,7 +32,7 @@ from benchmarks.cnn import _digest, inference_ms
 from world.cli import UsageError
 
 if TYPE_CHECKING:
-    from planning.voi_data import VOIDataset
+    from planning.learned.data import VOIDataset
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "fleming_reward"
@@ -81,13 +81,13 @@ def _data_key(files: list[Path]) -> str:
 
 def load(files: list[Path]) -> VOIDataset:
     """The dataset of the files, combined."""
-    from planning.voi_data import combine, load_dataset
+    from planning.learned.data import combine, load_dataset
 
     return combine([load_dataset(f) for f in files], [str(f) for f in files])
 
 
 def _scored(scores: np.ndarray, exact: np.ndarray) -> dict:
-    from planning.scoreboard import choice_quality
+    from planning.learned.scoreboard import choice_quality
 
     q = choice_quality(scores, exact)
     return {"beliefs": int(q["decisions"]), **{k: round(float(q[k]), 4) for k in QUALITY}}
@@ -97,8 +97,8 @@ def train_one(files: list[Path], run: Run, epochs: int | None) -> dict:
     """Train (or read back) one run; its validation and test figures, time and size."""
     import torch
 
-    from planning.training import Trainer, TrainSettings
-    from planning.voimodel import save_checkpoint
+    from planning.learned.model import save_checkpoint
+    from planning.learned.training import Trainer, TrainSettings
 
     key = f"{_data_key(files)}-{run.name.replace(' ', '-')}-e{epochs}"
     figures_file, checkpoint = STUDY / f"{key}.json", STUDY / f"{key}.pt"
@@ -152,10 +152,10 @@ def _rank(figures: dict) -> tuple[float, float]:
 def reference(files: list[Path]) -> dict:
     """The split (its seeds and distinct beliefs), the baselines' and the shipped network's figures on
     the validation and test beliefs of the same split as every run."""
-    from planning.baselines import most_mass_scores, uncertain_scores
-    from planning.scoreboard import constant_scores, most_often_best
-    from planning.training import Trainer, TrainSettings, distinct
-    from planning.voimodel import CNNVOI, load_checkpoint
+    from planning.learned.model import CNNVOI, load_checkpoint
+    from planning.learned.scoreboard import constant_scores, most_often_best
+    from planning.learned.training import Trainer, TrainSettings, distinct
+    from planning.questions.baselines import most_mass_scores, uncertain_scores
     from sim.environments.settings import EpisodeSettings
     from sim.sweeps.runner import episode
 

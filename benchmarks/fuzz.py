@@ -1,5 +1,5 @@
 """The commands fuzzed: random option values, and random byte flips of a scene file, a checkpoint and
-a dataset, fed to `sim.run`, `sim.dataset`, `sim.evaluate` and `planning.train`. Every case must end
+a dataset, fed to `sim.run`, `sim.dataset`, `sim.evaluate` and `sim.train`. Every case must end
 with exit status 0, 1, 2 or 130, print no traceback, and leave every file it was not asked to
 write as it was (bad input, exit 2: no file at all created or changed, MuJoCo's log included).
 
@@ -29,9 +29,9 @@ from sim.sweeps.runner import Backend, run_sweep
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = ROOT / "assets" / "scenes"
 MODEL = ROOT / "assets" / "models" / "fleming_depth1.pt"
-TINY = (15, 18)  # the grid of the small dataset planning.train is given (the grid world's)
+TINY = (15, 18)  # the grid of the small dataset sim.train is given (the grid world's)
 OLD = b'{"old": true}\n'
-COMMANDS = ("sim.run", "sim.run", "sim.run", "sim.dataset", "sim.evaluate", "planning.train")
+COMMANDS = ("sim.run", "sim.run", "sim.run", "sim.dataset", "sim.evaluate", "sim.train")
 CI_CASES = 24  # the test's share (tests/test_fuzz.py)
 FULL_CASES = 500
 
@@ -167,8 +167,8 @@ def make_case(seed: int) -> Plan:
 
 def write_tiny_dataset(path: Path, beliefs: int = 24, episodes: int = 8) -> None:
     """A small dataset as sim.dataset writes one (random beliefs and labels on a 15 x 18 grid, three
-    questions), for planning.train to train on in a second."""
-    from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset
+    questions), for sim.train to train on in a second."""
+    from planning.learned.data import FORMAT, FORMAT_VERSION, VOIDataset
 
     rng = np.random.default_rng(0)
     b = rng.random((beliefs, *TINY)).astype(np.float32)

@@ -22,8 +22,8 @@ from estimation.guards import PROFILES
 from estimation.motion import motion_model
 from estimation.semantic import Dictionary, HumanErrorModel
 from estimation.trust import Reliability, TrustBelief, fitted_accuracy
-from planning.schedulers import ExactVOIScheduler
-from planning.trust import TrustingScheduler, with_likelihoods
+from planning.questions.trust import TrustingScheduler, with_likelihoods
+from planning.voi.schedulers import ExactVOIScheduler
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import EpisodeResult, StepRecord

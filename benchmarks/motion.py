@@ -14,7 +14,7 @@ from benchmarks._timing import median_ms
 from estimation.calibration import coverage, randomised_level, true_cell, truth_log_p
 from estimation.grid import Grid
 from estimation.motion import MotionModel, RandomWalk, build_transition, motion_model
-from planning.robber import RandomGoalRobber
+from planning.motion.robber import RandomGoalRobber
 from world.scenes import load_scene
 from world.simulation import World
 

@@ -2,8 +2,8 @@
 (the paper's 16, a documented 32 of the testbed's, the testbed's 68), depth T in {1, 2, 3}; peak
 memory; the break-even point; and the figure docs/scaling.png.
 
-Exact: the batched kernel (planning.voi_batched, depth 3 pruned, the exact scheduler's at more than
-16 questions) and planning.voi's (the 16-question scheduler's); a cell that would take more than
+Exact: the batched kernel (planning.voi.batched, depth 3 pruned, the exact scheduler's at more than
+16 questions) and planning.voi.exact's (the 16-question scheduler's); a cell that would take more than
 LIMIT_S is estimated from a measured sample and marked so. CNN: the paper's reward formulation with
 one action map per question (the question's own likelihood map, a `sensor` map: it takes any
 number of questions without a new output layer) and the policy formulation (one output per
@@ -35,10 +35,10 @@ from benchmarks._voi_kernels import (
     reference_depth3_ms_estimated,
     timed,
 )
-from planning.voi import ExactVOI
-from planning.voi_batched import BatchedVOI
-from planning.voimodel import CNNVOI, TrainedModel
-from planning.voinet import NetConfig, VOINet
+from planning.learned.model import CNNVOI, TrainedModel
+from planning.learned.network import NetConfig, VOINet
+from planning.voi.batched import BatchedVOI
+from planning.voi.exact import ExactVOI
 from world.files import write_atomic
 
 SIZES = (16, 32, 68)
@@ -96,7 +96,7 @@ def _break_even(exact: dict[int, float], cnn: dict[int, float]) -> float | str:
 
 
 def _reference(figures: dict, n: int, depth: int) -> float:
-    """planning.voi's time of a cell, measured or estimated."""
+    """planning.voi.exact's time of a cell, measured or estimated."""
     key = f"n{n}_T{depth}"
     return float(figures.get(f"reference_ms:{key}", figures.get(f"reference_ms_estimated:{key}", math.nan)))
 
@@ -111,7 +111,12 @@ def _figure(figures: dict) -> None:
         guessed = [n for n in SIZES if f"reference_ms_estimated:n{n}_T{depth}" in figures]
         note = f", estimated at n = {', '.join(map(str, guessed))}" if guessed else ""
         ax.plot(
-            SIZES, ref, "x:", color=colours[depth], alpha=0.6, label=f"exact, planning.voi (T={depth}{note})"
+            SIZES,
+            ref,
+            "x:",
+            color=colours[depth],
+            alpha=0.6,
+            label=f"exact, planning.voi.exact (T={depth}{note})",
         )
     for formulation, style in (("reward", "s--"), ("policy", "d--")):
         cnn = [figures[f"cnn_{formulation}_ms:n{n}"] for n in SIZES]

@@ -1,7 +1,9 @@
 """Search quality: seeded Fleming episodes per scheduler; capture rate and time to capture, with 95%
-bootstrap intervals, each row's mean as a ratio to the perfect-information reference (`oracle`), the
-scheduler's decision time, and seed-paired comparisons (wins, losses, ties, sign test, the paired
-mean difference with its interval) against the lone robot (`none`) and the best cheap baseline."""
+bootstrap intervals, each row's mean as a ratio to the perfect-information reference (`oracle`) and
+its share of the gap from the lone robot (`none`) to the clairvoyant question asker that it closes,
+the scheduler's decision time, and seed-paired comparisons (wins, losses, ties, sign test, the paired
+mean difference with its interval) against the lone robot and the best cheap baseline. The seeds on
+which any row catches the robber sooner than the oracle are listed (`oracle_beaten_on`)."""
 
 from __future__ import annotations
 
@@ -11,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from planning.capture_planning import PlanSettings
-from planning.schedulers import scheduler_label
+from planning.problems.capture import PlanSettings
+from planning.registry import scheduler_label, spec
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
@@ -22,6 +24,8 @@ from world.cli import UsageError
 VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "default": (None, None),
     "oracle": ("oracle", 1),
+    "all-questions": ("all-questions", 1),
+    "clairvoyant": ("clairvoyant", 1),
     "plan": ("plan", 1),
     "decision": ("decision", 1),
     "decision-goal": ("decision-goal", 1),
@@ -49,7 +53,9 @@ TESTBED_ROWS = " 68"  # a row named so asks the testbed's 68 questions (sim.run 
 # any machine (its decision times are still measured).
 PLAN_SETTINGS = PlanSettings(budget_s=None, simulations=500)
 DEFAULT = "default"
-REFERENCE = "oracle"  # the limit: a cop whose belief is the robber's true cell at every step
+REFERENCE = "oracle"  # the limit: a cop that knows where the robber is and drives to intercept it
+CEILING = "clairvoyant"  # the best of one question a period: share_of_gap is measured up to it
+LONE = "none"  # the lone robot: share_of_gap is measured from it
 # cheap schedulers to beat, with either question set
 BASELINES = ("random", "uncertain", "likely-room", "most-mass", "uncertain 68", "likely-room 68", "random 68")
 # Run unless --schedulers says otherwise; exact T=3 (about 1.4 s a decision) only when named.
@@ -71,9 +77,10 @@ class SearchJob:
 
 def row_questions(name: str) -> str | None:
     """The question set a row asks: the testbed's 68 for a row named '... 68', the scenario's default
-    for the default row (the testbed's 68 in Fleming, since they catch sooner: "decision 68" against
-    "decision"), else the paper's 16."""
-    if name == DEFAULT:
+    for the default row and the references (the testbed's 68 in Fleming, since they catch sooner:
+    "decision 68" against "decision"), else the paper's 16."""
+    scheduler = VARIANTS[name][0]
+    if name == DEFAULT or (scheduler is not None and spec(scheduler).reference):
         return None
     return "testbed" if name.endswith(TESTBED_ROWS) else "paper"
 
@@ -176,10 +183,45 @@ def statistics(rows: list[dict], names: list[str]) -> tuple[dict, dict]:
         entry["decision_ms"] = decision_times(rows, name)
         mean = entry["mean_capture_step"]
         entry["ratio_to_oracle"] = round(mean / limit, 3) if mean is not None and limit else None
+        entry["share_of_gap"] = share_of_gap(per, name)
         for key, other in (("vs_none", "none"), ("vs_best_baseline", best)):
             if other is not None and other in steps and other != name:
                 entry[key] = {"second": other, **paired_comparison(steps[name], steps[other])}
     return per, paired
+
+
+def share_of_gap(per: dict, name: str) -> float | None:
+    """(none - row) / (none - clairvoyant) in mean capture step on the same seeds: 0 for the lone
+    robot, 1 for the clairvoyant; None unless both references ran and every episode was caught (a
+    mean over caught episodes only is not comparable)."""
+    rows = [per.get(n) for n in (LONE, CEILING, name)]
+    if any(r is None or r["capture_rate"] < 1.0 for r in rows):
+        return None
+    lone, ceiling, mine = (r["mean_capture_step"] for r in rows)  # type: ignore[index]
+    return round((lone - mine) / (lone - ceiling), 3) if lone != ceiling else None
+
+
+def oracle_beaten_on(rows: list[dict], names: list[str]) -> list[dict]:
+    """The seeds on which some row catches the robber sooner than the oracle (or the oracle misses
+    and some row catches): each with the oracle's step and the rows that beat it, with theirs."""
+    if REFERENCE not in names:
+        return []
+    steps = {name: dict(zip(seeds_of(rows, name), capture_steps(rows, name), strict=True)) for name in names}
+    beaten = []
+    for seed, limit in steps[REFERENCE].items():
+        sooner = {}
+        for name, s in steps.items():
+            mine = s.get(seed)
+            if name != REFERENCE and mine is not None and (limit is None or mine < limit):
+                sooner[name] = mine
+        if sooner:
+            beaten.append({"seed": seed, "oracle": limit, "sooner": sooner})
+    return beaten
+
+
+def seeds_of(rows: list[dict], name: str) -> list[int]:
+    """One scheduler's seeds, in order (the order of `capture_steps`)."""
+    return sorted(r["seed"] for r in rows if r["scheduler"] == name)
 
 
 def parse_schedulers(text: str | None) -> list[str]:
@@ -241,6 +283,7 @@ def figures_from(rows: list[dict], names: list[str], seeds: int, first_seed: int
         "best_baseline": best_baseline(per),
         "bootstrap": {"level": LEVEL, "method": "percentile", "resamples": RESAMPLES, "seed": BOOTSTRAP_SEED},
         "schedulers": per,
+        "oracle_beaten_on": oracle_beaten_on(rows, names),
         "paired": paired,
         "table": table,
     }

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from planning.mpc import MPCSolution
+from planning.motion.mpc import MPCSolution
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 

@@ -1,7 +1,7 @@
 """Exact VOI of one decision on a Fleming belief: time at depths 1-3 and peak memory at depth 3.
 
-`--questions testbed`: the testbed's 68 questions, timed with the batched kernel (planning.voi_batched,
-depth 3 pruned) and, as before, with planning.voi's (its depth 3 estimated from a sample)."""
+`--questions testbed`: the testbed's 68 questions, timed with the batched kernel (planning.voi.batched,
+depth 3 pruned) and, as before, with planning.voi.exact's (its depth 3 estimated from a sample)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from benchmarks._timing import median_ms
 from estimation.grid import Grid
-from planning.voi import ExactVOI, Predict
+from planning.voi.exact import ExactVOI, Predict
 from world.scenes import load_scene
 
 N_Q = 5  # motion steps between two questions (paper)
@@ -177,7 +177,7 @@ def _rss_figures() -> dict[str, float]:
     code = (
         "import json\n"
         "from benchmarks.voi import setup\n"
-        "from planning.voi import ExactVOI\n"
+        "from planning.voi.exact import ExactVOI\n"
         "def status(key):\n"
         "    line = [s for s in open('/proc/self/status') if s.startswith(key)][0]\n"
         "    return int(line.split()[1])\n"
@@ -201,9 +201,10 @@ def _rss_figures() -> dict[str, float]:
 
 
 def _batched_figures(p_yes: np.ndarray, belief: np.ndarray, results: dict, quick: bool) -> dict:
-    """The batched kernel on the same decision: its times and its largest difference from planning.voi."""
+    """The batched kernel on the same decision: its times and its largest difference from the
+    plain kernel (planning.voi.exact)."""
     from estimation.motion import motion_model
-    from planning.voi_batched import BatchedVOI
+    from planning.voi.batched import BatchedVOI
 
     motion = motion_model(Grid.for_layout(load_scene("fleming").layout))
     out: dict[str, object] = {}
@@ -221,7 +222,7 @@ def _batched_figures(p_yes: np.ndarray, belief: np.ndarray, results: dict, quick
 
 
 def run_testbed(quick: bool) -> dict:
-    """The 68 questions: the batched kernel (T1_ms, T2_ms, T3_ms) and planning.voi's (before_*)."""
+    """The 68 questions: the batched kernel (T1_ms, T2_ms, T3_ms) and planning.voi.exact's (before_*)."""
     import torch
 
     from benchmarks._voi_kernels import (
@@ -230,13 +231,13 @@ def run_testbed(quick: bool) -> dict:
         reference_depth3_ms_estimated,
         timed,
     )
-    from planning.voi_batched import BatchedVOI
+    from planning.voi.batched import BatchedVOI
 
     torch.set_num_threads(1)
     d = fleming_decision("testbed")
     figures: dict[str, object] = {
         "n_questions": len(d.queries),
-        "kernel": "planning.voi_batched.BatchedVOI (torch, CPU)",
+        "kernel": "planning.voi.batched.BatchedVOI (torch, CPU)",
     }
     before = {}
     for depth, repeats in zip((1, 2), (5, 2) if quick else (30, 5), strict=True):
@@ -265,8 +266,8 @@ def run_testbed(quick: bool) -> dict:
         "the wall time of a quiet machine; on a shared one the wall time holds the waits for a core too)"
     )
     figures["before_T3_method"] = (
-        "planning.voi.ExactVOI: the first level measured, 2 of its 2 n nodes expanded through the last two "
-        "levels and scaled to all 2 n"
+        "planning.voi.exact.ExactVOI: the first level measured, 2 of its 2 n nodes expanded through the "
+        "last two levels and scaled to all 2 n"
     )
     return figures
 
@@ -277,7 +278,7 @@ def _prediction_figures(d, quick: bool) -> dict:  # type: ignore[no-untyped-def]
     import torch
 
     from benchmarks._voi_kernels import timed
-    from planning.voi_batched import BatchedVOI
+    from planning.voi.batched import BatchedVOI
 
     rng = np.random.default_rng(0)
     columns = rng.random((d.grid.size, len(d.queries) + 1)).astype(np.float32)

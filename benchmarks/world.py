@@ -8,8 +8,8 @@ import numpy as np
 
 from benchmarks._timing import median_ms
 from estimation.grid import Grid
-from planning.navigation import Navigator
-from planning.robber import RandomGoalRobber
+from planning.motion.navigation import Navigator
+from planning.motion.robber import RandomGoalRobber
 from world import names
 from world.scenes import load_scene
 from world.simulation import World

@@ -18,7 +18,7 @@ LOG_P_FLOOR = 1e-300  # log p of an (impossible) zero-probability true cell is l
 def true_cell(grid: Grid, point: tuple[float, float] | np.ndarray) -> tuple[int, int]:
     """The grid cell containing `point`; when that cell is infeasible or off the grid, the feasible
     cell nearest to it (Euclidean distance in cells, first in row-major order on ties): the same
-    snapping as planning.paths.PathPlanner.nearest_feasible_cell, done here without planning."""
+    snapping as planning.motion.paths.PathPlanner.nearest_feasible_cell, done here without planning."""
     p = np.asarray(point, dtype=float)[:2]
     row = int(np.floor((p[1] - grid.origin[1]) / grid.resolution))
     col = int(np.floor((p[0] - grid.origin[0]) / grid.resolution))

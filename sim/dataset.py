@@ -3,7 +3,7 @@ the exact VOI of every question at depth 1 and at depth T: the learned estimator
 
 With `--labels decision` (a scene with a cop) each episode ends at the capture and every belief also
 gets the decision VOI of every question (the seconds its answer is expected to save the cop's search,
-planning/decision_voi.py) for the cop where it stands and at `--cop-samples` other places drawn from
+planning/voi/decision.py) for the cop where it stands and at `--cop-samples` other places drawn from
 its reachable goal cells, with the cop's reach at each: the data of the `cnn-decision` scheduler."""
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS
-from planning.voi_data import (
+from planning.learned.data import (
     FORMAT,
     FORMAT_VERSION,
     DatasetError,
@@ -28,6 +27,7 @@ from planning.voi_data import (
     load_dataset,
     select_questions,
 )
+from planning.registry import SCHEDULERS
 from sim.environments.by_scenario import Environment, exact_voi
 from sim.environments.episode import Episode
 from sim.environments.scenarios import scenario, scenario_names
@@ -96,7 +96,7 @@ def record_decision_labels(
     """`record_labels` until the capture, each belief with its decision labels: the decision VOI of
     every question and the cop's reach, where the cop stands (pose sample 0) and at `cop_samples`
     reachable goal cells drawn by `rng` (samples 1..k; the belief and entropy labels repeated)."""
-    from planning.search_tour import SearchTour, tour_values
+    from planning.voi.tour import SearchTour, tour_values
 
     context = env.search_context  # type: ignore[union-attr]
     tour = SearchTour(context)
@@ -291,7 +291,7 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
         raise UsageError("--model goes with the cnn scheduler in --schedulers, and it needs one")
     model, drive_depth = None, 1
     if args.model is not None:
-        from planning.voimodel import load_checkpoint
+        from planning.learned.model import load_checkpoint
 
         model, drive_depth = str(args.model), load_checkpoint(args.model).config.depth  # read once
     seeds = range(args.seed, args.seed + args.episodes)
@@ -434,7 +434,7 @@ def select(prog: str, args: argparse.Namespace) -> int:
 def question_maps(env: Environment) -> np.ndarray | None:
     """Each question's P(yes | cell) map, (n, rows, cols), when the questions do not fit the reward
     network's strip of question nodes (the testbed's 68): its action maps; else None."""
-    from planning.voinet import nodes_fit  # torch: on demand
+    from planning.learned.network import nodes_fit  # torch: on demand
 
     if nodes_fit(len(env.queries), env.grid.shape[1]):
         return None

@@ -3,7 +3,7 @@
 Episodes on seeds S .. S+N-1 are driven by the named scheduler; at every question time the CNN's
 choice is compared with exact VOI of depth T on the same belief, and both are timed there. The
 choice figures count each distinct belief once (every episode starts from the same prior) and stand
-beside the cheap baselines' on the same beliefs (`planning.scoreboard`).
+beside the cheap baselines' on the same beliefs (`planning.learned.scoreboard`).
 """
 
 from __future__ import annotations
@@ -20,10 +20,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planning.baselines import most_mass_scores, uncertain_scores
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS
-from planning.scoreboard import baseline_board, belief_key, choice_quality, first_of_each, most_often_best
+from planning.learned.scoreboard import (
+    baseline_board,
+    belief_key,
+    choice_quality,
+    first_of_each,
+    most_often_best,
+)
+from planning.questions.baselines import most_mass_scores, uncertain_scores
+from planning.registry import SCHEDULERS
 from sim.environments.by_scenario import exact_voi
 from sim.environments.episode import network_question_set, scenario_question_set
 from sim.environments.scenarios import scenario, scenario_names
@@ -44,7 +50,7 @@ from world.files import OutputError, PendingFile, is_folder, json_writer
 from world.layout import DEFAULT_QUESTIONS
 
 if TYPE_CHECKING:
-    from planning.voimodel import CNNVOI
+    from planning.learned.model import CNNVOI
 
 MAX_TRIALS = 100_000  # a sweep's jobs are listed up front
 
@@ -76,7 +82,7 @@ def _settings(trial: Trial) -> EpisodeSettings:
 @functools.cache
 def _comparer(path: str) -> CNNVOI:
     """This process's network from `path`, read once for all its trials."""
-    from planning.voimodel import CNNVOI, load_checkpoint
+    from planning.learned.model import CNNVOI, load_checkpoint
 
     return CNNVOI(load_checkpoint(path))
 
@@ -224,7 +230,7 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
 
 def check_model(trial: Trial) -> None:
     """ModelError (one line) unless the checkpoint reads and fits the scene and depth."""
-    from planning.voimodel import load_checkpoint
+    from planning.learned.model import load_checkpoint
 
     settings = EpisodeSettings(steps=1, scheduler="none", voi_depth=trial.depth, questions=trial.questions)
     env = episode(settings, trial.scene)

@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from estimation.belief import entropy
-from planning.voi import ExactVOI
+from planning.voi.exact import ExactVOI
 from sim.environments.by_scenario import open_episode
 from sim.environments.episode import Observation
 from sim.environments.scenarios import SCENARIOS, Scenario

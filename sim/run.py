@@ -13,9 +13,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from estimation.guards import PROFILES
-from planning.capture_planning import PlanSettings
 from planning.errors import ModelError
-from planning.schedulers import SCHEDULERS, scheduler_label
+from planning.problems.capture import PlanSettings
+from planning.registry import SCHEDULERS, registered, scheduler_label, spec
 from sim.environments.by_scenario import Environment, open_episode
 from sim.environments.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
@@ -354,11 +354,11 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Enviro
 
     try:
         chosen: Scenario = scenario(args.scene)
-        learned = ("cnn", "cnn-decision", "amdp")
-        if args.model is not None and (settings.scheduler or chosen.scheduler) not in learned:
+        if args.model is not None and spec(settings.scheduler or chosen.scheduler).checkpoint is None:
+            readers = registered(checkpoint="network") + registered(checkpoint="policy")
             raise UsageError(
-                "--model is the cnn or cnn-decision scheduler's checkpoint or the amdp scheduler's "
-                "policy; it needs --scheduler cnn, cnn-decision or amdp"
+                f"--model is the checkpoint or policy file of a scheduler that reads one; it needs "
+                f"--scheduler {', '.join(readers[:-1])} or {readers[-1]}"
             )
         if chosen.kind != "search" and (args.guard != "model" or args.learn_guard):
             raise UsageError(f"--guard and --learn-guard need a search scenario, not {chosen.name!r}")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from planning.amdp import (
+from planning.planners.amdp import (
     AMDPSettings,
     BeliefFeatures,
     MassFeatures,
@@ -114,7 +114,8 @@ def test_the_policy_file_round_trips_and_refuses_what_does_not_fit(tmp_path: Pat
 def test_the_amdp_scheduler_asks_the_policys_camera(tmp_path: Path) -> None:
     from estimation.queries import Query, QuerySet
     from planning.errors import ModelError
-    from planning.schedulers import SchedulerInputs, make_scheduler
+    from planning.questions.interface import SchedulerInputs
+    from planning.registry import make_scheduler
 
     f = BeliefFeatures(n_cells=6, entropy_bins=3)
     rng = np.random.default_rng(1)

@@ -11,16 +11,17 @@ import pytest
 
 from estimation.belief import update
 from estimation.queries import Query, QuerySet
-from planning.baselines import (
+from planning.questions.baselines import (
     LikelyRoomScheduler,
     UncertainScheduler,
     most_mass_scores,
     p_yes_under,
     uncertain_scores,
 )
-from planning.decision_voi import DecisionVOIScheduler, decision_values
-from planning.schedulers import SchedulerInputs, make_scheduler
-from planning.search_tour import SearchTour, tour_values
+from planning.questions.interface import SchedulerInputs
+from planning.registry import make_scheduler
+from planning.voi.decision import DecisionVOIScheduler, decision_values
+from planning.voi.tour import SearchTour, tour_values
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 

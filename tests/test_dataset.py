@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planning.voi import ExactVOI
-from planning.voi_data import DatasetError, VOIDataset, load_dataset
+from planning.learned.data import DatasetError, VOIDataset, load_dataset
+from planning.voi.exact import ExactVOI
 from sim.dataset import main
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
@@ -20,7 +20,7 @@ ARGS += ["--questions", "paper"]
 
 
 def assert_labels_are_plain_voi(data: VOIDataset, env: Episode) -> None:
-    """Each stored belief's labels against planning.voi's plain enumeration at depths 1 and 2 (the
+    """Each stored belief's labels against planning.voi.exact's plain enumeration at depths 1 and 2 (the
     oracle; float32 rounding apart)."""
     myopic = ExactVOI(env.queries)
     deep = ExactVOI(env.queries, env.predict_period, 2)
@@ -59,7 +59,7 @@ def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> N
 
 def test_testbed_labels_are_the_plain_kernels_voi_of_all_68(tmp_path: Path) -> None:
     """The default question set in Fleming, the testbed's 68: every one labelled by the batched kernel;
-    planning.voi's plain enumeration of the same beliefs is the oracle (float32 rounding apart)."""
+    planning.voi.exact's plain enumeration of the same beliefs is the oracle (float32 rounding apart)."""
     out = tmp_path / "voi68.npz"
     args = ["--episodes", "1", "--steps", "6", "--depth", "2", "--schedulers", "exact", "--workers", "1"]
     assert main([*args, "--out", str(out), "--quiet"]) == 0
@@ -79,7 +79,7 @@ def test_the_papers_16_selected_from_the_testbeds_68_are_their_plain_voi(
     tmp_path: Path, dataset_file: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """`--from`: the paper's 16 are among the testbed's 68, and a question's myopic VOI does not
-    depend on the others, so the 16's labels are the 68's columns: planning.voi's plain enumeration
+    depend on the others, so the 16's labels are the 68's columns: planning.voi.exact's plain enumeration
     with the 16's own likelihoods is the oracle. The result is depth 1 (a deep label is of a
     sequence among all 68) with the node strip's action maps (no sensor maps)."""
     wide, narrow = tmp_path / "voi68.npz", tmp_path / "voi16.npz"

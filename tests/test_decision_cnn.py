@@ -12,12 +12,14 @@ import pytest
 import torch
 
 from planning.errors import ModelError
-from planning.schedulers import SchedulerInputs, make_scheduler
-from planning.search_tour import SearchTour, tour_values
-from planning.training import Trainer, TrainSettings
-from planning.voi_data import DatasetError, load_dataset
-from planning.voimodel import CNNVOI, load_checkpoint, save_checkpoint
-from planning.voinet import NetConfig, VOINet, input_images
+from planning.learned.data import DatasetError, load_dataset
+from planning.learned.encoding import input_images
+from planning.learned.model import CNNVOI, load_checkpoint, save_checkpoint
+from planning.learned.network import NetConfig, VOINet
+from planning.learned.training import Trainer, TrainSettings
+from planning.questions.interface import SchedulerInputs
+from planning.registry import make_scheduler
+from planning.voi.tour import SearchTour, tour_values
 from sim.dataset import main as dataset_main
 from sim.environments.episode import Episode
 from sim.environments.scenarios import SCENARIOS

@@ -602,7 +602,7 @@ def test_the_text_holds_the_figures_of_its_json(claim: Claim) -> None:
 
 
 def test_the_shipped_depth3_row_is_the_checkpoints_own_record() -> None:
-    from planning.voimodel import load_checkpoint
+    from planning.learned.model import load_checkpoint
 
     v = load_checkpoint(ROOT / "assets/models/fleming_depth3.pt").metadata["validation"]
     v = json.loads(v) if isinstance(v, str) else v

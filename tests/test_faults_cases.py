@@ -20,7 +20,7 @@ import pytest
 import torch
 
 from planning.errors import ModelError
-from planning.voimodel import load_checkpoint
+from planning.learned.model import load_checkpoint
 from sim.dataset import main as dataset_main
 from sim.evaluate import main as evaluate_main
 from sim.experiments.__main__ import main as experiments_main
@@ -181,7 +181,7 @@ def test_a_name_too_long_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "File name too long" in err
     err = one_line_exit(run_main, ["--steps", "1", "--plots", str(tmp_path / ("p" * 256))], capsys)
     assert "File name too long" in err  # found by the fuzzer (seed 180): a traceback
-    from planning.train import main as train_main
+    from sim.train import main as train_main
 
     err = one_line_exit(train_main, ["--data", str(long), "--out", str(tmp_path / "m.pt")], capsys)
     assert "does not exist" in err  # found by the fuzzer (seed 409): a traceback
@@ -434,7 +434,7 @@ def test_ray_at_an_address_that_is_no_cluster_is_one_line_and_quick(
     assert capfd.readouterr().err == ""  # none of Ray's warning lines
 
 
-# --- planning.train's checkpoint on a full disk ------------------------------------------------------
+# --- sim.train's checkpoint on a full disk ------------------------------------------------------
 
 
 def test_a_checkpoint_that_cannot_be_written_is_one_line_and_exit_1(tmp_path: Path) -> None:
@@ -453,14 +453,14 @@ def test_a_checkpoint_that_cannot_be_written_is_one_line_and_exit_1(tmp_path: Pa
         "import resource, signal, sys\n"
         "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
         "resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))\n"
-        "from planning.train import main\n"
+        "from sim.train import main\n"
         f"sys.exit(main(['--data', {str(data)!r}, '--epochs', '1', '--hidden', '8', '--out', {str(out)!r}, "
         "'--quiet']))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 1, done.stderr
     assert done.stderr.strip().splitlines() == [
-        f"python -m planning.train: error: cannot write {out}: File too large"
+        f"python -m sim.train: error: cannot write {out}: File too large"
     ]
     assert out.read_bytes() == b"the old checkpoint\n" and sorted(tmp_path.iterdir()) == [data, out]
 

@@ -18,14 +18,8 @@ from gymnasium.utils.env_checker import check_env
 from estimation.detector import detect_in_view
 from estimation.grid import Grid
 from estimation.patches import CameraReports, camera_queries, in_patch, patch_maps
-from planning.voinet import (
-    PADDING_ROWS,
-    NetConfig,
-    VOINet,
-    belief_images,
-    question_images,
-    trunk_for,
-)
+from planning.learned.encoding import PADDING_ROWS, belief_images, question_images
+from planning.learned.network import NetConfig, VOINet, trunk_for
 from sim.environments.by_scenario import open_episode
 from sim.environments.gridworld import GridworldEpisode, camera_frame_size
 from sim.environments.scenarios import SCENARIOS
@@ -325,7 +319,7 @@ def test_the_experiments_smoke_run(
 
 
 def test_a_random_cameras_expected_figures_are_the_mean_over_fixed_cameras() -> None:
-    from planning.scoreboard import choice_quality, constant_scores
+    from planning.learned.scoreboard import choice_quality, constant_scores
     from sim.experiments.agreement import label_statistics, random_quality
 
     rng = np.random.default_rng(5)

@@ -15,8 +15,8 @@ from estimation.motion import RandomWalk, motion_model
 from estimation.queries import Query, QuerySet
 from estimation.semantic import Dictionary, HumanErrorModel, SimulatedHuman
 from estimation.trust import Reliability, TrustBelief
-from planning.schedulers import ExactVOIScheduler
-from planning.trust import TrustingScheduler
+from planning.questions.trust import TrustingScheduler
+from planning.voi.schedulers import ExactVOIScheduler
 from sim.environments.episode import run_episode
 from sim.environments.settings import EpisodeSettings
 from sim.run import main

@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import sim.gym_env  # registers the deepvoi/* ids
 from estimation.belief import entropy
-from planning.voi import ExactVOI
+from planning.voi.exact import ExactVOI
 from sim.environments.scenarios import SCENARIOS
 from sim.environments.settings import EpisodeSettings
 from sim.gym_env import SearchEnv, env_id

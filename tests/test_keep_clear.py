@@ -9,9 +9,9 @@ from dataclasses import replace
 import numpy as np
 
 from estimation.grid import Grid
-from planning.cop import CopSettings
-from planning.paths import PathPlanner
-from planning.robber import RandomGoalRobber, RobberSettings
+from planning.motion.cop import CopSettings
+from planning.motion.paths import PathPlanner
+from planning.motion.robber import RandomGoalRobber, RobberSettings
 from sim.environments.episode import run_episode
 from sim.environments.settings import EpisodeSettings
 from world.scenes import Scene

@@ -21,7 +21,20 @@ SIM_PARTS = {
     "sweeps": {"environments", "sweeps"},
     "person": {"environments", "outputs", "person"},
 }
+# Inside planning/, each job's folder and the folders it may import (a solver in planners/ imports nothing
+# of the problems it is run on); planning/errors.py is imported by every part, and planning/registry.py
+# (the table of schedulers) by none.
+PLANNING_PARTS = {
+    "motion": {"motion"},
+    "questions": {"motion", "questions"},
+    "voi": {"motion", "questions", "voi"},
+    "learned": {"motion", "questions", "learned"},
+    "planners": {"questions", "planners"},
+    "problems": {"motion", "questions", "voi", "planners", "problems"},
+}
+PLANNING_TOP = {"errors", "registry"}  # the modules at planning/'s top (besides __init__.py)
 MAX_FUNCTION_LINES = 60
+MAX_PLANNING_MODULE_LINES = 400
 
 
 def _modules(package: str) -> list[Path]:
@@ -63,7 +76,7 @@ def test_imports_point_downward_only(package: str) -> None:
 
 def test_the_layer_check_would_catch_an_upward_import(tmp_path: Path) -> None:
     bad = tmp_path / "bad.py"
-    bad.write_text("from sim.environments.episode import Episode\nimport planning.voi\n")
+    bad.write_text("from sim.environments.episode import Episode\nimport planning.voi.exact\n")
     assert _imported_packages(bad) & set(LAYERS) == {"sim", "planning"}
 
 
@@ -81,6 +94,37 @@ def test_the_sim_check_would_catch_a_part_importing_a_command(tmp_path: Path) ->
     bad.write_text("from sim import run\nfrom sim.person import guard\nimport sim.environments.task\n")
     assert _sim_parts_imported(bad) == {"top", "person", "environments"}
     assert _sim_parts_imported(bad) - SIM_PARTS["outputs"] == {"top", "person"}
+
+
+def _planning_parts_imported(path: Path) -> set[str]:
+    return {m.split(".")[1] for m in _imported_modules(path) if m.startswith("planning.")}
+
+
+@pytest.mark.parametrize("part", sorted(PLANNING_PARTS))
+def test_each_part_of_planning_imports_only_the_parts_it_builds_on(part: str) -> None:
+    folder = ROOT / "planning" / part
+    assert any(folder.glob("*.py")), f"planning/{part}/ holds no module"
+    for path in sorted(folder.rglob("*.py")):
+        beyond = _planning_parts_imported(path) - PLANNING_PARTS[part] - {"errors"}
+        assert not beyond, f"{path.relative_to(ROOT)} imports planning's part(s) {sorted(beyond)}"
+
+
+def test_planning_is_folders_by_job_with_small_modules() -> None:
+    top = {p.stem for p in (ROOT / "planning").glob("*.py")} - {"__init__"}
+    folders = {p.name for p in (ROOT / "planning").iterdir() if p.is_dir() and p.name != "__pycache__"}
+    assert top == PLANNING_TOP and folders == set(PLANNING_PARTS)
+    long = [
+        f"{p.relative_to(ROOT)} ({n} lines)"
+        for p in _modules("planning")
+        if (n := len(p.read_text().splitlines())) > MAX_PLANNING_MODULE_LINES
+    ]
+    assert not long, "planning modules over 400 lines: " + "; ".join(long)
+
+
+def test_the_planning_check_would_catch_a_solver_importing_its_problem(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.py"
+    bad.write_text("from planning.problems.capture import CaptureProblem\nimport planning.motion.paths\n")
+    assert _planning_parts_imported(bad) - PLANNING_PARTS["planners"] == {"problems", "motion"}
 
 
 @pytest.mark.parametrize("package", ["world", "estimation", "planning"])

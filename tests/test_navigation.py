@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from estimation.grid import Grid
-from planning.mpc import MPC, MPCSettings
-from planning.navigation import Navigator
-from planning.paths import PathPlanner, Polyline, path_length
+from planning.motion.mpc import MPC, MPCSettings
+from planning.motion.navigation import Navigator
+from planning.motion.paths import PathPlanner, Polyline, path_length
 from world.simulation import World
 
 ROOMS = ("Study", "Library", "Kitchen", "Billiard Room", "Dining Room", "Hallway")

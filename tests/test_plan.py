@@ -15,8 +15,9 @@ import pytest
 from estimation.camera import CameraSensor
 from estimation.grid import Grid
 from estimation.motion import RandomWalk, motion_model
-from planning.belief_planner import POMCP, MCTSSettings, Outcome
-from planning.capture_planning import (
+from planning.motion.paths import PathPlanner
+from planning.planners.pomcp import POMCP, MCTSSettings, Outcome
+from planning.problems.capture import (
     CameraAbstraction,
     CaptureProblem,
     CopPaths,
@@ -24,8 +25,8 @@ from planning.capture_planning import (
     TransitionSampler,
     candidate_goals,
 )
-from planning.paths import PathPlanner
-from planning.schedulers import SchedulerInputs, make_scheduler
+from planning.questions.interface import SchedulerInputs
+from planning.registry import make_scheduler
 
 ROOT = Path(__file__).resolve().parent.parent
 

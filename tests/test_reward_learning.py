@@ -1,6 +1,6 @@
 """Reward learning as the paper's Fleming network: its input image built by hand, its class edges and
 two-hot targets against hand-computed cases, validation and test splits that count each distinct
-belief once, and `python -m planning.train` training it end to end on a tiny dataset."""
+belief once, and `python -m sim.train` training it end to end on a tiny dataset."""
 
 from __future__ import annotations
 
@@ -11,21 +11,14 @@ import numpy as np
 import pytest
 import torch
 
-from planning.scoreboard import belief_key
-from planning.train import main as train_main
-from planning.training import Trainer, TrainSettings
-from planning.voi_data import FORMAT, FORMAT_VERSION, VOIDataset, load_dataset
-from planning.voimodel import CNNVOI, load_checkpoint
-from planning.voinet import (
-    N_CLASSES,
-    NetConfig,
-    VOINet,
-    belief_images,
-    quantile_edges,
-    question_images,
-    two_hot,
-)
+from planning.learned.data import FORMAT, FORMAT_VERSION, VOIDataset, load_dataset
+from planning.learned.encoding import N_CLASSES, belief_images, quantile_edges, question_images, two_hot
+from planning.learned.model import CNNVOI, load_checkpoint
+from planning.learned.network import NetConfig, VOINet
+from planning.learned.scoreboard import belief_key
+from planning.learned.training import Trainer, TrainSettings
 from sim.dataset import main as make_dataset
+from sim.train import main as train_main
 
 
 @pytest.fixture(scope="module")

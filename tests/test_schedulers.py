@@ -8,17 +8,11 @@ import numpy as np
 import pytest
 
 from estimation.queries import Query, QuerySet
-from planning.schedulers import (
-    SCHEDULERS,
-    Decision,
-    ExactVOIScheduler,
-    NoneScheduler,
-    RandomScheduler,
-    Scheduler,
-    SchedulerInputs,
-    make_scheduler,
-)
-from planning.voi import exact_voi
+from planning.questions.basic import NoneScheduler, RandomScheduler
+from planning.questions.interface import SchedulerInputs
+from planning.registry import SCHEDULERS, make_scheduler
+from planning.voi.exact import exact_voi
+from planning.voi.schedulers import ExactVOIScheduler
 from tests.test_voi import crafted_look_ahead, lazy_walk, small_world
 
 
@@ -113,22 +107,6 @@ def test_random_is_reproducible_per_seed(seed: int) -> None:
 def test_none_never_asks() -> None:
     _, belief, _ = small_world(0)
     assert NoneScheduler().select(belief) is None
-
-
-# cnn needs a model (test_voinet.py), amdp a policy file (test_amdp.py), cnn-decision both a model and
-# the cop (test_decision_cnn.py); the schedulers that read the cop's side of the search need an episode
-# (test_baselines.py)
-SEARCH_ONLY = {"oracle", "decision", "decision-goal", "plan"}
-
-
-@pytest.mark.parametrize("name", sorted(set(SCHEDULERS) - {"cnn", "cnn-decision", "amdp", *SEARCH_ONLY}))
-def test_registry_builds_every_scheduler(name: str) -> None:
-    feasible, belief, p_yes = small_world(8)
-    inputs = SchedulerInputs(query_set(p_yes), lazy_walk(feasible), np.random.default_rng(0), depth=2)
-    scheduler = make_scheduler(name, inputs)
-    assert isinstance(scheduler, Scheduler)
-    decision = scheduler.select(belief)
-    assert decision is None or isinstance(decision, Decision)
 
 
 def test_registry_refuses_unknown_names_and_missing_inputs() -> None:

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 import torch
 
-from planning.baselines import most_mass_scores, uncertain_scores
-from planning.scoreboard import BASELINES, choice_quality, constant_scores, most_often_best
-from planning.voimodel import CNNVOI, TrainedModel, load_checkpoint
+from planning.learned.model import CNNVOI, TrainedModel, load_checkpoint
+from planning.learned.scoreboard import BASELINES, choice_quality, constant_scores, most_often_best
+from planning.questions.baselines import most_mass_scores, uncertain_scores
 from sim.environments.scenarios import scenario
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import episode
@@ -34,7 +34,7 @@ class Check:
     """A network passes when `figure` on the set is no worse than its documented value (read from
     `source` at `key`) by more than `margin`."""
 
-    figure: str  # a key of planning.scoreboard.choice_quality
+    figure: str  # a key of planning.learned.scoreboard.choice_quality
     source: str  # a JSON file of docs/, relative to the repository
     key: tuple[str, ...]
     margin: float

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planning.scoreboard import belief_key, first_of_each, most_often_best
+from planning.learned.scoreboard import belief_key, first_of_each, most_often_best
 from sim.evaluate import choice_figures
 
 

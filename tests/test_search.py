@@ -10,8 +10,8 @@ import pytest
 from estimation.camera import CameraSensor
 from estimation.grid import Grid
 from estimation.motion import LOCAL_SPREAD, motion_model
-from planning.paths import PathPlanner
-from planning.search import GoalChooser, SearchSettings
+from planning.motion.goals import GoalChooser, SearchSettings
+from planning.motion.paths import PathPlanner
 
 
 @pytest.fixture(scope="module")

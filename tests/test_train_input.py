@@ -1,4 +1,4 @@
-"""`python -m planning.train` on broken datasets and nonsense sizes: one line and exit 2, no traceback."""
+"""`python -m sim.train` on broken datasets and nonsense sizes: one line and exit 2, no traceback."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planning.train import main
-from planning.voi_data import FORMAT, FORMAT_VERSION, DatasetError, VOIDataset, load_dataset
+from planning.learned.data import FORMAT, FORMAT_VERSION, DatasetError, VOIDataset, load_dataset
+from sim.train import main
 
 SHAPE = (6, 8)
 
@@ -101,7 +101,7 @@ def test_train_refuses_in_one_line(
     assert main(["--data", str(path), "--out", str(out), "--quiet", *extra]) == 2
     _, err = capsys.readouterr()
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("python -m planning.train: error: ")
+    assert len(lines) == 1 and lines[0].startswith("python -m sim.train: error: ")
     assert expected in lines[0]
     assert not out.exists()
 
@@ -113,8 +113,8 @@ def test_init_starts_from_the_checkpoints_weights_and_a_foreign_one_is_refused(
     checkpoint names it, and one of another shape or question list is one line and exit 2."""
     import torch
 
-    from planning.training import Trainer, TrainSettings
-    from planning.voimodel import load_checkpoint
+    from planning.learned.model import load_checkpoint
+    from planning.learned.training import Trainer, TrainSettings
 
     grid = (24, 32)  # big enough for the network's filters
     data = write(tmp_path / "sound.npz", metadata(grid_shape=list(grid)), n=8, shape=grid)

@@ -10,7 +10,7 @@ import pytest
 
 from estimation.grid import Grid
 from estimation.queries import Query, QuerySet
-from planning.voi import ExactVOI, Predict, exact_voi
+from planning.voi.exact import ExactVOI, Predict, exact_voi
 
 
 def entropy(belief: np.ndarray) -> float:

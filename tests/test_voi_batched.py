@@ -1,4 +1,4 @@
-"""The batched torch VOI kernel against the exact VOI of planning.voi (the oracle), and its pruning
+"""The batched torch VOI kernel against the exact VOI of planning.voi.exact (the oracle), and its pruning
 against plain enumeration: the same values, the same best sequence."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from estimation.grid import Grid
 from estimation.motion import motion_model
 from estimation.queries import Query, QuerySet
 from estimation.semantic import Dictionary
-from planning.schedulers import ExactVOIScheduler
-from planning.voi import ExactVOI
-from planning.voi_batched import BatchedVOI
+from planning.voi.batched import BatchedVOI
+from planning.voi.exact import ExactVOI
+from planning.voi.schedulers import ExactVOIScheduler
 from world.scenes import Scene
 
 

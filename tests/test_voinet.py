@@ -15,22 +15,21 @@ import pytest
 import torch
 
 from planning.errors import ModelError
-from planning.scoreboard import choice_quality
-from planning.training import Trainer, TrainSettings
-from planning.voi_data import DatasetError, combine, load_dataset
-from planning.voimodel import CNNVOI, TrainedModel, load_checkpoint, save_checkpoint
-from planning.voinet import (
+from planning.learned.data import DatasetError, combine, load_dataset
+from planning.learned.encoding import (
     ACTION_ROWS,
     N_CLASSES,
     PADDING_ROWS,
-    NetConfig,
-    VOINet,
     action_maps,
     belief_images,
     question_images,
     voi_bin_edges,
     voi_classes,
 )
+from planning.learned.model import CNNVOI, TrainedModel, load_checkpoint, save_checkpoint
+from planning.learned.network import NetConfig, VOINet
+from planning.learned.scoreboard import choice_quality
+from planning.learned.training import Trainer, TrainSettings
 from sim.dataset import main as make_dataset
 from sim.environments.episode import Episode
 from sim.environments.scenarios import SCENARIOS

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from estimation.grid import Grid
-from planning.navigation import Navigator
-from planning.robber import RandomGoalRobber
+from planning.motion.navigation import Navigator
+from planning.motion.robber import RandomGoalRobber
 from world import names
 from world.physics import Pose
 from world.scenes import load_scene

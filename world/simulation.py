@@ -26,7 +26,7 @@ Seed = int | np.random.SeedSequence | np.random.Generator | None
 
 
 class RobberDriver(Protocol):
-    """The robber's own behaviour, injected into the World (planning.robber implements it)."""
+    """The robber's own behaviour, injected into the World (planning.motion.robber implements it)."""
 
     def reset(self, start: Pose) -> None:
         """Forget any plan; the robber now stands at `start`."""

@@ -6,8 +6,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from planning.schedulers import exact_kernel
-from planning.voi import VOIResult
+from planning.voi.exact import VOIResult
+from planning.voi.schedulers import exact_kernel
 from sim.environments.episode import Episode
 from sim.environments.gridworld import GridworldEpisode
 from sim.environments.scenarios import Scenario, scenario
@@ -31,5 +31,5 @@ def open_episode(
 
 def exact_voi(env: Environment, depth: int) -> Callable[[np.ndarray], VOIResult]:
     """Exact VOI of every question of `env` at `depth`, the environment's motion model between two
-    questions (planning.schedulers.exact_kernel: the batched kernel past the paper's 16)."""
+    questions (planning.voi.schedulers.exact_kernel: the batched kernel past the paper's 16)."""
     return exact_kernel(env.queries, env.predict_period, env.motion, env.question_period, depth)

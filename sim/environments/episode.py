@@ -22,16 +22,18 @@ from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.queries import Query
 from estimation.semantic import Dictionary, Human, SimulatedHuman
 from estimation.trust import TrustBelief
-from planning.context import SearchContext
-from planning.cop import CopAgent
 from planning.errors import ModelError
-from planning.mpc import MPC
-from planning.navigation import Navigator
-from planning.paths import PathPlanner
-from planning.robber import RandomGoalRobber
-from planning.schedulers import NETWORK_SCHEDULERS, Decision, Scheduler, SchedulerInputs, make_scheduler
-from planning.search import GoalChooser
-from planning.trust import TrustingScheduler
+from planning.motion.cop import CopAgent
+from planning.motion.goals import GoalChooser
+from planning.motion.intercept import InterceptCop
+from planning.motion.mpc import MPC
+from planning.motion.navigation import Navigator
+from planning.motion.paths import PathPlanner
+from planning.motion.robber import RandomGoalRobber
+from planning.questions.context import SearchContext
+from planning.questions.interface import Decision, Scheduler, SchedulerInputs
+from planning.questions.trust import TrustingScheduler
+from planning.registry import make_scheduler, spec
 from sim.environments.scenarios import Scenario, scenario
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import (
@@ -144,7 +146,7 @@ def _search_scenario(chosen: Scenario) -> Scenario:
 def network_question_set(layout: Layout, model: str | Path) -> str | None:
     """The scene's question set with as many questions as the checkpoint at `model` scores (the set
     it was trained on); None when no one set fits. ModelError for a checkpoint that does not read."""
-    from planning.voimodel import checkpoint_questions  # torch: on demand
+    from planning.learned.model import checkpoint_questions  # torch: on demand
 
     n = checkpoint_questions(model)
     fits = [name for name, questions in layout.named_question_sets().items() if len(questions) == n]
@@ -213,7 +215,7 @@ class Episode(QuestionLoop):
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
         navigator = Navigator(grid, MPC(s.mpc), s.navigator, self.planner)
-        self.cop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
+        self.cop: CopAgent | InterceptCop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
         self.search_context = SearchContext(
             grid=grid,
             cop_pose=self.world.cop_pose,
@@ -228,6 +230,8 @@ class Episode(QuestionLoop):
         )
         try:
             self.scheduler = self._make_scheduler(s)
+            if getattr(self.scheduler, "intercepts", False):  # the oracle's cop drives at the robber
+                self.cop = self._intercepting_cop(s)
         except BaseException:
             self.world.close()  # a scheduler that cannot be built (a bad model file) leaves nothing open
             raise
@@ -236,6 +240,18 @@ class Episode(QuestionLoop):
         self.decision_s: list[float] = []
         self._heard: list[QuestionRecord | StatementRecord] = []
         self._predictor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="belief-predict")
+
+    def _intercepting_cop(self, s: EpisodeSettings) -> InterceptCop:
+        """The oracle's cop: it knows where the robber is and will be, and drives to intercept it at
+        the robot's top speed (a cop that need not search need not slow down to look)."""
+        fast = dataclasses.replace(s.navigator, cruise_speed=s.mpc.v_max)
+        return InterceptCop(
+            Navigator(self.grid, MPC(s.mpc), fast, self.planner),
+            self.world.robber_pose,
+            fast.cruise_speed,
+            s.world.decision_dt,
+            forecast=self._robber_forecast,
+        )
 
     def _choose_questions(self, layout: Layout, grid: Grid, s: EpisodeSettings) -> Dictionary:
         """The scheduler, its depth and the question set of the settings or the scenario's defaults;
@@ -253,17 +269,17 @@ class Episode(QuestionLoop):
         the shipped one's for the paper's questions (the paper's networks; the shipped networks of
         another set are asked for by naming the set)."""
         preferred = scenario_question_set(self.scenario, layout)
-        if self.scheduler_name not in NETWORK_SCHEDULERS:
+        if spec(self.scheduler_name).checkpoint != "network":
             return preferred
         model = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
         trained = None if model is None else network_question_set(layout, model)
         return preferred if trained is None else trained  # no fit: the checkpoint's check refuses it
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
-        if self.scheduler_name == "amdp" and s.model is None:
+        if spec(self.scheduler_name).checkpoint == "policy" and s.model is None:
             raise ModelError(
-                f"amdp is the grid world's scheduler (--scene gridworld); scene {self.scenario.name!r} has "
-                "no AMDP policy of its own (give one with --model)"
+                f"{self.scheduler_name} is the grid world's scheduler (--scene gridworld); scene "
+                f"{self.scenario.name!r} has no AMDP policy of its own (give one with --model)"
             )
         shipped = (
             None
@@ -282,7 +298,8 @@ class Episode(QuestionLoop):
                 scene=self.scenario.name,
                 model=model,
                 search=self.search_context,
-                plan=s.plan,
+                truth=self.world.robber_pose if spec(self.scheduler_name).truth else None,
+                options=s.plan,
             ),
         )
         if s.learn_guard:  # the VOI of a question reads the guard's learned reliability
@@ -297,6 +314,14 @@ class Episode(QuestionLoop):
         """Where the robber senses the cop (it gives way to it)."""
         x, y, _ = self.world.cop_pose()
         return x, y
+
+    def _robber_forecast(self, horizon_s: float, dt_s: float) -> np.ndarray:
+        """Where the robber will be every dt_s s from now (the oracle's perfect information); where
+        it stands, for a robber that cannot be played forward."""
+        robber, pose = self.world.robber, self.world.robber_pose()
+        if not isinstance(robber, RandomGoalRobber):
+            return np.asarray([pose[:2]])
+        return robber.forecast(pose, self.world.time, horizon_s, dt_s, self.world.settings.control_dt)
 
     def _robber_near(self) -> Point | None:
         """The cop's short-range sensor: the robber's position when it is within PROXIMITY_RANGE
@@ -401,6 +426,7 @@ class Episode(QuestionLoop):
         k = self.step_index
         self._deliver_late(k)
         asked = None if question is None else self._ask(question, k)
+        also = tuple(self._ask(i, k) for i in question.also) if isinstance(question, Decision) else ()
         if isinstance(question, Decision) and question.goal is not None:
             self.cop.direct(question.goal, self.world.cop_pose())
         # The motion prediction needs nothing of this step's world: it runs on the other core (the
@@ -416,7 +442,7 @@ class Episode(QuestionLoop):
         if self.task.is_capture(detection) and not self.captured:
             self.captured, self.capture_step = True, k
         self.cop.observe(self.belief.p, cop, sighting(cop, detection))
-        record = self._record(k, asked, detection, frame, report.cop_touches)
+        record = self._record(k, asked, detection, frame, report.cop_touches, also)
         self._heard.clear()
         self.log.add(record)
         self.step_index += 1
@@ -429,6 +455,7 @@ class Episode(QuestionLoop):
         detection: Detection,
         frame: np.ndarray,
         collisions: int,
+        also: tuple[QuestionRecord, ...] = (),
     ) -> StepRecord:
         cop, robber = self.world.cop_pose(), self.world.robber_pose()
         measures = self.task.measure(self.belief.p, (robber[0], robber[1]))
@@ -456,6 +483,7 @@ class Episode(QuestionLoop):
             goal=self.cop.goal,
             path=self.cop.path,
             heard=tuple(self._heard),
+            also=also,
         )
 
     def current_record(self) -> StepRecord:

@@ -25,7 +25,8 @@ from estimation.grid import Grid
 from estimation.motion import RandomWalk, motion_model
 from estimation.patches import CameraReports, camera_queries
 from estimation.queries import QuerySet
-from planning.schedulers import Decision, Scheduler, SchedulerInputs, make_scheduler
+from planning.questions.interface import Decision, Scheduler, SchedulerInputs
+from planning.registry import make_scheduler, spec
 from sim.environments.episode import Observation, QuestionLoop
 from sim.environments.scenarios import Scenario, scenario
 from sim.environments.settings import EpisodeSettings
@@ -84,11 +85,10 @@ class GridworldEpisode(QuestionLoop):
         self.decision_s: list[float] = []
 
     def _shipped_model(self) -> str | None:
-        if self.scheduler_name == "cnn":
-            return str(self.scenario.model_for(self.voi_depth))
-        if self.scheduler_name == "amdp" and self.scenario.amdp is not None:
-            return str(self.scenario.amdp)
-        return None
+        if spec(self.scheduler_name).search:  # refused when it is built: the grid world has no cop
+            return None
+        shipped = self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
+        return None if shipped is None else str(shipped)
 
     def _scheduler(self, queries: QuerySet) -> Scheduler:
         return make_scheduler(

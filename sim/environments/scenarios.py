@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from planning.registry import spec
 from world.errors import SceneError
 from world.layout import DEFAULT_QUESTIONS, Layout
 from world.scenes import SCENES_DIR, Scene, load_scene_file, scene_path
@@ -70,11 +71,14 @@ class Scenario:
     def shipped_model(self, scheduler: str, depth: int, questions: str = DEFAULT_QUESTIONS) -> Path | None:
         """The shipped checkpoint a learned scheduler uses by default (None for the others);
         SceneError when this scenario ships none for it."""
-        if scheduler == "cnn":
+        kind = spec(scheduler)
+        if kind.checkpoint == "policy":
+            return self.amdp
+        if kind.labels == "entropy":
             return self.model_for(depth, questions)
-        if scheduler == "cnn-decision":
+        if kind.labels == "decision":
             if self.decision_model is None:
-                raise SceneError(f"scenario {self.name!r} ships no cnn-decision model; give --model")
+                raise SceneError(f"scenario {self.name!r} ships no {scheduler} model; give --model")
             return self.decision_model
         return None
 

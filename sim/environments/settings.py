@@ -8,13 +8,13 @@ from dataclasses import dataclass, field
 from estimation.guards import PROFILES
 from estimation.semantic import HumanErrorModel
 from estimation.trust import Reliability
-from planning.capture_planning import PlanSettings
-from planning.cop import CopSettings
-from planning.mpc import MPCSettings
-from planning.navigation import NavigatorSettings
-from planning.robber import RobberSettings
-from planning.schedulers import SCHEDULERS
-from planning.search import SearchSettings
+from planning.motion.cop import CopSettings
+from planning.motion.goals import SearchSettings
+from planning.motion.mpc import MPCSettings
+from planning.motion.navigation import NavigatorSettings
+from planning.motion.robber import RobberSettings
+from planning.problems.capture import PlanSettings
+from planning.registry import SCHEDULERS
 from sim.environments.scenarios import PRIORS
 from world.simulation import WorldSettings
 

@@ -12,7 +12,7 @@ from estimation.belief import entropy, map_point, normalise
 from estimation.calibration import true_cell, truth_level, truth_log_p
 from estimation.detector import Detection
 from estimation.grid import Grid
-from planning.search import Goal
+from planning.motion.goals import Goal
 from sim.environments.settings import EpisodeSettings
 from world.geometry import Pose
 from world.layout import Layout
@@ -104,6 +104,7 @@ class StepRecord:
     goal: Goal | None = None
     path: np.ndarray | None = field(default=None, repr=False)
     heard: tuple[QuestionRecord | StatementRecord, ...] = ()  # a person's replies since the last step
+    also: tuple[QuestionRecord, ...] = ()  # more questions asked at this step (the all-questions reference)
     guard_reliability: float = math.nan  # the filter's trust in the guard's answers (NaN: no guard)
 
 
@@ -265,6 +266,7 @@ class EpisodeLog:
         self.guard_reliability.append(record.guard_reliability)
         if record.question is not None:
             self.questions.append(record.question)
+        self.questions.extend(record.also)
         self.detections += record.detection.detected
         self.collisions += record.collisions
 

@@ -19,7 +19,7 @@ METRICS = ("top1_agreement", "within_1pct", "regret", "normalised_regret")
 
 def random_quality(exact: np.ndarray) -> dict[str, float | int]:
     """The expected figures of a camera drawn uniformly on each belief (as `choice_quality` counts)."""
-    from planning.scoreboard import TIE_TOLERANCE
+    from planning.learned.scoreboard import TIE_TOLERANCE
 
     exact = np.asarray(exact, dtype=np.float64)
     best, worst = exact.max(axis=1), exact.min(axis=1)
@@ -45,12 +45,12 @@ def one_hot(picks: np.ndarray, n: int) -> np.ndarray:
 def agreement(study: Study) -> dict:
     """`{decisions, beliefs, constant_camera, rows: {name: {top1_agreement, within_1pct, regret,
     normalised_regret}}}` on the distinct beliefs of the held-out episodes."""
-    from planning.amdp import load_policy
-    from planning.baselines import most_mass_scores, uncertain_scores
-    from planning.scoreboard import belief_key, choice_quality, first_of_each, most_often_best
-    from planning.training import TrainSettings, split_episodes
-    from planning.voi_data import load_dataset
-    from planning.voimodel import CNNVOI, load_checkpoint
+    from planning.learned.data import load_dataset
+    from planning.learned.model import CNNVOI, load_checkpoint
+    from planning.learned.scoreboard import belief_key, choice_quality, first_of_each, most_often_best
+    from planning.learned.training import TrainSettings, split_episodes
+    from planning.planners.amdp import load_policy
+    from planning.questions.baselines import most_mass_scores, uncertain_scores
     from sim.environments.by_scenario import open_episode
     from sim.environments.settings import EpisodeSettings
 

@@ -22,7 +22,7 @@ from world.files import write_atomic
 def record_transitions(job: DataJob) -> dict[str, np.ndarray]:
     """One AMDP exploration episode (random cameras, the scene's rates): the feature state of the belief
     each camera was chosen on, the camera, and the feature state after the step."""
-    from planning.amdp import BeliefFeatures
+    from planning.planners.amdp import BeliefFeatures
 
     env = episode(EpisodeSettings(steps=job.steps, scheduler=job.scheduler), job.scene)
     features = BeliefFeatures(env.grid.size)
@@ -41,7 +41,7 @@ def record_transitions(job: DataJob) -> dict[str, np.ndarray]:
 
 def amdp(study: Study) -> dict:
     """The AMDP policy learned and solved (gridworld_amdp.npz in the work folder), and its sizes."""
-    from planning.amdp import BeliefFeatures, solve
+    from planning.planners.amdp import BeliefFeatures, solve
 
     s = study.sizes
     jobs = [DataJob(study.scene, AMDP_SEEDS_FROM + i, "random", s.amdp_steps) for i in range(s.amdp_episodes)]
@@ -86,7 +86,7 @@ def record_mass_steps(job: ExploreJob) -> dict[str, np.ndarray]:
     the step brought. A camera is the policy's, or with probability `epsilon` (every step without a
     policy) a random one, drawn from the job's own seeded generator."""
     from estimation.belief import entropy
-    from planning.amdp import MassFeatures, load_policy
+    from planning.planners.amdp import MassFeatures, load_policy
 
     env = episode(EpisodeSettings(steps=job.steps, scheduler="random"), job.scene)
     maps = env.queries.subject_maps()
@@ -117,7 +117,7 @@ def amdp_mass(study: Study) -> dict:
     """The stronger AMDP (gridworld_amdp_mass.npz in the work folder): rounds of exploration, the first
     with random cameras, each later one on the beliefs of the policy solved on every step so far
     (epsilon-greedy); the same exploration budget and seeds as the paper's AMDP."""
-    from planning.amdp import AMDPSettings, MassFeatures, solve
+    from planning.planners.amdp import AMDPSettings, MassFeatures, solve
 
     s = study.sizes
     env = open_episode(study.scene, EpisodeSettings(steps=1, scheduler="random"))

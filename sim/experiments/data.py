@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planning.voi_data import VOIDataset
+from planning.learned.data import VOIDataset
 from sim.environments.by_scenario import open_episode
 from sim.environments.settings import EpisodeSettings
 from sim.experiments.design import DATA_SEEDS_FROM, DEPTH, FALSE_ALARM_RANGE
@@ -44,7 +44,7 @@ def dataset(study: Study) -> VOIDataset:
     """The study's dataset (DATA_FILE in the work folder): reused when one made for the same seeds, steps
     and depth is there, else recorded and written."""
     from estimation.patches import patch_maps
-    from planning.voi_data import FORMAT, FORMAT_VERSION, DatasetError, load_dataset
+    from planning.learned.data import FORMAT, FORMAT_VERSION, DatasetError, load_dataset
     from sim.dataset import assemble
 
     s = study.sizes

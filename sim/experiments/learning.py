@@ -38,9 +38,9 @@ def train_model(job: TrainJob) -> dict:
     quarter, with one torch thread: on a busy 2-core machine more threads wait on each other."""
     import torch
 
-    from planning.training import Trainer, TrainSettings
-    from planning.voi_data import load_dataset
-    from planning.voimodel import save_checkpoint
+    from planning.learned.data import load_dataset
+    from planning.learned.model import save_checkpoint
+    from planning.learned.training import Trainer, TrainSettings
 
     torch.set_num_threads(1)
     data = load_dataset(job.data)
@@ -87,7 +87,7 @@ def train_model(job: TrainJob) -> dict:
 def confusions(scores: np.ndarray, exact: np.ndarray) -> dict[str, object]:
     """Where the picks go wrong: counts of (best camera, picked camera) pairs over the wrong picks
     (cameras numbered from 1), and the share of them between cameras 5 and 6."""
-    from planning.scoreboard import TIE_TOLERANCE
+    from planning.learned.scoreboard import TIE_TOLERANCE
 
     best = exact.max(axis=1)
     pick = scores.argmax(axis=1)

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from estimation.patches import camera_label
-from planning.schedulers import scheduler_label
+from planning.registry import scheduler_label
 from sim.environments.task import EpisodeResult, QuestionRecord, StatementRecord, StepRecord
 from sim.outputs.overlay import (
     COP_COLOUR,

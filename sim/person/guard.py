@@ -16,7 +16,7 @@ import numpy as np
 
 from estimation.belief import entropy
 from estimation.semantic import UnknownStatement
-from planning.schedulers import Decision
+from planning.questions.interface import Decision
 from sim.environments.episode import Episode
 from sim.environments.task import EpisodeResult, QuestionRecord, StepRecord
 from sim.outputs.recording import FrameContext, compose_frame, question_line

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planning.scoreboard import belief_key
+from planning.learned.scoreboard import belief_key
 from sim.environments.by_scenario import exact_voi
 from sim.environments.scenarios import scenario
 from sim.environments.settings import EpisodeSettings

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.special import xlogy
 
 from estimation.queries import QuerySet
-
-Predict = Callable[[np.ndarray], np.ndarray]
-"""Motion prediction between two questions: (B, rows, cols) -> (B, rows, cols), linear, mass-preserving."""
+from planning.questions.interface import Predict
 
 
 def question_likelihoods(queries: QuerySet | np.ndarray) -> np.ndarray:

@@ -19,7 +19,8 @@ import numpy as np
 import torch
 
 from planning.errors import ModelError
-from planning.voinet import NetConfig, VOINet, input_images
+from planning.learned.encoding import input_images
+from planning.learned.network import NetConfig, VOINet
 from world.files import is_file
 
 CHECKPOINT_FORMAT = "deepvoi-cnn"

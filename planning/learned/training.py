@@ -11,22 +11,11 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from planning.scoreboard import belief_key, choice_quality, first_of_each
-from planning.voi_data import VOIDataset
-from planning.voimodel import TrainedModel
-from planning.voinet import (
-    BELIEF_ONLY,
-    ENCODINGS,
-    FORMULATIONS,
-    LABELS,
-    NetConfig,
-    VOINet,
-    input_images,
-    quantile_edges,
-    trunk_for,
-    two_hot,
-    voi_classes,
-)
+from planning.learned.data import VOIDataset
+from planning.learned.encoding import ENCODINGS, input_images, quantile_edges, two_hot, voi_classes
+from planning.learned.model import TrainedModel
+from planning.learned.network import BELIEF_ONLY, FORMULATIONS, LABELS, NetConfig, VOINet, trunk_for
+from planning.learned.scoreboard import belief_key, choice_quality, first_of_each
 
 OPTIMISERS = ("sgd", "adam")
 CLASS_EDGES = ("square", "quantile")  # reward: top (k / n)^2 (the default), or the training labels' quantiles
@@ -56,7 +45,7 @@ class TrainSettings:
     test: float = 0.15  # share held out for the final figures, never seen in training or validation
     fraction: float = 1.0  # share of the training and validation episodes used (the data-size study)
     hidden: int = 64
-    encoding: str = "max"  # how a belief becomes an image (planning.voinet.ENCODINGS)
+    encoding: str = "max"  # how a belief becomes an image (planning.learned.network.ENCODINGS)
     rank_weight: float = 0.0  # weight of the listwise ranking term (reward, regression and vector)
     rank_temperature: float = 0.02  # its softmax temperature, in units of depth ln 2
     label_temperature: float = 0.0  # policy: 0 for the best question as the label, else softmax(VOI / t)

@@ -8,8 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from estimation.queries import Query, QuerySet
-from planning.decisions import Decision, Scheduler
-from planning.schedulers import ExactVOIScheduler
+from planning.questions.interface import Decision, Scheduler
 
 
 def with_likelihoods(queries: QuerySet, p_yes: np.ndarray) -> QuerySet:
@@ -23,17 +22,16 @@ def with_likelihoods(queries: QuerySet, p_yes: np.ndarray) -> QuerySet:
 
 
 def requeried(scheduler: Scheduler, queries: QuerySet) -> Scheduler:
-    """`scheduler` valuing `queries` instead of its own: exact VOI gets tables of the new likelihoods;
-    a scheduler that reads its `queries` at every decision (the decision VOI, the cheap baselines)
-    reads the new ones. Any other (the cnn, whose network learned the model's likelihoods; random;
-    none; plan) is returned as it is."""
-    if isinstance(scheduler, ExactVOIScheduler):
-        return dataclasses.replace(scheduler, queries=queries)
+    """`scheduler` valuing `queries` instead of its own, where it is a dataclass with a `queries`
+    field: a frozen one (exact VOI, whose tables are built from its questions) is rebuilt with the
+    new ones, a mutable one (the decision VOI, the cheap baselines, which read their `queries` at
+    every decision) reads them from now on. Any other (random; none; plan) is returned as it is."""
     params = getattr(scheduler, "__dataclass_params__", None)
-    if params is None or params.frozen:
+    if params is None or "queries" not in {f.name for f in dataclasses.fields(scheduler)}:  # type: ignore[arg-type]
         return scheduler
-    if "queries" in {f.name for f in dataclasses.fields(scheduler)}:  # type: ignore[arg-type]
-        scheduler.queries = queries  # type: ignore[attr-defined]
+    if params.frozen:
+        return dataclasses.replace(scheduler, queries=queries)  # type: ignore[type-var]
+    scheduler.queries = queries  # type: ignore[attr-defined]
     return scheduler
 
 

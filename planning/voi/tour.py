@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from planning.context import SearchContext
+from planning.questions.context import SearchContext
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 from estimation.camera import CameraSensor
 from estimation.grid import Grid
 from estimation.motion import MotionModel
-from planning.paths import PathPlanner
-from planning.search import GoalChooser
+from planning.motion.goals import GoalChooser
+from planning.motion.paths import PathPlanner
 from world.geometry import Pose
 
 

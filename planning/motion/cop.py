@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planning.navigation import Navigator
-from planning.search import Goal, GoalChooser
+from planning.motion.goals import Goal, GoalChooser
+from planning.motion.navigation import Navigator
 from world.geometry import Point, Pose, clamp
 
 

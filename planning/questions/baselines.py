@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimation.queries import QuerySet
-from planning.decisions import Decision
+from planning.questions.interface import Decision, Scheduler, SchedulerInputs
 
 ROOM_RELATIONS = ("inside",)  # the questions about a room; every other relation is a landmark's
 
@@ -110,3 +110,15 @@ class LikelyRoomScheduler:
         index = max(open_, key=lambda i: scores[i])
         self._asked.add(index)
         return _decision(self.queries, index, scores)
+
+
+def make_most_mass(inputs: SchedulerInputs) -> Scheduler:
+    return MostMassScheduler(inputs.queries)
+
+
+def make_uncertain(inputs: SchedulerInputs) -> Scheduler:
+    return UncertainScheduler(inputs.queries)
+
+
+def make_likely_room(inputs: SchedulerInputs) -> Scheduler:
+    return LikelyRoomScheduler(inputs.queries)

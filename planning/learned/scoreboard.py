@@ -3,7 +3,7 @@
 A decision is a belief with the exact VOI of every question. The figures are counted once per
 distinct belief (every episode starts from the same prior; it is one decision, not one per seed).
 The baselines score from the belief alone: `constant` (one fixed question: the one most often best
-on the data it is fitted on), `most-mass` and `uncertain` (`planning.baselines`).
+on the data it is fitted on), `most-mass` and `uncertain` (`planning.questions.baselines`).
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ from scipy.special import xlogy
 
 from estimation.motion import MotionModel
 from estimation.queries import QuerySet
-from planning.voi import VOIResult, question_likelihoods
+from planning.voi.exact import VOIResult, question_likelihoods
 
 PRUNE_MODES = ("none", "per_question", "best")
 PRUNE_MARGIN = 1e-5  # nats: a sequence is skipped only when its bound is below the best by more than this
@@ -35,7 +35,7 @@ class PruneStats:
 
 
 class BatchedVOI:
-    """Exact VOI of every question on a belief, the same maths as `planning.voi.ExactVOI` (expected
+    """Exact VOI of every question on a belief, the same maths as `planning.voi.exact.ExactVOI` (expected
     entropy reduction of each open-loop sequence of `depth` questions, motion predicted between two
     questions, each first question scored by its best sequence), computed level by level on torch.
 

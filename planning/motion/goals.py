@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimation.grid import Grid
-from planning.paths import PathPlanner
+from planning.motion.paths import PathPlanner
 from world.geometry import Point, Pose
 
 

@@ -3,14 +3,14 @@
 Two utilities of the cop's decision, both under its own goal chooser re-planned on each answer:
 
 - `tour` (the `decision` scheduler): the expected time to find the robber along the cop's sequence
-  of goals (planning/search_tour.py); a question is worth the expected seconds its answer saves,
+  of goals (planning/voi/tour.py); a question is worth the expected seconds its answer saves,
   J(b) - sum_a P(a) J(b_a).
 - `goal` (the `decision-goal` scheduler): the score of the next goal alone, below.
 
 The paper values a question by the entropy it removes from the whole belief; a question that sharpens
 the belief where it changes nothing the cop does is worth nothing to the search. For the next goal
 alone: the cop's goal chooser scores a goal g on a belief b as U(g; b) = sum_x b(x) w(g, x) (spread
-mass worth seeing from g, discounted by the travel to it: planning/search.py), and the cop drives
+mass worth seeing from g, discounted by the travel to it: planning/motion/goals.py), and the cop drives
 to the best goal.
 The value of asking q is the expected gain of choosing the goal after hearing the answer rather than
 before:
@@ -31,10 +31,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimation.queries import QuerySet
-from planning.baselines import uncertain_scores
-from planning.context import SearchContext
-from planning.decisions import Decision
-from planning.search_tour import SearchTour, tour_values
+from planning.questions.baselines import uncertain_scores
+from planning.questions.context import SearchContext
+from planning.questions.interface import Decision, Scheduler, SchedulerInputs
+from planning.voi.tour import SearchTour, tour_values
 
 # Where every question leaves the cop's choice unchanged (all values zero), the ranking falls back
 # to the most uncertain answer; the tie-break is scaled far below any value that moves a goal.
@@ -105,3 +105,13 @@ class DecisionVOIScheduler:
         return Decision(
             query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=values, voi_unit="s"
         )
+
+
+def make_tour(inputs: SchedulerInputs, utility: str = "tour") -> Scheduler:
+    """The `decision` scheduler (the tour's seconds saved); `make_goal`: `decision-goal`."""
+    search = inputs.search_of("the decision scheduler values a question by the cop's next move")
+    return DecisionVOIScheduler(inputs.queries, search, inputs.single_cost("the decision scheduler"), utility)
+
+
+def make_goal(inputs: SchedulerInputs) -> Scheduler:
+    return make_tour(inputs, utility="goal")

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimation.grid import Grid
-from planning.mpc import MPC, MPCSolution
-from planning.paths import PathPlanner, Polyline
+from planning.motion.mpc import MPC, MPCSolution
+from planning.motion.paths import PathPlanner, Polyline
 from world.geometry import Point, Pose, clamp, wrap_angle
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -9,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimation.grid import Grid
-from planning.paths import PathPlanner, Polyline
+from planning.motion.paths import PathPlanner, Polyline
 from world.geometry import Point, Pose, clamp, wrap_angle
 
 
@@ -100,6 +101,27 @@ class RandomGoalRobber:
             return
         self.path = Polyline(points)
         self._set_off(time)
+
+    def forecast(
+        self, pose: Pose, time: float, horizon_s: float, dt_s: float, control_dt: float
+    ) -> np.ndarray:
+        """(K, 2) where the robber will be every `dt_s` s over `horizon_s` from `pose` at `time`: a copy
+        of it (its plan and its generator's state, so its later goals too) driven on unicycle
+        kinematics at the control rate, with no cop to give way to. The oracle's perfect
+        information: the physics and the cop make the real course differ a little."""
+        clone = copy.copy(self)
+        clone.rng = copy.deepcopy(self.rng)
+        clone.cop = None
+        x, y, yaw = pose
+        every = max(1, round(dt_s / control_dt))
+        points = [(x, y)]
+        for k in range(1, round(horizon_s / control_dt) + 1):
+            v, w = clone.command((x, y, yaw), time + (k - 1) * control_dt)
+            yaw += w * control_dt
+            x, y = x + v * math.cos(yaw) * control_dt, y + v * math.sin(yaw) * control_dt
+            if k % every == 0:
+                points.append((x, y))
+        return np.asarray(points)
 
     def _cop_ahead(self, pose: Pose) -> bool:
         """The cop stands in the way: within `give_way` m, within `give_way_angle` of the heading."""

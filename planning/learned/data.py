@@ -41,7 +41,7 @@ class VOIDataset:
     metadata: dict
     question_maps: np.ndarray | None = None  # (n, rows, cols): each question's sensor map, where it has one
     # Decision labels (`sim.dataset --labels decision`), all three or none: the decision VOI of every
-    # question (seconds the answer is expected to save the cop's search, planning/decision_voi.py) for
+    # question (seconds the answer is expected to save the cop's search, planning/voi/decision.py) for
     # the cop at `cop_xy[i]` (m), whose reach is `cop_maps[i]` (GoalChooser.reach, float16);
     # `pose_sample[i]` is 0 where the cop stood there in the episode, k >= 1 for the k-th other place
     # drawn for the same belief.

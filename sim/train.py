@@ -1,4 +1,4 @@
-"""`python -m planning.train`: train the deep VOI estimator on a dataset of `python -m sim.dataset`.
+"""`python -m sim.train`: train the deep VOI estimator on a dataset of `python -m sim.dataset`.
 
 Seeded and reproducible on the CPU; early stopping on the validation regret; the checkpoint (written
 only once finished) carries the network's config and where and how it was trained.
@@ -14,16 +14,17 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from planning.errors import ModelError
-from planning.training import CLASS_EDGES, OPTIMISERS, REWARD_LOSSES, Trainer, TrainSettings
-from planning.voi_data import DatasetError, combine, load_dataset
-from planning.voimodel import load_checkpoint, save_checkpoint
-from planning.voinet import ENCODINGS, FORMULATIONS
+from planning.learned.data import DatasetError, combine, load_dataset
+from planning.learned.encoding import ENCODINGS
+from planning.learned.model import load_checkpoint, save_checkpoint
+from planning.learned.network import FORMULATIONS
+from planning.learned.training import CLASS_EDGES, OPTIMISERS, REWARD_LOSSES, Trainer, TrainSettings
 from world.cli import Parser, UsageError
 from world.files import OutputError, PendingFile
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = Parser(prog="python -m planning.train", description=__doc__)
+    p = Parser(prog="python -m sim.train", description=__doc__)
     p.add_argument(
         "--data",
         type=Path,
