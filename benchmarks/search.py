@@ -21,11 +21,17 @@ from sim.sweeps.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_stat
 from world.cli import UsageError
 
 # Table rows: name -> (scheduler, horizon T); None: the scenario's default (what python -m sim.run uses).
+# A row named '... 68' asks the testbed's 68 questions, '... swift' drives the swift moves; the default
+# row and the references take the scenario's question set and moves, every other row the paper's 16
+# and the steady moves (the rows as they were first measured).
 VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "default": (None, None),
     "oracle": ("oracle", 1),
     "all-questions": ("all-questions", 1),
     "clairvoyant": ("clairvoyant", 1),
+    "lookahead 68 swift": ("lookahead", 1),
+    "decision 68 swift": ("decision", 1),
+    "lookahead 68": ("lookahead", 1),
     "plan": ("plan", 1),
     "decision": ("decision", 1),
     "decision-goal": ("decision-goal", 1),
@@ -48,6 +54,7 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "likely-room 68": ("likely-room", 1),
     "random 68": ("random", 1),
 }
+SWIFT_ROWS = " swift"  # a row named so drives the swift moves (sim.run --moves swift)
 TESTBED_ROWS = " 68"  # a row named so asks the testbed's 68 questions (sim.run --questions testbed)
 # The plan row searches a fixed number of simulations, not a wall-time budget, so it reproduces on
 # any machine (its decision times are still measured).
@@ -79,17 +86,35 @@ def row_questions(name: str) -> str | None:
     """The question set a row asks: the testbed's 68 for a row named '... 68', the scenario's default
     for the default row and the references (the testbed's 68 in Fleming, since they catch sooner:
     "decision 68" against "decision"), else the paper's 16."""
-    scheduler = VARIANTS[name][0]
-    if name == DEFAULT or (scheduler is not None and spec(scheduler).reference):
+    if _scenario_row(name):
         return None
-    return "testbed" if name.endswith(TESTBED_ROWS) else "paper"
+    return "testbed" if name.removesuffix(SWIFT_ROWS).endswith(TESTBED_ROWS) else "paper"
+
+
+def row_moves(name: str) -> str | None:
+    """How a row's cop drives: the scenario's moves for the default row and the references, swift for a
+    row named '... swift', else the steady moves every other row was first measured with."""
+    if _scenario_row(name):
+        return None
+    return "swift" if name.endswith(SWIFT_ROWS) else "steady"
+
+
+def _scenario_row(name: str) -> bool:
+    """The default row and the references take the scenario's settings."""
+    scheduler = VARIANTS[name][0]
+    return name == DEFAULT or (scheduler is not None and spec(scheduler).reference)
 
 
 def _episode(job: SearchJob) -> dict:
     scheduler, depth = VARIANTS[job.variant]
     questions = row_questions(job.variant)
     settings = EpisodeSettings(
-        steps=job.steps, scheduler=scheduler, voi_depth=depth, plan=PLAN_SETTINGS, questions=questions
+        steps=job.steps,
+        scheduler=scheduler,
+        voi_depth=depth,
+        plan=PLAN_SETTINGS,
+        questions=questions,
+        moves=row_moves(job.variant),
     )
     env = episode(settings)
     result = env.run(job.seed)
@@ -106,6 +131,7 @@ def _episode(job: SearchJob) -> dict:
         "collisions": result.collisions,
         "scheduler_used": env.scheduler_name,
         "horizon": env.voi_depth,
+        "moves": env.moves,
     }
 
 

@@ -75,6 +75,11 @@ SCHEDULERS: dict[str, SchedulerSpec] = {
         "decision VOI: the seconds an answer is expected to save the cop's search",
         search=True,
     ),
+    "lookahead": SchedulerSpec(
+        "planning.voi.lookahead:make_lookahead",
+        "decision VOI two questions deep: expectimax over both answers, the tour re-planned on each",
+        search=True,
+    ),
     "decision-goal": SchedulerSpec(
         "planning.voi.decision:make_goal", "decision VOI valued by the cop's next goal alone", search=True
     ),

@@ -4,14 +4,16 @@ the exact VOI of every question at depth 1 and at depth T: the learned estimator
 With `--labels decision` (a scene with a cop) each episode ends at the capture and every belief also
 gets the decision VOI of every question (the seconds its answer is expected to save the cop's search,
 planning/voi/decision.py) for the cop where it stands and at `--cop-samples` other places drawn from
-its reachable goal cells, with the cop's reach at each: the data of the `cnn-decision` scheduler."""
+its reachable goal cells, with the cop's reach at each: the data of the `cnn-decision` scheduler.
+`--labels lookahead` gives the same data with the look-ahead teacher's values instead
+(planning/voi/lookahead.py: decision VOI two questions deep, about 1.6 s a belief)."""
 
 from __future__ import annotations
 
 import argparse
 import shutil
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -27,11 +29,11 @@ from planning.learned.data import (
     load_dataset,
     select_questions,
 )
-from planning.registry import SCHEDULERS
+from planning.registry import SCHEDULERS, registered, spec
 from sim.environments.by_scenario import Environment, exact_voi
 from sim.environments.episode import Episode
 from sim.environments.scenarios import scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
+from sim.environments.settings import MAX_VOI_DEPTH, MOVES, QUESTION_SETS, EpisodeSettings
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     Backend,
@@ -46,6 +48,7 @@ from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder
 
+DECISION_LABELS = ("decision", "lookahead")  # labels of the seconds an answer saves the cop's search
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
 MAX_EPISODES = 100_000  # a sweep's jobs are listed up front
 TRAINING_SEEDS_FROM = 1000  # evaluation uses seeds below this (python -m sim.run and the benchmarks: 0..)
@@ -62,9 +65,12 @@ class Job:
     depth: int
     model: str | None = None  # the cnn scheduler's checkpoint, when it drives
     drive_depth: int = 1  # the depth the driving scheduler runs at (the model's, for cnn)
-    labels: str = "entropy"  # "decision": also the decision VOI, until the capture
+    labels: str = (
+        "entropy"  # "decision" / "lookahead": also the decision VOI (of that depth), until the capture
+    )
     cop_samples: int = 0  # decision labels: other places of the cop drawn per belief
     questions: str | None = None  # the scene's question set (--questions); None: the scenario's
+    moves: str | None = None  # how the cop drives (--moves); None: the scenario's
 
 
 def drive_settings(job: Job) -> EpisodeSettings:
@@ -73,10 +79,11 @@ def drive_settings(job: Job) -> EpisodeSettings:
     return EpisodeSettings(
         steps=job.steps,
         scheduler=job.scheduler,
-        voi_depth=job.drive_depth if job.scheduler == "cnn" else 1,
+        voi_depth=job.drive_depth if spec(job.scheduler).horizon and spec(job.scheduler).checkpoint else 1,
         model=job.model,
-        continue_after_capture=job.labels != "decision",  # a decision after the capture decides nothing
+        continue_after_capture=job.labels not in DECISION_LABELS,  # after the capture nothing is decided
         questions=job.questions,
+        moves=job.moves,
     )
 
 
@@ -85,26 +92,50 @@ def record_episode(job: Job) -> dict[str, np.ndarray]:
     The episode goes on after the capture, so every episode gives steps / n_q beliefs."""
     env = episode(drive_settings(job), job.scene)
     env.reset(job.seed)
-    if job.labels == "decision":
-        return record_decision_labels(env, job.depth, job.cop_samples, np.random.default_rng([job.seed, 7]))
+    if job.labels in DECISION_LABELS:
+        rng = np.random.default_rng([job.seed, 7])
+        return record_decision_labels(env, job.depth, job.cop_samples, rng, job.labels)
     return record_labels(env, job.depth)
 
 
-def record_decision_labels(
-    env: Environment, depth: int, cop_samples: int, rng: np.random.Generator
-) -> dict[str, np.ndarray]:
-    """`record_labels` until the capture, each belief with its decision labels: the decision VOI of
-    every question and the cop's reach, where the cop stands (pose sample 0) and at `cop_samples`
-    reachable goal cells drawn by `rng` (samples 1..k; the belief and entropy labels repeated)."""
+def decision_teacher(
+    env: Environment, labels: str
+) -> Callable[[np.ndarray, tuple[float, float]], np.ndarray]:
+    """The decision labels of a belief for the cop at a place: the depth-1 decision VOI (`decision`)
+    or the look-ahead teacher's (`lookahead`; the driving scheduler's own values where it is the
+    teacher and the place is the cop's, so that they are computed once)."""
+    from planning.voi.lookahead import Lookahead, LookaheadScheduler
     from planning.voi.tour import SearchTour, tour_values
 
     context = env.search_context  # type: ignore[union-attr]
     tour = SearchTour(context)
+    if labels == "decision":
+        return lambda belief, xy: np.maximum(tour_values(belief, env.queries.p_yes, tour, xy), 0.0)
+    teacher = Lookahead(env.queries, tour)
+
+    def lookahead(belief: np.ndarray, xy: tuple[float, float]) -> np.ndarray:
+        driver = env.scheduler
+        if isinstance(driver, LookaheadScheduler) and xy == tuple(context.cop_pose()[:2]):
+            return np.maximum(driver.values(belief), 0.0)
+        return np.maximum(teacher.values(belief, xy), 0.0)
+
+    return lookahead
+
+
+def record_decision_labels(
+    env: Environment, depth: int, cop_samples: int, rng: np.random.Generator, labels: str = "decision"
+) -> dict[str, np.ndarray]:
+    """`record_labels` until the capture, each belief with its decision labels (`decision_teacher`)
+    of every question and the cop's reach, where the cop stands (pose sample 0) and at `cop_samples`
+    reachable goal cells drawn by `rng` (samples 1..k; the belief and entropy labels repeated)."""
+    context = env.search_context  # type: ignore[union-attr]
+    teacher = decision_teacher(env, labels)
     rows: dict[str, list] = {k: [] for k in ("beliefs", "voi_myopic", "voi_deep", "step")}
     rows |= {"voi_decision": [], "cop_maps": [], "cop_xy": [], "pose_sample": []}
     grid = context.grid
     for belief, voi1, voi_t in question_times(env, depth):
-        here = context.cop_pose()[:2]
+        x, y, _ = context.cop_pose()
+        here = (x, y)
         reach = context.chooser.reach(here)
         cells = np.flatnonzero(reach > 0.0)
         places = [here] + [
@@ -115,7 +146,7 @@ def record_decision_labels(
             rows["voi_myopic"].append(voi1)
             rows["voi_deep"].append(voi_t)
             rows["step"].append(env.step_index)
-            rows["voi_decision"].append(np.maximum(tour_values(belief, env.queries.p_yes, tour, xy), 0.0))
+            rows["voi_decision"].append(teacher(belief, xy))
             rows["cop_maps"].append((reach if k == 0 else context.chooser.reach(xy)).astype(np.float16))
             rows["cop_xy"].append(xy)
             rows["pose_sample"].append(k)
@@ -231,11 +262,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--labels",
-        choices=("entropy", "decision"),
+        choices=("entropy", *DECISION_LABELS),
         default="entropy",
         help="entropy: the exact VOI labels only, episodes going on after the capture (default); "
-        "decision: also the decision VOI and the cop's reach, each episode until its capture",
+        "decision: also the decision VOI and the cop's reach, each episode until its capture; "
+        "lookahead: the same with the look-ahead teacher's values (about 1.6 s a belief)",
     )
+    p.add_argument("--moves", choices=tuple(MOVES), help="how the cop drives (default: the scene's)")
     p.add_argument(
         "--cop-samples",
         type=int,
@@ -285,10 +318,14 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
         raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
     if not 0 <= args.cop_samples <= 64:
         raise UsageError(f"--cop-samples must be between 0 and 64, got {args.cop_samples}")
-    if args.cop_samples and args.labels != "decision":
-        raise UsageError("--cop-samples goes with --labels decision")
-    if ("cnn" in names) != (args.model is not None):
-        raise UsageError("--model goes with the cnn scheduler in --schedulers, and it needs one")
+    if args.cop_samples and args.labels not in DECISION_LABELS:
+        raise UsageError("--cop-samples goes with --labels decision or lookahead")
+    networks = [n for n in names if spec(n).checkpoint == "network"]
+    if bool(networks) != (args.model is not None) or len(networks) > 1:
+        raise UsageError(
+            "--model goes with one network scheduler in --schedulers "
+            f"({' or '.join(registered(checkpoint='network'))}), and it needs one"
+        )
     model, drive_depth = None, 1
     if args.model is not None:
         from planning.learned.model import load_checkpoint
@@ -307,6 +344,7 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
             args.labels,
             args.cop_samples,
             args.questions,
+            args.moves,
         )
         for i, s in enumerate(seeds)
     ], names
@@ -324,7 +362,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             scenario(args.scene), EpisodeSettings(steps=1, scheduler="none", questions=args.questions)
         )
         if args.model is not None:
-            Episode(scenario(args.scene), drive_settings(replace(jobs[0], scheduler="cnn"))).close()
+            network = next(n for n in names if spec(n).checkpoint == "network")
+            Episode(scenario(args.scene), drive_settings(replace(jobs[0], scheduler=network))).close()
     except (UsageError, SceneError, ModelError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
@@ -364,6 +403,7 @@ def _generate(
         "model": None if args.model is None else str(args.model),
         "labels": args.labels,
         "cop_samples": args.cop_samples,
+        "moves": args.moves,
     }
     maps = question_maps(env)
     env.close()

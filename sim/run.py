@@ -18,7 +18,7 @@ from planning.problems.capture import PlanSettings
 from planning.registry import SCHEDULERS, registered, scheduler_label, spec
 from sim.environments.by_scenario import Environment, open_episode
 from sim.environments.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
+from sim.environments.settings import MAX_VOI_DEPTH, MOVES, QUESTION_SETS, EpisodeSettings
 from sim.environments.task import EpisodeResult, StepRecord
 from sim.person import cli as live
 from world import names
@@ -170,6 +170,12 @@ def _add_questions_option(p: argparse.ArgumentParser) -> None:
         "5 relations of each landmark, 3 of each room) (default: the scene's, testbed in fleming; a "
         "network scheduler's default is the set its checkpoint was trained on)",
     )
+    p.add_argument(
+        "--moves",
+        choices=tuple(MOVES),
+        help="how the cop drives: steady (0.45 m/s, 0.15 m/s at a right-angle turn) or swift (0.5 m/s, "
+        "0.25 m/s at a turn) (default: the scene's)",
+    )
 
 
 def _add_plan_options(p: argparse.ArgumentParser) -> None:
@@ -274,6 +280,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
             question_cost=args.question_cost,
             prior=args.prior,
             questions=args.questions,
+            moves=args.moves,
             continue_after_capture=args.continue_after_capture,
             plan=_plan_settings(args),
             guard=args.guard,
@@ -362,6 +369,8 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Enviro
             )
         if chosen.kind != "search" and (args.guard != "model" or args.learn_guard):
             raise UsageError(f"--guard and --learn-guard need a search scenario, not {chosen.name!r}")
+        if chosen.kind != "search" and args.moves is not None:
+            raise UsageError(f"--moves is how the cop drives; scenario {chosen.name!r} has no cop")
         web = args.human == "web"  # the web page's supervisor view needs the overhead render
         overhead = OVERHEAD_SIZE if args.video is not None or web else None
         episode = open_episode(chosen, settings, overhead_size=overhead)

@@ -214,7 +214,8 @@ def test_tour_values_are_the_expected_seconds_saved(episode: Episode) -> None:
 def test_a_cop_held_back_by_the_robber_turns_to_see_it() -> None:
     # Seed 14: the robber gives way to the cop in a doorway 0.58 m away, out of the camera's view;
     # a cop that only stopped (the keep-clear rule) waited 330 steps for it, one that turns its
-    # camera toward what its short-range sensor finds catches it at once.
+    # camera toward the robber close by catches it at once (the searching cop by its short-range
+    # sensor, tests/test_keep_clear.py; the oracle's intercepting cop, here, by the truth).
     with Episode("fleming", EpisodeSettings(steps=40, scheduler="oracle")) as env:
         result = env.run(14)
     assert result.captured and result.capture_step is not None and result.capture_step < 12

@@ -37,6 +37,8 @@ BAD_INPUTS = {
     "negative-seed": (["--seed", "-3"], "--seed"),
     "unknown-scheduler": (["--scheduler", "psychic"], "unknown scheduler 'psychic'"),
     "oracle-without-a-cop": (["--scene", "gridworld", "--scheduler", "oracle"], "needs a search scenario"),
+    "moves-without-a-cop": (["--scene", "gridworld", "--moves", "swift"], "has no cop"),
+    "unknown-moves": (["--moves", "reckless"], "--moves"),
     "deep-horizon": (["--horizon", "9"], "--horizon of 'fleming' must be between 1 and 3"),
     "negative-cost": (["--question-cost", "-1"], "--question-cost"),
     "nan-cost": (["--question-cost", "nan"], "--question-cost"),
@@ -137,7 +139,9 @@ def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
     assert data["steps"] == steps and len(data["entropy"]) == steps and len(data["map_error_m"]) == steps
     assert [q["step"] for q in data["questions"]] == [0, 5, 10]
     assert all(q["voi"] is None or q["voi"] > 0.0 for q in data["questions"])  # seconds an answer saves
-    assert set(data["timing"]) == {"wall_s", "steps_per_s"}
+    assert set(data["timing"]) == {"wall_s", "steps_per_s", "decision_ms_median"}
+    assert data["timing"]["decision_ms_median"] > 0.0 and data["moves"] == "steady"
+    assert data["model"] is None  # the decision VOI reads no checkpoint
     frames, width, height, codec = read_video_info(video)
     assert frames == steps
     assert codec == "h264"

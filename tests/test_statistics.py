@@ -143,6 +143,28 @@ def test_search_rows_against_the_oracle_and_the_best_baseline() -> None:
     assert "vs_best_baseline" not in per["uncertain"]  # no comparison with itself
 
 
+def test_share_of_gap_and_the_seeds_that_beat_the_oracle_on_a_hand_table() -> None:
+    from benchmarks.search import oracle_beaten_on, share_of_gap
+
+    def row(name: str, seed: int, step: int | None) -> dict:
+        return {"scheduler": name, "seed": seed, "captured": step is not None, "capture_step": step}
+
+    rows = [
+        row("oracle", 0, 3), row("oracle", 1, 5),  # steps 4, 6
+        row("clairvoyant", 0, 5), row("clairvoyant", 1, 7),  # 6, 8: mean 7
+        row("decision", 0, 2), row("decision", 1, 21),  # 3 (sooner than the oracle's 4), 22: mean 12.5
+        row("none", 0, 20), row("none", 1, 22),  # 21, 23: mean 22
+    ]  # fmt: skip
+    names = ["oracle", "clairvoyant", "decision", "none"]
+    per, _ = statistics(rows, names)
+    assert share_of_gap(per, "decision") == round((22 - 12.5) / (22 - 7), 3)
+    assert share_of_gap(per, "none") == 0.0 and share_of_gap(per, "clairvoyant") == 1.0
+    assert per["decision"]["share_of_gap"] == share_of_gap(per, "decision")
+    assert oracle_beaten_on(rows, names) == [{"seed": 0, "oracle": 4, "sooner": {"decision": 3}}]
+    missed = [*rows[:-1], row("none", 1, None)]  # a row that misses a robber has no comparable mean
+    assert share_of_gap(statistics(missed, names)[0], "decision") is None
+
+
 def test_a_row_run_alone_merges_into_the_figures_of_one_run() -> None:
     """The 100-seed search table split into two runs of different rows: merged, every figure (the
     paired comparisons across the two runs included) is that of the run that held them all."""

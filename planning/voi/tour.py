@@ -107,6 +107,37 @@ class SearchTour:
         return cost + (clock + s.tail_s) * np.maximum(total - found, 0.0)
 
 
+@dataclass(frozen=True)
+class TourPlan:
+    """The tour one belief gets: its stops (candidate indices), the clock at each (arrival plus the
+    look round, s), and the mass first seen at each."""
+
+    stops: tuple[int, ...]
+    clock: tuple[float, ...]
+    found: tuple[float, ...]
+
+
+def tour_plan(tour: SearchTour, spread: np.ndarray, cop_xy: tuple[float, float]) -> TourPlan:
+    """The tour `expected_time_of_spread` plays on one spread belief (rows, cols), stop by stop: the
+    same greedy rule, so sum(clock * found) + (clock[-1] + tail) * rest is its J."""
+    s, context = tour.settings, tour.context
+    scale = context.chooser.settings.travel_scale
+    left = np.asarray(spread, dtype=np.float32).reshape(1, -1)
+    travel = context.planner.distances_from(cop_xy)[tour._cells]
+    clock, stops, clocks, found = 0.0, [], [], []
+    for _ in range(s.stops):
+        mass = (tour._seen_sparse @ left.T).T[0]
+        stop = int(np.argmax(mass * np.exp(-travel / scale)))
+        leg = travel[stop]
+        clock += (leg if np.isfinite(leg) else 0.0) / context.cop_speed + s.look_s
+        stops.append(stop)
+        clocks.append(clock)
+        found.append(float(mass[stop]))
+        left = left * (1.0 - tour.seen[stop])
+        travel = tour.between[stop]
+    return TourPlan(tuple(stops), tuple(clocks), tuple(found))
+
+
 def tour_values(
     belief: np.ndarray,
     queries_p_yes: np.ndarray,
@@ -115,9 +146,19 @@ def tour_values(
 ) -> np.ndarray:
     """(n_queries,) expected seconds-to-find saved by asking each question: J(b) - sum_a J(b * L_a),
     for the cop at `cop_xy` (default: where it stands now)."""
+    return tour_costs(belief, queries_p_yes, tour, cop_xy)[1]
+
+
+def tour_costs(
+    belief: np.ndarray,
+    queries_p_yes: np.ndarray,
+    tour: SearchTour,
+    cop_xy: tuple[float, float] | None = None,
+) -> tuple[float, np.ndarray]:
+    """J(b) and `tour_values`, from one spread and one set of travel distances."""
     b = np.asarray(belief, dtype=np.float64)
     # The spread is linear: spread(b * L_no) = spread(b) - spread(b * L_yes), one spread per question.
     seen = tour.spread(np.concatenate([b[None], b[None] * queries_p_yes]))
     j = tour.expected_time_of_spread(np.concatenate([seen, np.maximum(seen[:1] - seen[1:], 0.0)]), cop_xy)
     n = len(queries_p_yes)
-    return j[0] - j[1 : n + 1] - j[n + 1 :]
+    return float(j[0]), j[0] - j[1 : n + 1] - j[n + 1 :]

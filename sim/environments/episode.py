@@ -214,7 +214,8 @@ class Episode(QuestionLoop):
         self.question_period = s.question_period or self.scenario.question_period
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
-        navigator = Navigator(grid, MPC(s.mpc), s.navigator, self.planner)
+        self.moves = s.moves or self.scenario.moves
+        navigator = Navigator(grid, MPC(s.mpc), s.navigator_for(self.moves), self.planner)
         self.cop: CopAgent | InterceptCop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
         self.search_context = SearchContext(
             grid=grid,
@@ -225,7 +226,7 @@ class Episode(QuestionLoop):
             motion=self.motion,
             question_period=self.question_period,
             step_s=s.world.decision_dt,
-            cop_speed=s.navigator.cruise_speed,
+            cop_speed=navigator.settings.cruise_speed,
             capture_range=s.capture_range,
         )
         try:
@@ -287,6 +288,7 @@ class Episode(QuestionLoop):
             else self.scenario.shipped_model(self.scheduler_name, self.voi_depth, self.question_set)
         )
         model = s.model or (None if shipped is None else str(shipped))
+        self.model_file = model if spec(self.scheduler_name).checkpoint is not None else None
         scheduler = make_scheduler(
             self.scheduler_name,
             SchedulerInputs(
@@ -583,6 +585,9 @@ class Episode(QuestionLoop):
             detections=log.detections,
             collisions=log.collisions,
             wall_s=self.wall_s,
+            model=self.model_file,
+            moves=self.moves,
+            decision_s=tuple(self.decision_s),
         )
 
     def close(self) -> None:

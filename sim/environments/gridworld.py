@@ -246,6 +246,8 @@ class GridworldEpisode(QuestionLoop):
             detections=log.detections,
             collisions=0,
             wall_s=self.wall_s,
+            model=self.model if spec(self.scheduler_name).checkpoint is not None else None,
+            decision_s=tuple(self.decision_s),
         )
 
     def close(self) -> None:

@@ -43,6 +43,7 @@ class Scenario:
     question_period: int = 5
     max_horizon: int = 3
     questions: str = "paper"
+    moves: str = "steady"  # how the cop drives by default (sim.environments.settings.MOVES)
 
     def _models_of(self, questions: str) -> tuple[tuple[int, Path], ...]:
         if questions == DEFAULT_QUESTIONS:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -19,6 +20,14 @@ from sim.environments.scenarios import PRIORS
 from world.simulation import WorldSettings
 
 QUESTION_SETS = ("paper", "testbed")  # the Fleming scene's question sets (--questions)
+# How the cop drives (--moves): each a set of NavigatorSettings fields laid over `navigator`. `steady` is
+# the navigator as it was measured until 2026-12-21 (0.45 m/s on straights, 0.15 m/s at a right-angle
+# turn); `swift` drives at the robot's top speed (0.5 m/s, the MPC's limit) and takes turns at 0.25
+# m/s, chosen on tuning seeds 100-139 (docs/search.md, "Moves").
+MOVES: dict[str, dict[str, float]] = {
+    "steady": {},
+    "swift": {"cruise_speed": 0.5, "corner_speed": 0.25},
+}
 MAX_VOI_DEPTH = 4  # the deepest look-ahead of any scenario (each scenario has its own limit, `max_horizon`)
 MAX_QUESTION_PERIOD = 1_000  # steps: VOI of depth > 1 predicts the belief over whole periods
 
@@ -43,6 +52,7 @@ class EpisodeSettings:
     # the scene's question set: 'paper' (the 16) or 'testbed' (the 68); None: the scenario's default,
     # or for a learned scheduler the set its checkpoint was trained on (Episode.question_set)
     questions: str | None = None
+    moves: str | None = None  # how the cop drives (MOVES); None: the scenario's
     camera_size: tuple[int, int] = (320, 240)  # width, height of the cop camera frames (as measured)
     capture_range: float = 1.0  # m: a detection this close is a capture
     continue_after_capture: bool = False
@@ -64,9 +74,15 @@ class EpisodeSettings:
     cop: CopSettings = field(default_factory=CopSettings)
     plan: PlanSettings = field(default_factory=PlanSettings)  # the plan scheduler's search
 
+    def navigator_for(self, moves: str) -> NavigatorSettings:
+        """The navigator's settings with the named moves laid over them."""
+        return dataclasses.replace(self.navigator, **MOVES[moves])
+
     def __post_init__(self) -> None:
         if self.steps < 1:
             raise ValueError(f"steps must be at least 1, got {self.steps}")
+        if self.moves is not None and self.moves not in MOVES:
+            raise ValueError(f"unknown moves {self.moves!r}; known: {', '.join(MOVES)}")
         if self.scheduler is not None and self.scheduler not in SCHEDULERS:
             raise ValueError(f"unknown scheduler {self.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
         if self.voi_depth is not None and not 1 <= self.voi_depth <= MAX_VOI_DEPTH:

@@ -137,6 +137,9 @@ class EpisodeResult:
     guard: str | None = None  # the simulated guard's profile (None: an environment without one)
     guard_reliability: tuple[float, ...] = ()  # per step, the filter's trust in the guard's answers
     question_set: str | None = None  # the scene's question set asked from (None: one without sets)
+    model: str | None = None  # the checkpoint or policy file the scheduler read (None: none)
+    moves: str | None = None  # how the cop drove (None: an environment without a cop)
+    decision_s: tuple[float, ...] = ()  # wall seconds of each of the scheduler's decisions
 
     def _guard_metrics(self) -> dict:
         if self.guard is None:
@@ -155,6 +158,8 @@ class EpisodeResult:
             "scheduler": self.scheduler,
             "horizon": self.voi_depth,
             **({} if self.question_set is None else {"question_set": self.question_set}),
+            "model": self.model,
+            **({} if self.moves is None else {"moves": self.moves}),
             "steps": self.steps,
             "dt_s": self.dt_s,
             "captured": self.captured,
@@ -168,7 +173,13 @@ class EpisodeResult:
             "statements": [s.metrics() for s in self.statements],
             "detections": self.detections,
             "collisions": self.collisions,
-            "timing": {"wall_s": round(self.wall_s, 3), "steps_per_s": round(self.steps_per_s, 3)},
+            "timing": {
+                "wall_s": round(self.wall_s, 3),
+                "steps_per_s": round(self.steps_per_s, 3),
+                "decision_ms_median": (
+                    round(1000.0 * float(np.median(self.decision_s)), 3) if self.decision_s else None
+                ),
+            },
         }
 
 
