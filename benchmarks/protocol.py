@@ -7,9 +7,11 @@ changed this file (`rule_commit`), so that a reader can check the rule was not w
 figures. The rule:
 
 1. Every candidate must catch the robber in every tuning episode; one that misses any is out.
-2. The incumbent (today's default) stays unless a challenger catches sooner than it, seed-paired:
+2. A challenger must decide in at most 10 ms (its median decision time on the tuning run): the
+   product asks from a network, and a rule or teacher that takes longer is a reference, not a default.
+3. The incumbent (today's default) stays unless a challenger catches sooner than it, seed-paired:
    the sign test's p < 0.05 and the upper end of the paired mean difference's 95 % interval < 0.
-3. Of the challengers that pass 2, the one with the lowest mean capture step becomes the default.
+4. Of the challengers that pass 2 and 3, the one with the lowest mean capture step becomes the default.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ FRESH = range(11_000, 11_100)  # run once, when a default changes: no dataset, t
 # no report, tuning or fresh seed may be among them.
 DATA = (range(1000, 1100), range(2000, 2200), range(5000, 5100), range(6300, 6900), range(20_000, 30_000))
 SIGNIFICANCE = 0.05
+MAX_DECISION_MS = 10.0  # a challenger's median decision time
 
 
 def overlapping(*blocks: range) -> bool:
@@ -55,16 +58,25 @@ def choose(figures: dict, incumbent: str, candidates: list[str]) -> dict:
     whole = [c for c in candidates if per[c]["capture_rate"] == 1.0]
     if incumbent not in whole:
         raise ValueError(f"the incumbent {incumbent!r} must be a candidate that catches in every episode")
-    passing = [c for c in whole if c != incumbent and sooner(_paired(paired, c, incumbent))]
+    quick = [c for c in whole if c == incumbent or _decision_ms(per[c]) <= MAX_DECISION_MS]
+    passing = [c for c in quick if c != incumbent and sooner(_paired(paired, c, incumbent))]
     chosen = min(passing, key=lambda c: per[c]["mean_capture_step"], default=incumbent)
     return {
         "incumbent": incumbent,
         "candidates": candidates,
         "left_out": [c for c in candidates if c not in whole],
+        "too_slow": [c for c in whole if c not in quick],
         "sooner_than_incumbent": passing,
         "chosen": chosen,
         "kept": chosen == incumbent,
     }
+
+
+def _decision_ms(entry: dict) -> float:
+    """A row's median decision time (ms); infinite where it made no decision (it is then no policy
+    to choose)."""
+    median = entry.get("decision_ms", {}).get("median")
+    return float("inf") if median is None else float(median)
 
 
 def _paired(paired: dict, first: str, second: str) -> dict:

@@ -131,7 +131,7 @@ def _episode(job: SearchJob) -> dict:
         "collisions": result.collisions,
         "scheduler_used": env.scheduler_name,
         "horizon": env.voi_depth,
-        "moves": env.moves,
+        "moves": getattr(env, "moves", None),
     }
 
 

@@ -62,6 +62,14 @@ def test_a_challenger_sooner_on_almost_every_seed_is_chosen_and_the_lowest_mean_
     assert choice["chosen"] == "cnn T=1 68" and not choice["kept"]
 
 
+def test_a_challenger_slower_than_10_ms_a_decision_is_not_chosen() -> None:
+    incumbent = [20, 22, 18, 30, 25, 21, 19, 24, 26, 23] * 3
+    figures = table({"decision 68": incumbent, "lookahead 68": [s - 5 for s in incumbent]})
+    figures["schedulers"]["lookahead 68"]["decision_ms"]["median"] = 1600.0  # a teacher, not a policy
+    choice = protocol.choose(figures, "decision 68", ["decision 68", "lookahead 68"])
+    assert choice["chosen"] == "decision 68" and choice["too_slow"] == ["lookahead 68"]
+
+
 def test_a_comparison_stored_the_other_way_round_reads_the_same() -> None:
     incumbent = [20, 22, 18, 30, 25, 21, 19, 24, 26, 23] * 3
     figures = table({"decision 68": incumbent, "exact 68": [s - 3 for s in incumbent]})
