@@ -268,9 +268,12 @@ class Episode(QuestionLoop):
         else the scene's first (the paper's); for a network scheduler the set its checkpoint was
         trained on (the scene's set with as many questions as it scores): the given checkpoint's, else
         the shipped one's for the paper's questions (the paper's networks; the shipped networks of
-        another set are asked for by naming the set)."""
+        another set are asked for by naming the set). The scenario's own default scheduler asks the
+        scenario's set, as `python -m sim.run` with no options does."""
         preferred = scenario_question_set(self.scenario, layout)
         if spec(self.scheduler_name).checkpoint != "network":
+            return preferred
+        if s.model is None and self.scheduler_name == self.scenario.scheduler:
             return preferred
         model = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
         trained = None if model is None else network_question_set(layout, model)

@@ -38,7 +38,8 @@ class Scenario:
     # the cnn checkpoints of the scene's other question sets: (set, depth, file)
     set_models: tuple[tuple[str, int, Path], ...] = ()
     amdp: Path | None = None
-    decision_model: Path | None = None  # the cnn-decision scheduler's shipped checkpoint
+    # the cnn-decision scheduler's shipped checkpoints: (question set, file)
+    decision_models: tuple[tuple[str, Path], ...] = ()
     kind: str = "search"
     question_period: int = 5
     max_horizon: int = 3
@@ -78,9 +79,11 @@ class Scenario:
         if kind.labels == "entropy":
             return self.model_for(depth, questions)
         if kind.labels == "decision":
-            if self.decision_model is None:
-                raise SceneError(f"scenario {self.name!r} ships no {scheduler} model; give --model")
-            return self.decision_model
+            for name, path in self.decision_models:
+                if name == questions:
+                    return path
+            of = "" if questions == DEFAULT_QUESTIONS else f" of the {questions} questions"
+            raise SceneError(f"scenario {self.name!r} ships no {scheduler} model{of}; give --model")
         return None
 
     def __post_init__(self) -> None:
@@ -125,7 +128,7 @@ SCENARIOS: dict[str, Scenario] = {
             ("testbed", 1, MODELS / "fleming68_depth1.pt"),
             ("testbed", 2, MODELS / "fleming68_depth2.pt"),
         ),
-        decision_model=MODELS / "fleming_decision.pt",
+        decision_models=(("paper", MODELS / "fleming_decision.pt"),),
         # The decision scheduler catches sooner with the testbed's 68 questions than with the paper's
         # 16 on seeds 0-99 (21.93 against 25.36 steps, docs/benchmarks/search.json).
         questions="testbed",
