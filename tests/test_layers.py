@@ -11,8 +11,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-# Bottom to top: a module may import its own layer and the layers below it, never one above.
-LAYERS = ("world", "estimation", "planning", "sim")
+# Bottom to top: a module may import its own layer and the layers below it, never one above (assets/ is the
+# package data: the scenes and checkpoints, and where they are).
+LAYERS = ("assets", "world", "estimation", "planning", "sim")
 # Inside sim/, each job's subpackage and the parts of sim/ it may import; the modules at sim/'s top (the
 # commands and the Gymnasium env) may import every part, and no part imports them.
 SIM_PARTS = {
@@ -127,12 +128,11 @@ def test_the_planning_check_would_catch_a_solver_importing_its_problem(tmp_path:
     assert _planning_parts_imported(bad) - PLANNING_PARTS["planners"] == {"problems", "motion"}
 
 
-@pytest.mark.parametrize("package", ["world", "estimation", "planning"])
+@pytest.mark.parametrize("package", ["assets", "world", "estimation", "planning"])
 def test_importing_a_lower_layer_loads_no_mujoco_and_sets_no_variable(package: str) -> None:
     modules = sorted(
-        f"{package}." + ".".join(p.relative_to(ROOT / package).with_suffix("").parts)
+        ".".join((package, *p.relative_to(ROOT / package).with_suffix("").parts)).removesuffix(".__init__")
         for p in _modules(package)
-        if p.name != "__init__.py"
     )
     # Third-party libraries go first (OpenCV's import sets LD_LIBRARY_PATH itself): the check is of the
     # project's own modules.

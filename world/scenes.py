@@ -1,4 +1,4 @@
-"""Scene files: names -> MJCF files in assets/scenes, compiled into a model plus its pure-data Layout."""
+"""Scene files: names -> MJCF files in assets/scenes (package data), compiled into a model and its Layout."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from assets import SCENES_DIR
 from world import names
 from world.backend import load_mujoco
 from world.errors import SceneError
@@ -33,8 +34,6 @@ from world.layout import (
 if TYPE_CHECKING:
     import mujoco
 
-ASSETS_DIR = Path(__file__).resolve().parent.parent / "assets"
-SCENES_DIR = ASSETS_DIR / "scenes"
 MAX_GRID_CELLS = 40_000  # a larger belief grid is refused (the paper's Fleming grid: 9,792 cells)
 MIN_PRIOR_INSIDE = 0.01  # the least share of the prior's mass that must lie inside the map bounds
 

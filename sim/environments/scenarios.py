@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from assets import MODELS_DIR
 from planning.registry import spec
 from world.errors import SceneError
 from world.layout import DEFAULT_QUESTIONS, Layout
@@ -12,7 +13,7 @@ from world.scenes import SCENES_DIR, Scene, load_scene_file, scene_path
 
 PRIORS = ("mixture", "uniform")
 KINDS = ("search", "gridworld")  # a cop searching for a robber; cameras watching a random walk
-MODELS = Path(__file__).resolve().parents[2] / "assets" / "models"  # the shipped cnn checkpoints
+MODELS = MODELS_DIR  # the shipped checkpoints (package data of assets/)
 
 
 @dataclass(frozen=True)
