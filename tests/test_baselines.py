@@ -123,6 +123,7 @@ def brute_force_values(env: Episode, belief: np.ndarray) -> np.ndarray:
     return np.array(values)
 
 
+@pytest.mark.slow
 def test_decision_values_equal_the_plain_definition(episode: Episode) -> None:
     belief = episode.belief.p
     values = decision_values(belief, episode.queries, episode.search_context)
@@ -155,6 +156,7 @@ def test_search_schedulers_need_a_search() -> None:
             make_scheduler(name, SchedulerInputs(queries))
 
 
+@pytest.mark.slow
 def test_the_oracle_knows_the_robbers_cell_and_asks_nothing() -> None:
     with Episode("fleming", EpisodeSettings(steps=12, scheduler="oracle")) as env:
         result = env.run(2)
@@ -188,6 +190,7 @@ def plain_tour_time(tour: SearchTour, belief: np.ndarray, cop_xy: tuple[float, f
     return cost + (clock + s.tail_s) * max(total - found, 0.0)
 
 
+@pytest.mark.slow
 def test_the_search_tour_against_plain_loops(episode: Episode) -> None:
     tour = SearchTour(episode.search_context)
     x, y, _ = episode.world.cop_pose()
@@ -199,6 +202,7 @@ def test_the_search_tour_against_plain_loops(episode: Episode) -> None:
     assert fast[1] == pytest.approx(0.5 * fast[0], rel=1e-5)  # homogeneous of degree one
 
 
+@pytest.mark.slow
 def test_tour_values_are_the_expected_seconds_saved(episode: Episode) -> None:
     tour = SearchTour(episode.search_context)
     belief, p_yes = episode.belief.p, episode.queries.p_yes
@@ -211,6 +215,7 @@ def test_tour_values_are_the_expected_seconds_saved(episode: Episode) -> None:
     assert tour_values(belief, flat, tour) == pytest.approx([0.0], abs=1e-3)
 
 
+@pytest.mark.slow
 def test_a_cop_held_back_by_the_robber_turns_to_see_it() -> None:
     # Seed 14: the robber gives way to the cop in a doorway 0.58 m away, out of the camera's view;
     # a cop that only stopped (the keep-clear rule) waited 330 steps for it, one that turns its

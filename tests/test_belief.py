@@ -65,6 +65,7 @@ def test_contradictory_and_empty_evidence_leave_the_belief() -> None:
         update(belief, -np.ones((4, 4)))
 
 
+@pytest.mark.slow
 def test_ten_thousand_random_updates_stay_finite_and_normalised(grid: Grid) -> None:
     rng = np.random.default_rng(4)
     motion = motion_model(grid)

@@ -22,6 +22,7 @@ def routes() -> np.ndarray:
     return np.stack([robber_route(seed, 120) for seed in (100, 101)])
 
 
+@pytest.mark.slow
 def test_motion_spread_follows_the_robber(grid: Grid, routes: np.ndarray) -> None:
     measured = measured_spread(routes, KS)
     fitted = model_rms(motion_model(grid), routes, KS, every=10)
@@ -32,6 +33,7 @@ def test_motion_spread_follows_the_robber(grid: Grid, routes: np.ndarray) -> Non
     assert narrow[10] / measured[10]["rms_m"] < 0.4
 
 
+@pytest.mark.slow
 def test_truth_is_not_stuck_in_the_tail_of_the_belief() -> None:
     result = run_episode(
         "fleming", 1, EpisodeSettings(steps=60, scheduler="none", continue_after_capture=True)

@@ -58,6 +58,7 @@ def test_visibility_is_the_view_cone_cut_by_walls(sensor: CameraSensor) -> None:
     assert np.all(np.abs(bearing[visible]) <= np.radians(28.6))
 
 
+@pytest.mark.slow
 def test_visibility_against_a_plain_loop(sensor: CameraSensor) -> None:
     """Same rule by explicit loops: sample each ray as often as the vectorised code (half a cell
     over the longest ray), endpoint included; and nearly the same answer with 300 samples a ray."""

@@ -37,6 +37,7 @@ def dataset_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> None:
     data = load_dataset(dataset_file)
     m = data.metadata
@@ -57,6 +58,7 @@ def test_labels_are_the_exact_voi_of_the_stored_beliefs(dataset_file: Path) -> N
     assert np.allclose(data.beliefs.sum(axis=(1, 2)), 1.0, atol=1e-5)
 
 
+@pytest.mark.slow
 def test_testbed_labels_are_the_plain_kernels_voi_of_all_68(tmp_path: Path) -> None:
     """The default question set in Fleming, the testbed's 68: every one labelled by the batched kernel;
     planning.voi.exact's plain enumeration of the same beliefs is the oracle (float32 rounding apart)."""
@@ -75,6 +77,7 @@ def test_testbed_labels_are_the_plain_kernels_voi_of_all_68(tmp_path: Path) -> N
         ).all()
 
 
+@pytest.mark.slow
 def test_the_papers_16_selected_from_the_testbeds_68_are_their_plain_voi(
     tmp_path: Path, dataset_file: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -107,6 +110,7 @@ def test_the_papers_16_selected_from_the_testbeds_68_are_their_plain_voi(
     assert not (tmp_path / "x.npz").exists()
 
 
+@pytest.mark.slow
 def test_same_seeds_same_data(dataset_file: Path, tmp_path: Path) -> None:
     again = tmp_path / "again.npz"
     assert main([*ARGS, "--out", str(again), "--quiet"]) == 0

@@ -42,6 +42,7 @@ def decision_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_tour_values_at_a_place_are_those_of_the_cop_standing_there(env: Episode) -> None:
     env.reset(3)
     belief = env.belief.p
@@ -54,6 +55,7 @@ def test_tour_values_at_a_place_are_those_of_the_cop_standing_there(env: Episode
     assert not np.allclose(given, tour_values(belief, env.queries.p_yes, here))  # the place matters
 
 
+@pytest.mark.slow
 def test_decision_labels_are_the_decision_voi_where_the_cop_stood_and_at_the_drawn_places(
     decision_file: Path, env: Episode
 ) -> None:
@@ -117,6 +119,7 @@ def test_the_cop_map_is_a_second_channel_that_changes_the_scores() -> None:
         NetConfig("reward", (72, 136), 16, 1, cop_map=True, labels="decision")
 
 
+@pytest.mark.slow
 def test_a_decision_network_trains_and_drives_the_cnn_decision_scheduler(
     decision_file: Path, env: Episode, tmp_path: Path
 ) -> None:

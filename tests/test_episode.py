@@ -19,6 +19,7 @@ def _without_timing(metrics: dict) -> dict:
     return {k: v for k, v in metrics.items() if k != "timing"}
 
 
+@pytest.mark.slow
 def test_exact_scheduler_captures_the_robber() -> None:
     # Seed 7: the lone robot needs 70 steps; exact depth-3 VOI (about a second a decision) 13.
     result = run_episode("fleming", 7, EpisodeSettings(steps=60, scheduler="exact"))
@@ -31,6 +32,7 @@ def test_exact_scheduler_captures_the_robber() -> None:
     assert result.truth_log_p[-1] > math.log(0.01)
 
 
+@pytest.mark.slow
 def test_same_seed_same_run() -> None:
     settings = EpisodeSettings(steps=25, scheduler="random", continue_after_capture=True)
     a, b = run_episode("fleming", 7, settings), run_episode("fleming", 7, settings)
@@ -38,11 +40,13 @@ def test_same_seed_same_run() -> None:
     assert len(a.questions) == 5
 
 
+@pytest.mark.slow
 def test_other_seed_other_run() -> None:
     settings = EpisodeSettings(steps=6, continue_after_capture=True)
     assert run_episode("fleming", 1, settings).map_error_m != run_episode("fleming", 2, settings).map_error_m
 
 
+@pytest.mark.slow
 def test_resets_of_one_environment_match_fresh_builds() -> None:
     settings = EpisodeSettings(steps=12, scheduler="random", continue_after_capture=True)
     with Episode("fleming", settings) as reused:
@@ -62,6 +66,7 @@ def test_questions_follow_the_period_and_carry_their_voi() -> None:
     assert all(q.question.startswith("Is the robber ") for q in result.questions)
 
 
+@pytest.mark.slow
 def test_question_costlier_than_any_voi_is_never_asked() -> None:
     # A yes/no answer carries at most log 2 nats, so no question can be worth more.
     settings = EpisodeSettings(
@@ -104,6 +109,7 @@ def test_misuse_is_refused() -> None:
             env.reset(-1)
 
 
+@pytest.mark.slow
 def test_robber_starts_where_the_filter_believes_it_may_be() -> None:
     with Episode("fleming", EpisodeSettings()) as env:
         task, grid = env.task, env.grid

@@ -60,6 +60,7 @@ def test_the_scene_is_the_papers_grid_world(field, field_grid: Grid) -> None:  #
     assert abs(gap) < 1e-9
 
 
+@pytest.mark.slow
 def test_each_camera_sees_the_target_exactly_when_it_is_in_the_patch(field, field_grid: Grid) -> None:  # type: ignore[no-untyped-def]
     world = FieldWorld(field)
     cameras = field.layout.patch_cameras
@@ -135,6 +136,7 @@ def test_the_target_walks_the_filters_own_chain() -> None:
         env.close()
 
 
+@pytest.mark.slow
 def test_a_seed_reproduces_an_episode_and_the_drawn_rates() -> None:
     settings = EpisodeSettings(steps=25, scheduler="exact", voi_depth=2, false_alarm_range=(0.1, 0.2))
     with open_episode("gridworld", settings) as a, open_episode("gridworld", settings) as b:
@@ -159,6 +161,7 @@ def test_the_belief_update_is_the_camera_likelihood() -> None:
         assert np.allclose(env.observation().belief, env.motion.predict(record.belief))
 
 
+@pytest.mark.slow
 def test_gymnasium_checks_the_grid_world() -> None:
     env = gymnasium.make("deepvoi/GridworldSearch-v0", settings=EpisodeSettings(steps=6))
     check_env(env.unwrapped)
@@ -213,6 +216,7 @@ def _cli(module: str, *args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_sim_run_runs_the_grid_world(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     metrics = tmp_path / "m.json"
     done = _cli("sim.run", "--scene", "gridworld", "--scheduler", "exact", "--horizon", "2", "--steps", "12",
@@ -242,6 +246,7 @@ def test_sim_run_runs_the_grid_world(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert message in err and len(err.strip().splitlines()) == 1, err
 
 
+@pytest.mark.slow
 def test_the_shipped_grid_world_models_drive_it() -> None:
     stronger = str(ROOT / "assets/models/gridworld_amdp_mass.npz")
     for scheduler, model in (("cnn", None), ("amdp", None), ("amdp", stronger), ("most-mass", None)):
@@ -256,6 +261,7 @@ TINY = Sizes(data_episodes=4, data_steps=12, amdp_episodes=2, amdp_steps=20, amd
              loop_steps=12, max_epochs=1, patience=1)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_the_experiments_smoke_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:

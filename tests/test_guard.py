@@ -57,6 +57,7 @@ def _run(episode: Episode, guard_answers: list, statements: dict | None = None, 
     return result.metrics(), guard
 
 
+@pytest.mark.slow
 def test_answers_update_the_belief_as_the_simulated_humans_do(episode: Episode) -> None:
     metrics, guard = _run(episode, [True, False, None])
     questions = metrics["questions"]
@@ -78,6 +79,7 @@ def test_answers_update_the_belief_as_the_simulated_humans_do(episode: Episode) 
     assert q is not None and q.camera == f"security_{str(q.room).lower().replace(' ', '_')}"
 
 
+@pytest.mark.slow
 def test_silence_times_out_and_the_cop_goes_on(episode: Episode) -> None:
     metrics, _ = _run(episode, [], timeout=0.1)
     questions = metrics["questions"]
@@ -88,6 +90,7 @@ def test_silence_times_out_and_the_cop_goes_on(episode: Episode) -> None:
     assert metrics["entropy"] == replay(episode, {**metrics, "questions": []})["entropy"]
 
 
+@pytest.mark.slow
 def test_free_statements_are_parsed_and_an_unknown_one_is_refused(episode: Episode) -> None:
     statements = {2: "the robber is NOT inside the Kitchen.", 3: "The robber is on the roof"}
     metrics, guard = _run(episode, ["silent"] * 5, statements)

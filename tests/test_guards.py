@@ -81,6 +81,7 @@ def test_the_late_guard_answers_one_to_three_steps_late(scene: Scene, grid: Grid
     assert {on_time.delay_steps() for _ in range(20)} == {0}
 
 
+@pytest.mark.slow
 def test_the_model_guard_without_learning_is_todays_run() -> None:
     """The default search of seed 1 (with the paper's 16 questions, the default then) as main's code ran
     it before the profiles (the stored run). The figures are held to 1e-12, not to the bit: the
@@ -97,12 +98,14 @@ def test_the_model_guard_without_learning_is_todays_run() -> None:
     assert result.guard_reliability == pytest.approx([0.925] * result.steps)
 
 
+@pytest.mark.slow
 def test_a_late_guards_answers_reach_the_filter_later() -> None:
     result = run_episode("fleming", 4, EpisodeSettings(steps=12, guard="late", continue_after_capture=True))
     delays = [q.answer_step - q.step for q in result.questions if q.answer_step is not None]
     assert len(delays) == len(result.questions) == 3 and set(delays) <= {1, 2, 3}
 
 
+@pytest.mark.slow
 def test_the_liar_is_trusted_less_and_the_metrics_say_so(tmp_path: Path) -> None:
     metrics = tmp_path / "liar.json"
     args = ["--guard", "liar", "--learn-guard", "--seed", "0", "--steps", "12", "--quiet"]
@@ -156,6 +159,7 @@ def test_a_question_to_a_guard_it_cannot_trust_is_worth_nothing() -> None:
             assert decision.query is queries[0] and decision.voi > 0.1
 
 
+@pytest.mark.slow
 def test_the_gymnasium_env_takes_a_guard_and_reports_the_trust() -> None:
     from sim.gym_env import SearchEnv
 
@@ -308,6 +312,7 @@ def test_the_prior_tried_on_the_page_is_its_json() -> None:
     ]
 
 
+@pytest.mark.slow
 def test_a_question_that_costs_more_than_any_is_worth_is_never_asked() -> None:
     """benchmarks.guards_cost runs the real search with the cost: at 0 the cop asks at every period,
     at a cost above any decision VOI it asks nothing."""

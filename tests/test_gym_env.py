@@ -26,6 +26,7 @@ def test_every_scenario_has_an_id() -> None:
     sim.gym_env.register_scenarios()  # idempotent
 
 
+@pytest.mark.slow
 def test_check_env_passes_without_a_warning() -> None:
     env = gymnasium.make("deepvoi/FlemingSearch-v0", settings=SHORT, render_mode="rgb_array")
     with warnings.catch_warnings():
@@ -44,6 +45,7 @@ def _rollout(env: gymnasium.Env, seed: int, actions: list[int]) -> list[tuple]:
     return out
 
 
+@pytest.mark.slow
 def test_same_seed_and_actions_same_rollout() -> None:
     actions = [3, 16, 12, 0]
     a = gymnasium.make("deepvoi/FlemingSearch-v0", settings=SHORT)
@@ -56,6 +58,7 @@ def test_same_seed_and_actions_same_rollout() -> None:
     b.close()
 
 
+@pytest.mark.slow
 def test_one_step_is_one_question_period_with_the_information_reward() -> None:
     env = SearchEnv("fleming", EpisodeSettings(steps=20, voi_depth=1), info_voi=True)  # exact VOI: 0.4 ms
     obs, info = env.reset(seed=3)
@@ -75,6 +78,7 @@ def test_one_step_is_one_question_period_with_the_information_reward() -> None:
     env.close()
 
 
+@pytest.mark.slow
 def test_capture_reward_counts_the_steps_to_the_capture() -> None:
     env = SearchEnv("fleming", EpisodeSettings(steps=150), reward="capture")
     env.reset(seed=15)  # asking nothing, captured at step 8
@@ -91,6 +95,7 @@ def test_capture_reward_counts_the_steps_to_the_capture() -> None:
     env.close()
 
 
+@pytest.mark.slow
 def test_render_is_the_video_frame() -> None:
     env = SearchEnv("fleming", SHORT, render_mode="rgb_array")
     env.reset(seed=1)

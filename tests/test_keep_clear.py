@@ -7,6 +7,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from estimation.grid import Grid
 from planning.motion.cop import CopSettings
@@ -54,6 +55,7 @@ def test_the_robber_gives_way_to_a_cop_in_its_path(scene: Scene, grid: Grid) -> 
     assert _robber_meets_a_standing_cop(scene, grid, gives_way=True) == 0
 
 
+@pytest.mark.slow
 def test_after_the_capture_the_cop_keeps_clear_of_the_robber() -> None:
     # Seed 7 is captured at step 13; the cop then follows the robber it sees and the robber drives
     # on: without the two rules (the cop keeping clear, the robber giving way) they touch dozens of

@@ -128,7 +128,9 @@ def test_the_planning_check_would_catch_a_solver_importing_its_problem(tmp_path:
     assert _planning_parts_imported(bad) - PLANNING_PARTS["planners"] == {"problems", "motion"}
 
 
-@pytest.mark.parametrize("package", ["assets", "world", "estimation", "planning"])
+@pytest.mark.parametrize(
+    "package", ["assets", "world", "estimation", pytest.param("planning", marks=pytest.mark.slow)]
+)  # planning/ imports torch
 def test_importing_a_lower_layer_loads_no_mujoco_and_sets_no_variable(package: str) -> None:
     modules = sorted(
         ".".join((package, *p.relative_to(ROOT / package).with_suffix("").parts)).removesuffix(".__init__")

@@ -316,6 +316,7 @@ def test_plan_needs_the_search(grid: Grid) -> None:
         make_scheduler("plan", SchedulerInputs(queries=queries))
 
 
+@pytest.mark.slow
 def test_a_seed_reproduces_a_planned_episode() -> None:
     from sim.environments.episode import Episode
     from sim.environments.settings import EpisodeSettings
@@ -338,6 +339,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_the_command_runs_the_planner_and_writes_metrics(tmp_path: Path) -> None:
     metrics = tmp_path / "plan.json"
     result = run_cli(
@@ -350,6 +352,7 @@ def test_the_command_runs_the_planner_and_writes_metrics(tmp_path: Path) -> None
     assert len(data["questions"]) == math.ceil(len(data["entropy"]) / 5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "expected"),
     [

@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 
@@ -31,6 +33,7 @@ def test_render_snippet_writes_a_frame(tmp_path: Path) -> None:
     assert (tmp_path / "frame.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_environment_snippets_run(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(README.parent)}
     snippets = [b for b in _blocks("python") if "gymnasium.make" in b or "episode.run(seed)" in b]

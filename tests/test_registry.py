@@ -122,6 +122,7 @@ def make(inputs):
 '''
 
 
+@pytest.mark.slow
 def test_a_new_scheduler_is_one_file_and_one_registry_line(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

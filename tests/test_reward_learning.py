@@ -138,6 +138,7 @@ def test_validation_and_test_count_the_shared_prior_once() -> None:
     assert (data.step[trainer.train_idx] == 0).sum() == 2  # training keeps every belief
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "options",
     [[], ["--class-edges", "quantile", "--reward-loss", "two-hot", "--rank-weight", "0.5"]],

@@ -68,6 +68,7 @@ def test_bad_input_exits_2_with_one_line(
     assert expected in one_line_exit_2(args, capsys)
 
 
+@pytest.mark.slow
 def test_bad_input_leaves_existing_output_untouched(tmp_path: Path) -> None:
     metrics = tmp_path / "metrics.json"
     metrics.write_text('{"kept": true}\n')
@@ -81,6 +82,7 @@ def test_bad_input_leaves_existing_output_untouched(tmp_path: Path) -> None:
     assert metrics.read_text() == '{"kept": true}\n'
 
 
+@pytest.mark.slow
 def test_help_documents_every_option() -> None:
     result = run_cli("--help", timeout=60)
     assert result.returncode == 0
@@ -91,6 +93,7 @@ def test_help_documents_every_option() -> None:
         assert option in result.stdout
 
 
+@pytest.mark.slow
 def test_the_capture_aware_schedulers_run_with_the_same_metrics(tmp_path: Path) -> None:
     metrics = tmp_path / "decision.json"
     result = run_cli("--scheduler", "decision", "--seed", "1", "--steps", "7", "--metrics", str(metrics))
@@ -103,6 +106,7 @@ def test_the_capture_aware_schedulers_run_with_the_same_metrics(tmp_path: Path) 
     assert {q["voi_unit"] for q in data["questions"]} == {"s"}
 
 
+@pytest.mark.slow
 def test_the_frame_names_the_unit_of_the_schedulers_voi() -> None:
     """The decision VOI is seconds of search saved, the entropy VOI nats: the video's question line
     and the metrics say which."""
@@ -118,6 +122,7 @@ def test_the_frame_names_the_unit_of_the_schedulers_voi() -> None:
             assert question_line(record, "").endswith(f"{record.question.voi:.3f} {unit})")
 
 
+@pytest.mark.slow
 def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
     video, metrics, plots = tmp_path / "run.mp4", tmp_path / "run.json", tmp_path / "plots"
     steps = 12
@@ -147,6 +152,7 @@ def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
         assert (plots / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_ctrl_c_leaves_a_playable_video(tmp_path: Path) -> None:
     video, metrics = tmp_path / "cut.mp4", tmp_path / "cut.json"
     proc = subprocess.Popen(

@@ -71,6 +71,7 @@ def test_the_constant_question_is_the_one_most_often_best(voi: list, best: int) 
     assert most_often_best(np.array(voi)) == best
 
 
+@pytest.mark.slow
 def test_the_evaluation_json_carries_the_new_keys(tmp_path: Path) -> None:
     from sim.evaluate import main
 

@@ -143,6 +143,7 @@ def test_search_rows_against_the_oracle_and_the_best_baseline() -> None:
     assert "vs_best_baseline" not in per["uncertain"]  # no comparison with itself
 
 
+@pytest.mark.slow
 def test_a_row_run_alone_merges_into_the_figures_of_one_run() -> None:
     """The 100-seed search table split into two runs of different rows: merged, every figure (the
     paired comparisons across the two runs included) is that of the run that held them all."""

@@ -45,6 +45,7 @@ def reference() -> list[dict]:
     return run_sweep(_episode, JOBS, Backend(workers=1))
 
 
+@pytest.mark.slow
 def test_results_are_per_job_and_in_job_order(reference: list[dict]) -> None:
     assert [(r["scheduler"], r["seed"], r["steps"] <= STEPS) for r in reference] == [
         ("none", 0, True),
@@ -54,6 +55,7 @@ def test_results_are_per_job_and_in_job_order(reference: list[dict]) -> None:
     assert reference[1]["questions"] > 0 and reference[0]["questions"] == 0
 
 
+@pytest.mark.slow
 def test_ray_and_local_processes_give_identical_results(reference: list[dict]) -> None:
     ray = pytest.importorskip("ray")
     local = run_sweep(_episode, JOBS, Backend(workers=2))
@@ -66,6 +68,7 @@ def test_ray_and_local_processes_give_identical_results(reference: list[dict]) -
     assert outcome(on_ray) == outcome(reference)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_only_its_episode(
     reference: list[dict], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -88,6 +91,7 @@ def test_a_killed_worker_loses_only_its_episode(
     assert len(list((tmp_path / "episodes").glob("*.npz"))) == len(JOBS)
 
 
+@pytest.mark.slow
 def test_a_rerun_skips_what_is_finished(reference: list[dict], tmp_path: Path) -> None:
     CALLS.clear()
     first = run_sweep(counted, JOBS[:2], Backend(workers=1), results=tmp_path, settings=SETTINGS)
@@ -154,6 +158,7 @@ def test_bad_sweep_input_exits_2_with_one_line(
     assert len(err) == 1 and err[0].startswith("python -m benchmarks: error: ") and message in err[0]
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_keeps_what_finished(tmp_path: Path) -> None:
     folder = tmp_path / "sweep"
     command = [sys.executable, "-m", "benchmarks", "search", "--quick", "--seeds", "12"]
@@ -182,6 +187,7 @@ def threads(job: SearchJob) -> dict:
     return {"omp": os.environ.get("OMP_NUM_THREADS"), "torch": torch.get_num_threads(), "pid": os.getpid()}
 
 
+@pytest.mark.slow
 def test_local_workers_run_one_thread_each() -> None:
     jobs = [SearchJob("none", s, 1) for s in range(4)]
     out = run_sweep(threads, jobs, Backend(workers=2))
@@ -202,6 +208,7 @@ def _session_members(sid: int) -> list[int]:
     return members
 
 
+@pytest.mark.slow
 def test_workers_leave_quietly_when_the_sweep_is_killed(tmp_path: Path) -> None:
     folder, log = tmp_path / "sweep", tmp_path / "stderr.txt"
     command = [sys.executable, "-m", "benchmarks", "search", "--quick", "--seeds", "12"]

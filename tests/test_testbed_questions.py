@@ -201,6 +201,7 @@ def test_an_episode_asks_the_68_and_a_16_question_checkpoint_is_refused(
     assert env.hear_statement("The robber is not behind the fridge", "test").relation == "behind"
 
 
+@pytest.mark.slow
 def test_the_default_set_is_the_68_and_a_network_asks_the_set_it_was_trained_on(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

@@ -94,6 +94,7 @@ def _frames_of(records: list, context: FrameContext) -> list[np.ndarray]:
     return out
 
 
+@pytest.mark.slow
 def test_frames_are_made_from_records_alone_even_in_another_process() -> None:
     settings = EpisodeSettings(steps=3, continue_after_capture=True)
     with Episode("fleming", settings, overhead_size=OVERHEAD_SIZE) as episode:

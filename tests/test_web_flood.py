@@ -72,6 +72,7 @@ def test_a_reply_whose_sender_gave_up_is_dropped_not_settled() -> None:
     assert desk.take(0) is None
 
 
+@pytest.mark.slow
 def test_two_hundred_concurrent_statements_in_a_live_run(episode: Episode) -> None:
     desk = Desk()
     hub = Hub(security_cameras(episode.scene.layout), supervisor=True)
@@ -103,6 +104,7 @@ def test_two_hundred_concurrent_statements_in_a_live_run(episode: Episode) -> No
     assert sum("counted once" in reply["message"] for _, reply in replies) <= loop.repeated
 
 
+@pytest.mark.slow
 def test_the_terminal_cuts_a_long_line_and_leaves_no_snapshots(
     episode: Episode, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:

@@ -109,6 +109,7 @@ def test_unknown_camera_lists_the_cameras(scene) -> None:  # type: ignore[no-unt
         world.render("roof")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 3, 5, 10])
 def test_robber_never_touches_a_wall_in_2000_seconds(scene, grid, seed: int) -> None:  # type: ignore[no-untyped-def]
     # The seeds on which the robber grazed walls when it set off while still 0.5-1 rad off its path
@@ -152,6 +153,7 @@ def _rollout(scene, grid, seed: int, steps: int = 40) -> np.ndarray:  # type: ig
     return np.array(poses)
 
 
+@pytest.mark.slow
 def test_same_seed_same_trajectories(scene, grid) -> None:  # type: ignore[no-untyped-def]
     first, second = _rollout(scene, grid, 3), _rollout(scene, grid, 3)
     assert np.array_equal(first, second)
