@@ -14,8 +14,8 @@ from pathlib import Path
 
 import benchmarks
 from planning.learned.data import DatasetError
-from sim.sweeps.results import ResultsError
-from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
+from sim.sweeps.runner import add_backend_arguments, backend_from
+from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError
 
 
@@ -94,16 +94,11 @@ def main(argv: list[str] | None = None) -> int:
             raise UsageError(f"unknown benchmark {args.name!r}; known: {', '.join(names)}")
         module = importlib.import_module(f"benchmarks.{args.name}")
         figures = module.run(**options_from(args, module))
-    except (UsageError, ResultsError, SweepError, DatasetError) as err:
+    except (UsageError, DatasetError) as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
-    except EpisodeFailed as err:
-        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        kept = f"; finished episodes are kept in {args.results}" if args.results is not None else ""
-        print(f"{parser.prog}: interrupted{kept}", file=sys.stderr)
-        return 130
+    except (*SWEEP_ERRORS, KeyboardInterrupt) as err:
+        return sweep_stopped(parser.prog, err, args.results)
     if args.json:
         print(json.dumps(figures))
     else:

@@ -28,7 +28,7 @@ from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import EpisodeResult, StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
-from sim.sweeps.statistics import capture_statistics, paired_comparison
+from sim.sweeps.statistics import capture_statistics, paired_comparison, steps_to_capture
 from world.scenes import load_scene
 
 STEPS = 400
@@ -136,7 +136,7 @@ def _searching(row: dict) -> np.ndarray:
 def capture_steps(rows: list[dict]) -> list[int | None]:
     """The episodes' capture steps counted from 1, in seed order (None: not captured)."""
     mine = sorted(rows, key=lambda r: r["seed"])
-    return [r["capture_step"] + 1 if r["captured"] else None for r in mine]
+    return [steps_to_capture(r) for r in mine]
 
 
 def _row(

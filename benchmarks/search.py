@@ -17,7 +17,14 @@ from planning.problems.capture import PlanSettings
 from planning.registry import scheduler_label, spec
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import Backend, episode, run_sweep
-from sim.sweeps.statistics import BOOTSTRAP_SEED, LEVEL, RESAMPLES, capture_statistics, paired_comparison
+from sim.sweeps.statistics import (
+    BOOTSTRAP_SEED,
+    LEVEL,
+    RESAMPLES,
+    capture_statistics,
+    paired_comparison,
+    steps_to_capture,
+)
 from world.cli import UsageError
 
 # Table rows: name -> (scheduler, horizon T); None: the scenario's default (what python -m sim.run uses).
@@ -117,8 +124,8 @@ def summarise(rows: list[dict], steps: int) -> dict:
     order = list(VARIANTS)
     for name in sorted({r["scheduler"] for r in rows}, key=order.index):
         mine = [r for r in rows if r["scheduler"] == name]
-        caught = [r["capture_step"] + 1 for r in mine if r["captured"]]
-        censored = [r["capture_step"] + 1 if r["captured"] else steps for r in mine]
+        caught = [s for s in map(steps_to_capture, mine) if s is not None]
+        censored = [steps if s is None else s for s in map(steps_to_capture, mine)]
         table[name] = {
             "episodes": len(mine),
             "capture_rate": round(len(caught) / len(mine), 3),
@@ -139,7 +146,7 @@ def summarise(rows: list[dict], steps: int) -> dict:
 def capture_steps(rows: list[dict], name: str) -> list[int | None]:
     """One scheduler's capture steps (from 1; None when not captured), in seed order."""
     mine = sorted((r for r in rows if r["scheduler"] == name), key=lambda r: r["seed"])
-    return [r["capture_step"] + 1 if r["captured"] else None for r in mine]
+    return [steps_to_capture(r) for r in mine]
 
 
 def default_scheduler(rows: list[dict]) -> str | None:

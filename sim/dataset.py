@@ -32,16 +32,14 @@ from sim.environments.by_scenario import Environment, exact_voi
 from sim.environments.episode import Episode
 from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
-from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     Backend,
-    EpisodeFailed,
-    SweepError,
     add_backend_arguments,
     backend_from,
     episode,
     run_sweep,
 )
+from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder
@@ -371,15 +369,8 @@ def _generate(
     progress = not args.quiet and sys.stderr.isatty()
     try:
         dataset = make(jobs, metadata, backend, folder, progress, maps)
-    except (ResultsError, SweepError) as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
-        return 2
-    except EpisodeFailed as err:
-        print(f"{prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted; finished episodes are kept in {folder}", file=sys.stderr)
-        return 130
+    except (*SWEEP_ERRORS, KeyboardInterrupt) as err:
+        return sweep_stopped(prog, err, folder)
     try:
         out.commit(dataset.write)
     except OutputError as err:

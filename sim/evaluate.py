@@ -34,16 +34,15 @@ from sim.environments.by_scenario import exact_voi
 from sim.environments.episode import network_question_set, scenario_question_set
 from sim.environments.scenarios import scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
-from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     Backend,
-    EpisodeFailed,
-    SweepError,
     add_backend_arguments,
     backend_from,
     episode,
     run_sweep,
 )
+from sim.sweeps.statistics import steps_to_capture
+from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder, json_writer
@@ -153,8 +152,9 @@ def summarise(trials: Sequence[Trial], rows: Sequence[dict]) -> dict:
     quality = choice_figures(rows)
     cnn_ms = 1000.0 * float(np.median([t for r in rows for t in r["cnn_s"]]))
     exact_ms = 1000.0 * float(np.median([t for r in rows for t in r["exact_s"]]))
-    caught = [r["capture_step"] + 1 for r in rows if r["captured"]]  # steps counted from 1
-    censored = [r["capture_step"] + 1 if r["captured"] else r["steps"] for r in rows]
+    steps = [steps_to_capture(r) for r in rows]
+    caught = [s for s in steps if s is not None]
+    censored = [r["steps"] if s is None else s for r, s in zip(rows, steps, strict=True)]
     first = trials[0]
     return {
         "scene": first.scene,
@@ -267,16 +267,8 @@ def _evaluate(
         settings["questions"] = first.questions
     try:
         rows = run_sweep(run_trial, trials, backend, results=args.results, settings=settings)
-    except (ResultsError, SweepError) as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
-        return 2
-    except EpisodeFailed as err:
-        print(f"{prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        kept = f"; finished episodes are kept in {args.results}" if args.results is not None else ""
-        print(f"{prog}: interrupted{kept}", file=sys.stderr)
-        return 130
+    except (*SWEEP_ERRORS, KeyboardInterrupt) as err:
+        return sweep_stopped(prog, err, args.results)
     report = summarise(trials, rows)
     if out is not None:
         try:

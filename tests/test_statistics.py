@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from benchmarks.search import capture_steps, parse_schedulers, statistics
-from sim.sweeps.statistics import bootstrap_interval, capture_statistics, paired_comparison
+from sim.sweeps.statistics import bootstrap_interval, capture_statistics, paired_comparison, steps_to_capture
 from world.cli import UsageError
 
 
@@ -38,6 +38,12 @@ def test_an_uncaptured_episode_loses_to_any_capture_and_ties_another() -> None:
     assert out["sign_test_p"] == 1.0  # one win, one loss: P(X <= 1 or X >= 1) under Bin(2, 1/2)
     with pytest.raises(ValueError, match="same seeds"):
         paired_comparison([1], [1, 2])
+
+
+def test_a_capture_step_counts_steps_from_one_and_an_uncaptured_episode_has_none() -> None:
+    assert steps_to_capture({"capture_step": 0, "captured": True}) == 1  # caught in the first step
+    assert steps_to_capture({"capture_step": 41, "captured": True}) == 42
+    assert steps_to_capture({"capture_step": None, "captured": False}) is None
 
 
 def test_capture_statistics_by_hand() -> None:

@@ -21,7 +21,8 @@ from sim.experiments.design import DEPTH, PAPER, QUICK, SCHEDULERS, Sizes
 from sim.experiments.figures import figures
 from sim.experiments.learning import learning
 from sim.experiments.study import Study
-from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
+from sim.sweeps.runner import add_backend_arguments, backend_from
+from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError
 from world.files import OutputError, PendingFile, exists, json_writer, reason
 
@@ -169,14 +170,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         results = run(study, stages, previous)
         pending.commit(json_writer(results))
-    except SweepError as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
-        return 2
+    except SWEEP_ERRORS as err:
+        return sweep_stopped(parser.prog, err)
     except OutputError as err:  # a full disk: what was written before stays
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
-        return 1
-    except EpisodeFailed as err:
-        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         handler = signal.signal(signal.SIGINT, signal.SIG_IGN)  # one more changes nothing now

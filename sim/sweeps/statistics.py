@@ -9,7 +9,8 @@ capture when two schedulers are compared on one seed.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy import stats
@@ -17,6 +18,12 @@ from scipy import stats
 BOOTSTRAP_SEED = 2016
 RESAMPLES = 10_000
 LEVEL = 0.95
+
+
+def steps_to_capture(row: Mapping[str, Any]) -> int | None:
+    """An episode row's capture step counted from 1 (its `capture_step` is the index of the capture's
+    step), None when it ended uncaptured: the count every table of captures uses."""
+    return row["capture_step"] + 1 if row["captured"] else None
 
 
 def bootstrap_interval(
