@@ -1,4 +1,6 @@
-"""`python -m benchmarks NAME [--json]`: run one benchmark module of this package and print its figures."""
+"""`python -m benchmarks NAME [--json]`: run one benchmark module of this package and print its figures;
+`python -m benchmarks tables [--check]`: render the documents' tables from their JSON (--check: fail where a
+document differs)."""
 
 from __future__ import annotations
 
@@ -6,26 +8,24 @@ import argparse
 import importlib
 import inspect
 import json
-import pkgutil
 import signal
 import sys
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 
-import benchmarks
+from benchmarks import BENCHMARKS
 from planning.learned.data import DatasetError
 from sim.sweeps.runner import add_backend_arguments, backend_from
 from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError
 
-
-def available() -> list[str]:
-    return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
+TABLES = "tables"  # not a benchmark: the command that renders the documents' tables (benchmarks.tables.main)
 
 
-def build_parser(names: list[str]) -> argparse.ArgumentParser:
+def build_parser(names: Sequence[str]) -> argparse.ArgumentParser:
     parser = Parser(prog="python -m benchmarks", description=__doc__)
-    parser.add_argument("name", help=f"one of: {', '.join(names)}")
+    parser.add_argument("name", help=f"one of: {', '.join(names)}; or {TABLES} [--check]")
     parser.add_argument("--json", action="store_true", help="print one JSON object of figures")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
     parser.add_argument(
@@ -81,17 +81,21 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
     return options
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
+    given = sys.argv[1:] if argv is None else list(argv)
+    if given[:1] == [TABLES]:
+        from benchmarks.tables import main as tables_main
+
+        return tables_main(given[1:])
     # Ctrl-C stops a sweep and keeps what finished, also when the command was started with SIGINT
     # ignored (a shell's background job, a harness): as sim.run does, take it back.
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.default_int_handler)
-    names = available()
-    parser = build_parser(names)
+    parser = build_parser(BENCHMARKS)
     try:
-        args = parser.parse_args(argv)
-        if args.name not in names:
-            raise UsageError(f"unknown benchmark {args.name!r}; known: {', '.join(names)}")
+        args = parser.parse_args(given)
+        if args.name not in BENCHMARKS:
+            raise UsageError(f"unknown benchmark {args.name!r}; known: {', '.join(BENCHMARKS)}")
         module = importlib.import_module(f"benchmarks.{args.name}")
         figures = module.run(**options_from(args, module))
     except (UsageError, DatasetError) as err:

@@ -1,11 +1,15 @@
-"""`python -m benchmarks`: bad input is one line and exit status 2, never a traceback."""
+"""`python -m benchmarks`: bad input is one line and exit status 2, never a traceback; it lists and runs the
+benchmarks alone, and `tables` is the documents' command."""
 
 from __future__ import annotations
 
+import ast
 from pathlib import Path
 
 import pytest
 
+import benchmarks
+from benchmarks import BENCHMARKS
 from benchmarks.__main__ import main
 
 
@@ -34,3 +38,41 @@ def test_bad_input_is_one_line_and_exit_2(
     lines = err.strip().splitlines()
     assert out == "" and len(lines) == 1, err
     assert lines[0].startswith("python -m benchmarks: error: ") and expected in lines[0]
+
+
+def _modules_defining_run() -> list[str]:
+    """The modules of benchmarks/ with a function `run` at their top (read, not imported)."""
+    folder = Path(benchmarks.__file__).parent
+    return sorted(
+        p.stem
+        for p in folder.glob("*.py")
+        if any(isinstance(n, ast.FunctionDef) and n.name == "run" for n in ast.parse(p.read_text()).body)
+    )
+
+
+def test_the_benchmark_list_is_the_modules_that_define_run() -> None:
+    assert list(BENCHMARKS) == _modules_defining_run()
+    assert "tables" not in BENCHMARKS and "protocol" not in BENCHMARKS  # a renderer and a module of rules
+
+
+@pytest.mark.parametrize("name", ["protocol", "_timing", "__main__"])
+def test_a_module_that_is_not_a_benchmark_is_unknown_in_one_line(
+    name: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main([name]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert (
+        len(lines) == 1 and f"unknown benchmark {name!r}" in lines[0] and "tables [--check]" not in lines[0]
+    )
+
+
+def test_help_lists_the_benchmarks_and_the_tables_command(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"one of: {', '.join(BENCHMARKS)}; or tables [--check]" in out
+
+
+def test_tables_is_the_documents_command_and_its_check_passes(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["tables", "--check"]) == 0, capsys.readouterr().err
+    assert capsys.readouterr() == ("", "")
