@@ -37,7 +37,8 @@ MYOPIC_RUNS = ("policy adam", "policy adam density", "policy adam log")  # at de
 MAX_EPOCHS, PATIENCE = 15, 3
 
 
-def _digest(path: Path) -> str:
+def data_digest(path: Path) -> str:
+    """The first 12 hex digits of a file's SHA-256: the key of what is trained on it, kept under build/."""
     h = hashlib.sha256()
     with path.open("rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -65,7 +66,7 @@ def train_one(data_file: Path, depth: int, name: str, fraction: float, epochs: i
     from planning.learned.training import Trainer, TrainSettings
 
     formulation, optimiser, encoding = RUNS[name]
-    key = f"{_digest(data_file)}-d{depth}-{name.replace(' ', '-')}-f{fraction}-e{epochs}"
+    key = f"{data_digest(data_file)}-d{depth}-{name.replace(' ', '-')}-f{fraction}-e{epochs}"
     figures_file, checkpoint = STUDY / f"{key}.json", STUDY / f"{key}.pt"
     if figures_file.is_file() and checkpoint.is_file():
         return json.loads(figures_file.read_text())

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from benchmarks.cnn import _digest, inference_ms
+from benchmarks.cnn import data_digest, inference_ms
 from world.cli import UsageError
 
 if TYPE_CHECKING:
@@ -76,7 +76,7 @@ POLICY_RUNS = (Run("policy", encoding="log"),)  # the shipped depth-1 network's 
 
 
 def _data_key(files: list[Path]) -> str:
-    return "+".join(_digest(f) for f in files)
+    return "+".join(data_digest(f) for f in files)
 
 
 def load(files: list[Path]) -> VOIDataset:

@@ -35,7 +35,8 @@ class CostJob:
     cost: float
 
 
-def _episode(job: CostJob) -> dict:
+def cost_episode(job: CostJob) -> dict:
+    """One job's search with its question cost: the sweep's row (the steps at which the cop asked)."""
     settings = EpisodeSettings(
         steps=job.steps, guard=job.guard, learn_guard=job.learn, questions="paper", question_cost=job.cost
     )
@@ -102,7 +103,7 @@ def run(
         for learn in (True, False)
     ]
     rows = run_sweep(
-        _episode, jobs, backend, results=results, settings={"benchmark": "guards_cost", "steps": steps}
+        cost_episode, jobs, backend, results=results, settings={"benchmark": "guards_cost", "steps": steps}
     )
     return {
         "seeds": seeds,

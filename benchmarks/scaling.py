@@ -83,7 +83,7 @@ def _cnn_ms(d: Decision, formulation: str, quick: bool) -> float:
     return timed(partial(estimator.scores, d.belief), 5 if quick else 30)[1]
 
 
-def _break_even(exact: dict[int, float], cnn: dict[int, float]) -> float | str:
+def break_even(exact: dict[int, float], cnn: dict[int, float]) -> float | str:
     """The n at which exact VOI takes as long as the CNN (log-log interpolation between measured n)."""
     ratios = [(n, math.log(exact[n] / cnn[n])) for n in SIZES]
     if ratios[0][1] >= 0.0:
@@ -149,7 +149,7 @@ def run(quick: bool) -> dict:
         exact = {n: float(figures[f"exact_ms:n{n}_T{depth}"]) for n in SIZES}  # type: ignore[arg-type]
         for formulation in ("reward", "policy"):
             cnn = {n: float(figures[f"cnn_{formulation}_ms:n{n}"]) for n in SIZES}  # type: ignore[arg-type]
-            figures[f"break_even_n:{formulation}_T{depth}"] = _break_even(exact, cnn)
+            figures[f"break_even_n:{formulation}_T{depth}"] = break_even(exact, cnn)
             figures[f"speedup_at_68:{formulation}_T{depth}"] = round(exact[68] / cnn[68], 1)
     figures["subset_32"] = (
         "the testbed's 68 less each landmark's behind, left of, right of and each room's outside"

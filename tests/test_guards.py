@@ -316,10 +316,10 @@ def test_the_prior_tried_on_the_page_is_its_json() -> None:
 def test_a_question_that_costs_more_than_any_is_worth_is_never_asked() -> None:
     """benchmarks.guards_cost runs the real search with the cost: at 0 the cop asks at every period,
     at a cost above any decision VOI it asks nothing."""
-    from benchmarks.guards_cost import CostJob, _episode
+    from benchmarks.guards_cost import CostJob, cost_episode
 
-    free = _episode(CostJob("liar", True, 0, 12, 0.0))
-    dear = _episode(CostJob("liar", True, 0, 12, 1e9))
+    free = cost_episode(CostJob("liar", True, 0, 12, 0.0))
+    dear = cost_episode(CostJob("liar", True, 0, 12, 1e9))
     assert free["asked_at"] == list(range(0, free["steps"], free["period"]))
     assert dear["asked_at"] == []
 

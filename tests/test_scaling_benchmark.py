@@ -7,18 +7,18 @@ import math
 import pytest
 
 from benchmarks.__main__ import main as benchmarks_main
-from benchmarks.scaling import _break_even
+from benchmarks.scaling import break_even
 
 
-def test_the_break_even_interpolates_in_log_log() -> None:
+def test_thebreak_even_interpolates_in_log_log() -> None:
     # exact grows as n^2 from 1 ms at 16, the CNN stays at 4 ms: equal where (n / 16)^2 = 4, n = 32
     exact = {n: (n / 16) ** 2 for n in (16, 32, 68)}
-    assert _break_even(exact, dict.fromkeys(exact, 4.0)) == pytest.approx(32.0)
+    assert break_even(exact, dict.fromkeys(exact, 4.0)) == pytest.approx(32.0)
     exact = {16: 1.0, 32: 2.0, 68: 8.0}  # the crossing between 32 and 68, where 2 (n / 32)^k = 5
     k = math.log(4.0) / math.log(68 / 32)
-    assert _break_even(exact, dict.fromkeys(exact, 5.0)) == pytest.approx(32 * 2.5 ** (1 / k), abs=0.1)
-    assert "slower at every n" in str(_break_even(exact, dict.fromkeys(exact, 0.5)))
-    assert "faster at every n" in str(_break_even(exact, dict.fromkeys(exact, 50.0)))
+    assert break_even(exact, dict.fromkeys(exact, 5.0)) == pytest.approx(32 * 2.5 ** (1 / k), abs=0.1)
+    assert "slower at every n" in str(break_even(exact, dict.fromkeys(exact, 0.5)))
+    assert "faster at every n" in str(break_even(exact, dict.fromkeys(exact, 50.0)))
 
 
 def test_the_32_question_subset_is_the_documented_one() -> None:
