@@ -60,7 +60,16 @@ def _quick_data() -> Path:
     out = STUDY / "quick.npz"
     STUDY.mkdir(parents=True, exist_ok=True)
     args = ["--episodes", "4", "--steps", "10", "--depth", "1", "--seed", "5000", "--workers", "1"]
-    args += ["--labels", "decision", "--cop-samples", "1", "--schedulers", "none,uncertain"]
+    args += [
+        "--labels",
+        "decision",
+        "--cop-samples",
+        "1",
+        "--schedulers",
+        "none,uncertain",
+        "--questions",
+        "paper",
+    ]
     if dataset_main([*args, "--out", str(out), "--quiet"]) != 0:
         raise RuntimeError("the quick dataset could not be made")
     return out
