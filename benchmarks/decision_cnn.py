@@ -22,6 +22,8 @@ from world.cli import UsageError
 
 if TYPE_CHECKING:
     from planning.learned.data import VOIDataset
+    from planning.learned.model import TrainedModel
+    from planning.learned.training import Trainer
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "decision_cnn"
@@ -75,28 +77,11 @@ def _quick_data() -> Path:
     return out
 
 
-def run(quick: bool = False, data: str | None = None) -> dict:
-    import torch
-
-    from planning.learned.data import load_dataset
-    from planning.learned.model import CNNVOI, save_checkpoint
-    from planning.learned.scoreboard import constant_scores, most_often_best
+def _train_runs(dataset: VOIDataset, quick: bool) -> tuple[dict[str, dict], dict[str, tuple[Trainer, dict]]]:
+    """Every run of RUNS trained on the dataset: its figures on the validation episodes, and its trainer
+    with the summary of its fit."""
     from planning.learned.training import Trainer, TrainSettings
-    from planning.questions.baselines import most_mass_scores, uncertain_scores
-    from sim.environments.episode import Episode
-    from sim.environments.settings import EpisodeSettings
-    from world.files import write_atomic
 
-    if data is None and not quick:
-        raise UsageError(
-            "benchmark 'decision_cnn' needs --data FILE.npz (python -m sim.dataset --labels decision)"
-        )
-    path = _quick_data() if data is None else Path(data)
-    dataset = load_dataset(path)
-    if not dataset.has_decision_labels:
-        raise UsageError(f"--data {path} holds no decision labels (python -m sim.dataset --labels decision)")
-    torch.set_num_threads(1)
-    STUDY.mkdir(parents=True, exist_ok=True)
     runs: dict[str, dict] = {}
     trainers: dict[str, tuple[Trainer, dict]] = {}
     for name, (formulation, temperature, encoding) in RUNS.items():
@@ -123,13 +108,19 @@ def run(quick: bool = False, data: str | None = None) -> dict:
             "validation": _quality(trainer.scores(val), trainer.labels[val]),
         }
         trainers[name] = (trainer, summary)
-    chosen = min(runs, key=lambda n: runs[n]["validation"]["seconds_lost"])
-    trainer, summary = trainers[chosen]
-    test = _where_the_cop_stood(dataset, trainer.test_idx)
-    train = _where_the_cop_stood(dataset, trainer.train_idx)
-    labels = trainer.labels
-    for name, (other, _) in trainers.items():
-        runs[name]["test"] = _quality(other.scores(test), labels[test])
+    return runs, trainers
+
+
+def _baselines(
+    dataset: VOIDataset, labels: np.ndarray, train: np.ndarray, test: np.ndarray
+) -> tuple[dict[str, dict], str]:
+    """The cheap baselines' figures on the test rows, and the question the constant baseline always asks
+    (the one most often best on the training rows)."""
+    from planning.learned.scoreboard import constant_scores, most_often_best
+    from planning.questions.baselines import most_mass_scores, uncertain_scores
+    from sim.environments.episode import Episode
+    from sim.environments.settings import EpisodeSettings
+
     with Episode("fleming", EpisodeSettings(steps=1, scheduler="none", questions="paper")) as env:
         queries = env.queries
         beliefs = dataset.beliefs[test].astype(np.float64)
@@ -140,10 +131,14 @@ def run(quick: bool = False, data: str | None = None) -> dict:
             "uncertain": np.stack([uncertain_scores(b, queries) for b in beliefs]),
         }
     board = {name: _quality(scores, labels[test]) for name, scores in baselines.items()}
-    model = trainer.model({**summary, "test": runs[chosen]["test"]}, str(path))
-    out = STUDY / "chosen.pt"
-    write_atomic(out, lambda f: save_checkpoint(f, model))
-    cnn = CNNVOI(model)
+    return board, queries.texts[constant]
+
+
+def _decision_ms(checkpoint: TrainedModel, dataset: VOIDataset, test: np.ndarray) -> float:
+    """The median time of one decision of the network (every question of one test belief), in ms."""
+    from planning.learned.model import CNNVOI
+
+    cnn = CNNVOI(checkpoint)
     maps = dataset.cop_maps
     assert maps is not None
     times = []
@@ -152,6 +147,11 @@ def run(quick: bool = False, data: str | None = None) -> dict:
         started = time.perf_counter()
         cnn.scores(dataset.beliefs[k], maps[k].astype(np.float32))
         times.append(time.perf_counter() - started)
+    return round(1000.0 * float(np.median(times)), 3)
+
+
+def _data_figures(dataset: VOIDataset, path: Path, trainer: Trainer, test: np.ndarray) -> dict:
+    """What the figures were measured on: the dataset file and the seeds of its split."""
     seeds = dataset.episode_seeds()
     return {
         "data": {
@@ -167,11 +167,45 @@ def run(quick: bool = False, data: str | None = None) -> dict:
             "validation_seeds": sorted(seeds[int(e)] for e in np.unique(dataset.episode[trainer.val_idx])),
             "test_decisions": len(test),
         },
+    }
+
+
+def run(quick: bool = False, data: str | None = None) -> dict:
+    import torch
+
+    from planning.learned.data import load_dataset
+    from planning.learned.model import save_checkpoint
+    from world.files import write_atomic
+
+    if data is None and not quick:
+        raise UsageError(
+            "benchmark 'decision_cnn' needs --data FILE.npz (python -m sim.dataset --labels decision)"
+        )
+    path = _quick_data() if data is None else Path(data)
+    dataset = load_dataset(path)
+    if not dataset.has_decision_labels:
+        raise UsageError(f"--data {path} holds no decision labels (python -m sim.dataset --labels decision)")
+    torch.set_num_threads(1)
+    STUDY.mkdir(parents=True, exist_ok=True)
+    runs, trainers = _train_runs(dataset, quick)
+    chosen = min(runs, key=lambda n: runs[n]["validation"]["seconds_lost"])
+    trainer, summary = trainers[chosen]
+    test = _where_the_cop_stood(dataset, trainer.test_idx)
+    train = _where_the_cop_stood(dataset, trainer.train_idx)
+    labels = trainer.labels
+    for name, (other, _) in trainers.items():
+        runs[name]["test"] = _quality(other.scores(test), labels[test])
+    board, constant_question = _baselines(dataset, labels, train, test)
+    model = trainer.model({**summary, "test": runs[chosen]["test"]}, str(path))
+    out = STUDY / "chosen.pt"
+    write_atomic(out, lambda f: save_checkpoint(f, model))
+    return {
+        **_data_figures(dataset, path, trainer, test),
         "runs": runs,
         "chosen": chosen,
         "checkpoint": str(out.relative_to(ROOT)),
         "test": runs[chosen]["test"],
         "baselines": board,
-        "constant_question": queries.texts[constant],
-        "decision_ms_median": round(1000.0 * float(np.median(times)), 3),
+        "constant_question": constant_question,
+        "decision_ms_median": _decision_ms(model, dataset, test),
     }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -116,6 +116,66 @@ def sample_placements(
     return out
 
 
+@dataclass
+class Tally:
+    """The detector's outcomes against the ground truth over the frames, and the errors of its true
+    detections."""
+
+    tp: int = 0
+    fn: int = 0
+    fp: int = 0
+    tn: int = 0
+    bearing_err: list[float] = field(default_factory=list)
+    range_err: list[float] = field(default_factory=list)
+    ranges: list[float] = field(default_factory=list)
+    clipped: list[bool] = field(default_factory=list)
+    missed_ranges: list[float] = field(default_factory=list)
+    detect_ms: list[float] = field(default_factory=list)
+
+    def count(
+        self, placement: Placement, geometry: CameraGeometry, truth: bool, detection: Detection
+    ) -> None:
+        """One frame: its outcome, and for a true detection the bearing and range errors from the camera,
+        as the likelihood uses them."""
+        yaw = placement.cop[2]
+        cam = np.array(geometry.position(placement.cop))
+        d = np.array(placement.robber[:2]) - cam
+        true_range = float(np.hypot(*d))
+        if truth and detection.detected:
+            self.tp += 1
+            assert detection.point is not None
+            px, py = detection.point
+            mx, my = px - geometry.forward, py
+            true_bearing = np.arctan2(d[1], d[0]) - yaw
+            self.bearing_err.append(float(np.angle(np.exp(1j * (np.arctan2(my, mx) - true_bearing)))))
+            self.range_err.append(float(np.hypot(mx, my)) - true_range)
+            self.ranges.append(true_range)
+            self.clipped.append(detection.clipped)
+        elif truth:
+            self.fn += 1
+            self.missed_ranges.append(round(true_range, 2))
+        elif detection.detected:
+            self.fp += 1
+        else:
+            self.tn += 1
+
+    def errors(self, clipped: bool) -> dict:
+        """The bearing and range errors of the true detections of the clipped robber, or of the whole one."""
+        b, r, rho = np.abs(self.bearing_err), np.abs(self.range_err), np.asarray(self.ranges)
+        sel = np.asarray(self.clipped, dtype=bool)
+        sel = sel if clipped else ~sel
+        if not sel.any():
+            return {"detections": 0}
+        return {
+            "detections": int(sel.sum()),
+            "bearing_deg_median": float(np.degrees(np.median(b[sel]))),
+            "bearing_deg_p95": float(np.degrees(np.percentile(b[sel], 95))),
+            "range_m_median": float(np.median(r[sel])),
+            "range_m_p95": float(np.percentile(r[sel], 95)),
+            "range_rel_p95": float(np.percentile(r[sel] / rho[sel], 95)),
+        }
+
+
 def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> dict:
     """Recall and false-positive rate of the detector against MuJoCo's ground truth, plus the
     bearing and range errors of its true detections (from the camera, as the likelihood uses them)."""
@@ -124,10 +184,7 @@ def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> 
     hfov = geometry.hfov
     frames = Frames(scene)
     rng = np.random.default_rng(seed)
-    tp = fn = fp = tn = 0
-    bearing_err, range_err, ranges, clipped = [], [], [], []
-    missed_ranges: list[float] = []
-    detect_ms = []
+    tally = Tally()
     try:
 
         def clear(p: Placement) -> bool:
@@ -140,61 +197,22 @@ def detector_figures(scene: Scene, grid: Grid, n_frames: int, seed: int = 0) -> 
             rgb = frames.render()
             start = time.perf_counter()
             detection: Detection = detect(rgb, detector)
-            detect_ms.append(1000.0 * (time.perf_counter() - start))
-            yaw = placement.cop[2]
-            cam = np.array(geometry.position(placement.cop))
-            d = np.array(placement.robber[:2]) - cam
-            true_range = float(np.hypot(*d))
-            if truth and detection.detected:
-                tp += 1
-                assert detection.point is not None
-                px, py = detection.point
-                mx, my = px - geometry.forward, py
-                true_bearing = np.arctan2(d[1], d[0]) - yaw
-                bearing_err.append(float(np.angle(np.exp(1j * (np.arctan2(my, mx) - true_bearing)))))
-                range_err.append(float(np.hypot(mx, my)) - true_range)
-                ranges.append(true_range)
-                clipped.append(detection.clipped)
-            elif truth:
-                fn += 1
-                missed_ranges.append(round(true_range, 2))
-            elif detection.detected:
-                fp += 1
-            else:
-                tn += 1
+            tally.detect_ms.append(1000.0 * (time.perf_counter() - start))
+            tally.count(placement, geometry, truth, detection)
     finally:
         frames.close()
-    b, r, rho, cut = (
-        np.abs(bearing_err),
-        np.abs(range_err),
-        np.asarray(ranges),
-        np.asarray(clipped, dtype=bool),
-    )
-
-    def errors(sel: np.ndarray) -> dict:
-        if not sel.any():
-            return {"detections": 0}
-        return {
-            "detections": int(sel.sum()),
-            "bearing_deg_median": float(np.degrees(np.median(b[sel]))),
-            "bearing_deg_p95": float(np.degrees(np.percentile(b[sel], 95))),
-            "range_m_median": float(np.median(r[sel])),
-            "range_m_p95": float(np.percentile(r[sel], 95)),
-            "range_rel_p95": float(np.percentile(r[sel] / rho[sel], 95)),
-        }
-
     return {
         "frames": n_frames,
         "width": WIDTH,
         "height": HEIGHT,
-        "positives": tp + fn,
-        "negatives": fp + tn,
-        "recall": tp / max(1, tp + fn),
-        "false_positive_rate": fp / max(1, fp + tn),
-        "missed_at_range_m": sorted(missed_ranges),
-        "errors_whole_robber": errors(~cut),
-        "errors_clipped": errors(cut),
-        "detect_ms": float(np.median(detect_ms)),
+        "positives": tally.tp + tally.fn,
+        "negatives": tally.fp + tally.tn,
+        "recall": tally.tp / max(1, tally.tp + tally.fn),
+        "false_positive_rate": tally.fp / max(1, tally.fp + tally.tn),
+        "missed_at_range_m": sorted(tally.missed_ranges),
+        "errors_whole_robber": tally.errors(clipped=False),
+        "errors_clipped": tally.errors(clipped=True),
+        "detect_ms": float(np.median(tally.detect_ms)),
     }
 
 

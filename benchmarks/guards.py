@@ -320,6 +320,10 @@ BETTER_THAN_LONE = ("careful", "careless", "yes-sayer", "fuzzy", "late")
 NO_WORSE_THAN_LONE = ("coin", "liar")
 
 
+def _verdict(ok: bool) -> str:
+    return "met" if ok else "not met"
+
+
 def targets(figures: dict) -> list[str]:
     """The issue's targets, one line each, with the figures they are judged on (from the JSON): the
     mean steps to capture with an uncaptured episode counted at the step limit, so that a guard who
@@ -327,30 +331,43 @@ def targets(figures: dict) -> list[str]:
     on, off, lone = figures["profiles"], figures["no_learning"], figures["lone_robot"]
     limit = figures["steps"]
     lone_mean = float(np.mean([limit if s is None else s for s in lone["capture_steps"]]))
+    lines = [_model_line(on["model"], off["model"])] if "model" in on else []
+    lines += _lone_lines(on, off, lone_mean)
+    lines += [_reliability_line(name, row, figures["answers_for_reliability"]) for name, row in on.items()]
+    t = figures["timing"]
+    camera, answer = t["trust_update_ms"], t["trust_answer_ms"]
+    lines.append(
+        f"- an update with the learning on: {camera:.2f} ms (camera), {answer:.2f} ms (answer) against "
+        f"{t['update_ms']:.2f} ms today (target 1 ms: {_verdict(max(camera, answer) <= 1.0)})"
+    )
+    return lines
 
-    def verdict(ok: bool) -> str:
-        return "met" if ok else "not met"
 
+def _model_line(on: dict, off: dict) -> str:
+    """The model guard's target: learning on within 3 % of today's search (learning off)."""
+    learned, today = on["mean_steps_censored"], off["mean_steps_censored"]
+    ratio = learned / today
+    paired = paired_comparison(on["capture_steps"], off["capture_steps"])
+    low, high = paired["mean_difference_ci95"]
+    return (
+        f"- model guard, learning on against off (today's search): mean steps {learned:.2f}"
+        f" against {today:.2f} (ratio {ratio:.3f}; target within 3 %: "
+        f"{_verdict(ratio <= 1.03)}; seed by seed {paired['mean_difference']:+.2f} steps, 95 % "
+        f"[{low:+.2f}, {high:+.2f}], sooner on {paired['wins']} seeds and later on "
+        f"{paired['losses']}); 90 % coverage {on['coverage_90']:.3f} against "
+        f"{off['coverage_90']:.3f}"
+    )
+
+
+def _lone_lines(on: dict, off: dict, lone_mean: float) -> list[str]:
+    """The targets against the lone robot: better for the guards who help, no worse for the others."""
     lines = []
-    if "model" in on:
-        learned, today = on["model"]["mean_steps_censored"], off["model"]["mean_steps_censored"]
-        ratio = learned / today
-        paired = paired_comparison(on["model"]["capture_steps"], off["model"]["capture_steps"])
-        low, high = paired["mean_difference_ci95"]
-        lines.append(
-            f"- model guard, learning on against off (today's search): mean steps {learned:.2f}"
-            f" against {today:.2f} (ratio {ratio:.3f}; target within 3 %: "
-            f"{verdict(ratio <= 1.03)}; seed by seed {paired['mean_difference']:+.2f} steps, 95 % "
-            f"[{low:+.2f}, {high:+.2f}], sooner on {paired['wins']} seeds and later on "
-            f"{paired['losses']}); 90 % coverage {on['model']['coverage_90']:.3f} against "
-            f"{off['model']['coverage_90']:.3f}"
-        )
     for name in BETTER_THAN_LONE:
         if name in on:
             mean, without = on[name]["mean_steps_censored"], off[name]["mean_steps_censored"]
             lines.append(
                 f"- {name}, learning on: mean steps {mean:.2f} against the lone robot's {lone_mean:.2f} "
-                f"(target better: {verdict(mean < lone_mean)}); without learning {without:.2f}"
+                f"(target better: {_verdict(mean < lone_mean)}); without learning {without:.2f}"
             )
     for name in NO_WORSE_THAN_LONE:
         if name in on:
@@ -358,32 +375,24 @@ def targets(figures: dict) -> list[str]:
             without, without_cover = off[name]["mean_steps_censored"], off[name]["coverage_90"]
             lines.append(
                 f"- {name}, learning on: mean steps {mean:.2f} against the lone robot's {lone_mean:.2f} "
-                f"(target within 5 %: {verdict(mean <= 1.05 * lone_mean)}); 90 % coverage {cover:.3f} "
-                f"(target 0.85: {verdict(cover >= 0.85)}); without learning {without:.2f} steps and "
+                f"(target within 5 %: {_verdict(mean <= 1.05 * lone_mean)}); 90 % coverage {cover:.3f} "
+                f"(target 0.85: {_verdict(cover >= 0.85)}); without learning {without:.2f} steps and "
                 f"coverage {without_cover:.3f}"
             )
-    for name, row in on.items():
-        error, n, answers = (
-            row["reliability_error"],
-            row["episodes_with_answers"],
-            figures["answers_for_reliability"],
-        )
-        if error is None:
-            lines.append(f"- {name}: no episode heard {answers} answers before it ended")
-        else:
-            learned, accuracy = row["reliability_after_answers_median"], row["accuracy"]
-            lines.append(
-                f"- {name}: learned reliability after {answers} answers (median of {n} episodes) "
-                f"{learned:.3f} against the accuracy {accuracy:.3f} (error {error:.3f}; target 0.1: "
-                f"{verdict(error <= 0.1)}){_known_clause(row)}"
-            )
-    t = figures["timing"]
-    camera, answer = t["trust_update_ms"], t["trust_answer_ms"]
-    lines.append(
-        f"- an update with the learning on: {camera:.2f} ms (camera), {answer:.2f} ms (answer) against "
-        f"{t['update_ms']:.2f} ms today (target 1 ms: {verdict(max(camera, answer) <= 1.0)})"
-    )
     return lines
+
+
+def _reliability_line(name: str, row: dict, answers: int) -> str:
+    """A guard's learned reliability after `answers` answers against its accuracy (target within 0.1)."""
+    error, n = row["reliability_error"], row["episodes_with_answers"]
+    if error is None:
+        return f"- {name}: no episode heard {answers} answers before it ended"
+    learned, accuracy = row["reliability_after_answers_median"], row["accuracy"]
+    return (
+        f"- {name}: learned reliability after {answers} answers (median of {n} episodes) "
+        f"{learned:.3f} against the accuracy {accuracy:.3f} (error {error:.3f}; target 0.1: "
+        f"{_verdict(error <= 0.1)}){_known_clause(row)}"
+    )
 
 
 def _known_clause(row: dict) -> str:

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from planning.motion.mpc import MPCSolution
+from planning.motion.mpc import MPC, MPCSolution
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 
@@ -34,6 +34,40 @@ def _count_nonfinite(values: Any) -> int:
     return int(np.size(values) - np.count_nonzero(np.isfinite(values)))
 
 
+def _watch_the_mpc(mpc: MPC, nan: dict[str, int]) -> None:
+    """Count the non-finite numbers of every MPC solution into nan["mpc"]."""
+    solve = mpc.solve
+
+    def checked_solve(*args: Any, **kwargs: Any) -> MPCSolution:
+        solution = solve(*args, **kwargs)
+        nan["mpc"] += _count_nonfinite(solution.command) + _count_nonfinite(solution.controls)
+        return solution
+
+    mpc.solve = checked_solve  # type: ignore[method-assign]
+
+
+def _watched_loop(episode: Episode, window: int, nan: dict[str, int]) -> tuple[list[float], float, dict]:
+    """The closed loop of Episode.run, one question period at a time, watched at every step: the clock at
+    the start and after every step, the resident memory after `window` steps, and the collisions."""
+    collisions = {"obstacle": 0, "robber": 0}
+    clock = [time.perf_counter()]
+    rss_at_window = rss_mb()
+    while not episode.done:
+        decision = episode.scheduler.select(episode.observation().belief)
+        if decision is not None and decision.scores is not None:  # its score of every question
+            nan["voi"] += _count_nonfinite(decision.scores)
+        for _, record in episode.period(decision):
+            clock.append(time.perf_counter())
+            nan["belief"] += _count_nonfinite(record.belief)
+            nan["entropy"] += _count_nonfinite(record.entropy)
+            report = episode.world.last_report
+            collisions["obstacle"] += report.cop_collisions
+            collisions["robber"] += report.robot_collisions
+            if record.step + 1 == window:
+                rss_at_window = rss_mb()
+    return clock, rss_at_window, collisions
+
+
 def run(quick: bool = False, steps: int | None = None) -> dict:
     steps = steps or (300 if quick else 10_000)
     window = min(WINDOW, steps // 2)
@@ -41,32 +75,9 @@ def run(quick: bool = False, steps: int | None = None) -> dict:
     nan = {"belief": 0, "entropy": 0, "voi": 0, "mpc": 0}
     with Episode("fleming", settings) as episode:
         mpc = episode.cop.navigator.mpc
-        solve = mpc.solve
-
-        def checked_solve(*args: Any, **kwargs: Any) -> MPCSolution:
-            solution = solve(*args, **kwargs)
-            nan["mpc"] += _count_nonfinite(solution.command) + _count_nonfinite(solution.controls)
-            return solution
-
-        mpc.solve = checked_solve  # type: ignore[method-assign]
+        _watch_the_mpc(mpc, nan)
         episode.reset(SEED)
-        obstacle = robber = 0
-        clock = [time.perf_counter()]
-        rss_at_window = rss_mb()
-        # The closed loop of Episode.run, one question period at a time, watched at every step.
-        while not episode.done:
-            decision = episode.scheduler.select(episode.observation().belief)
-            if decision is not None and decision.scores is not None:  # its score of every question
-                nan["voi"] += _count_nonfinite(decision.scores)
-            for _, record in episode.period(decision):
-                clock.append(time.perf_counter())
-                nan["belief"] += _count_nonfinite(record.belief)
-                nan["entropy"] += _count_nonfinite(record.entropy)
-                report = episode.world.last_report
-                obstacle += report.cop_collisions
-                robber += report.robot_collisions
-                if record.step + 1 == window:
-                    rss_at_window = rss_mb()
+        clock, rss_at_window, by_kind = _watched_loop(episode, window, nan)
         rss_end = rss_mb()
         result = episode.result()
         fallbacks = dict(mpc.fallbacks)
@@ -76,7 +87,7 @@ def run(quick: bool = False, steps: int | None = None) -> dict:
     t = np.asarray(clock)
     first = float(window / (t[window] - t[0]))
     last = float(window / (t[-1] - t[-1 - window]))
-    growth, collisions = rss_end - rss_at_window, obstacle + robber
+    growth, collisions = rss_end - rss_at_window, by_kind["obstacle"] + by_kind["robber"]
     figures: dict[str, Any] = {
         "steps": result.steps,
         "seed": SEED,
@@ -96,7 +107,7 @@ def run(quick: bool = False, steps: int | None = None) -> dict:
         "replans": replans,
         "forward_commands_held_back": held_back,
         "collisions": collisions,
-        "collisions_by_kind": {"obstacle": obstacle, "robber": robber},
+        "collisions_by_kind": by_kind,
         "wall_s": round(float(t[-1] - t[0]), 1),
     }
     figures["targets_met"] = {

@@ -29,14 +29,9 @@ def room_goals(grid: Grid, rng: np.random.Generator, per_room: int) -> list[tupl
     return goals
 
 
-def run(quick: bool = False) -> dict:
-    scene = load_scene("fleming")
-    grid = Grid.for_layout(scene.layout)
-    seeds = np.random.SeedSequence(2016).spawn(3)
-    repeats = 20 if quick else 100
-
-    robber = RandomGoalRobber(grid, np.random.default_rng(seeds[0]))
-    world = World(scene, robber, seed=seeds[1])
+def step_and_render_ms(world: World, repeats: int) -> dict:
+    """Median costs of a physics step (the substeps of one decision step), a world step and a frame at
+    each resolution of RESOLUTIONS, in ms."""
     physics = world.physics
 
     def physics_step() -> None:
@@ -54,10 +49,16 @@ def run(quick: bool = False) -> dict:
         render_ms[f"{width}x{height}"] = median_ms(
             partial(world.render, names.COP_CAMERA, width, height), repeats
         )
-    world.close()
+    return {
+        "physics_step_ms": round(physics_step_ms, 3),
+        "world_step_ms": round(world_step_ms, 3),
+        "render_ms": {k: round(v, 3) for k, v in render_ms.items()},
+    }
 
-    # The cop drives from goal to goal, two (one in quick mode) in each room, the robber roaming.
-    goals = room_goals(grid, np.random.default_rng(seeds[2]), per_room=1 if quick else 2)
+
+def drive(world: World, grid: Grid, goals: list[tuple[str, tuple[float, float]]]) -> dict:
+    """The cop driven from goal to goal (at most 180 steps each), the robber roaming: the MPC's solve
+    times and solvers, the goals reached, the collisions and the replans."""
     world.reset()
     navigator = Navigator(grid)
     solves: list[float] = []
@@ -85,9 +86,6 @@ def run(quick: bool = False) -> dict:
                 reached += 1
                 break
     return {
-        "physics_step_ms": round(physics_step_ms, 3),
-        "world_step_ms": round(world_step_ms, 3),
-        "render_ms": {k: round(v, 3) for k, v in render_ms.items()},
         "mpc_solve_ms_median": round(float(np.median(solves)), 3),
         "mpc_solve_ms_p95": round(float(np.percentile(solves, 95)), 3),
         "mpc_solves": len(solves),
@@ -99,3 +97,16 @@ def run(quick: bool = False) -> dict:
         "replans": navigator.replans,
         "drive_s": drive_s,
     }
+
+
+def run(quick: bool = False) -> dict:
+    scene = load_scene("fleming")
+    grid = Grid.for_layout(scene.layout)
+    seeds = np.random.SeedSequence(2016).spawn(3)
+    robber = RandomGoalRobber(grid, np.random.default_rng(seeds[0]))
+    world = World(scene, robber, seed=seeds[1])
+    costs = step_and_render_ms(world, repeats=20 if quick else 100)
+    world.close()
+    # The cop drives from goal to goal, two (one in quick mode) in each room, the robber roaming.
+    goals = room_goals(grid, np.random.default_rng(seeds[2]), per_room=1 if quick else 2)
+    return {**costs, **drive(world, grid, goals)}

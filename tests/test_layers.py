@@ -182,7 +182,7 @@ def test_no_import_cycles_between_modules() -> None:
 
 def test_no_function_is_longer_than_sixty_lines() -> None:
     long = []
-    for package in LAYERS:
+    for package in (*LAYERS, "benchmarks"):
         for path in _modules(package):
             for node in ast.walk(ast.parse(path.read_text())):
                 if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
@@ -190,3 +190,34 @@ def test_no_function_is_longer_than_sixty_lines() -> None:
                     if lines > MAX_FUNCTION_LINES:
                         long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines} lines)")
     assert not long, "functions over 60 lines: " + "; ".join(long)
+
+
+def _private_names_imported(path: Path) -> set[str]:
+    """The underscore names a module takes from another module of the project (`from benchmarks.cnn import
+    _digest`): a helper that two modules share is public, or lives where both can name it."""
+    tree = ast.parse(path.read_text())
+    return {
+        f"{node.module}.{alias.name}"
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module
+        if node.module.split(".")[0] in (*LAYERS, "benchmarks")
+        for alias in node.names
+        if alias.name.startswith("_") and alias.name != "__version__"
+    }
+
+
+def test_no_benchmark_imports_a_private_helper_of_another_module() -> None:
+    private = [
+        f"{p.relative_to(ROOT)}: {sorted(names)}"
+        for p in _modules("benchmarks")
+        if (names := _private_names_imported(p))
+    ]
+    assert not private, "private helpers imported across modules: " + "; ".join(private)
+
+
+def test_the_private_import_check_would_catch_one(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.py"
+    bad.write_text(
+        "from benchmarks.cnn import _digest, inference_ms\nfrom benchmarks._timing import median_ms\n"
+    )
+    assert _private_names_imported(bad) == {"benchmarks.cnn._digest"}
