@@ -102,8 +102,19 @@ def test_the_capture_aware_schedulers_run_with_the_same_metrics(tmp_path: Path) 
     data = json.loads(metrics.read_text())
     assert data["scheduler"] == "decision" and data["steps"] == 7
     assert [q["step"] for q in data["questions"]] == [0, 5]
-    assert all(q["voi"] is None or q["voi"] >= 0.0 for q in data["questions"])  # seconds saved
     assert {q["voi_unit"] for q in data["questions"]} == {"s"}
+    # The first question's value is the seconds of search it saves on the first belief, the most any
+    # question saves there (the same seed in this process makes the same decision).
+    from sim.environments.episode import Episode
+    from sim.environments.settings import EpisodeSettings
+
+    with Episode("fleming", EpisodeSettings(steps=7, scheduler="decision")) as env:
+        env.reset(1)
+        decision = env.scheduler.select(env.observation().belief)
+    assert decision is not None and decision.scores is not None
+    first = data["questions"][0]
+    assert first["question"] == decision.query.text
+    assert first["voi"] == round(float(decision.scores.max()), 6) and first["voi"] > 0.0
 
 
 @pytest.mark.slow
