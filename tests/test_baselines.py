@@ -160,8 +160,12 @@ def test_search_schedulers_need_a_search() -> None:
 def test_the_oracle_knows_the_robbers_cell_and_asks_nothing() -> None:
     with Episode("fleming", EpisodeSettings(steps=12, scheduler="oracle")) as env:
         result = env.run(2)
-        assert result.questions == () and set(result.entropy) == {0.0}
+        assert result.questions == ()
         assert set(result.truth_level) == {0.0}  # no cell is more probable than the true one
+        # At every step the belief's one cell is the robber's own, measured from where MuJoCo has the robber:
+        # its centre within half a cell's diagonal.
+        assert max(result.map_error_m) <= env.grid.resolution * math.sqrt(2.0) / 2.0
+        assert result.captured  # it intercepts (seed 2: within 12 steps; the lone robot: not in 60)
         x, y, _ = env.world.robber_pose()
         assert env.belief.p[env.task.true_cell((x, y))] == 1.0
 
