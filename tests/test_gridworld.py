@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium
@@ -18,6 +19,7 @@ from gymnasium.utils.env_checker import check_env
 from estimation.detector import detect_in_view
 from estimation.grid import Grid
 from estimation.patches import CameraReports, camera_queries, in_patch, patch_maps
+from estimation.queries import QuerySet
 from planning.learned.encoding import PADDING_ROWS, belief_images, question_images
 from planning.learned.network import NetConfig, VOINet, trunk_for
 from sim.environments.by_scenario import open_episode
@@ -246,14 +248,43 @@ def test_sim_run_runs_the_grid_world(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert message in err and len(err.strip().splitlines()) == 1, err
 
 
+STRONGER_AMDP = ROOT / "assets/models/gridworld_amdp_mass.npz"
+
+
+def _model_choice(scheduler: str, model: Path | None, queries: QuerySet) -> Callable[[np.ndarray], int]:
+    """The question a scheduler's model file gives a belief, read from the file, not through the scheduler."""
+    from planning.learned.model import CNNVOI, load_checkpoint
+    from planning.planners.amdp import load_policy
+    from planning.questions.baselines import most_mass_scores
+
+    scenario = SCENARIOS["gridworld"]
+    if scheduler == "cnn":
+        cnn = CNNVOI(load_checkpoint(model or scenario.model_for(4)))
+        return lambda b: int(np.argmax(cnn.scores(b)))
+    if scheduler == "amdp":
+        n_cells = queries.p_yes.shape[1] * queries.p_yes.shape[2]
+        path = model or scenario.amdp
+        assert path is not None
+        return load_policy(path, n_cells, len(queries), queries.subject_maps()).action
+    return lambda b: int(np.argmax(most_mass_scores(b, queries)))
+
+
 @pytest.mark.slow
 def test_the_shipped_grid_world_models_drive_it() -> None:
-    stronger = str(ROOT / "assets/models/gridworld_amdp_mass.npz")
-    for scheduler, model in (("cnn", None), ("amdp", None), ("amdp", stronger), ("most-mass", None)):
-        settings = EpisodeSettings(steps=8, scheduler=scheduler, model=model)
+    """Each question the episode asks is the one its model file gives on that step's belief, and the two
+    AMDP files ask differently."""
+    asked = []
+    for scheduler, model in (("cnn", None), ("amdp", None), ("amdp", STRONGER_AMDP), ("most-mass", None)):
+        settings = EpisodeSettings(steps=8, scheduler=scheduler, model=None if model is None else str(model))
         with open_episode("gridworld", settings) as env:
-            result = env.run(0)
-            assert len(result.questions) == 8
+            choose, expected = _model_choice(scheduler, model, env.queries), []
+            env.reset(0)
+            while not env.done:  # the file's choices, asked by index
+                expected.append(choose(env.observation().belief))
+                env.step(expected[-1])
+            asked.append([q.question for q in env.run(0).questions])
+            assert asked[-1] == [env.queries.texts[i] for i in expected], (scheduler, model)
+    assert asked[1] != asked[2]  # --model picks the stronger AMDP's policy
 
 
 # Every stage at a smaller size than --quick's (whose 40-step data episodes at depth 4 take most of a minute)
