@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -134,9 +135,16 @@ def test_pomcp_with_a_seed_and_a_count_is_reproducible() -> None:
 
 
 def test_a_time_budget_stops_the_search() -> None:
-    settings = MCTSSettings(simulations=None, budget_s=0.05, depth=3)
+    """The search runs until one more simulation of the mean length would overrun the budget: it takes
+    the budget, less at most a (microseconds-long) Tiger simulation, and stops there (the upper bound
+    leaves room for a loaded machine)."""
+    budget = 0.05
+    settings = MCTSSettings(simulations=None, budget_s=budget, depth=3)
+    started = time.perf_counter()
     result = POMCP(settings).search(Tiger(0.5), np.random.default_rng(0))
-    assert 1 <= result.simulations < 10**6
+    elapsed = time.perf_counter() - started
+    assert result.simulations > 1 and int(result.visits.sum()) == result.simulations
+    assert budget - 2 * elapsed / result.simulations <= elapsed < budget + 0.25
 
 
 @pytest.mark.parametrize(
