@@ -42,8 +42,21 @@ def test_same_seed_same_run() -> None:
 
 @pytest.mark.slow
 def test_other_seed_other_run() -> None:
-    settings = EpisodeSettings(steps=6, continue_after_capture=True)
-    assert run_episode("fleming", 1, settings).map_error_m != run_episode("fleming", 2, settings).map_error_m
+    """The seed draws the robber's start and route: another seed, another robber (1.5 m apart at the start
+    for seeds 1 and 2)."""
+
+    def route(env: Episode, seed: int) -> np.ndarray:
+        env.reset(seed)
+        poses = [env.world.robber_pose()]
+        while not env.done:
+            env.step(None)
+            poses.append(env.world.robber_pose())
+        return np.array(poses)[:, :2]
+
+    with Episode("fleming", EpisodeSettings(steps=6, continue_after_capture=True)) as env:
+        one, two = route(env, 1), route(env, 2)
+    assert np.hypot(*(one[0] - two[0])) > 1.0
+    assert np.hypot(*(one - two).T).min() > 0.5  # never where the other is
 
 
 @pytest.mark.slow
