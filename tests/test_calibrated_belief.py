@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from benchmarks.motion import measured_spread, model_rms, robber_route
 from estimation.grid import Grid
@@ -22,7 +23,6 @@ def routes() -> np.ndarray:
     return np.stack([robber_route(seed, 120) for seed in (100, 101)])
 
 
-@pytest.mark.slow
 def test_motion_spread_follows_the_robber(grid: Grid, routes: np.ndarray) -> None:
     measured = measured_spread(routes, KS)
     fitted = model_rms(motion_model(grid), routes, KS, every=10)
@@ -41,7 +41,9 @@ def test_truth_is_not_stuck_in_the_tail_of_the_belief() -> None:
     metrics = result.metrics()
     levels = np.array(metrics["truth_level"])
     assert len(levels) == len(metrics["truth_log_p"]) == 60
-    assert np.all((levels >= 0.0) & (levels <= 1.0))
+    # The level is the mass of the cells more probable than the true one: where the true cell is more
+    # probable, fewer cells are above it (seed 1: Spearman's rho -0.82).
+    assert stats.spearmanr(levels, metrics["truth_log_p"]).statistic < -0.5
     assert np.mean(levels > 0.9) < 0.25
     # better than knowing nothing: a uniform belief over the 7,091 feasible cells scores -8.87
     assert np.mean(metrics["truth_log_p"]) > -np.log(7091)
