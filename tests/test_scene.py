@@ -44,7 +44,22 @@ def test_every_named_element_exists(scene) -> None:  # type: ignore[no-untyped-d
     security = {c for c in cameras if c.startswith(names.SECURITY_CAMERA_PREFIX)}
     assert len(security) == len(rooms)
     assert all(cam.room in rooms for cam in scene.layout.cameras if cam.name in security)
-    Physics(m)  # looks every id up once
+    # The ids Physics looks up once are those of the named elements: a robot placed is where its named body
+    # is, and a command reaches its named actuators.
+    physics = Physics(m)
+    poses = dict(zip(ROBOTS, ((1.0, -0.5, 0.3), (-2.0, 1.5, -1.2)), strict=True))
+    for robot, pose in poses.items():
+        physics.place(robot, pose)
+    physics.forward()
+    for robot, (x, y, yaw) in poses.items():
+        body = mujoco.mj_name2id(m, OBJ.mjOBJ_BODY, robot)
+        xmat = physics.data.xmat[body]
+        assert physics.data.xpos[body][:2] == pytest.approx((x, y), abs=1e-9)
+        assert np.arctan2(xmat[3], xmat[0]) == pytest.approx(yaw, abs=1e-9)
+        assert physics.pose(robot) == pytest.approx((x, y, yaw), abs=1e-9)
+        physics.drive(robot, 0.4, -0.7)
+        actuators = [mujoco.mj_name2id(m, OBJ.mjOBJ_ACTUATOR, robot + s) for s in ACTUATOR_SUFFIXES]
+        assert physics.data.ctrl[actuators] == pytest.approx([0.4, 0.0, -0.7])
 
 
 def test_fleming_has_the_papers_map() -> None:
