@@ -132,11 +132,13 @@ def test_decision_values_equal_the_plain_definition(episode: Episode) -> None:
     assert values.max() > 0.0  # some answer moves the cop on this belief
 
 
+@pytest.mark.slow
 def test_an_answer_that_cannot_move_the_cop_is_worth_nothing(episode: Episode) -> None:
     flat = QuerySet.of([Query("Is it anywhere?", np.full(episode.grid.shape, 0.7))])
     assert decision_values(episode.belief.p, flat, episode.search_context) == pytest.approx([0.0], abs=1e-15)
 
 
+@pytest.mark.slow
 def test_decision_scheduler_asks_the_highest_value_and_respects_a_cost(episode: Episode) -> None:
     context = episode.search_context
     scheduler = DecisionVOIScheduler(episode.queries, context, utility="goal")

@@ -143,6 +143,7 @@ def test_bad_input_exits_2_with_one_line(
     assert out.read_bytes() == b"an older file"
 
 
+@pytest.mark.slow
 def test_a_bad_file_is_refused_with_one_clear_line(dataset_file: Path, tmp_path: Path) -> None:
     cut = tmp_path / "cut.npz"
     cut.write_bytes(dataset_file.read_bytes()[:1000])

@@ -93,6 +93,7 @@ def test_decision_label_options_are_checked_up_front(
     assert len(err) == 1 and message in err[0] and not out.exists()
 
 
+@pytest.mark.slow
 def test_a_partial_set_of_decision_arrays_is_refused(decision_file: Path) -> None:
     data = load_dataset(decision_file)
     with pytest.raises(DatasetError, match="decision labels need all of"):
@@ -158,6 +159,7 @@ def test_a_decision_network_trains_and_drives_the_cnn_decision_scheduler(
         make_scheduler("cnn-decision", dataclasses.replace(inputs, search=None))
 
 
+@pytest.mark.slow
 def test_entropy_training_refuses_decision_options(decision_file: Path) -> None:
     with pytest.raises(ValueError, match="belief-only formulation"):
         TrainSettings(formulation="reward", labels="decision")

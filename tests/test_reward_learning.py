@@ -126,6 +126,7 @@ def _shared_prior_dataset(episodes: int = 6, per_episode: int = 4) -> VOIDataset
     )
 
 
+@pytest.mark.slow
 def test_validation_and_test_count_the_shared_prior_once() -> None:
     data = _shared_prior_dataset()
     trainer = Trainer(data, TrainSettings(formulation="reward", validation=0.34, test=0.34, hidden=4))
