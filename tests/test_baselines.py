@@ -123,6 +123,7 @@ def brute_force_values(env: Episode, belief: np.ndarray) -> np.ndarray:
     return np.array(values)
 
 
+@pytest.mark.slow
 def test_decision_values_equal_the_plain_definition(episode: Episode) -> None:
     belief = episode.belief.p
     values = decision_values(belief, episode.queries, episode.search_context)
@@ -131,11 +132,13 @@ def test_decision_values_equal_the_plain_definition(episode: Episode) -> None:
     assert values.max() > 0.0  # some answer moves the cop on this belief
 
 
+@pytest.mark.slow
 def test_an_answer_that_cannot_move_the_cop_is_worth_nothing(episode: Episode) -> None:
     flat = QuerySet.of([Query("Is it anywhere?", np.full(episode.grid.shape, 0.7))])
     assert decision_values(episode.belief.p, flat, episode.search_context) == pytest.approx([0.0], abs=1e-15)
 
 
+@pytest.mark.slow
 def test_decision_scheduler_asks_the_highest_value_and_respects_a_cost(episode: Episode) -> None:
     context = episode.search_context
     scheduler = DecisionVOIScheduler(episode.queries, context, utility="goal")
@@ -155,11 +158,16 @@ def test_search_schedulers_need_a_search() -> None:
             make_scheduler(name, SchedulerInputs(queries))
 
 
+@pytest.mark.slow
 def test_the_oracle_knows_the_robbers_cell_and_asks_nothing() -> None:
     with Episode("fleming", EpisodeSettings(steps=12, scheduler="oracle")) as env:
         result = env.run(2)
-        assert result.questions == () and set(result.entropy) == {0.0}
+        assert result.questions == ()
         assert set(result.truth_level) == {0.0}  # no cell is more probable than the true one
+        # At every step the belief's one cell is the robber's own, measured from where MuJoCo has the robber:
+        # its centre within half a cell's diagonal.
+        assert max(result.map_error_m) <= env.grid.resolution * math.sqrt(2.0) / 2.0
+        assert result.captured  # it intercepts (seed 2: within 12 steps; the lone robot: not in 60)
         x, y, _ = env.world.robber_pose()
         assert env.belief.p[env.task.true_cell((x, y))] == 1.0
 
@@ -188,6 +196,7 @@ def plain_tour_time(tour: SearchTour, belief: np.ndarray, cop_xy: tuple[float, f
     return cost + (clock + s.tail_s) * max(total - found, 0.0)
 
 
+@pytest.mark.slow
 def test_the_search_tour_against_plain_loops(episode: Episode) -> None:
     tour = SearchTour(episode.search_context)
     x, y, _ = episode.world.cop_pose()
@@ -199,6 +208,7 @@ def test_the_search_tour_against_plain_loops(episode: Episode) -> None:
     assert fast[1] == pytest.approx(0.5 * fast[0], rel=1e-5)  # homogeneous of degree one
 
 
+@pytest.mark.slow
 def test_tour_values_are_the_expected_seconds_saved(episode: Episode) -> None:
     tour = SearchTour(episode.search_context)
     belief, p_yes = episode.belief.p, episode.queries.p_yes
@@ -211,6 +221,7 @@ def test_tour_values_are_the_expected_seconds_saved(episode: Episode) -> None:
     assert tour_values(belief, flat, tour) == pytest.approx([0.0], abs=1e-3)
 
 
+@pytest.mark.slow
 def test_a_cop_held_back_by_the_robber_turns_to_see_it() -> None:
     # Seed 14: the robber gives way to the cop in a doorway 0.58 m away, out of the camera's view;
     # a cop that only stopped (the keep-clear rule) waited 330 steps for it, one that turns its

@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -134,9 +135,16 @@ def test_pomcp_with_a_seed_and_a_count_is_reproducible() -> None:
 
 
 def test_a_time_budget_stops_the_search() -> None:
-    settings = MCTSSettings(simulations=None, budget_s=0.05, depth=3)
+    """The search runs until one more simulation of the mean length would overrun the budget: it takes
+    the budget, less at most a (microseconds-long) Tiger simulation, and stops there (the upper bound
+    leaves room for a loaded machine)."""
+    budget = 0.05
+    settings = MCTSSettings(simulations=None, budget_s=budget, depth=3)
+    started = time.perf_counter()
     result = POMCP(settings).search(Tiger(0.5), np.random.default_rng(0))
-    assert 1 <= result.simulations < 10**6
+    elapsed = time.perf_counter() - started
+    assert result.simulations > 1 and int(result.visits.sum()) == result.simulations
+    assert budget - 2 * elapsed / result.simulations <= elapsed < budget + 0.25
 
 
 @pytest.mark.parametrize(
@@ -316,6 +324,7 @@ def test_plan_needs_the_search(grid: Grid) -> None:
         make_scheduler("plan", SchedulerInputs(queries=queries))
 
 
+@pytest.mark.slow
 def test_a_seed_reproduces_a_planned_episode() -> None:
     from sim.environments.episode import Episode
     from sim.environments.settings import EpisodeSettings
@@ -338,6 +347,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_the_command_runs_the_planner_and_writes_metrics(tmp_path: Path) -> None:
     metrics = tmp_path / "plan.json"
     result = run_cli(
@@ -350,6 +360,7 @@ def test_the_command_runs_the_planner_and_writes_metrics(tmp_path: Path) -> None
     assert len(data["questions"]) == math.ceil(len(data["entropy"]) / 5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
