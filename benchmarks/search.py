@@ -36,6 +36,7 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "oracle": ("oracle", 1),
     "all-questions": ("all-questions", 1),
     "clairvoyant": ("clairvoyant", 1),
+    "cnn-decision 68 swift": ("cnn-decision", 1),
     "lookahead 68 swift": ("lookahead", 1),
     "decision 68 swift": ("decision", 1),
     "lookahead 68": ("lookahead", 1),

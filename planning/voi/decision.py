@@ -97,14 +97,21 @@ class DecisionVOIScheduler:
     def select(self, belief: np.ndarray) -> Decision | None:
         values = self.values(belief)
         self.last_values = values
-        if self.cost > 0.0 and not values.max() > self.cost:
-            return None
-        ranked = values + TIE_BREAK * uncertain_scores(belief, self.queries)
-        index = int(np.argmax(ranked))
-        voi = float(values[index]) if values[index] > 0.0 else math.nan
-        return Decision(
-            query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=values, voi_unit="s"
-        )
+        return seconds_decision(values, belief, self.queries, self.cost)
+
+
+def seconds_decision(
+    values: np.ndarray, belief: np.ndarray, queries: QuerySet, cost: float
+) -> Decision | None:
+    """The question of highest value in seconds saved, ties broken by the most uncertain answer; with
+    a `cost`, none unless some value exceeds it."""
+    if cost > 0.0 and not values.max() > cost:
+        return None
+    index = int(np.argmax(values + TIE_BREAK * uncertain_scores(belief, queries)))
+    voi = float(values[index]) if values[index] > 0.0 else math.nan
+    return Decision(
+        query=queries[index], index=index, voi=voi, sequence=(index,), scores=values, voi_unit="s"
+    )
 
 
 def make_tour(inputs: SchedulerInputs, utility: str = "tour") -> Scheduler:

@@ -18,18 +18,15 @@ they rank below every candidate worth more.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from estimation.queries import QuerySet
-from planning.questions.baselines import uncertain_scores
 from planning.questions.context import SearchContext
 from planning.questions.interface import Decision, Scheduler, SchedulerInputs
+from planning.voi.decision import seconds_decision
 from planning.voi.tour import SearchTour, tour_costs, tour_plan, tour_values
-
-TIE_BREAK = 1e-9  # as the depth-1 decision VOI: the most uncertain answer where values tie
 
 
 @dataclass(frozen=True)
@@ -167,14 +164,7 @@ class LookaheadScheduler:
         return self.last_values
 
     def select(self, belief: np.ndarray) -> Decision | None:
-        values = self.values(belief)
-        if self.cost > 0.0 and not values.max() > self.cost:
-            return None
-        index = int(np.argmax(values + TIE_BREAK * uncertain_scores(belief, self.queries)))
-        voi = float(values[index]) if values[index] > 0.0 else math.nan
-        return Decision(
-            query=self.queries[index], index=index, voi=voi, sequence=(index,), scores=values, voi_unit="s"
-        )
+        return seconds_decision(self.values(belief), belief, self.queries, self.cost)
 
 
 def make_lookahead(inputs: SchedulerInputs) -> Scheduler:
