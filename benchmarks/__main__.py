@@ -7,20 +7,37 @@ import importlib
 import inspect
 import json
 import pkgutil
-import signal
 import sys
-import threading
 from pathlib import Path
 
 import benchmarks
 from planning.learned.data import DatasetError
+from sim.environments.settings import MAX_STEPS, STEPS_WHY
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
-from world.cli import Parser, UsageError
+from world.cli import Parser, UsageError, check_seeds, error, note
+from world.stopping import Stops, command, interrupted_status
+
+MAX_JOBS = 100_000  # episodes or seeds of a sweep: its jobs are listed up front
 
 
 def available() -> list[str]:
-    return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
+    """The benchmarks: this package's public modules that measure (a `run` of their own); the others
+    (tables, the protocol) are tools with their own command lines."""
+    names = []
+    for m in pkgutil.iter_modules(benchmarks.__path__):
+        source = Path(benchmarks.__path__[0]) / f"{m.name}.py"
+        if not m.name.startswith("_") and "\ndef run(" in source.read_text():
+            names.append(m.name)
+    return sorted(names)
+
+
+def _other_tool(name: str) -> str | None:
+    """How to run a module of this package that is no benchmark (python -m benchmarks.tables)."""
+    source = Path(benchmarks.__path__[0]) / f"{name}.py"
+    if name.startswith("_") or not source.is_file() or "if __name__ ==" not in source.read_text():
+        return None
+    return f"python -m benchmarks.{name}"
 
 
 def build_parser(names: list[str]) -> argparse.ArgumentParser:
@@ -70,9 +87,12 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
             raise UsageError(f"benchmark {args.name!r} takes no --{flag}")
         if name in ("episodes", "seeds", "steps") and value < 2:
             raise UsageError(f"--{name} must be at least 2")
-        if name == "first_seed" and not 0 <= value < 2**63:
-            raise UsageError(f"--first-seed must be a non-negative seed, got {value}")
+        if name in ("episodes", "seeds") and value > MAX_JOBS:
+            raise UsageError(f"--{name} must be at most {MAX_JOBS:,} (a sweep lists its jobs up front)")
+        if name == "steps" and value > MAX_STEPS:
+            raise UsageError(f"--steps must be at most {MAX_STEPS:,} ({STEPS_WHY}), got {value}")
         options[name] = value
+    check_seeds("--first-seed", args.first_seed or 0, args.seeds or 1)
     backend = backend_from(args)
     if "backend" in takes:
         options["backend"] = backend
@@ -82,28 +102,39 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    # Ctrl-C stops a sweep and keeps what finished, also when the command was started with SIGINT
-    # ignored (a shell's background job, a harness): as sim.run does, take it back.
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    # A stop signal (Ctrl-C, SIGTERM, SIGHUP) stops a sweep and keeps what finished, also when the
+    # command was started with SIGINT ignored (a shell's background job, a harness): Stops takes it.
     names = available()
     parser = build_parser(names)
+    with Stops() as stops:
+        try:
+            return _main(parser, names, argv)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, names: list[str], argv: list[str] | None) -> int:
+    args = None
     try:
         args = parser.parse_args(argv)
         if args.name not in names:
+            tool = _other_tool(args.name)
+            if tool is not None:
+                raise UsageError(f"{args.name!r} is no benchmark but a tool of its own: run {tool}")
             raise UsageError(f"unknown benchmark {args.name!r}; known: {', '.join(names)}")
         module = importlib.import_module(f"benchmarks.{args.name}")
         figures = module.run(**options_from(args, module))
     except (UsageError, ResultsError, SweepError, DatasetError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     except EpisodeFailed as err:
-        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        error(parser.prog, str(err).splitlines()[0])
         return 1
-    except KeyboardInterrupt:
-        kept = f"; finished episodes are kept in {args.results}" if args.results is not None else ""
-        print(f"{parser.prog}: interrupted{kept}", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:
+        kept = f"; finished episodes are kept in {args.results}" if args and args.results is not None else ""
+        note(parser.prog, f"interrupted{kept}")
+        return interrupted_status(err)
     if args.json:
         print(json.dumps(figures))
     else:
@@ -113,4 +144,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command(main))

@@ -24,6 +24,7 @@ class SchedulerSpec:
     the VOI a network of it was trained on. `search`: it reads the search context (the cop's pose,
     goal chooser, paths), so it runs only in a scenario with a cop. `truth`: it reads the robber's
     true pose, a reference that bounds what question policies can do and is never one itself.
+    `cost`: it weighs a question's cost (--question-cost) against the question's value.
     `home` is the registered scenario that ships what it needs (where the conformance test runs it)."""
 
     factory: str
@@ -33,6 +34,7 @@ class SchedulerSpec:
     labels: str | None = None
     search: bool = False
     truth: bool = False
+    cost: bool = False
     home: str = "fleming"
 
     def __post_init__(self) -> None:
@@ -61,7 +63,7 @@ class SchedulerSpec:
 
 SCHEDULERS: dict[str, SchedulerSpec] = {
     "exact": SchedulerSpec(
-        "planning.voi.schedulers:make_exact", "exact entropy VOI, T questions ahead", horizon=True
+        "planning.voi.schedulers:make_exact", "exact entropy VOI, T questions ahead", horizon=True, cost=True
     ),
     "cnn": SchedulerSpec(
         "planning.learned.scheduler:make_cnn",
@@ -69,14 +71,19 @@ SCHEDULERS: dict[str, SchedulerSpec] = {
         horizon=True,
         checkpoint="network",
         labels="entropy",
+        cost=True,
     ),
     "decision": SchedulerSpec(
         "planning.voi.decision:make_tour",
         "decision VOI: the seconds an answer is expected to save the cop's search",
         search=True,
+        cost=True,
     ),
     "decision-goal": SchedulerSpec(
-        "planning.voi.decision:make_goal", "decision VOI valued by the cop's next goal alone", search=True
+        "planning.voi.decision:make_goal",
+        "decision VOI valued by the cop's next goal alone",
+        search=True,
+        cost=True,
     ),
     "cnn-decision": SchedulerSpec(
         "planning.learned.scheduler:make_cnn_decision",
@@ -84,6 +91,7 @@ SCHEDULERS: dict[str, SchedulerSpec] = {
         checkpoint="network",
         labels="decision",
         search=True,
+        cost=True,
     ),
     "plan": SchedulerSpec(
         "planning.problems.plan:make_plan", "POMCP over the cop's goals and questions", search=True
@@ -135,14 +143,17 @@ def spec(name: str) -> SchedulerSpec:
         raise ValueError(f"unknown scheduler {name!r}; known: {', '.join(sorted(SCHEDULERS))}") from None
 
 
-def registered(*, reference: bool | None = None, checkpoint: str | None = None) -> tuple[str, ...]:
-    """The registered names, in the table's order, optionally only the references (or the policies)
-    and only those that read a given kind of checkpoint."""
+def registered(
+    *, reference: bool | None = None, checkpoint: str | None = None, cost: bool | None = None
+) -> tuple[str, ...]:
+    """The registered names, in the table's order, optionally only the references (or the policies),
+    only those that read a given kind of checkpoint, and only those that weigh a question cost (or not)."""
     return tuple(
         name
         for name, s in SCHEDULERS.items()
         if (reference is None or s.reference == reference)
         and (checkpoint is None or s.checkpoint == checkpoint)
+        and (cost is None or s.cost == cost)
     )
 
 

@@ -9,6 +9,7 @@ its reachable goal cells, with the cop's reach at each: the data of the `cnn-dec
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 from collections.abc import Iterator, Sequence
@@ -29,9 +30,9 @@ from planning.learned.data import (
 )
 from planning.registry import SCHEDULERS
 from sim.environments.by_scenario import Environment, exact_voi
-from sim.environments.episode import Episode
+from sim.environments.episode import Episode, network_question_set
 from sim.environments.scenarios import scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
+from sim.environments.settings import MAX_STEPS, MAX_VOI_DEPTH, QUESTION_SETS, STEPS_WHY, EpisodeSettings
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     Backend,
@@ -42,9 +43,10 @@ from sim.sweeps.runner import (
     episode,
     run_sweep,
 )
-from world.cli import Parser, UsageError
+from world.cli import Parser, UsageError, check_seeds, error, note
 from world.errors import SceneError
-from world.files import OutputError, PendingFile, is_folder
+from world.files import OutputError, PendingFile, is_folder, part_path
+from world.stopping import Stops, command, interrupted_status
 
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
 MAX_EPISODES = 100_000  # a sweep's jobs are listed up front
@@ -276,24 +278,26 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
             raise UsageError(f"{flag} must be at least {low}, got {value}")
     if args.episodes > MAX_EPISODES:
         raise UsageError(f"--episodes must be at most {MAX_EPISODES:,}, got {args.episodes}")
+    if args.steps > MAX_STEPS:
+        raise UsageError(f"--steps must be at most {MAX_STEPS:,} ({STEPS_WHY}), got {args.steps}")
     limit = min(MAX_VOI_DEPTH, scenario(args.scene).max_horizon)  # the scene's own limit (Fleming: 3)
     if not 1 <= args.depth <= limit:
         raise UsageError(f"--depth must be between 1 and {limit} for scene {args.scene}, got {args.depth}")
-    if not 0 <= args.seed < 2**62:
-        raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
-    if args.out.suffix != ".npz" or not is_folder(args.out.parent):
-        raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
+    check_seeds("--seed", args.seed, args.episodes)
+    check_out(args)
     if not 0 <= args.cop_samples <= 64:
         raise UsageError(f"--cop-samples must be between 0 and 64, got {args.cop_samples}")
     if args.cop_samples and args.labels != "decision":
         raise UsageError("--cop-samples goes with --labels decision")
     if ("cnn" in names) != (args.model is not None):
         raise UsageError("--model goes with the cnn scheduler in --schedulers, and it needs one")
-    model, drive_depth = None, 1
+    model, drive_depth, questions = None, 1, args.questions
     if args.model is not None:
         from planning.learned.model import load_checkpoint
 
         model, drive_depth = str(args.model), load_checkpoint(args.model).config.depth  # read once
+        if questions is None:  # the set the checkpoint was trained on, as sim.run takes it
+            questions = network_question_set(scenario(args.scene).load().layout, model)
     seeds = range(args.seed, args.seed + args.episodes)
     return [
         Job(
@@ -306,14 +310,33 @@ def jobs_from(args: argparse.Namespace) -> tuple[list[Job], tuple[str, ...]]:
             drive_depth,
             args.labels,
             args.cop_samples,
-            args.questions,
+            questions,
         )
         for i, s in enumerate(seeds)
     ], names
 
 
+def check_out(args: argparse.Namespace) -> None:
+    """UsageError for an --out that is no .npz file in an existing folder, or one path with --results."""
+    if args.out.suffix != ".npz" or not is_folder(args.out.parent):
+        raise UsageError(f"--out {args.out} must be an .npz file in an existing folder")
+    if args.results is not None:
+        out, results = (Path(os.path.abspath(p)) for p in (args.out, args.results))
+        if results in (out, part_path(out)) or results in out.parents:
+            raise UsageError(f"--out {args.out} and the --results folder {args.results} are one path")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    with Stops() as stops:
+        try:
+            return _main(parser, argv)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted; no dataset written")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     try:
         args = parser.parse_args(argv)
         if args.sources is not None:
@@ -321,18 +344,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         jobs, names = jobs_from(args)
         backend = backend_from(args)
         env = Episode(
-            scenario(args.scene), EpisodeSettings(steps=1, scheduler="none", questions=args.questions)
+            scenario(args.scene), EpisodeSettings(steps=1, scheduler="none", questions=jobs[0].questions)
         )
         if args.model is not None:
             Episode(scenario(args.scene), drive_settings(replace(jobs[0], scheduler="cnn"))).close()
     except (UsageError, SceneError, ModelError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     try:
         out = PendingFile(args.out)  # an unusable --out fails now, not after the whole sweep
     except OutputError as err:
         env.close()
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     try:
         return _generate(parser.prog, args, jobs, names, env, backend, out)
@@ -371,20 +394,19 @@ def _generate(
     progress = not args.quiet and sys.stderr.isatty()
     try:
         dataset = make(jobs, metadata, backend, folder, progress, maps)
+        out.commit(dataset.write)
     except (ResultsError, SweepError) as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        error(prog, err)
         return 2
     except EpisodeFailed as err:
-        print(f"{prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        error(prog, str(err).splitlines()[0])
         return 1
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted; finished episodes are kept in {folder}", file=sys.stderr)
-        return 130
-    try:
-        out.commit(dataset.write)
-    except OutputError as err:
-        print(f"{prog}: error: {err}; finished episodes are kept in {folder}", file=sys.stderr)
+    except (OutputError, DatasetError) as err:
+        error(prog, f"{err}; finished episodes are kept in {folder}")
         return 1
+    except KeyboardInterrupt as err:
+        note(prog, f"interrupted; {args.out} not written; finished episodes are kept in {folder}")
+        return interrupted_status(err)
     if args.results is None:
         shutil.rmtree(folder, ignore_errors=True)
     if not args.quiet:
@@ -415,12 +437,12 @@ def select(prog: str, args: argparse.Namespace) -> int:
             env.close()
         out = PendingFile(args.out)
     except (UsageError, SceneError, DatasetError, OutputError) as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        error(prog, err)
         return 2
     try:
         out.commit(selected.write)
     except OutputError as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        error(prog, err)
         return 1
     finally:
         out.discard()
@@ -455,4 +477,4 @@ def make(
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command(main))

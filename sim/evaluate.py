@@ -33,7 +33,7 @@ from planning.registry import SCHEDULERS
 from sim.environments.by_scenario import exact_voi
 from sim.environments.episode import network_question_set, scenario_question_set
 from sim.environments.scenarios import scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
+from sim.environments.settings import MAX_STEPS, MAX_VOI_DEPTH, QUESTION_SETS, STEPS_WHY, EpisodeSettings
 from sim.sweeps.results import ResultsError
 from sim.sweeps.runner import (
     Backend,
@@ -44,10 +44,11 @@ from sim.sweeps.runner import (
     episode,
     run_sweep,
 )
-from world.cli import Parser, UsageError
+from world.cli import Parser, UsageError, check_seeds, error, note
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder, json_writer
 from world.layout import DEFAULT_QUESTIONS
+from world.stopping import Stops, command, interrupted_status
 
 if TYPE_CHECKING:
     from planning.learned.model import CNNVOI
@@ -204,8 +205,9 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
             raise UsageError(f"{flag} must be at least 1, got {value}")
     if args.trials > MAX_TRIALS:
         raise UsageError(f"--trials must be at most {MAX_TRIALS:,}, got {args.trials}")
-    if not 0 <= args.seed < 2**62:
-        raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.steps > MAX_STEPS:
+        raise UsageError(f"--steps must be at most {MAX_STEPS:,} ({STEPS_WHY}), got {args.steps}")
+    check_seeds("--seed", args.seed, args.trials)
     if args.out is not None and (args.out.suffix != ".json" or not is_folder(args.out.parent)):
         raise UsageError(f"--out {args.out} must be a .json file in an existing folder")
     chosen = scenario(args.scene)
@@ -241,6 +243,15 @@ def check_model(trial: Trial) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    with Stops() as stops:
+        try:
+            return _main(parser, argv)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted; no report written")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     try:
         args = parser.parse_args(argv)
         trials = trials_from(args)
@@ -248,7 +259,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_model(trials[0])
         out = PendingFile(args.out) if args.out is not None else None  # unusable: fails now
     except (UsageError, SceneError, ModelError, OutputError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     try:
         return _evaluate(parser.prog, args, trials, backend, out)
@@ -268,21 +279,21 @@ def _evaluate(
     try:
         rows = run_sweep(run_trial, trials, backend, results=args.results, settings=settings)
     except (ResultsError, SweepError) as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        error(prog, err)
         return 2
     except EpisodeFailed as err:
-        print(f"{prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        error(prog, str(err).splitlines()[0])
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         kept = f"; finished episodes are kept in {args.results}" if args.results is not None else ""
-        print(f"{prog}: interrupted{kept}", file=sys.stderr)
-        return 130
+        note(prog, f"interrupted{kept}")
+        return interrupted_status(err)
     report = summarise(trials, rows)
     if out is not None:
         try:
             out.commit(json_writer(report))
         except OutputError as err:
-            print(f"{prog}: error: {err}", file=sys.stderr)
+            error(prog, err)
             return 1
     if args.json:
         print(json.dumps(report))
@@ -299,4 +310,4 @@ def _evaluate(
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command(main))

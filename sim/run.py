@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import signal
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,9 +21,10 @@ from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSetti
 from sim.environments.task import EpisodeResult, StepRecord
 from sim.person import cli as live
 from world import names
-from world.cli import Parser, UsageError
+from world.cli import Parser, UsageError, error, note
 from world.errors import RenderingError, SceneError
 from world.files import OutputError, PendingFile, exists, is_folder, json_writer
+from world.stopping import Stops, command
 
 if TYPE_CHECKING:
     from sim.outputs.plots import PlotFolder
@@ -32,6 +32,13 @@ if TYPE_CHECKING:
     from sim.outputs.video import VideoWriter
 
 DEFAULT_SCENARIO = "fleming"
+DEFAULT_FPS = 4.0
+
+
+def learns_guard(args: argparse.Namespace) -> bool:
+    """Whether the filter learns the guard's reliability: as --learn-guard / --no-learn-guard say,
+    else with a person (who is not the model guard the filter assumes) and not with the simulated one."""
+    return args.human != "simulated" if args.learn_guard is None else bool(args.learn_guard)
 
 
 def _whole_number(text: str) -> int:
@@ -143,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="ask every n_q steps (default: the scene's, 5 for fleming, 1 for gridworld)",
     )
-    p.add_argument("--question-cost", type=_cost, default=0.0, help=COST_HELP)
+    p.add_argument("--question-cost", type=_cost, default=None, help=COST_HELP)
     p.add_argument(
         "--prior",
         choices=PRIORS,
@@ -153,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_plan_options(p)
     _add_guard_options(p)
     p.add_argument("--video", type=Path, help="write an H.264 MP4 of the run here")
-    p.add_argument("--fps", type=_fps, default=4.0, help="video frames per second (default 4)")
+    p.add_argument("--fps", type=_fps, default=None, help="--video: frames per second (default 4)")
     p.add_argument("--metrics", type=Path, help="write the metrics JSON here")
     p.add_argument("--plots", type=Path, help="write PNG plots into this folder")
     p.add_argument("--continue-after-capture", action="store_true", help="keep searching after the capture")
@@ -203,9 +210,12 @@ def _add_guard_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--learn-guard",
-        action="store_true",
+        action=argparse.BooleanOptionalAction,
+        default=None,
         help="the filter learns the guard's reliability with the robber's position, and the scheduler "
-        "values questions with it (default: the filter trusts its human model)",
+        "values questions with it (default: on with a person, --human terminal or web, who is not the "
+        "model guard; off for the simulated guard, whose answers the filter's human model describes; "
+        "what the learning costs the model guard: docs/guards.md)",
     )
 
 
@@ -240,6 +250,25 @@ def _check_collisions(args: argparse.Namespace) -> None:
             raise UsageError(f"{flag} {path} is one of the plots --plots writes")
 
 
+def _check_applicable(args: argparse.Namespace) -> None:
+    """UsageError for an option the run would ignore (as for --port without the web page): the plan
+    scheduler's limits with another scheduler, a question cost or a horizon with a scheduler that
+    weighs none, --fps without a video."""
+    name = args.scheduler or scenario(args.scene).scheduler
+    plan = (("--plan-budget", args.plan_budget), ("--plan-simulations", args.plan_simulations))
+    for flag, value in plan:
+        if value is not None and name != "plan":
+            raise UsageError(f"{flag} limits the plan scheduler's search; --scheduler {name} makes none")
+    if args.question_cost is not None and not spec(name).cost:
+        weighs = ", ".join(registered(cost=True))
+        raise UsageError(f"--question-cost is weighed by the schedulers {weighs}; {name} weighs no cost")
+    if args.horizon is not None and not spec(name).horizon:
+        ahead = ", ".join(n for n, s in SCHEDULERS.items() if s.horizon)
+        raise UsageError(f"--horizon is the look-ahead of the schedulers {ahead}; {name} looks at none")
+    if args.fps is not None and args.video is None:
+        raise UsageError("--fps is the frame rate of --video, and no --video is written")
+
+
 def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     if args.scene not in scenario_names() and not args.scene.lower().endswith(".xml"):
         raise UsageError(f"unknown scene {args.scene!r}; known scenes: {', '.join(scenario_names())}")
@@ -248,6 +277,7 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
     if args.horizon is not None and args.horizon > MAX_VOI_DEPTH:
         limit = SCENARIOS[args.scene].max_horizon if args.scene in SCENARIOS else MAX_VOI_DEPTH
         raise UsageError(f"--horizon of {args.scene!r} must be between 1 and {limit}, got {args.horizon}")
+    _check_applicable(args)
     if args.questions is not None and args.scene in SCENARIOS and SCENARIOS[args.scene].kind != "search":
         raise UsageError(
             f"--questions {args.questions} is a search scene's question set; {args.scene!r} asks none"
@@ -271,13 +301,13 @@ def settings_from(args: argparse.Namespace) -> EpisodeSettings:
             voi_depth=args.horizon,
             model=None if args.model is None else str(args.model),
             question_period=args.question_period,
-            question_cost=args.question_cost,
+            question_cost=args.question_cost or 0.0,
             prior=args.prior,
             questions=args.questions,
             continue_after_capture=args.continue_after_capture,
             plan=_plan_settings(args),
             guard=args.guard,
-            learn_guard=args.learn_guard,
+            learn_guard=learns_guard(args),
         )
     except ValueError as err:
         raise UsageError(str(err)) from None
@@ -299,54 +329,6 @@ def summary(result: EpisodeResult, tracking: bool = False) -> str:
     )
 
 
-class _Interrupts:
-    """Ctrl-C (SIGINT) over the whole command, in three phases. Setting up and running, the first
-    Ctrl-C asks the episode to stop after the current step (`self()` is then True) and a second one
-    leaves at once (KeyboardInterrupt, raised once). Writing the outputs, a Ctrl-C only cuts the
-    part marked `cuttable` (the video's encoding, which may take seconds) and is otherwise noted and
-    ignored, so the metrics and the plots are always written and no temporary file is left, however
-    many times it comes."""
-
-    def __init__(self) -> None:
-        self.requested = False
-        self.writing = False
-        self._cuttable = False
-        self._previous: object = None
-
-    def __call__(self) -> bool:
-        return self.requested
-
-    def _handle(self, signum: int, frame: object) -> None:
-        if not self.requested:
-            self.requested = True
-        elif not self.writing:
-            self.writing = True  # from here on nothing is cut but a cuttable part
-            raise KeyboardInterrupt
-        elif self._cuttable:
-            self._cuttable = False
-            raise KeyboardInterrupt
-
-    def write_phase(self) -> None:
-        """The run is over: from now on only a cuttable part is interrupted."""
-        self.writing = True
-
-    def cuttable(self, write: Callable[[], object]) -> None:
-        """Run `write`; a Ctrl-C during it (one that comes after the first) raises KeyboardInterrupt
-        out of it, once."""
-        self._cuttable = self.requested
-        try:
-            write()
-        finally:
-            self._cuttable = False
-
-    def __enter__(self) -> _Interrupts:
-        self._previous = signal.signal(signal.SIGINT, self._handle)
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        signal.signal(signal.SIGINT, self._previous)  # type: ignore[arg-type]
-
-
 def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Environment:
     """The episode of the command line's scenario, its renderer tried once; a scene that cannot be
     loaded, or a MuJoCo that cannot render here, is a usage error."""
@@ -360,7 +342,7 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Enviro
                 f"--model is the checkpoint or policy file of a scheduler that reads one; it needs "
                 f"--scheduler {', '.join(readers[:-1])} or {readers[-1]}"
             )
-        if chosen.kind != "search" and (args.guard != "model" or args.learn_guard):
+        if chosen.kind != "search" and (args.guard != "model" or args.learn_guard):  # given, not default
             raise UsageError(f"--guard and --learn-guard need a search scenario, not {chosen.name!r}")
         web = args.human == "web"  # the web page's supervisor view needs the overhead render
         overhead = OVERHEAD_SIZE if args.video is not None or web else None
@@ -396,7 +378,7 @@ class Outputs:
             if args.metrics is not None:
                 out.metrics = PendingFile(args.metrics)
             if args.video is not None:
-                out.video = VideoWriter(args.video, fps=args.fps)
+                out.video = VideoWriter(args.video, fps=args.fps or DEFAULT_FPS)
             if args.plots is not None:
                 out.plots = PlotFolder(args.plots)
         except OutputError as err:
@@ -414,27 +396,27 @@ class Outputs:
             self.plots.discard()
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace, stops: Stops) -> int:
     settings = settings_from(args)
-    with _Interrupts() as interrupts:
-        outputs = Outputs.reserve(args)
+    outputs = Outputs.reserve(args)
+    try:
+        episode = build_episode(args, settings)
         try:
-            episode = build_episode(args, settings)
-            try:
-                return _run_episode(args, episode, outputs, interrupts)
-            finally:
-                interrupts.write_phase()
-                episode.close()
+            return _run_episode(args, episode, outputs, stops)
         finally:
-            interrupts.write_phase()
-            outputs.discard()  # what was not finished (nothing, after a whole run)
+            stops.write_phase()
+            episode.close()
+    finally:
+        stops.write_phase()
+        outputs.discard()  # what was not finished (nothing, after a whole run)
 
 
-def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Outputs, stop: _Interrupts) -> int:
+def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Outputs, stop: Stops) -> int:
     """Run the episode, then write the metrics, the video and the plots, in that order (the small
     and sure first). A fault during the run (a video that cannot be written) stops it and writes
     nothing; one while writing leaves the files before it written. Either is one line and exit
-    status 1. Ctrl-C: see _Interrupts."""
+    status 1. A stop signal (Ctrl-C, SIGTERM, SIGHUP): see world.stopping.Stops; the exit status is
+    then 128 + its number."""
     from tqdm import tqdm
 
     from sim.outputs.recording import FrameContext, Recorder, answer_word
@@ -455,7 +437,7 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
             result = episode.run(args.seed, on_step, stop=stop)
         else:
             result, extra = live.run_with_person(args, episode, on_step, stop)
-    except KeyboardInterrupt:  # a second Ctrl-C: leave now, still finishing the files
+    except KeyboardInterrupt:  # a second signal: leave now, still finishing the files
         try:
             result = episode.result()
         except (RuntimeError, AttributeError):  # not even reset: nothing ran, nothing to write
@@ -471,14 +453,14 @@ def _run_episode(args: argparse.Namespace, episode: Environment, outputs: Output
         tracking = episode.scenario.kind == "gridworld"
         print(summary(result, tracking) + (" (interrupted)" if interrupted else ""))
     if failures:
-        raise RunFault("; ".join(failures), 130 if interrupted else 1)
-    return 130 if interrupted else 0
+        raise RunFault("; ".join(failures), stop.status if interrupted else 1)
+    return stop.status if interrupted else 0
 
 
 def _write_outputs(
-    outputs: Outputs, recorder: Recorder, result: EpisodeResult, extra: dict, stop: _Interrupts
+    outputs: Outputs, recorder: Recorder, result: EpisodeResult, extra: dict, stop: Stops
 ) -> list[str]:
-    """The metrics, the video (a Ctrl-C now drops it, the old file kept), then the plots; what
+    """The metrics, the video (a second signal now drops it, the old file kept), then the plots; what
     could not be written, in one line each."""
     failures = []
     if outputs.metrics is not None:
@@ -511,24 +493,28 @@ class RunFault(Exception):
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    with Stops(graceful=True) as stops:
+        try:
+            return _main(parser, argv, stops)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted; no file was half-written")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None, stops: Stops) -> int:
     try:
         args = parser.parse_args(argv)
-        return run(args)
+        return run(args, stops)
     except UsageError as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     except RenderingError as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     except RunFault as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return err.status
-    except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted; no file was half-written", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":
-    # Ctrl-C is the run's own (_Interrupts) while it runs; before and after, one more changes nothing.
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
-    sys.exit(main())
+    sys.exit(command(main))

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -378,3 +379,144 @@ def test_a_drive_command_that_is_not_finite_is_refused(world: World, command: tu
     assert world.cop_pose() == before and world.time == 0.0
     with pytest.raises(ValueError, match="must be finite"):
         world.step(lambda pose: command)
+
+
+# --- the signals a supervisor sends (issue 31): each stops a command as the first Ctrl-C does ---------
+
+
+def _started(command: str, *args: str, group: bool = False) -> subprocess.Popen[str]:
+    """`python -m command args` as a supervisor starts a job (a session of its own)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", command, *args],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=group,
+    )
+
+
+def _when(ready: Callable[[], bool], proc: subprocess.Popen[str], timeout: float = 240) -> None:
+    deadline = time.monotonic() + timeout
+    while not ready():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()[1]
+        time.sleep(0.1)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_a_supervisors_signal_writes_every_output_of_a_run(tmp_path: Path, signum: int) -> None:
+    """docker stop, systemd, Slurm, Ray and CI timeouts send SIGTERM; a closed terminal SIGHUP: the run
+    stops after its step and writes the metrics, the video and the plots, and exits 128 + the signal."""
+    video, metrics, plots = tmp_path / "v.mp4", tmp_path / "m.json", tmp_path / "p"
+    proc = _started(
+        "sim.run", "--scheduler", "none", "--steps", "400", "--continue-after-capture", "--quiet",
+        "--video", str(video), "--metrics", str(metrics), "--plots", str(plots),
+    )  # fmt: skip
+    part = tmp_path / "v.mp4.part"
+    _when(lambda: part.exists() and part.stat().st_size > 20_000, proc)  # frames are being encoded
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signum, err
+    assert err.strip() == ""  # --quiet: nothing to say, and no traceback
+    steps = json.loads(metrics.read_text())["steps"]
+    assert 1 <= steps < 400
+    assert read_video_info(video)[0] == steps
+    assert sorted(p.name for p in plots.iterdir()) == ["belief_snapshots.png", "entropy.png", "map_error.png"]
+    assert no_parts(tmp_path) == []
+
+
+def test_sigterm_to_a_sweeps_whole_group_keeps_the_finished_episodes(tmp_path: Path) -> None:
+    """systemd and Slurm signal every process of the job: the workers leave the stopping to the
+    sweep, which keeps the finished episodes and writes no half dataset (no empty --out.part)."""
+    out = tmp_path / "d.npz"
+    proc = _started(
+        "sim.dataset", "--episodes", "6", "--steps", "15", "--depth", "1", "--schedulers", "none",
+        "--workers", "2", "--out", str(out), "--quiet", group=True,
+    )  # fmt: skip
+    episodes = tmp_path / "d.npz.episodes" / "episodes"
+
+    def finished() -> list[Path]:
+        return [p for p in episodes.iterdir() if not p.name.endswith(".part")] if episodes.is_dir() else []
+
+    _when(lambda: bool(finished()), proc)
+    os.killpg(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines() == [
+        f"python -m sim.dataset: interrupted; {out} not written; finished episodes are kept in {out}.episodes"
+    ]
+    assert not out.exists() and no_parts(tmp_path) == [] and finished()
+    deadline = time.monotonic() + 30
+    while _live_in_group(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _live_in_group(proc.pid) == []  # no worker outlived the sweep
+
+
+def _live_in_group(group: int) -> list[int]:
+    """The processes of a process group that still run (a zombie waiting for init is not one)."""
+    live = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            live.append(int(stat.parent.name))
+    return live
+
+
+@pytest.mark.parametrize("command", ["sim.train", "sim.evaluate"])
+def test_sigterm_stops_training_and_evaluation_and_leaves_no_part(tmp_path: Path, command: str) -> None:
+    from benchmarks.fuzz import write_tiny_dataset
+
+    if command == "sim.train":
+        write_tiny_dataset(tmp_path / "data.npz")
+        out = tmp_path / "m.pt"
+        args = ["--data", str(tmp_path / "data.npz"), "--epochs", "10000", "--patience", "10000"]
+    else:
+        out = tmp_path / "e.json"
+        args = ["--trials", "20", "--steps", "30", "--horizon", "1"]
+    proc = _started(command, *args, "--out", str(out))
+    _when(lambda: (tmp_path / (out.name + ".part")).exists(), proc)  # its work has begun
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert len(err.strip().splitlines()) == 1 and "interrupted" in err and "Traceback" not in err
+    assert not out.exists() and no_parts(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("sim.run", "--steps", "2", "--scheduler", "none"),
+        ("sim.evaluate", "--trials", "1", "--steps", "1", "--horizon", "1", "--json"),
+    ],
+    ids=["sim.run", "sim.evaluate"],
+)
+def test_a_closed_standard_output_ends_quietly(args: tuple[str, ...]) -> None:
+    """`... | true`, or a parent that exited: no BrokenPipeError traceback, exit status 141 as a shell
+    reports a writer whose reader left."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", *args],
+            cwd=ROOT,
+            stdout=write,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=300,
+        )
+    finally:
+        os.close(write)
+    assert done.returncode == 141, done.stderr
+    assert done.stderr.strip() == ""
+
+
+def test_a_pyopengl_platform_that_contradicts_mujoco_gl_is_named() -> None:
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "osmesa"}
+    result = run_cli("--steps", "2", env=env, timeout=300)
+    assert result.returncode == 2
+    line = one_line(result)
+    assert "PYOPENGL_PLATFORM is 'osmesa'" in line and "{!r}" not in line

@@ -6,9 +6,12 @@ import errno
 import fcntl
 import json
 import os
+import stat
 from collections.abc import Callable
 from pathlib import Path
 from typing import BinaryIO
+
+from world.stopping import signals_held
 
 PART_SUFFIX = ".part"
 
@@ -53,6 +56,35 @@ def exists(path: Path) -> bool:
         return False
 
 
+def special_kind(path: Path) -> str | None:
+    """What `path` is when it exists but is neither a regular file nor a folder ('a fifo', 'a socket',
+    'a device'); None otherwise (links followed)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return None
+    if stat.S_ISFIFO(mode):
+        return "a fifo"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    return None
+
+
+def input_fault(path: Path) -> str | None:
+    """Why `path` cannot be read as an input file, in words that follow its name ('does not exist',
+    'is a folder, not a file', 'is a fifo, not a regular file'); None for a regular file."""
+    if is_file(path):
+        return None
+    if is_folder(path):
+        return "is a folder, not a file"
+    kind = special_kind(path)
+    if kind is not None:
+        return f"is {kind}, not a regular file"
+    return "does not exist"
+
+
 class PendingFile:
     """An output on its way to `path`. Creating one creates `<name>.part` (replacing a stale one
     left by a killed run) and locks it, so an unusable path fails before any work and two runs
@@ -65,6 +97,13 @@ class PendingFile:
         self.part = part_path(self.path)
         if is_folder(self.path):
             raise OutputError(f"cannot write {self.path}: it is a folder")
+        kind = special_kind(self.path)
+        if kind is not None:  # replacing it would take it from whoever reads or writes it
+            raise OutputError(f"cannot write {self.path}: it is {kind}, not a regular file")
+        with signals_held():  # a stop signal now would leave a part that nobody removes
+            self._create()
+
+    def _create(self) -> None:
         try:
             # A part left by a killed run is taken over only when no live process holds its lock,
             # and then replaced by a new file: an encoder that outlived its run may still write
@@ -130,11 +169,12 @@ class PendingFile:
         """Remove the part (idempotent); `path` keeps whatever it held."""
         if self._fd is None:
             return
-        fd, self._fd = self._fd, None
-        try:
-            self.part.unlink(missing_ok=True)
-        finally:
-            os.close(fd)
+        with signals_held():  # a stop signal now would leave the part behind
+            fd, self._fd = self._fd, None
+            try:
+                self.part.unlink(missing_ok=True)
+            finally:
+                os.close(fd)
 
     def __enter__(self) -> PendingFile:
         return self

@@ -12,7 +12,7 @@ import numpy as np
 from world import names
 from world.backend import load_mujoco
 from world.errors import SceneError
-from world.files import is_file
+from world.files import input_fault
 from world.layout import (
     DEFAULT_QUESTIONS,
     DIRECTIONS,
@@ -71,8 +71,9 @@ def scene_path(name: str) -> Path:
 def compile_model(path: Path | str) -> mujoco.MjModel:
     """Compile an MJCF file; SceneError naming the file and MuJoCo's message on failure."""
     path = Path(path)
-    if not is_file(path):
-        raise SceneError(f"scene file {path} does not exist")
+    fault = input_fault(path)
+    if fault is not None:
+        raise SceneError(f"scene file {path} {fault}")
     mj = load_mujoco()
     # MuJoCo's warnings (a NaN in the XML) would go to the terminal and to MUJOCO_LOG.TXT in the
     # working folder; they are taken here instead, and a scene that draws one is refused.

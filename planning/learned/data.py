@@ -11,7 +11,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from world.files import is_file
+from world.files import input_fault
 
 FORMAT = "deepvoi-voi-dataset"
 FORMAT_VERSION = 1
@@ -147,8 +147,9 @@ class VOIDataset:
 def load_dataset(path: Path | str) -> VOIDataset:
     """Read a dataset file; DatasetError (one clear line) for anything that is not a whole one."""
     path = Path(path)
-    if not is_file(path):
-        raise DatasetError(f"dataset file {path} does not exist")
+    fault = input_fault(path)
+    if fault is not None:
+        raise DatasetError(f"dataset file {path} {fault}")
     try:
         with np.load(path, allow_pickle=False) as data:
             metadata = json.loads(str(data["metadata"])) if "metadata" in data.files else {}

@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from estimation.belief import entropy
-from world.files import is_file
+from world.files import input_fault
 
 POLICY_FORMAT = "deepvoi-amdp-policy"
 POLICY_VERSION = 1
@@ -340,8 +340,9 @@ def load_policy(path: Path | str, n_cells: int, n_actions: int, maps: np.ndarray
     """Read a policy file of either kind; PolicyError (one line) for anything that is not a whole one
     for this grid (and, for a subject-mass policy, for these questions' subject `maps` when given)."""
     path = Path(path)
-    if not is_file(path):
-        raise PolicyError(f"AMDP policy file {path} does not exist")
+    fault = input_fault(path)
+    if fault is not None:
+        raise PolicyError(f"AMDP policy file {path} {fault}")
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["metadata"])) if "metadata" in data.files else None

@@ -21,6 +21,8 @@ from world.simulation import WorldSettings
 QUESTION_SETS = ("paper", "testbed")  # the Fleming scene's question sets (--questions)
 MAX_VOI_DEPTH = 4  # the deepest look-ahead of any scenario (each scenario has its own limit, `max_horizon`)
 MAX_QUESTION_PERIOD = 1_000  # steps: VOI of depth > 1 predicts the belief over whole periods
+MAX_STEPS = 100_000  # decision steps of one episode (the default is 400, the soak benchmark's 10,000)
+STEPS_WHY = "a search that long runs for hours, its per-step metrics kept in memory"
 
 
 @dataclass(frozen=True)
@@ -65,8 +67,8 @@ class EpisodeSettings:
     plan: PlanSettings = field(default_factory=PlanSettings)  # the plan scheduler's search
 
     def __post_init__(self) -> None:
-        if self.steps < 1:
-            raise ValueError(f"steps must be at least 1, got {self.steps}")
+        if not 1 <= self.steps <= MAX_STEPS:
+            raise ValueError(f"steps must be between 1 and {MAX_STEPS:,} ({STEPS_WHY}), got {self.steps}")
         if self.scheduler is not None and self.scheduler not in SCHEDULERS:
             raise ValueError(f"unknown scheduler {self.scheduler!r}; known: {', '.join(sorted(SCHEDULERS))}")
         if self.voi_depth is not None and not 1 <= self.voi_depth <= MAX_VOI_DEPTH:

@@ -4,9 +4,9 @@ results JSON they make."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import shutil
-import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -22,8 +22,9 @@ from sim.experiments.figures import figures
 from sim.experiments.learning import learning
 from sim.experiments.study import Study
 from sim.sweeps.runner import EpisodeFailed, SweepError, add_backend_arguments, backend_from
-from world.cli import Parser, UsageError
-from world.files import OutputError, PendingFile, exists, json_writer, reason
+from world.cli import Parser, UsageError, error, note
+from world.files import OutputError, PendingFile, exists, is_file, is_folder, json_writer, reason
+from world.stopping import Stops, command, interrupted_status
 
 # the stages `--stages` may name, in order, and the keys of the results JSON each one writes
 STAGES: dict[str, tuple[str, ...]] = {
@@ -130,39 +131,68 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _usable_folder(folder: Path, flag: str) -> None:
-    """Make the folder (with its parents) now, so that one that cannot be made fails before the study."""
-    if exists(folder) and not folder.is_dir():
+def _not_a_folder(folder: Path, flag: str) -> None:
+    """UsageError for a path that exists and is no folder (checked before any folder is made)."""
+    if exists(folder) and not is_folder(folder):
         raise UsageError(f"{flag} {folder} exists and is not a folder")
+
+
+def _make_folders(folders: Sequence[tuple[Path, str]]) -> None:
+    """Make the folders (with their parents) now, so that one that cannot be made fails before the
+    study; UsageError then, and the folders this call made are removed again."""
+    made: list[Path] = []
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise UsageError(f"{flag} {folder}: cannot make the folder: {reason(err)}") from None
+        for folder, flag in folders:
+            made += [p for p in (folder, *folder.parents) if not exists(p)]
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise UsageError(f"{flag} {folder}: cannot make the folder: {reason(err)}") from None
+    except UsageError:
+        for path in sorted(made, key=lambda p: len(p.parts), reverse=True):  # a folder before its parent
+            with contextlib.suppress(OSError):
+                path.rmdir()
+        raise
+
+
+def _needed(work: Path, stages: Sequence[str]) -> None:
+    """UsageError for a stage whose inputs are neither in the work folder nor made by another stage."""
+    # what a stage needs from the work folder (without the reward network its rows are left out)
+    models = ("gridworld_policy.pt", "gridworld_amdp.npz", "gridworld_amdp_mass.npz")
+    needed = {"agreement": models, "closed-loop": models}
+    made_here = {"learning": ("gridworld_policy.pt", "gridworld_reward.pt"),
+                 "amdp": ("gridworld_amdp.npz", "gridworld_amdp_mass.npz")}  # fmt: skip
+    for stage in stages:
+        for name in needed.get(stage, ()):
+            if not is_file(work / name) and not any(name in made_here.get(s, ()) for s in stages):
+                raise UsageError(f"the {stage} stage needs {work / name}: run the stage that makes it")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    with Stops() as stops:
+        try:
+            return _main(parser, argv)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted; results.json not written")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     try:
         args = parser.parse_args(argv)
         backend = backend_from(args)
         work = args.work or Path("build") / (args.study + ("_quick" if args.quick else ""))
         out = args.out or (work if args.quick else Path("docs") / args.study)
         for folder, flag in ((work, "--work"), (out, "--out")):
-            _usable_folder(folder, flag)
-        stages = stage_list(args.stages)
+            _not_a_folder(folder, flag)
+        stages = stage_list(args.stages)  # every check of the input before a folder is made
         previous = previous_results(out / "results.json", stages)
-        # what a stage needs from the work folder (without the reward network its rows are left out)
-        models = ("gridworld_policy.pt", "gridworld_amdp.npz", "gridworld_amdp_mass.npz")
-        needed = {"agreement": models, "closed-loop": models}
-        made_here = {"learning": ("gridworld_policy.pt", "gridworld_reward.pt"),
-                     "amdp": ("gridworld_amdp.npz", "gridworld_amdp_mass.npz")}  # fmt: skip
-        for stage in stages:
-            for name in needed.get(stage, ()):
-                if not (work / name).is_file() and not any(name in made_here.get(s, ()) for s in stages):
-                    raise UsageError(f"the {stage} stage needs {work / name}: run the stage that makes it")
+        _needed(work, stages)
+        _make_folders(((work, "--work"), (out, "--out")))
         pending = PendingFile(out / "results.json")  # the results can be written: checked now
     except (UsageError, OutputError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     sizes = QUICK if args.quick else Sizes()
     study = Study(args.study, sizes, work, out, backend, sys.stderr.isatty(), reuse=not args.fresh)
@@ -170,19 +200,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         results = run(study, stages, previous)
         pending.commit(json_writer(results))
     except SweepError as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     except OutputError as err:  # a full disk: what was written before stays
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 1
     except EpisodeFailed as err:
-        print(f"{parser.prog}: error: {str(err).splitlines()[0]}", file=sys.stderr)
+        error(parser.prog, str(err).splitlines()[0])
         return 1
-    except KeyboardInterrupt:
-        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)  # one more changes nothing now
-        print(f"{parser.prog}: interrupted; results.json not written", file=sys.stderr)
-        signal.signal(signal.SIGINT, handler)
-        return 130
+    except KeyboardInterrupt as err:  # a signal more changes nothing now (world.stopping.Stops)
+        note(parser.prog, "interrupted; results.json not written")
+        return interrupted_status(err)
     finally:
         pending.discard()
     if args.ship:
@@ -199,4 +227,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command(main))

@@ -6,7 +6,6 @@ import collections
 import errno
 import os
 import re
-import signal
 import subprocess
 import threading
 from fractions import Fraction
@@ -19,6 +18,7 @@ import imageio_ffmpeg
 import numpy as np
 
 from world.files import OutputError, PendingFile
+from world.stopping import signals_held
 
 # Errors of the operating system that ffmpeg may report in its own words; named alone when seen.
 _OS_ERRORS = tuple(os.strerror(e) for e in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS))
@@ -108,23 +108,19 @@ class VideoWriter:
             "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", str(crf), "-preset", "veryfast",
             "-movflags", "+faststart", "-f", "mp4", str(self.part),
         ]  # fmt: skip
-        # A Ctrl-C while the encoder starts would leave it running unknown to this writer (and free to
-        # create the temporary file again after it was removed): SIGINT waits until it is known.
-        main = threading.current_thread() is threading.main_thread()
-        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if main else None
+        # A stop signal while the encoder starts would leave it running unknown to this writer (and free
+        # to create the temporary file again after it was removed): the signals wait until it is known.
         try:
-            self._process = subprocess.Popen(
-                command,
-                stdin=subprocess.PIPE,
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.PIPE,
-                start_new_session=True,
-            )
+            with signals_held():
+                self._process = subprocess.Popen(
+                    command,
+                    stdin=subprocess.PIPE,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.PIPE,
+                    start_new_session=True,
+                )
         except OSError as err:
             raise VideoError(f"cannot start ffmpeg for {self.path}: {err.strerror or err}") from None
-        finally:
-            if mask is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         assert self._process.stderr is not None
         self._reader = threading.Thread(
             target=self._read_stderr, args=(self._process.stderr,), name="ffmpeg-stderr", daemon=True

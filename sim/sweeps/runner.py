@@ -2,8 +2,9 @@
 
 `run_sweep(fn, jobs, backend, results=...)` returns `fn(job)` for every job, in job order. With a
 results folder (sim/sweeps/results.py) every finished episode is written at once, a rerun skips what is
-there, and Ctrl-C keeps it. A local worker that dies (killed, out of memory) loses only the episode
-it was running, which runs again in a fresh worker; Ray retries a lost task itself.
+there, and a stop signal (Ctrl-C, SIGTERM, SIGHUP) keeps it. A local worker that dies (killed, out of
+memory) loses only the episode it was running, which runs again in a fresh worker; Ray retries a lost
+task itself.
 
 Backends: local worker processes (`--workers N`, spawned, one BLAS/torch thread each; 1: in this
 process) or Ray (`--ray auto` to start or join a local Ray, `--ray ADDRESS` for a cluster); Ray is the
@@ -18,7 +19,6 @@ import functools
 import logging
 import multiprocessing as mp
 import os
-import signal
 import socket
 import sys
 import tempfile
@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 from sim.sweeps.results import ResultsFolder, normalised
 from world.cli import UsageError
+from world.stopping import ignore_signals, signals_held
 
 if TYPE_CHECKING:
     from multiprocessing.process import BaseProcess
@@ -165,9 +166,10 @@ def _exit_when_orphaned(parent: int) -> None:
 
 
 def _worker(conn: Connection) -> None:
-    """A worker process: one BLAS/torch thread, Ctrl-C left to the parent; jobs in, results out.
-    It exits quietly when its parent is gone (see `_exit_when_orphaned`)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """A worker process: one BLAS/torch thread, the stop signals left to the parent (a Ctrl-C or a
+    SIGTERM sent to the whole process group included); jobs in, results out. It exits quietly when its
+    parent is gone (see `_exit_when_orphaned`)."""
+    ignore_signals()
     threading.Thread(target=_exit_when_orphaned, args=(os.getppid(),), daemon=True).start()
     while True:
         try:
@@ -199,17 +201,15 @@ class _Pool:
     def add(self) -> None:
         parent, child = self.context.Pipe()
         process = self.context.Process(target=_worker, args=(child,), daemon=True)
-        # Inherited at the start: one thread before the worker imports numpy, and Ctrl-C ignored from
-        # its first instruction (the parent stops the workers itself).
+        # Inherited at the start: one thread before the worker imports numpy, and the stop signals
+        # blocked from its first instruction until it ignores them (the parent stops the workers
+        # itself); in the parent they wait meanwhile, none is lost.
         saved = {k: os.environ.get(k) for k in ONE_THREAD}
         os.environ.update(ONE_THREAD)
-        main = threading.current_thread() is threading.main_thread()
-        interrupt = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
         try:
-            process.start()
+            with signals_held():
+                process.start()
         finally:
-            if main:
-                signal.signal(signal.SIGINT, interrupt)
             for k, v in saved.items():
                 if v is None:
                     os.environ.pop(k, None)
