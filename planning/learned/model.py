@@ -2,11 +2,14 @@
 
 A checkpoint is one `torch.save` file of plain tensors and JSON-able metadata, read back with
 `weights_only=True`: the format and version, the network's config, the scene, grid shape, question
-texts and depth it was trained for, and how it was trained (data, seeds, optimiser, validation).
+texts and depth it was trained for, how it was trained (data, seeds, optimiser, validation), and the
+SHA-256 of its weights (`weights_sha256`). A checkpoint is verified before use: every member of its
+zip archive against the archive's CRC-32, then its weights against their digest.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import pickle
 import warnings
@@ -21,10 +24,11 @@ import torch
 from planning.errors import ModelError
 from planning.learned.encoding import input_images
 from planning.learned.network import NetConfig, VOINet
-from world.files import is_file
+from world.files import input_fault
 
 CHECKPOINT_FORMAT = "deepvoi-cnn"
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2  # 2: the metadata carries the weights' digest; 1 (before it) is read too
+DIGEST_KEY = "weights_sha256"
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,11 +61,22 @@ class TrainedModel:
             raise ModelError(f"the model {m.get('path', '')} does not fit: it was made for {'; '.join(diff)}")
 
 
+def weights_digest(state: dict[str, torch.Tensor]) -> str:
+    """The SHA-256 of a network's weights: each tensor's name, dtype, shape and bytes, by name."""
+    digest = hashlib.sha256()
+    for name in sorted(state):
+        tensor = state[name].detach().cpu().contiguous()
+        digest.update(f"{name}\0{tensor.dtype}\0{tuple(tensor.shape)}\0".encode())
+        digest.update(tensor.numpy().tobytes())
+    return digest.hexdigest()
+
+
 def save_checkpoint(stream: BinaryIO, model: TrainedModel) -> None:
     """Write the checkpoint (use `world.files.write_atomic` or a temporary file for a path)."""
     state = {k: v.detach().cpu().clone() for k, v in model.net.state_dict().items()}
     # plain JSON data only (no numpy scalars), so that a weights-only load reads it
     metadata = json.loads(json.dumps({k: v for k, v in model.metadata.items() if k != "path"}))
+    metadata[DIGEST_KEY] = weights_digest(state)
     torch.save(
         {
             "format": CHECKPOINT_FORMAT,
@@ -74,12 +89,26 @@ def save_checkpoint(stream: BinaryIO, model: TrainedModel) -> None:
     )
 
 
+def _check_archive(path: Path) -> None:
+    """ModelError unless every member of the zip archive matches its CRC-32: a damaged file is
+    refused even where torch would read it (a flipped bit inside a tensor's bytes)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            damaged = archive.testzip()
+    except Exception as err:  # a damaged directory or header: zipfile fails in several ways
+        reason = " ".join(str(err).split())[:160] or type(err).__name__
+        raise ModelError(f"model file {path} is damaged: {reason}") from None
+    if damaged is not None:
+        raise ModelError(f"model file {path} is damaged: its member {damaged} fails its checksum (CRC-32)")
+
+
 def _read_blob(path: Path) -> Any:
     """The checkpoint's contents, read weights-only; ModelError for a file that is not one. Only the
     zip format that `torch.save` writes is read: torch's older pickle format would run a pickle
     reader over any text file, with errors of every kind."""
     if not zipfile.is_zipfile(path):
         raise ModelError(f"cannot read model file {path}: it is not a checkpoint (a torch.save zip archive)")
+    _check_archive(path)
     try:
         with warnings.catch_warnings():  # torch's advice about pickles is not the user's business
             warnings.simplefilter("ignore")
@@ -108,6 +137,16 @@ def _check_metadata(path: Path, metadata: Any) -> dict[str, Any]:
     return dict(metadata)
 
 
+def _check_digest(path: Path, stored: object, state: dict[str, torch.Tensor]) -> None:
+    """ModelError unless the weights are those whose digest the checkpoint stored when it was saved."""
+    if not isinstance(stored, str):
+        raise ModelError(f"model file {path} carries no digest of its weights ({DIGEST_KEY} in its metadata)")
+    if weights_digest(state) != stored:
+        raise ModelError(
+            f"model file {path} is damaged: its weights do not match the digest stored when it was saved"
+        )
+
+
 def checkpoint_questions(path: Path | str) -> int:
     """How many questions the checkpoint at `path` scores; ModelError as `load_checkpoint`."""
     return load_checkpoint(path).config.n_questions
@@ -117,12 +156,13 @@ def load_checkpoint(path: Path | str) -> TrainedModel:
     """Read a checkpoint with `weights_only=True`; ModelError (one line) for anything else, a
     network with weights that are not finite numbers included."""
     path = Path(path)
-    if not is_file(path):
-        raise ModelError(f"model file {path} does not exist")
+    fault = input_fault(path)
+    if fault is not None:
+        raise ModelError(f"model file {path} {fault}")
     blob = _read_blob(path)
     if not isinstance(blob, dict) or blob.get("format") != CHECKPOINT_FORMAT:
         raise ModelError(f"model file {path} is not a {CHECKPOINT_FORMAT} checkpoint")
-    if blob.get("version") != CHECKPOINT_VERSION:
+    if blob.get("version") not in (1, CHECKPOINT_VERSION):
         raise ModelError(f"model file {path} has version {blob.get('version')!r}, not {CHECKPOINT_VERSION}")
     metadata = _check_metadata(path, blob.get("metadata"))
     try:
@@ -131,6 +171,8 @@ def load_checkpoint(path: Path | str) -> TrainedModel:
     except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as err:
         reason = " ".join(str(err).split())[:160]
         raise ModelError(f"model file {path} does not hold a whole network: {reason}") from None
+    if blob["version"] >= 2:  # version 1 was written before the digest: its archive's checksums hold
+        _check_digest(path, metadata.get(DIGEST_KEY), net.state_dict())
     broken = [name for name, value in net.state_dict().items() if not torch.isfinite(value).all()]
     if broken:
         raise ModelError(f"model file {path} holds weights that are not finite numbers ({broken[0]})")
