@@ -18,9 +18,17 @@ from planning.learned.data import DatasetError, combine, load_dataset
 from planning.learned.encoding import ENCODINGS
 from planning.learned.model import load_checkpoint, save_checkpoint
 from planning.learned.network import FORMULATIONS
-from planning.learned.training import CLASS_EDGES, OPTIMISERS, REWARD_LOSSES, Trainer, TrainSettings
-from world.cli import Parser, UsageError
+from planning.learned.training import (
+    CLASS_EDGES,
+    OPTIMISERS,
+    REWARD_LOSSES,
+    Trainer,
+    TrainingDiverged,
+    TrainSettings,
+)
+from world.cli import Parser, UsageError, check_seeds, error, note
 from world.files import OutputError, PendingFile
+from world.stopping import Stops, command, interrupted_status
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,24 +64,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--label-temperature",
         type=float,
-        default=0.0,
-        help="policy: 0 for the best question as the label, else soft labels softmax(VOI / (t x unit))",
+        help="policy only: 0 for the best question as the label (default), else soft labels "
+        "softmax(VOI / (t x unit))",
     )
     p.add_argument(
         "--class-edges",
         choices=CLASS_EDGES,
-        default="square",
-        help="reward: the 62 classes' edges, top (k/62)^2 (default) or the training labels' quantiles",
+        help="reward only: the 62 classes' edges, top (k/62)^2 (square, the default) or the training "
+        "labels' quantiles",
     )
     p.add_argument(
         "--reward-loss",
         choices=REWARD_LOSSES,
-        default="nll",
-        help="reward: the class likelihood (nll, the paper's; default) or a two-hot target",
+        help="reward only: the class likelihood (nll, the paper's; default) or a two-hot target",
     )
-    p.add_argument("--voi-top", type=float, default=None, help="reward: the top class edge in nats")
     p.add_argument(
-        "--rank-weight", type=float, default=0.0, help="weight of a listwise ranking term (not policy)"
+        "--voi-top", type=float, help="reward only: the top class edge in nats (default depth ln 2)"
+    )
+    p.add_argument(
+        "--rank-weight", type=float, help="not policy: weight of a listwise ranking term (default 0)"
     )
     p.add_argument("--seed", type=int, default=0, help="seeds the split, the weights and the batches")
     p.add_argument("--init", type=Path, help="a checkpoint of the same network to start from (fine-tuning)")
@@ -82,13 +91,39 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# the options that belong to some formulations only: given with another, they would change nothing
+ONLY_FOR = {
+    "--label-temperature": ("label_temperature", ("policy",)),
+    "--class-edges": ("class_edges", ("reward",)),
+    "--reward-loss": ("reward_loss", ("reward",)),
+    "--voi-top": ("voi_top", ("reward",)),
+    "--rank-weight": ("rank_weight", tuple(f for f in FORMULATIONS if f != "policy")),
+}
+
+
+def _formulation_options(args: argparse.Namespace) -> dict:
+    """The formulation's own options as given (UsageError for one of another formulation)."""
+    given = {}
+    for flag, (name, formulations) in ONLY_FOR.items():
+        value = getattr(args, name)
+        if value is None:
+            continue
+        if args.formulation not in formulations:
+            raise UsageError(
+                f"{flag} belongs to --formulation {' or '.join(formulations)}, not {args.formulation}"
+            )
+        given[name] = value
+    return given
+
+
 def settings_from(args: argparse.Namespace) -> TrainSettings:
     if args.out.suffix != ".pt" or not (args.out.parent if str(args.out.parent) else Path(".")).is_dir():
         raise UsageError(f"--out {args.out} must be a .pt file in an existing folder")
-    if not (math.isfinite(args.label_temperature) and args.label_temperature >= 0.0):
-        raise UsageError(f"--label-temperature must be non-negative, got {args.label_temperature}")
-    if args.seed < 0:
-        raise UsageError(f"--seed must be non-negative, got {args.seed}")
+    options = _formulation_options(args)
+    temperature = options.get("label_temperature", 0.0)
+    if not (math.isfinite(temperature) and temperature >= 0.0):
+        raise UsageError(f"--label-temperature must be non-negative, got {temperature}")
+    check_seeds("--seed", args.seed)
     try:
         return TrainSettings(
             formulation=args.formulation,
@@ -104,12 +139,8 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
             hidden=args.hidden,
             encoding=args.encoding,
             labels=args.labels,
-            label_temperature=args.label_temperature,
-            class_edges=args.class_edges,
-            reward_loss=args.reward_loss,
-            voi_top=args.voi_top,
-            rank_weight=args.rank_weight,
             seed=args.seed,
+            **options,
         )
     except ValueError as err:
         raise UsageError(str(err)) from None
@@ -117,6 +148,15 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    with Stops() as stops:
+        try:
+            return _main(parser, argv)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted; no checkpoint written")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     try:
         args = parser.parse_args(argv)
         settings = settings_from(args)
@@ -126,15 +166,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         trainer = Trainer(dataset, settings, init)
         out = PendingFile(args.out)  # an unusable --out fails now, not after the training
     except (UsageError, DatasetError, ModelError, ValueError, OutputError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     try:
         return _train(args, trainer, names, out)
-    except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted; no checkpoint written", file=sys.stderr)
-        return 130
-    except OutputError as err:  # a full disk: the old checkpoint, if any, is as it was
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+    except KeyboardInterrupt as err:
+        note(parser.prog, "interrupted; no checkpoint written")
+        return interrupted_status(err)
+    except (OutputError, TrainingDiverged) as err:  # a full disk: the old checkpoint, if any, is as it was
+        error(parser.prog, err)
         return 1
     finally:
         out.discard()
@@ -159,9 +199,21 @@ def _train(args: argparse.Namespace, trainer: Trainer, names: list[str], out: Pe
     out.commit(lambda f: save_checkpoint(f, model))
     if not args.quiet:
         keys = ("epoch", "epochs_run", "loss", "top1_agreement", "top3_agreement", "regret", "train_s")
-        print(json.dumps({"out": str(args.out), **{k: summary[k] for k in keys}, "test": test}))
+        report = {"out": str(args.out), **{k: summary[k] for k in keys}, "test": test}
+        print(json.dumps(finite(report), allow_nan=False))  # JSON has no NaN: a figure not had is null
     return 0
 
 
+def finite(value: object) -> object:
+    """`value` with every float that is not a finite number (NaN, infinity) replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite(v) for v in value]
+    return value
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command(main))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -26,6 +27,12 @@ REWARD_LOSSES = (
 
 
 MAX_HIDDEN = 4096  # units a hidden layer: the paper's networks use 64-128; more is a typo, not a model
+MAX_EPOCHS = 10_000  # the default is 30 and early stopping ends most runs within 20: more is a typo
+
+
+class TrainingDiverged(ValueError):
+    """Training met a loss or a weight that is not a finite number: it stops there, and no model of
+    it is kept (a network of NaN weights would be refused by every reader)."""
 
 
 @dataclass(frozen=True)
@@ -70,8 +77,19 @@ class TrainSettings:
             raise ValueError("quantile class edges take no top edge (voi_top)")
         if not self.rank_weight >= 0.0 or not self.rank_temperature > 0.0:
             raise ValueError("the ranking weight must be non-negative and its temperature positive")
-        if self.learning_rate is not None and not self.learning_rate > 0.0:
-            raise ValueError(f"learning rate must be positive, got {self.learning_rate}")
+        if self.learning_rate is not None and not (
+            math.isfinite(self.learning_rate) and self.learning_rate > 0
+        ):
+            raise ValueError(f"learning rate must be a positive number, got {self.learning_rate}")
+        if self.voi_top is not None and not (math.isfinite(self.voi_top) and self.voi_top > 0.0):
+            raise ValueError(f"the top VOI class edge must be a positive number of nats, got {self.voi_top}")
+        if not (math.isfinite(self.rank_weight) and math.isfinite(self.label_temperature)):
+            raise ValueError("the ranking weight and the label temperature must be finite numbers")
+        if self.max_epochs > MAX_EPOCHS or self.patience > MAX_EPOCHS:
+            raise ValueError(
+                f"epochs and patience must be at most {MAX_EPOCHS:,} (early stopping ends most runs "
+                f"within 20 epochs), got {self.max_epochs} and {self.patience}"
+            )
         if (
             (self.batch_size is not None and self.batch_size < 1)
             or self.max_epochs < 1
@@ -231,17 +249,34 @@ class Trainer:
         return loss
 
     def train_epoch(self) -> float:
+        """One pass over the training split; TrainingDiverged at the first batch whose loss, or whose
+        step's weights, are not finite numbers."""
         self.net.train()
         order = self.rng.permutation(self.train_idx)
         total = 0.0
-        for start in range(0, len(order), self.settings.batch):
+        epoch = len(self.history) + 1
+        for batch, start in enumerate(range(0, len(order), self.settings.batch), start=1):
             idx = np.sort(order[start : start + self.settings.batch])
             self.optimiser.zero_grad(set_to_none=True)
             loss = self.loss(idx)
+            value = float(loss.detach())
+            if not math.isfinite(value):
+                raise TrainingDiverged(self._diverged(epoch, f"batch {batch}", f"the loss is {value}"))
             loss.backward()
             self.optimiser.step()
-            total += float(loss.detach()) * len(idx)
+            broken = next((n for n, w in self.net.named_parameters() if not torch.isfinite(w).all()), None)
+            if broken is not None:
+                raise TrainingDiverged(
+                    self._diverged(epoch, f"batch {batch}", f"weights {broken} not finite")
+                )
+            total += value * len(idx)
         return total / len(order)
+
+    def _diverged(self, epoch: int, where: str, what: str) -> str:
+        return (
+            f"training diverged at epoch {epoch}, {where}: {what} (learning rate "
+            f"{self.settings.lr:g}; a smaller one may converge); no model was kept"
+        )
 
     def scores(self, idx: np.ndarray, batch: int = 64) -> np.ndarray:
         """The network's scores (VOI or policy probabilities) of every question for beliefs `idx`."""
@@ -286,6 +321,8 @@ class Trainer:
         for epoch in range(1, self.settings.max_epochs + 1):
             train_loss = self.train_epoch()
             record = {"epoch": epoch, "train_loss": train_loss, **self.validate()}
+            if not math.isfinite(record["loss"]):
+                raise TrainingDiverged(self._diverged(epoch, "validation", f"the loss is {record['loss']}"))
             self.history.append(record)
             if best is None or (record[key], record["loss"]) < (best[key], best["loss"]):
                 best = record
