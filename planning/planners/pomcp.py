@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from typing import Generic, Protocol, TypeVar
 
@@ -116,11 +116,16 @@ class POMCP:
         self.settings = settings or MCTSSettings()
 
     def search(
-        self, problem: GenerativeProblem[S], rng: np.random.Generator, budget_s: float | None = None
+        self,
+        problem: GenerativeProblem[S],
+        rng: np.random.Generator,
+        budget_s: float | None = None,
+        stop: Callable[[], bool] | None = None,
     ) -> SearchResult:
         """Search from the root belief; `budget_s`, where given, replaces the settings' time budget
         for this search (at least one simulation runs whatever the budget; the last one starts only
-        if a simulation of the mean length so far still fits)."""
+        if a simulation of the mean length so far still fits). `stop`, polled after each
+        simulation, ends the search early with what it has (the run was asked to stop)."""
         s = self.settings
         budget = s.budget_s if budget_s is None else budget_s
         root = _Node(problem.n_actions(0))
@@ -132,6 +137,8 @@ class POMCP:
             self._simulate(problem, problem.sample_state(rng), root, 0, rng)
             count += 1
             if s.simulations is not None and count >= s.simulations:
+                break
+            if stop is not None and stop():
                 break
             # Stop where another simulation as long as the mean one would overrun the budget.
             now = time.perf_counter()

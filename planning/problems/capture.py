@@ -12,6 +12,11 @@ from estimation.motion import MotionModel
 from planning.planners.pomcp import MCTSSettings, Outcome
 
 RESERVE_S = 0.03  # s of a decision's budget kept back from the search (with 0.015: p95 4 ms over)
+# A decision step is a second of simulated time and the default search 0.5 s: a minute a decision makes
+# a 400-step run take hours. A simulation costs about half a millisecond (900 to 1,450 fill the default
+# budget), so 100,000 are most of a minute a decision, and the tree keeps a node for each.
+MAX_BUDGET_S = 60.0
+MAX_SIMULATIONS = 100_000
 State = tuple[int, int, int]  # the robber's cell, the cop's cell (row-major indices), the depth
 
 
@@ -47,6 +52,16 @@ class PlanSettings:
             self.mcts()  # the search's own checks: a budget or a count, both positive, and the depth
         except ValueError as err:
             raise ValueError(f"plan scheduler: {err}") from None
+        if self.budget_s is not None and self.budget_s > MAX_BUDGET_S:
+            raise ValueError(
+                f"plan scheduler: the time budget must be at most {MAX_BUDGET_S:g} s a decision (a decision "
+                f"step is 1 s of simulated time; a minute each makes a run of hours), got {self.budget_s:g}"
+            )
+        if self.simulations is not None and self.simulations > MAX_SIMULATIONS:
+            raise ValueError(
+                f"plan scheduler: at most {MAX_SIMULATIONS:,} simulations a decision (about half a "
+                f"millisecond each, and a tree node kept for each), got {self.simulations}"
+            )
         if self.goals < 1 or self.questions < 1:
             raise ValueError(
                 f"need at least one goal and one question, got {self.goals} and {self.questions}"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -28,10 +29,15 @@ class PlanScheduler:
     `CaptureProblem` (planning/planners/pomcp.py), seeded from the scheduler's own generator.
 
     The decision names no goal when the chosen action is the cop's own choice after the answer:
-    the cop's goal chooser then acts on the posterior, as with any other scheduler."""
+    the cop's goal chooser then acts on the posterior, as with any other scheduler. `stop` (the run
+    was asked to stop) ends a search early: the decision is made on the simulations run."""
 
     def __init__(
-        self, queries: QuerySet, context: SearchContext, settings: PlanSettings | None = None
+        self,
+        queries: QuerySet,
+        context: SearchContext,
+        settings: PlanSettings | None = None,
+        stop: Callable[[], bool] | None = None,
     ) -> None:
         self.queries = queries
         self.context = context
@@ -43,6 +49,7 @@ class PlanScheduler:
         self.sampler = TransitionSampler(context.motion)
         self.camera = CameraAbstraction.of(context.camera)
         self.rng = np.random.default_rng(0)
+        self.stop = stop
         self.goal: tuple[float, float] | None = None  # the goal planned last, a candidate while unreached
         self.last: SearchResult | None = None
         self.decision_s: list[float] = []  # wall time of each decision of the episode
@@ -108,7 +115,7 @@ class PlanScheduler:
         )
         # The search gets what is left of the budget less a reserve for what follows it.
         budget = None if s.budget_s is None else s.budget_s - (time.perf_counter() - start) - RESERVE_S
-        result = self.solver.search(problem, self.rng, budget_s=budget)
+        result = self.solver.search(problem, self.rng, budget_s=budget, stop=self.stop)
         action = self._choice(problem, result)
         self.overrides += action != problem.root_goals - 1
         goal, question = problem.action(action, 0)
@@ -139,4 +146,4 @@ def make_plan(inputs: SchedulerInputs) -> Scheduler:
     search = inputs.search_of("the plan scheduler plans the cop's moves")
     if inputs.options is not None and not isinstance(inputs.options, PlanSettings):
         raise ValueError("the plan scheduler's options are PlanSettings")
-    return PlanScheduler(inputs.queries, search, inputs.options)
+    return PlanScheduler(inputs.queries, search, inputs.options, inputs.stop)

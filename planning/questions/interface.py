@@ -55,7 +55,9 @@ class Scheduler(Protocol):
 class SchedulerInputs:
     """What a scheduler factory may use. `search` is given in a scenario with a cop (the search
     episode), `truth` (the robber's pose now) only to a reference that its registry entry says reads
-    the truth; `options` are a scheduler's own settings (the plan scheduler's `PlanSettings`)."""
+    the truth; `options` are a scheduler's own settings (the plan scheduler's `PlanSettings`).
+    `stop` says whether the run was asked to stop (a stop signal): a long computation inside one
+    decision polls it, a search then ends with what it has and an exact VOI gives up (`Stopped`)."""
 
     queries: QuerySet
     predict: Predict | None = None
@@ -67,6 +69,7 @@ class SchedulerInputs:
     search: SearchContext | None = None  # the cop's side of the search, for schedulers that plan for it
     options: object | None = None  # the scheduler's own settings; None: its defaults
     truth: Callable[[], Pose] | None = None  # the robber's pose now: for references only
+    stop: Callable[[], bool] | None = None  # True once the run is asked to stop
 
     def search_of(self, who: str) -> SearchContext:
         """The search a scheduler reads the cop's side of; ValueError where there is no cop."""

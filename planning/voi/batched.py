@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +15,7 @@ from scipy.special import xlogy
 
 from estimation.motion import MotionModel
 from estimation.queries import QuerySet
-from planning.voi.exact import VOIResult, question_likelihoods
+from planning.voi.exact import VOIResult, given_up, question_likelihoods
 
 PRUNE_MODES = ("none", "per_question", "best")
 PRUNE_MARGIN = 1e-5  # nats: a sequence is skipped only when its bound is below the best by more than this
@@ -70,7 +70,9 @@ class BatchedVOI:
         device: str | torch.device = "cpu",
         dtype: torch.dtype = torch.float32,
         max_chunk_mb: float = 256.0,
+        stop: Callable[[], bool] | None = None,
     ) -> None:
+        """`stop`, polled between chunks, gives the computation up (`Stopped`), as ExactVOI's."""
         p_yes = question_likelihoods(queries)
         if depth < 1:
             raise ValueError(f"depth must be at least 1, got {depth}")
@@ -83,6 +85,7 @@ class BatchedVOI:
         if max_chunk_mb <= 0:
             raise ValueError(f"max_chunk_mb must be positive, got {max_chunk_mb}")
         self.depth, self.steps, self.prune = depth, steps, prune
+        self.stop = stop
         self.device = torch.device(device)
         self.dtype = dtype
         self.grid_shape: tuple[int, int] = (int(p_yes.shape[1]), int(p_yes.shape[2]))
@@ -108,9 +111,10 @@ class BatchedVOI:
         *,
         prune: str = "per_question",
         device: str | torch.device = "cpu",
+        stop: Callable[[], bool] | None = None,
     ) -> BatchedVOI:
         """From a `MotionModel` (its sparse transition) and the motion steps between two questions."""
-        return cls(queries, motion.transition, steps, depth, prune=prune, device=device)
+        return cls(queries, motion.transition, steps, depth, prune=prune, device=device, stop=stop)
 
     @property
     def n_cells(self) -> int:
@@ -121,6 +125,7 @@ class BatchedVOI:
         """`steps` motion steps of columns x (cells, k), in the kernel's dtype."""
         assert self._transition is not None
         for _ in range(self.steps):
+            given_up(self.stop)  # a prediction of many columns is the kernel's longest part
             x = torch.sparse.mm(self._transition, x)
         return x
 
@@ -156,6 +161,7 @@ class BatchedVOI:
         n = self.n_queries
         parts = []
         for chunk in self._chunks(w.shape[1], per_column=2 * n):
+            given_up(self.stop)
             kids = self.children(w[:, chunk])  # (cells, k, n, 2)
             sub = self.expand(kids.reshape(self.n_cells, -1), levels - 1)
             parts.append(sub.reshape(len(chunk), n, 2, *sub.shape[1:]))
@@ -217,6 +223,7 @@ class BatchedVOI:
         for q1 in np.argsort(-bound, kind="stable"):
             if bound[q1] + PRUNE_MARGIN < best:
                 break
+            given_up(self.stop)
             kids = self.children(w, torch.tensor([int(q1)], device=self.device))  # (cells, 1, 1, 2)
             terms = self.last_level(kids.reshape(self.n_cells, 2)).sum(dim=0)
             sequences[q1] = np.maximum(entropies[1] + terms.cpu().numpy(), 0.0)
@@ -256,6 +263,7 @@ class BatchedVOI:
             if not q1s:
                 break
             for chunk in self._chunks(len(q1s), per_column=8):
+                given_up(self.stop)
                 a, b2 = np.asarray(q1s)[chunk], np.asarray(q2s)[chunk]
                 sums[a, b2] = self._depth3_terms(level1, level1_p, a, b2)
                 evaluated[a, b2] = True

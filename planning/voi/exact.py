@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.special import xlogy
 
 from estimation.queries import QuerySet
+from planning.errors import Stopped
 from planning.questions.interface import Predict
 
 
@@ -76,7 +78,10 @@ class ExactVOI:
         *,
         dtype: type[np.floating] = np.float32,
         max_chunk_mb: float = 256.0,
+        stop: Callable[[], bool] | None = None,
     ) -> None:
+        """`stop`, polled between chunks, gives the computation up (`Stopped`): the run was asked
+        to stop, and a deep VOI may take seconds."""
         p_yes = question_likelihoods(queries)
         if depth < 1:
             raise ValueError(f"depth must be at least 1, got {depth}")
@@ -86,6 +91,7 @@ class ExactVOI:
             raise ValueError(f"max_chunk_mb must be positive, got {max_chunk_mb}")
         self.depth = depth
         self.predict = predict
+        self.stop = stop
         self.grid_shape: tuple[int, int] = (int(p_yes.shape[1]), int(p_yes.shape[2]))
         self.n_queries = int(p_yes.shape[0])
         self.dtype = np.dtype(dtype)
@@ -128,6 +134,7 @@ class ExactVOI:
         per_node = 2 * n * cells * (self.dtype.itemsize + 3 * 8)
         chunk = max(1, self._chunk_bytes // per_node)
         for start in range(0, rows, chunk):
+            given_up(self.stop)
             wc = w[start : start + chunk].astype(self.dtype, copy=False)
             b = len(wc)
             yes = (wc[:, None, :] * self._p_inner[None]).reshape(b * n, cells)
@@ -164,17 +171,38 @@ class ExactVOI:
         dtype = np.result_type(rows.dtype, self.dtype)
         if live.all():
             scale = mass.astype(dtype)[:, None]
-            predicted = np.asarray(self.predict((rows / scale).reshape(-1, *self.grid_shape)))
+            predicted = self._predicted(rows / scale)
             return np.multiply(predicted.reshape(len(rows), -1), scale, dtype=dtype)
         out = np.zeros(rows.shape, dtype=dtype)
         if live.any():
             scale = mass[live].astype(dtype)[:, None]
-            predicted = np.asarray(self.predict((rows[live] / scale).reshape(-1, *self.grid_shape)))
+            predicted = self._predicted(rows[live] / scale)
             out[live] = predicted.reshape(len(scale), -1) * scale
         return out
 
+    def _predicted(self, rows: np.ndarray) -> np.ndarray:
+        """The motion prediction of rows (B, cells); with a stop check, in blocks of STOP_ROWS rows with
+        the check between them (the prediction is row by row: the same numbers, block or not)."""
+        assert self.predict is not None
+        if self.stop is None:
+            return np.asarray(self.predict(rows.reshape(-1, *self.grid_shape)))
+        parts = []
+        for start in range(0, len(rows), STOP_ROWS):
+            given_up(self.stop)
+            parts.append(
+                np.asarray(self.predict(rows[start : start + STOP_ROWS].reshape(-1, *self.grid_shape)))
+            )
+        return np.concatenate(parts)
+
+
+def given_up(stop: Callable[[], bool] | None) -> None:
+    """Stopped when `stop` says the run was asked to stop (between two chunks of an exact VOI)."""
+    if stop is not None and stop():
+        raise Stopped("the exact VOI was given up: the run was asked to stop")
+
 
 _BLAS_MIN_ROWS = 128
+STOP_ROWS = 32  # rows a block of the prediction between two stop checks (about 0.1-0.3 s of work)
 
 
 def _matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:

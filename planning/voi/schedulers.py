@@ -32,6 +32,7 @@ class ExactVOIScheduler:
     cost: float | Sequence[float] = 0.0
     max_chunk_mb: float = 256.0
     kernel: Callable[[np.ndarray], VOIResult] | None = None  # another exact kernel (the batched one)
+    stop: Callable[[], bool] | None = None  # the run was asked to stop: the VOI is given up (Stopped)
     costs: np.ndarray = field(init=False, repr=False)
     voi: Callable[[np.ndarray], VOIResult] = field(init=False, repr=False)
 
@@ -41,7 +42,9 @@ class ExactVOIScheduler:
             raise ValueError("question costs must be finite and non-negative")
         costs.flags.writeable = False
         object.__setattr__(self, "costs", costs)
-        voi = self.kernel or ExactVOI(self.queries, self.predict, self.depth, max_chunk_mb=self.max_chunk_mb)
+        voi = self.kernel or ExactVOI(
+            self.queries, self.predict, self.depth, max_chunk_mb=self.max_chunk_mb, stop=self.stop
+        )
         object.__setattr__(self, "voi", voi)
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -98,5 +101,9 @@ def make_exact(inputs: SchedulerInputs) -> Scheduler:
         from planning.voi.batched import BatchedVOI  # torch: on demand
 
         search = inputs.search
-        kernel = BatchedVOI.for_motion(inputs.queries, search.motion, search.question_period, inputs.depth)
-    return ExactVOIScheduler(inputs.queries, inputs.predict, inputs.depth, inputs.cost, kernel=kernel)
+        kernel = BatchedVOI.for_motion(
+            inputs.queries, search.motion, search.question_period, inputs.depth, stop=inputs.stop
+        )
+    return ExactVOIScheduler(
+        inputs.queries, inputs.predict, inputs.depth, inputs.cost, kernel=kernel, stop=inputs.stop
+    )

@@ -8,6 +8,7 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from estimation.motion import LOCAL_SPREAD, motion_model
 from estimation.queries import Query
 from estimation.semantic import Dictionary, Human, SimulatedHuman
 from estimation.trust import TrustBelief
-from planning.errors import ModelError
+from planning.errors import ModelError, Stopped
 from planning.motion.cop import CopAgent
 from planning.motion.goals import GoalChooser
 from planning.motion.intercept import InterceptCop
@@ -82,6 +83,21 @@ class QuestionLoop(ABC):
     scheduler: Scheduler
     wall_s: float
     decision_s: list[float]  # wall seconds of each scheduler decision in the last `run`
+    _stop: Callable[[], bool] | None = None  # the run's stop check, while a run is under way
+
+    def stop_requested(self) -> bool:
+        """Whether the run under way was asked to stop: the check a scheduler's long computations
+        poll (SchedulerInputs.stop)."""
+        return self._stop is not None and self._stop()
+
+    @contextmanager
+    def stopping(self, stop: Callable[[], bool] | None) -> Iterator[None]:
+        """While the block runs, `stop` is the run's stop check (`stop_requested`)."""
+        self._stop = stop
+        try:
+            yield
+        finally:
+            self._stop = None
 
     @abstractmethod
     def reset(self, seed: int) -> Observation: ...
@@ -114,14 +130,20 @@ class QuestionLoop(ABC):
         stop: Callable[[], bool] | None = None,
     ) -> EpisodeResult:
         """Reset with `seed`, then one question period after another (the scheduler choosing on the
-        observed belief) until the episode is done or `stop()` says so between two steps."""
+        observed belief) until the episode is done or `stop()` says so between two steps, or during
+        a decision whose computation is long (a search ends with what it has; an exact VOI gives up,
+        and the run ends with the steps it finished)."""
         self.reset(seed)
         self.decision_s = []
         start = time.perf_counter()
         try:
             while not self.done and not (stop is not None and stop()):
                 chosen_at = time.perf_counter()
-                decision = self.scheduler.select(self.observation().belief)
+                try:
+                    with self.stopping(stop):
+                        decision = self.scheduler.select(self.observation().belief)
+                except Stopped:
+                    break
                 self.decision_s.append(time.perf_counter() - chosen_at)
                 for _, record in self.period(decision):
                     if on_step is not None:
@@ -300,6 +322,7 @@ class Episode(QuestionLoop):
                 search=self.search_context,
                 truth=self.world.robber_pose if spec(self.scheduler_name).truth else None,
                 options=s.plan,
+                stop=self.stop_requested,
             ),
         )
         if s.learn_guard:  # the VOI of a question reads the guard's learned reliability
