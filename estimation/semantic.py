@@ -9,6 +9,7 @@ from typing import Protocol
 import numpy as np
 
 from estimation.grid import Grid
+from estimation.phrases import nearest, read, words
 from estimation.queries import Query, QuerySet
 from world.layout import (
     DEFAULT_QUESTIONS,
@@ -143,9 +144,6 @@ def _shown(text: str, limit: int = 80) -> str:
 _RELATION = (
     r"(near|inside|outside|behind|in\s+front\s+of|(?:to\s+the\s+)?left\s+of|(?:to\s+the\s+)?right\s+of)"
 )
-_STATEMENT = re.compile(
-    rf"^\s*the\s+robber\s+is\s+(not\s+)?{_RELATION}\s+(?:the\s+)?(.+?)\s*[.!]?\s*$", re.IGNORECASE
-)
 _QUESTION = re.compile(rf"^\s*is\s+the\s+robber\s+{_RELATION}\s+(?:the\s+)?(.+?)\s*\??\s*$", re.IGNORECASE)
 
 
@@ -237,26 +235,33 @@ class Dictionary:
         return QuerySet.of([self.query(rel, subj, human) for rel, subj in self.subjects])
 
     def _subject(self, relation: str, phrase: str, sentence: str) -> str:
-        wanted = " ".join(phrase.lower().split())
+        wanted = " ".join(words(phrase))
         names = [lm.name for lm in self.layout.landmarks] + [room.name for room in self.layout.rooms]
         for subject in names:
-            if subject.lower() == wanted and self.supports(relation, subject):
+            if " ".join(words(subject)) == wanted and self.supports(relation, subject):
                 return subject
-        known = "; ".join(f"{rel} the {subj.lower()}" for rel, subj in self.subjects)
-        raise UnknownStatement(f"{_shown(sentence)!r} is not in the dictionary; it knows: {known}")
+        raise UnknownStatement(f"{_shown(sentence)!r} is not in the dictionary; {self.suggestions(sentence)}")
+
+    def suggestions(self, sentence: str) -> str:
+        """The known statements nearest to `sentence` (estimation.phrases.nearest), as a refusal
+        offers them."""
+        shown = "; ".join(repr(s) for s in nearest(sentence, self.sentences()))
+        return f"the nearest known statements: {shown} (each may also be said with 'not')"
 
     def parse(self, sentence: str) -> Statement:
-        """'The robber is near the dining table' / 'The robber is not behind the fridge' -> Statement;
-        UnknownStatement for anything else."""
-        match = _STATEMENT.match(sentence)
-        if match is None:
+        """A person's statement -> Statement: 'The robber is near the dining table', 'robber's by
+        the fridge', "The robber isn't in the Kitchen!" (the words people use for each relation and
+        for 'not', estimation.phrases); UnknownStatement for anything else, with the nearest known
+        statements."""
+        phrase = read(sentence)
+        if phrase is None:
             raise UnknownStatement(
-                f"cannot read {_shown(sentence)!r}: expected 'The robber is [not] "
-                f"<{'|'.join(RELATIONS)}> the <landmark or room>'"
+                f"cannot read {_shown(sentence)!r} as 'The robber is [not] <relation> the <landmark or "
+                f"room>'; {self.suggestions(sentence)}"
             )
-        negation, relation, phrase = match.groups()
-        relation = _relation_of(relation)
-        return Statement(relation, self._subject(relation, phrase, sentence), negation is None)
+        return Statement(
+            phrase.relation, self._subject(phrase.relation, phrase.subject, sentence), phrase.positive
+        )
 
     def parse_question(self, text: str) -> tuple[str, str]:
         """'Is the robber near the dining table?' -> ('near', 'Dining Table')."""

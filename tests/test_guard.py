@@ -101,7 +101,9 @@ def test_free_statements_are_parsed_and_an_unknown_one_is_refused(episode: Episo
     }
     ok, refused = (o.result() for o in guard.outcomes)
     assert ok.ok and ok.entropy_before is not None and ok.entropy_after is not None
-    assert not refused.ok and "The robber is near the dining table" in refused.message
+    assert not refused.ok and "the nearest known statements" in refused.message
+    suggested = refused.message.split("the nearest known statements: ")[1]
+    assert suggested.count("'The robber is ") == 3  # three suggestions, not the 68 known
     again = replay(episode, {**metrics, "questions": []})
     assert metrics["entropy"] == again["entropy"]
 

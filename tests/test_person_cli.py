@@ -32,19 +32,25 @@ def test_a_person_answers_on_the_terminal(tmp_path: Path) -> None:
         command, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     assert proc.stdin is not None and proc.stdout is not None
+    said: list[str] = []
     try:
-        asked = next(line for line in proc.stdout if line.startswith("step 0: Is the robber"))
-        snapshot = Path(asked.split("cameras: ")[1].strip())
+        for line in proc.stdout:
+            said.append(line)
+            if line.startswith("step 0: Is the robber"):
+                break
+        snapshot = Path(said[-1].split("cameras: ")[1].strip())
         assert snapshot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-        proc.stdin.write("y\nThe robber is inside the study\nthe robber is under the stairs\n")
+        proc.stdin.write("y\nThe robber's in the study!\nthe robber is under the stairs\n")
         proc.stdin.flush()
-        refused = next(line for line in proc.stdout if "Known statements" in line)
-        assert "The robber is near the fridge" in refused
-        _, err = proc.communicate(timeout=120)  # closes stdin: the person goes, the search goes on
+        refused = next(line for line in proc.stdout if "nearest known statements" in line)
+        assert refused.split("nearest known statements: ")[1].count("'The robber is ") == 3  # not all 68
+        out, err = proc.communicate(timeout=120)  # closes stdin: the person goes, the search goes on
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 0, err
+    assert any("The cop learns how far to trust your answers" in line for line in said)  # by default
+    assert "page" not in "".join(said) + refused + out  # the terminal has no page to speak of
     data = json.loads(metrics.read_text())
     first, *rest = data["questions"]
     assert first["answer"] is True and first["source"] == "terminal" and first["answer_step"] >= 1

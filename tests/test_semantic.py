@@ -8,11 +8,13 @@ import pytest
 from estimation.belief import Belief, gaussian_mixture_prior
 from estimation.grid import Grid
 from estimation.motion import motion_model
+from estimation.phrases import nearest
 from estimation.semantic import (
     Dictionary,
     HumanErrorModel,
     SimulatedHuman,
     Softmax,
+    Statement,
     UnknownStatement,
     class_probabilities,
     inside_probability,
@@ -104,6 +106,49 @@ def test_parser_round_trips_every_question(dictionary: Dictionary) -> None:
 def test_parser_rejects_statements_outside_the_dictionary(dictionary: Dictionary, sentence: str) -> None:
     with pytest.raises(UnknownStatement):
         dictionary.parse(sentence)
+
+
+@pytest.mark.parametrize(
+    ("sentence", "relation", "subject", "positive"),
+    [
+        ("The robber is in the hallway", "inside", "Hallway", True),
+        ("robber left of the desk", "left of", "Desk", True),
+        ("The robber's by the Fridge.", "near", "Fridge", True),
+        ("the robber isn\u2019t next to the checkers table!", "near", "Checkers Table", False),
+        ("ROBBER BESIDE THE MARS POSTER", "near", "Mars Poster", True),
+        ("The robber is not in the dining room", "inside", "Dining Room", False),
+        ("he is to the right of the fern", "right of", "Fern", True),
+        ("The robber is in front of the bookcase", "in front of", "Bookcase", True),  # not 'in'
+        ("in the billiard room", "inside", "Billiard Room", True),
+        ("The robber is outside of the kitchen", "outside", "Kitchen", True),
+    ],
+)
+def test_the_words_people_use_map_to_the_dictionary(
+    dictionary: Dictionary, sentence: str, relation: str, subject: str, positive: bool
+) -> None:
+    assert dictionary.parse(sentence) == Statement(relation, subject, positive)
+
+
+@pytest.mark.parametrize(
+    ("sentence", "first"),
+    [
+        ("The robber is near the sofa", "near"),
+        ("the robber is near the fridg", "The robber is near the fridge"),
+        ("robber in the halway", "The robber is inside the hallway"),
+        ("The robber is inside the dining table", "the dining table"),
+    ],
+)
+def test_an_unknown_statement_gets_the_three_nearest_known_ones(
+    dictionary: Dictionary, sentence: str, first: str
+) -> None:
+    with pytest.raises(UnknownStatement) as refused:
+        dictionary.parse(sentence)
+    message = str(refused.value)
+    suggested = message.split("the nearest known statements: ")[1]
+    offered = [part.split("'")[0] for part in suggested.split("'The robber is ")[1:]]
+    assert len(offered) == 3 and len(message) < 400, message  # not the 68 known statements
+    assert first in suggested.split(";")[0], message
+    assert nearest(sentence, dictionary.sentences()) == [f"The robber is {o}" for o in offered]
 
 
 def test_simulated_human_answers_from_the_true_position(dictionary: Dictionary) -> None:

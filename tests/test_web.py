@@ -8,7 +8,6 @@ import json
 import shutil
 import signal
 import subprocess
-import time
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
@@ -88,6 +87,10 @@ def test_a_person_plays_the_guard_in_a_real_browser(browser: Browser, tmp_path: 
         page.wait_for_function("() => guard.state && guard.state.question && guard.frameVersion > 0")
         question = page.evaluate("() => guard.state.question")
         assert page.inner_text("#question") == question["text"]
+        # the known statements are suggested as the person types; the page says the cop learns the trust
+        assert page.get_attribute("#statement", "list") == "known"
+        assert page.evaluate("() => document.querySelectorAll('#known option').length") == 68
+        assert "learns how far to trust your answers" in page.inner_text("#trust-note")
         assert page.locator("figure.asked").get_attribute("data-camera") == question["camera"]
         cameras = "[...document.querySelectorAll('#cameras img')]"
         assert page.evaluate(f"() => {cameras}.length") == 6
@@ -99,13 +102,14 @@ def test_a_person_plays_the_guard_in_a_real_browser(browser: Browser, tmp_path: 
         page.wait_for_function(
             f"() => guard.state.steps_run > {answered}"
         )  # one reply per step, for the oracle
-        page.fill("#statement", "The robber is not inside the kitchen")
+        page.fill("#statement", "the robber isn't in the Kitchen.")
         page.click("#tell button")
         page.wait_for_function("() => document.getElementById('told').textContent.startsWith('heard')")
         page.fill("#statement", "The robber is on the roof")
         page.click("#tell button")
         page.wait_for_function("() => document.getElementById('told').classList.contains('error')")
-        assert "The robber is inside the kitchen" in page.inner_text("#told")  # the known statements
+        told = page.inner_text("#told")  # the three nearest known statements, not all 68
+        assert told.split("nearest known statements: ")[1].count("'The robber is ") == 3 and len(told) < 400
         page.wait_for_function("() => guard.state.question && guard.state.question.id === 2")
         page.wait_for_function("() => !guard.state.question || guard.state.question.id !== 2", timeout=30_000)
         guard_page = browser.new_page()  # the guard's own view: the cameras, no belief
@@ -114,9 +118,10 @@ def test_a_person_plays_the_guard_in_a_real_browser(browser: Browser, tmp_path: 
         assert not guard_page.locator("#supervisor").is_visible()
         assert browser.new_page().goto(url.split("?")[0]).status == 403
         check_refusals(url)
-        page.close()  # the person leaves; the search goes on, and a Ctrl-C still finishes the files
+        steps = guard_page.evaluate("() => guard.state.steps_run")
+        guard_page.wait_for_function(f"() => guard.state.steps_run > {steps}")  # the search goes on
+        page.close()  # the person leaves, and a Ctrl-C still finishes the files
         guard_page.close()
-        time.sleep(0.5)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -131,7 +136,9 @@ def test_a_person_plays_the_guard_in_a_real_browser(browser: Browser, tmp_path: 
     assert told["parsed"]["subject"] == "Kitchen" and told["parsed"]["positive"] is False
     assert metrics["pace"]["realtime_factor"] == 4.0 and metrics["human"] == "web"
     assert read_video_info(tmp_path / "run.mp4")[0] == metrics["steps"]
-    # the oracle: the same seed offline, the replies given as the simulated human's answers
-    with Episode("fleming", EpisodeSettings(steps=STEPS, continue_after_capture=True)) as episode:
+    # the oracle: the same seed offline, the replies given as the simulated human's answers (the filter
+    # learning the guard's reliability, as it does by default with a person)
+    settings = EpisodeSettings(steps=STEPS, continue_after_capture=True, learn_guard=True)
+    with Episode("fleming", settings) as episode:
         again = replay(episode, metrics)
     assert again["entropy"] == metrics["entropy"] and again["map_error_m"] == metrics["map_error_m"]

@@ -58,13 +58,11 @@ def add_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--realtime-factor",
         type=_positive,
-        default=1.0,
         help="with a person: simulated seconds per wall-clock second (default 1: one step a second)",
     )
     p.add_argument(
         "--answer-timeout",
         type=_positive,
-        default=15.0,
         help="with a person: seconds to answer a question; none in time is no update (default 15)",
     )
     p.add_argument("--port", type=_port, help="--human web: the port on 127.0.0.1 (default or 0: a free one)")
@@ -80,19 +78,18 @@ def add_options(p: argparse.ArgumentParser) -> None:
 def guard_settings(args: argparse.Namespace) -> GuardSettings | None:
     """The person's settings from the command line (None for the simulated human); UsageError for
     options that do not fit."""
-    if args.human == "simulated":
-        if args.port is not None or args.view != "guard":
-            raise UsageError("--port and --view belong to --human web")
-        return None
     if args.human != "web" and (args.port is not None or args.view != "guard"):
         raise UsageError("--port and --view belong to --human web")
+    if args.human == "simulated":
+        if args.realtime_factor is not None or args.answer_timeout is not None:
+            raise UsageError("--realtime-factor and --answer-timeout pace a person: --human terminal or web")
+        return None
     from sim.person.guard import GuardSettings
 
+    paced = {"realtime_factor": args.realtime_factor, "answer_timeout_s": args.answer_timeout}
     try:
         return GuardSettings(
-            realtime_factor=args.realtime_factor,
-            answer_timeout_s=args.answer_timeout,
-            supervisor=args.human == "web",
+            supervisor=args.human == "web", **{k: v for k, v in paced.items() if v is not None}
         )
     except ValueError as err:
         raise UsageError(str(err)) from None
@@ -106,7 +103,8 @@ def open_guard(
     printed; the search starts once a page is open, or at once after a first Ctrl-C)."""
     from sim.person.guard import Desk, security_cameras
 
-    desk = Desk()
+    web = "the search has not begun: it starts when the page is open"
+    desk = Desk(web) if args.human == "web" else Desk()
     cameras = security_cameras(episode.scene.layout)
     if not cameras:
         raise UsageError(f"scene {episode.scenario.name!r} has no security cameras for a person to watch")
@@ -115,7 +113,7 @@ def open_guard(
 
         folder = Path(tempfile.mkdtemp(prefix="guard-snapshots-"))
         try:
-            terminal = TerminalGuard(desk, cameras, folder, stdin, stdout)
+            terminal = TerminalGuard(desk, cameras, folder, stdin, stdout, episode.settings.learn_guard)
             terminal.start()
             yield terminal, desk
         finally:  # the snapshots served the questions of this run only
@@ -126,7 +124,12 @@ def open_guard(
     except ImportError as err:
         raise UsageError(f"--human web needs the web extra (pip install -e '.[web]'): {err}") from None
 
-    hub = Hub(cameras, supervisor=True)
+    hub = Hub(
+        cameras,
+        supervisor=True,
+        statements=episode.dictionary.sentences(),
+        learns=episode.settings.learn_guard,
+    )
     try:
         server = WebServer(hub, desk, args.port or 0)
         server.start()

@@ -16,6 +16,7 @@ import numpy as np
 
 from estimation.belief import entropy
 from estimation.semantic import UnknownStatement
+from planning.errors import Stopped
 from planning.questions.interface import Decision
 from sim.environments.episode import Episode
 from sim.environments.task import EpisodeResult, QuestionRecord, StepRecord
@@ -109,7 +110,9 @@ class Desk:
     and after it ends (`close`) a reply is refused at once. A reply whose sender stopped waiting
     (its future cancelled: the page was told the episode did not take it) is dropped unapplied."""
 
-    def __init__(self) -> None:
+    def __init__(self, waiting: str = "the search has not begun yet") -> None:
+        """`waiting`: what a reply before the search begins is told (the web page's says when it does)."""
+        self.waiting = waiting
         self._queue: queue.Queue[tuple[Reply, Future[Outcome]]] = queue.Queue()
         self._open = False
         self._closed = False
@@ -125,9 +128,7 @@ class Desk:
             if self._closed:
                 future.set_result(Outcome(False, "the episode is over", -1))
             elif not self._open:
-                future.set_result(
-                    Outcome(False, "the search has not begun: it starts when the page is open", -1)
-                )
+                future.set_result(Outcome(False, self.waiting, -1))
             else:
                 self._queue.put((reply, future))
         return future
@@ -258,7 +259,11 @@ class GuardLoop:
                     break
                 self.step_starts.append(time.monotonic())
                 if k % ep.question_period == 0 and self.open is None:
-                    self._ask(ep.scheduler.select(ep.observation().belief), k)
+                    try:
+                        with ep.stopping(stopped):
+                            self._ask(ep.scheduler.select(ep.observation().belief), k)
+                    except Stopped:  # a long decision given up: the run ends here
+                        break
                 _, self._last = ep.step(None)
                 self._line = question_line(self._last, self._line)
                 if on_step is not None:
@@ -366,16 +371,22 @@ class GuardLoop:
         before = entropy(self.episode.belief.p)
         try:
             message = self._apply(reply)
-        except UnknownStatement as err:
-            known = "; ".join(self.episode.dictionary.sentences())
-            text = f"{err}. Known statements (each may also be said with 'not'): {known}"
-            future.set_result(Outcome(False, text, self.version))
+        except UnknownStatement as err:  # it names the nearest known statements, not all of them
+            future.set_result(Outcome(False, str(err), self.version))
             return
         if message is None:
-            future.set_result(Outcome(False, "that question is closed", self.version))
+            future.set_result(Outcome(False, self._not_open(reply), self.version))
             return
         shown = self.version + (self._unshown is not None)  # the view that will show it
         future.set_result(Outcome(True, message, shown, float(before), self.episode.belief.entropy()))
+
+    def _not_open(self, reply: Reply) -> str:
+        """Why an answer was not taken: its question was asked and is closed, or was never asked."""
+        if reply.question_id is not None and 1 <= reply.question_id <= self.asked:
+            return "that question is closed"
+        if self.asked == 0:
+            return f"no question {reply.question_id} was asked: none has been asked yet"
+        return f"no question {reply.question_id} was asked (the questions asked so far: 1 to {self.asked})"
 
     def _apply(self, reply: Reply) -> str | None:
         ep = self.episode

@@ -41,9 +41,17 @@ class TerminalGuard:
     source = "terminal"
 
     def __init__(
-        self, desk: Desk, cameras: tuple[CameraSpec, ...], folder: Path, stdin: TextIO, stdout: TextIO
+        self,
+        desk: Desk,
+        cameras: tuple[CameraSpec, ...],
+        folder: Path,
+        stdin: TextIO,
+        stdout: TextIO,
+        learns: bool = False,
     ) -> None:
+        """`learns`: the filter learns how far to trust the person's answers (said at the start)."""
         self.desk, self.cameras, self.folder = desk, cameras, folder
+        self.learns = learns
         self.stdin, self.stdout = stdin, stdout
         self._frames: dict[str, np.ndarray] = {}
         self._question: int | None = None
@@ -56,6 +64,12 @@ class TerminalGuard:
         self._say(
             "You are the security guard. Answer each question with y (yes), n (no) or Enter (I can't "
             "tell); type a statement such as 'The robber is inside the kitchen' at any time."
+        )
+        self._say(
+            "The cop learns how far to trust your answers from how well they fit what its camera sees "
+            "(--no-learn-guard: it trusts you as its model guard)."
+            if self.learns
+            else "The cop trusts your answers as much as its model guard's (--no-learn-guard)."
         )
         self._reader.start()
 

@@ -12,6 +12,7 @@ import threading
 import time
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
+from html import escape
 from pathlib import Path
 from urllib.parse import parse_qs
 
@@ -29,6 +30,12 @@ from sim.person.guard import Desk, GuardView, Reply
 from world.layout import CameraSpec
 
 MAX_BODY = 1024  # bytes: a larger request is refused
+TRUST_NOTES = {  # what the page says of the filter's trust in the person (sim.run --learn-guard)
+    True: "The cop learns how far to trust your answers from how well they fit what its camera sees "
+    "(the trust above; python -m sim.run --no-learn-guard trusts you as its model guard instead).",
+    False: "The cop trusts your answers as much as its model guard's (started with --no-learn-guard: "
+    "it does not learn how far to trust you).",
+}
 MAX_STATEMENT = 200  # characters
 SUPERVISOR = "supervisor"
 PAGE = Path(__file__).with_name("page.html")
@@ -48,9 +55,19 @@ class Hub:
     """The latest view, as JSON for the event streams and JPEG frames for the images; the episode's
     thread publishes, the server's event loop reads and is woken on each change."""
 
-    def __init__(self, cameras: tuple[CameraSpec, ...], supervisor: bool) -> None:
+    def __init__(
+        self,
+        cameras: tuple[CameraSpec, ...],
+        supervisor: bool,
+        statements: tuple[str, ...] = (),
+        learns: bool = False,
+    ) -> None:
+        """`statements`: the known statements the page suggests as the person types; `learns`: the
+        filter learns how far to trust the person's answers (the page says so)."""
         self.cameras = tuple({"name": c.name, "room": c.room} for c in cameras)
         self.supervisor = supervisor
+        self.statements = statements
+        self.learns = learns
         self.names = frozenset([*(c.name for c in cameras), *([SUPERVISOR] if supervisor else [])])
         self._lock = threading.Lock()
         self._frames: dict[str, bytes] = {}
@@ -190,7 +207,13 @@ class _Handlers:
     nonce: str
 
     async def page(self, request: Request) -> Response:
-        html = PAGE.read_text().replace("{{nonce}}", self.nonce)
+        options = "".join(f'<option value="{escape(text)}"></option>' for text in self.hub.statements)
+        html = (
+            PAGE.read_text()
+            .replace("{{nonce}}", self.nonce)
+            .replace("{{statements}}", options)
+            .replace("{{trust}}", escape(TRUST_NOTES[self.hub.learns]))
+        )
         csp = (
             "default-src 'none'; img-src 'self'; connect-src 'self'; style-src 'unsafe-inline'; "
             f"script-src 'nonce-{self.nonce}'; frame-ancestors 'none'; base-uri 'none'; form-action 'none'"
@@ -303,7 +326,8 @@ class WebServer:
         config = uvicorn.Config(
             make_app(hub, desk, self.token, self.port),
             lifespan="off",
-            log_level="warning",
+            # "error": any local client's malformed request made a warning on the run's stderr
+            log_level="error",
             access_log=False,
             timeout_graceful_shutdown=2,
         )
