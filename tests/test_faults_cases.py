@@ -5,6 +5,7 @@ and the commands' output paths checked before their sweeps."""
 from __future__ import annotations
 
 import copy
+import json
 import math
 import os
 import signal
@@ -16,15 +17,21 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
+from benchmarks.__main__ import main as bench_main
 from planning.errors import ModelError
-from planning.learned.model import load_checkpoint
+from planning.learned.model import CHECKPOINT_VERSION, DIGEST_KEY, load_checkpoint, weights_digest
+from planning.problems.capture import PlanSettings
+from planning.voi.exact import ExactVOI
 from sim.dataset import main as dataset_main
+from sim.environments.settings import EpisodeSettings
 from sim.evaluate import main as evaluate_main
 from sim.experiments.__main__ import main as experiments_main
 from sim.run import main as run_main
+from sim.train import main as train_main
 from world.errors import SceneError
 from world.scenes import load_scene_file
 
@@ -65,8 +72,16 @@ def _checkpoint(tmp_path: Path, blob: dict, change: Callable[[dict], None], name
 
 
 def _nan_weights(b: dict) -> None:
+    """Weights that are not finite, saved as a checkpoint of them would be: with their own digest."""
     first = next(iter(b["state"]))
     b["state"][first] = torch.full_like(b["state"][first], math.nan)
+    b["metadata"][DIGEST_KEY] = weights_digest(b["state"])
+
+
+def _one_weight_changed(b: dict) -> None:
+    """One weight changed in a whole archive (its checksums right), the digest of the old weights kept."""
+    first = next(iter(b["state"]))
+    b["state"][first].view(-1)[0] += 1.0
 
 
 @pytest.mark.parametrize(
@@ -76,8 +91,10 @@ def _nan_weights(b: dict) -> None:
         (lambda b: b["metadata"].update(questions=5), "questions are not a list of texts"),
         (lambda b: b["metadata"].update(scene=7), "scene is not a name"),
         (_nan_weights, "weights that are not finite numbers"),
+        (_one_weight_changed, "its weights do not match the digest stored when it was saved"),
+        (lambda b: b["metadata"].pop(DIGEST_KEY), "carries no digest of its weights"),
     ],
-    ids=["metadata-list", "questions-number", "scene-number", "nan-weights"],
+    ids=["metadata-list", "questions-number", "scene-number", "nan-weights", "weight-changed", "no-digest"],
 )
 def test_a_checkpoint_with_bad_contents_is_one_line(
     tmp_path: Path,
@@ -108,6 +125,47 @@ def test_a_text_file_as_the_model_is_one_line_in_every_command(
         with pytest.raises(ModelError, match=said):
             load_checkpoint(text)
     assert warned == []
+
+
+def _damaged(tmp_path: Path) -> Path:
+    """The shipped depth-1 checkpoint with 64 bytes inside its largest tensor XOR 0xFF: torch reads it
+    (and the network then chose other questions), only the archive's CRC-32 tells."""
+    data = bytearray(MODEL.read_bytes())
+    for i in range(1_000_000, 1_000_064):
+        data[i] ^= 0xFF
+    path = tmp_path / "damaged.pt"
+    path.write_bytes(bytes(data))
+    return path
+
+
+def test_a_damaged_checkpoint_is_refused_by_every_command(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from benchmarks.fuzz import write_tiny_dataset
+    from sim.train import main as train_main
+
+    path = _damaged(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert torch.load(path, map_location="cpu", weights_only=True)["format"] == "deepvoi-cnn"
+    said = f"model file {path} is damaged: its member archive/data/4 fails its checksum (CRC-32)"
+    cnn = ["--scheduler", "cnn", "--horizon", "1", "--model", str(path)]
+    assert said in one_line_exit(run_main, ["--steps", "1", "--questions", "paper", *cnn, "--quiet"], capsys)
+    assert said in one_line_exit(evaluate_main, ["--trials", "1", "--steps", "1", *cnn[2:]], capsys)
+    argv = ["--episodes", "1", "--steps", "5", "--depth", "1", "--schedulers", "cnn", "--model", str(path)]
+    assert said in one_line_exit(dataset_main, [*argv, "--out", str(tmp_path / "d.npz")], capsys)
+    write_tiny_dataset(tmp_path / "data.npz")
+    argv = ["--data", str(tmp_path / "data.npz"), "--init", str(path), "--out", str(tmp_path / "m.pt")]
+    assert said in one_line_exit(train_main, argv, capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["damaged.pt", "data.npz"]
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "assets" / "models").glob("*.pt")), ids=lambda p: p.name)
+def test_the_shipped_checkpoints_carry_the_digest_of_their_weights(path: Path) -> None:
+    blob = torch.load(path, map_location="cpu", weights_only=True)
+    assert blob["version"] == CHECKPOINT_VERSION
+    assert blob["metadata"][DIGEST_KEY] == weights_digest(blob["state"])
+    assert load_checkpoint(path).metadata[DIGEST_KEY] == blob["metadata"][DIGEST_KEY]
 
 
 def test_amdp_on_fleming_names_the_grid_world(capsys: pytest.CaptureFixture[str]) -> None:
@@ -482,3 +540,308 @@ def test_counts_that_would_hang_are_refused(
     argv = [a.replace("OUT", str(tmp_path / "d")) for a in argv]
     assert expected in one_line_exit(main, argv, capsys)
     assert list(tmp_path.iterdir()) == []
+
+
+# --- issue 31: long decisions, bounds, training that diverges, options that do not apply --------------
+
+
+@pytest.mark.parametrize(
+    ("settings", "gives"),
+    [
+        (EpisodeSettings(steps=5, scheduler="plan", plan=PlanSettings(budget_s=60.0)), "decision"),
+        (EpisodeSettings(steps=5, scheduler="exact", voi_depth=3, questions="paper"), "stopped"),
+        (EpisodeSettings(steps=5, scheduler="exact", voi_depth=3, questions="testbed"), "stopped"),
+    ],
+    ids=["plan-60s", "exact-T3-16-questions", "exact-T3-68-questions"],
+)
+def test_a_long_decision_answers_a_stop_within_a_second(settings: EpisodeSettings, gives: str) -> None:
+    """The plan scheduler's search ends with what it has; an exact VOI of depth 3 (4-9 s here) gives
+    up. Either answers within a second, so the run stops after the steps it finished."""
+    from planning.errors import Stopped
+    from planning.questions.interface import Decision
+    from sim.environments.episode import Episode
+
+    asked = threading.Event()
+    stamp: list[float] = []
+
+    def ask() -> None:
+        stamp.append(time.monotonic())
+        asked.set()
+
+    with Episode("fleming", settings) as episode:
+        episode.reset(0)
+        belief = episode.observation().belief
+        timer = threading.Timer(0.5, ask)
+        with episode.stopping(asked.is_set):
+            timer.start()
+            try:
+                outcome: object = episode.scheduler.select(belief)
+            except Stopped as err:
+                outcome = err
+            answered = time.monotonic()
+        timer.join()
+    assert stamp, "the decision ended before the stop: the check could not fail"
+    assert answered - stamp[0] < 1.0
+    assert isinstance(outcome, Decision if gives == "decision" else Stopped), outcome
+
+
+def test_a_stop_check_changes_no_number_of_the_exact_voi() -> None:
+    """The exact VOI polls its stop check between blocks of rows: the same numbers, bit for bit."""
+    from sim.environments.episode import Episode
+
+    with Episode("fleming", EpisodeSettings(steps=1, scheduler="none", questions="paper")) as episode:
+        episode.reset(3)
+        belief = episode.observation().belief
+        plain = ExactVOI(episode.queries, episode.predict_period, 2)(belief)
+        polled = ExactVOI(episode.queries, episode.predict_period, 2, stop=lambda: False)(belief)
+    assert np.array_equal(plain.sequences, polled.sequences)
+    assert np.array_equal(plain.per_question, polled.per_question)
+
+
+@pytest.mark.parametrize(
+    ("main", "argv", "expected"),
+    [
+        (run_main, ["--scheduler", "plan", "--plan-budget", "1e308"], "at most 60 s a decision"),
+        (run_main, ["--scheduler", "plan", "--plan-simulations", str(2**63)], "at most 100,000 simulations"),
+        (run_main, ["--steps", str(10**23)], "between 1 and 100,000 (a search that long runs for hours"),
+        (dataset_main, ["--steps", str(10**6), "--out", "OUT.npz"], "at most 100,000 (a search that long"),
+        (evaluate_main, ["--steps", str(10**6)], "at most 100,000 (a search that long"),
+        (bench_main, ["soak", "--steps", "100000000000000000000000"], "--steps must be at most 100,000"),
+        (bench_main, ["search", "--seeds", str(10**9)], "at most 100,000 (a sweep lists its jobs"),
+        (bench_main, ["tables"], "'tables' is no benchmark but a tool of its own: run python -m benchmarks"),
+        (train_main, ["--data", "DATA", "--epochs", str(10**9), "--out", "OUT.pt"], "at most 10,000"),
+    ],
+    ids=["plan-budget", "plan-simulations", "run-steps", "dataset-steps", "evaluate-steps", "soak-steps",
+         "search-seeds", "tables", "train-epochs"],
+)  # fmt: skip
+def test_budgets_and_counts_have_bounds_that_say_why(
+    tmp_path: Path, main: Main, argv: list[str], expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from benchmarks.fuzz import write_tiny_dataset
+
+    write_tiny_dataset(tmp_path / "data.npz")
+    names = {
+        "OUT.npz": str(tmp_path / "d.npz"),
+        "OUT.pt": str(tmp_path / "m.pt"),
+        "DATA": str(tmp_path / "data.npz"),
+    }
+    started = time.perf_counter()
+    assert expected in one_line_exit(main, [names.get(a, a) for a in argv], capsys)
+    assert time.perf_counter() - started < 60
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data.npz"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["--plan-budget", "0.5"], "--plan-budget limits the plan scheduler's search; --scheduler decision"),
+        (["--scheduler", "exact", "--plan-simulations", "50"], "--plan-simulations limits the plan"),
+        (["--scheduler", "oracle", "--question-cost", "0.1"], "oracle weighs no cost"),
+        (["--scheduler", "random", "--horizon", "2"], "random looks at none"),
+        (["--fps", "10"], "--fps is the frame rate of --video"),
+        (["--realtime-factor", "2"], "--realtime-factor and --answer-timeout pace a person"),
+        (["--answer-timeout", "5"], "--realtime-factor and --answer-timeout pace a person"),
+    ],
+    ids=["plan-budget", "plan-simulations", "question-cost-oracle", "horizon-random", "fps", "realtime",
+         "timeout"],
+)  # fmt: skip
+def test_options_that_do_not_apply_are_refused(
+    argv: list[str], expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert expected in one_line_exit(run_main, ["--steps", "1", *argv], capsys)
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (
+            ["--formulation", "reward", "--voi-top", "-1e308"],
+            "the top VOI class edge must be a positive number",
+        ),
+        (["--voi-top", "1"], "--voi-top belongs to --formulation reward, not regression"),
+        (["--formulation", "reward", "--label-temperature", "1"], "belongs to --formulation policy"),
+        (["--formulation", "policy", "--rank-weight", "1"], "--rank-weight belongs to --formulation"),
+        (["--lr", "inf"], "learning rate must be a positive number"),
+    ],
+    ids=["voi-top-negative", "voi-top-regression", "temperature-reward", "rank-policy", "lr-inf"],
+)
+def test_training_options_are_read_as_numbers_and_refused_where_they_do_not_apply(
+    tmp_path: Path, argv: list[str], expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from benchmarks.fuzz import write_tiny_dataset
+
+    write_tiny_dataset(tmp_path / "data.npz")
+    base = ["--data", str(tmp_path / "data.npz"), "--epochs", "1", "--out", str(tmp_path / "m.pt")]
+    assert expected in one_line_exit(train_main, [*base, *argv], capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data.npz"]
+
+
+def test_training_that_diverges_stops_in_one_line_and_writes_no_checkpoint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from benchmarks.fuzz import write_tiny_dataset
+
+    write_tiny_dataset(tmp_path / "data.npz")
+    out = tmp_path / "m.pt"
+    base = ["--data", str(tmp_path / "data.npz"), "--hidden", "8", "--out", str(out)]
+    err = one_line_exit(train_main, [*base, "--epochs", "3", "--lr", "1e308"], capsys, status=1)
+    assert "training diverged at epoch 1, batch 1" in err and "no model was kept" in err
+    assert not out.exists() and sorted(tmp_path.rglob("*.part")) == []
+    capsys.readouterr()
+    assert train_main([*base, "--epochs", "1"]) == 0  # the same training, converging: valid JSON
+    printed = capsys.readouterr().out
+
+    def no_nan(token: str) -> None:
+        raise AssertionError(f"{token} is not JSON")
+
+    assert json.loads(printed, parse_constant=no_nan)["out"] == str(out) and load_checkpoint(out)
+
+
+def test_dataset_and_its_results_on_one_path_are_refused_before_the_sweep(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "d.npz"
+    for results in (out, tmp_path / "d.npz.part"):
+        argv = [*DATASET, "--out", str(out), "--results", str(results)]
+        assert "and the --results folder" in one_line_exit(dataset_main, argv, capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_checkpoint_of_the_papers_questions_drives_a_dataset_of_its_own_questions(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The fuzzer's six tracebacks: a 16-question network driving under the 68-question default made
+    the labels of 68 questions and the episodes of 16; the dataset now takes the network's set."""
+    from planning.learned.data import load_dataset
+
+    out = tmp_path / "d.npz"
+    argv = [*DATASET, "--schedulers", "cnn", "--model", str(MODEL), "--workers", "1", "--out", str(out)]
+    assert dataset_main([*argv, "--quiet"]) == 0, capsys.readouterr().err
+    data = load_dataset(out)
+    assert len(data.metadata["questions"]) == 16 and data.voi_myopic.shape[1] == 16
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.npz"]  # the episodes folder went
+
+
+def test_the_experiments_make_no_folder_before_refusing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    work, out = tmp_path / "a" / "work", tmp_path / "b" / "out"
+    for extra in (["--stages", "bogus"], ["--stages", "agreement"]):
+        argv = ["gridworld", "--quick", "--work", str(work), "--out", str(out), *extra]
+        one_line_exit(experiments_main, argv, capsys)
+        assert list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_or_a_fifo_as_an_input_is_named_for_what_it_is(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = tmp_path / "scene.xml"
+    folder.mkdir()
+    fifo = tmp_path / "fifo.xml"
+    os.mkfifo(fifo)
+    model_folder, model_fifo = tmp_path / "m.pt", tmp_path / "f.pt"
+    model_folder.mkdir()
+    os.mkfifo(model_fifo)
+    started = time.perf_counter()
+    assert "is a folder, not a file" in one_line_exit(run_main, ["--scene", str(folder)], capsys)
+    assert "is a fifo, not a regular file" in one_line_exit(run_main, ["--scene", str(fifo)], capsys)
+    cnn = ["--steps", "1", "--scheduler", "cnn", "--horizon", "1", "--model"]
+    assert "is a folder, not a file" in one_line_exit(run_main, [*cnn, str(model_folder)], capsys)
+    assert "is a fifo, not a regular file" in one_line_exit(run_main, [*cnn, str(model_fifo)], capsys)
+    assert time.perf_counter() - started < 60  # none opened: a fifo would have blocked
+
+
+def test_a_fifo_at_an_output_is_refused_and_left(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import stat
+
+    fifo = tmp_path / "m.json"
+    os.mkfifo(fifo)
+    err = one_line_exit(run_main, ["--steps", "1", "--metrics", str(fifo)], capsys)
+    assert f"cannot write {fifo}: it is a fifo, not a regular file" in err
+    assert stat.S_ISFIFO(fifo.stat().st_mode) and sorted(tmp_path.iterdir()) == [fifo]
+
+
+def test_every_command_takes_the_seeds_sim_run_takes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    last = str(2**63 - 1)
+    capsys.readouterr()
+    assert evaluate_main(["--seed", last, "--trials", "1", "--steps", "1", "--horizon", "1"]) == 0
+    err = one_line_exit(evaluate_main, ["--seed", last, "--trials", "2"], capsys)
+    assert "--seed must be between 0 and 2**63 - 2 (the last of 2 seeds at most 2**63 - 1)" in err
+    err = one_line_exit(
+        dataset_main, ["--seed", last, "--episodes", "3", "--out", str(tmp_path / "d.npz")], capsys
+    )
+    assert "2**63 - 3" in err and list(tmp_path.iterdir()) == []
+
+
+def test_control_characters_in_a_path_stay_on_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "new\nline\x1b[31m" / "m.json"
+    err = one_line_exit(run_main, ["--steps", "1", "--metrics", str(path)], capsys)
+    assert "new\\nline\\x1b[31m" in err and "\x1b" not in err
+
+
+def test_an_answer_to_a_question_never_asked_says_so() -> None:
+    from sim.environments.episode import Episode
+    from sim.person.guard import Desk, GuardLoop, GuardSettings, GuardView, Reply
+
+    class Guard:
+        source = "web"
+
+        def __init__(self, desk: Desk) -> None:
+            self.desk, self.outcomes = desk, []
+
+        def show(self, view: GuardView) -> None:
+            if view.question is not None and not self.outcomes:  # question 1 is open
+                self.outcomes = [self.desk.submit(Reply("web", question_id=q, answer=True)) for q in (7, 1)]
+
+    settings = EpisodeSettings(steps=3, continue_after_capture=True, scheduler="uncertain")
+    with Episode("fleming", settings) as episode:
+        desk = Desk()
+        guard = Guard(desk)
+        GuardLoop(episode, guard, desk, GuardSettings(realtime_factor=200.0, supervisor=False)).run(seed=0)
+    never, first = (o.result() for o in guard.outcomes)
+    assert not never.ok and never.message == "no question 7 was asked (the questions asked so far: 1 to 1)"
+    assert first.ok  # question 1 was open: taken
+    assert Desk().submit(Reply("terminal", statement="x")).result().message == "the search has not begun yet"
+
+
+def test_malformed_requests_to_the_page_put_no_warning_on_the_runs_stderr() -> None:
+    import logging
+    import socket
+
+    pytest.importorskip("uvicorn")
+    from sim.person.guard import Desk
+    from sim.person.web.server import Hub, WebServer
+
+    heard: list[logging.LogRecord] = []
+
+    class Listener(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            heard.append(record)
+
+    listener = Listener(logging.DEBUG)
+    with WebServer(Hub((), supervisor=False), Desk()) as server:
+        logging.getLogger("uvicorn.error").addHandler(listener)
+        try:
+            for junk in (b"NOT HTTP AT ALL\r\n\r\n", b"GET / HTTP/1.1\r\nHost: \x00\x01\r\n\r\n"):
+                with socket.create_connection(("127.0.0.1", server.port), timeout=5) as client:
+                    client.sendall(junk)
+                    client.recv(1024)
+        finally:
+            logging.getLogger("uvicorn.error").removeHandler(listener)
+    assert [r.getMessage() for r in heard if r.levelno >= logging.WARNING] == []
+
+
+def test_with_a_person_the_filter_learns_the_guard_by_default() -> None:
+    from sim.run import build_parser, learns_guard
+
+    parser = build_parser()
+    assert learns_guard(parser.parse_args(["--human", "web"]))
+    assert learns_guard(parser.parse_args(["--human", "terminal"]))
+    assert not learns_guard(parser.parse_args(["--human", "web", "--no-learn-guard"]))
+    assert not learns_guard(parser.parse_args([]))
+    assert learns_guard(parser.parse_args(["--learn-guard"]))
+    assert "on with a person" in " ".join(parser.format_help().split())

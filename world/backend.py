@@ -63,6 +63,13 @@ def working_backends() -> tuple[str, ...]:
 def _cannot_render(why: str) -> str:
     chosen = os.environ.get(GL_VARIABLE)
     setting = "unset" if chosen is None else repr(chosen)
+    platform = os.environ.get("PYOPENGL_PLATFORM")
+    if chosen in ("egl", "osmesa") and platform and platform != chosen:
+        # MuJoCo's own words for this case print a literal '{!r}' where the value belongs
+        return (
+            f"MuJoCo cannot render with MUJOCO_GL {setting}: PYOPENGL_PLATFORM is {platform!r}, and "
+            f"MuJoCo's {chosen} backend needs it unset or {chosen!r}; unset PYOPENGL_PLATFORM"
+        )
     works = working_backends()
     advice = (
         f"backends that work here: {', '.join(works)} (set MUJOCO_GL to one of them"
