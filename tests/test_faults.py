@@ -345,7 +345,10 @@ def test_a_belief_grid_that_covers_only_part_of_the_map_is_refused(scene_variant
     "backend", ["glfw", "osmesa", "", "bogus"], ids=["glfw", "osmesa", "empty", "unknown"]
 )
 def test_a_backend_that_cannot_render_here_is_named_with_those_that_can(backend: str) -> None:
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    # as a user's shell starts it: no PYOPENGL_PLATFORM (MuJoCo's egl backend set it in this process)
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")
+    }
     env["MUJOCO_GL"] = backend
     result = run_cli("--steps", "3", env=env, timeout=300)
     assert result.returncode == 2, result.stderr

@@ -64,7 +64,7 @@ def _cannot_render(why: str) -> str:
     chosen = os.environ.get(GL_VARIABLE)
     setting = "unset" if chosen is None else repr(chosen)
     platform = os.environ.get("PYOPENGL_PLATFORM")
-    if chosen in ("egl", "osmesa") and platform and platform != chosen:
+    if "PYOPENGL_PLATFORM" in why and platform and platform != chosen:
         # MuJoCo's own words for this case print a literal '{!r}' where the value belongs
         return (
             f"MuJoCo cannot render with MUJOCO_GL {setting}: PYOPENGL_PLATFORM is {platform!r}, and "
