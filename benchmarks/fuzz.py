@@ -1,22 +1,32 @@
-"""The commands fuzzed: random option values, and random byte flips of a scene file, a checkpoint and
-a dataset, fed to `sim.run`, `sim.dataset`, `sim.evaluate` and `sim.train`. Every case must end
-with exit status 0, 1, 2 or 130, print no traceback, and leave every file it was not asked to
-write as it was (bad input, exit 2: no file at all created or changed, MuJoCo's log included).
+"""The commands fuzzed: random option values, random byte flips of a scene file, a checkpoint and a
+dataset, and stop signals sent mid-run, fed to `sim.run`, `sim.dataset`, `sim.evaluate`, `sim.train`
+and `sim.experiments`. Every case must end with exit status 0, 1, 2 or 128 + the signal it was sent
+(130, 143, 129), print no traceback, and leave every file it was not asked to write as it was (bad
+input, exit 2: no file at all created or changed, MuJoCo's log included); a run stopped by one signal
+must still have written every output it was asked for.
 
-A case is a pure function of its seed (`make_case`); it runs in a process of the sweep runner, the
-command's `main` called in that process with its error output caught at the file-descriptor level,
-in a fresh working folder. Figures: `cases`, `by_exit` (exit status -> count), `tracebacks`,
-`changed_files` (both 0 when all is well) and the first `findings` (a case's seed and command)."""
+A case is a pure function of its seed (`make_case`): one in SIGNAL_EVERY (an eighth) sends SIGTERM,
+SIGHUP or SIGINT (now and then a second one) to the command a few seconds into its work, run as
+`python -m` runs it, in a process of its own (its workers in its process group, as a supervisor
+signals a job); the others call the command's `main` in a process of the sweep runner, its error
+output caught at the file-descriptor level. Each runs in a fresh working folder. Figures: `cases`,
+`by_exit` (exit status -> count), `by_command`, `signals` (cases sent one), `tracebacks`,
+`changed_files`, `lost_outputs` (all 0 when all is well), the first `findings` (a case's seed and
+command), and the `commit` it ran on (`dirty`: with changes not committed)."""
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
 import importlib
+import json
 import os
 import shutil
+import signal
+import subprocess
 import sys
 import tempfile
+import time
 from collections import Counter
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -32,14 +42,17 @@ MODEL = ROOT / "assets" / "models" / "fleming_depth1.pt"
 TINY = (15, 18)  # the grid of the small dataset sim.train is given (the grid world's)
 OLD = b'{"old": true}\n'
 COMMANDS = ("sim.run", "sim.run", "sim.run", "sim.dataset", "sim.evaluate", "sim.train")
+SIGNAL_COMMANDS = ("sim.run", "sim.dataset", "sim.train", "sim.evaluate", "sim.run", "sim.experiments")
+SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
+SIGNAL_EVERY = 8  # one case in 8 is sent a signal (seeds 3, 11, 19, ...)
+SIGNAL_WAIT_S = 300.0  # a case sent a signal that has not ended by then is a finding (it hung)
+# A signal comes 0.5-10 s after the command began its work (its first part file): before, it is still
+# importing its libraries and has nothing to keep (a SIGTERM then ends it at once, as any program).
 CI_CASES = 24  # the test's share (tests/test_fuzz.py)
-FULL_CASES = 500
+FULL_CASES = 1000
 
 BAD_NUMBERS = ("0", "-1", "-0.5", "nan", "inf", "-inf", "1e309", "x", "", " ", "2**8", "0x10", "1_0",
                str(2**64), "9" * 40, "½", "3.7")  # fmt: skip
-SCHEDULERS = ("none", "random", "uncertain", "exact", "cnn", "likely-room", "most-mass", "oracle", "amdp",
-              "decision")  # fmt: skip
-MODELS = ("FOLDER/model.pt", str(MODEL), "FOLDER/a_file", "FOLDER/old.json")
 SCHEDULERS = ("none", "random", "uncertain", "exact", "cnn", "likely-room", "most-mass", "oracle", "amdp",
               "decision")  # fmt: skip
 MODELS = ("FOLDER/model.pt", str(MODEL), "FOLDER/a_file", "FOLDER/old.json")
@@ -56,7 +69,8 @@ class FuzzCase:
 @dataclass(frozen=True)
 class Plan:
     """What a case runs: the command, its arguments (FOLDER stands for the case's folder), the files it
-    may write (relative to the folder), and which input files are flipped."""
+    may write (relative to the folder), which input files are flipped, and the stop signals sent to
+    it (`signals`, the first after `delay_s` seconds, a second 0.3 s later; none: run in process)."""
 
     command: str
     argv: tuple[str, ...]
@@ -64,6 +78,9 @@ class Plan:
     flip_scene: bool
     flip_model: bool
     flip_data: bool
+    signals: tuple[int, ...] = ()
+    delay_s: float = 0.0
+    group: bool = False  # the signals go to the command's whole process group (its workers too)
 
 
 def _pick(
@@ -123,8 +140,60 @@ def _run_argv(rng: np.random.Generator) -> tuple[list[str], list[str], bool, boo
     return argv, outputs, flip_scene, flip_model
 
 
+def _signal_argv(command: str, rng: np.random.Generator) -> tuple[list[str], list[str]]:
+    """Arguments of a command that runs long enough to be stopped part way, and the outputs it writes."""
+    if command == "sim.run":
+        scheduler = _pick(rng, ("none", "random", "exact", "plan", "decision"), (), 0.0)
+        argv = ["--steps", "60", "--continue-after-capture", "--scheduler", scheduler, "--quiet"]
+        argv += ["--plan-budget", "0.2"] if scheduler == "plan" else []
+        # the metrics always (their steps tell whether a video was due: a run stopped before its first
+        # step has no frame), the video and the plots or not
+        named = [("--video", "FOLDER/new.mp4"), ("--plots", "FOLDER/plots")]
+        chosen = [("--metrics", "FOLDER/new.json")] + [pair for pair in named if rng.random() < 0.6]
+        return argv + [a for pair in chosen for a in pair], [path for _, path in chosen]
+    workers = _pick(rng, ("1", "2"), (), 0.0)
+    runs: dict[str, tuple[list[str], list[str]]] = {
+        "sim.dataset": (
+            ["--episodes", "4", "--steps", "15", "--depth", "1", "--out", "FOLDER/new.npz"],
+            ["FOLDER/new.npz", "FOLDER/new.npz.episodes"],
+        ),
+        "sim.evaluate": (
+            ["--trials", "3", "--steps", "15", "--horizon", "1", "--out", "FOLDER/new.json"],
+            ["FOLDER/new.json", "FOLDER/res"],
+        ),
+        "sim.train": (
+            ["--data", "FOLDER/data.npz", "--epochs", "2000", "--patience", "2000", "--hidden", "8"],
+            ["FOLDER/new.pt"],
+        ),
+        "sim.experiments": (
+            ["gridworld", "--quick", "--work", "FOLDER/work", "--out", "FOLDER/study"],
+            ["FOLDER/work", "FOLDER/study"],
+        ),
+    }
+    argv, outputs = runs[command]
+    if command == "sim.train":
+        return [*argv, "--out", "FOLDER/new.pt"], outputs
+    extra = ["--results", "FOLDER/res"] if command == "sim.evaluate" else []
+    return [*argv, "--workers", workers, *extra], outputs
+
+
+def _signal_case(seed: int) -> Plan:
+    rng = np.random.default_rng(np.random.SeedSequence([22, seed]))
+    command = SIGNAL_COMMANDS[(seed // SIGNAL_EVERY) % len(SIGNAL_COMMANDS)]
+    argv, outputs = _signal_argv(command, rng)
+    first = SIGNALS[int(rng.integers(len(SIGNALS)))]
+    sent = (first, SIGNALS[int(rng.integers(len(SIGNALS)))]) if rng.random() < 0.2 else (first,)
+    delay = float(np.round(rng.uniform(0.5, 10.0), 2))
+    sent_to_group = bool(rng.random() < 0.5)  # systemd and Slurm signal every process; docker stop one
+    signals = tuple(int(s) for s in sent)
+    return Plan(command, tuple(argv), tuple(outputs), False, False, False, signals, delay, sent_to_group)
+
+
 def make_case(seed: int) -> Plan:
-    """The case of `seed`: a command and its arguments, drawn from value pools of good and bad values."""
+    """The case of `seed`: a command and its arguments, drawn from value pools of good and bad values;
+    one seed in SIGNAL_EVERY, a command stopped part way by a signal."""
+    if seed % SIGNAL_EVERY == 3:
+        return _signal_case(seed)
     rng = np.random.default_rng(np.random.SeedSequence([20, seed]))
     command = COMMANDS[int(rng.integers(len(COMMANDS)))]
     flip_scene = flip_model = flip_data = False
@@ -265,9 +334,7 @@ def _main_of(command: str) -> Callable[[list[str]], int]:
 
 
 def run_case(case: FuzzCase) -> dict:
-    """Run one case in this process; what came of it."""
-    import traceback
-
+    """Run one case; what came of it."""
     plan = make_case(case.seed)
     with tempfile.TemporaryDirectory(prefix="fuzz-") as tmp:
         folder = Path(tmp) / "case"
@@ -277,27 +344,18 @@ def run_case(case: FuzzCase) -> dict:
         _prepare(folder, plan, case.seed)
         before = _snapshot(folder)
         argv = [a.replace("FOLDER", str(folder)) for a in plan.argv]
-        crashed = ""
-        previous = os.getcwd()
-        os.chdir(work)
-        try:
-            with _output_caught() as said:
-                try:
-                    status = _main_of(plan.command)(argv)
-                except SystemExit as exit_:
-                    status = exit_.code if isinstance(exit_.code, int) else 1
-                except BaseException:
-                    crashed = traceback.format_exc()
-                    status = -1
-        finally:
-            os.chdir(previous)
+        if plan.signals:
+            status, err = _run_signalled(plan, argv, work, folder)
+        else:
+            status, err = _run_in_process(plan, argv, work)
         after = _snapshot(folder)
         stray = sorted(p.name for p in work.iterdir())
-    err = said[0] + crashed
+        lost = _lost_outputs(plan, status, folder)
     outputs = {o.replace("FOLDER/", "") for o in plan.outputs if o.startswith("FOLDER/")}
+    stopped = {128 + s for s in plan.signals[:1]}
 
     def may_change(name: str) -> bool:
-        return status in (0, 1, 130) and any(name == o or name.startswith(o + "/") for o in outputs)
+        return status in {0, 1, 130} | stopped and any(name == o or name.startswith(o + "/") for o in outputs)
 
     changed = sorted(
         name for name in {*before, *after} if before.get(name) != after.get(name) and not may_change(name)
@@ -305,12 +363,106 @@ def run_case(case: FuzzCase) -> dict:
     return {
         "seed": case.seed,
         "command": " ".join(["python -m", plan.command, *plan.argv])[:400],
+        "signals": [signal.Signals(s).name for s in plan.signals],
         "status": status,
         "traceback": "Traceback" in err,
         "lines": len(err.strip().splitlines()),
         "changed": changed + [f"cwd/{name}" for name in stray],
+        "lost": lost,
         "first_line": (err.strip().splitlines() or [""])[0][:300],
     }
+
+
+def _run_in_process(plan: Plan, argv: list[str], work: Path) -> tuple[int, str]:
+    """The command's `main` in this process, in the working folder `work`: its exit status and error
+    output (a traceback of what escaped it included)."""
+    import traceback
+
+    crashed = ""
+    previous = os.getcwd()
+    os.chdir(work)
+    try:
+        with _output_caught() as said:
+            try:
+                status = _main_of(plan.command)(argv)
+            except SystemExit as exit_:
+                status = exit_.code if isinstance(exit_.code, int) else 1
+            except BaseException:
+                crashed = traceback.format_exc()
+                status = -1
+    finally:
+        os.chdir(previous)
+    return status, said[0] + crashed
+
+
+def _under_way(proc: subprocess.Popen, folder: Path) -> bool:
+    """Wait until the command has begun its work (its first output's part file is there: it handles
+    the signals from then on); False when it ended first."""
+    deadline = time.monotonic() + SIGNAL_WAIT_S
+    while proc.poll() is None and time.monotonic() < deadline:
+        if any(p.name != "link.part" for p in folder.rglob("*.part")):  # the planted link is no part
+            return True
+        time.sleep(0.05)
+    return proc.poll() is None
+
+
+def _run_signalled(plan: Plan, argv: list[str], work: Path, folder: Path) -> tuple[int, str]:
+    """`python -m COMMAND` in a session of its own, sent the plan's signals `delay_s` after its work
+    began (to its process group or to it alone): its exit status (-9: it had not ended SIGNAL_WAIT_S
+    after the signal, and was killed) and its error output."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}  # this project's code, whatever the working folder
+    with tempfile.TemporaryFile() as said:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", plan.command, *argv],
+            cwd=work,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=said,
+            start_new_session=True,
+        )
+        if _under_way(proc, folder):
+            try:
+                proc.wait(timeout=plan.delay_s)
+            except subprocess.TimeoutExpired:
+                for i, signum in enumerate(plan.signals):
+                    if i:
+                        time.sleep(0.3)
+                    with contextlib.suppress(ProcessLookupError):
+                        os.killpg(proc.pid, signum) if plan.group else proc.send_signal(signum)
+        try:
+            status = proc.wait(timeout=SIGNAL_WAIT_S)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            status = -9
+        with contextlib.suppress(ProcessLookupError):  # a worker left behind would be a finding too
+            os.killpg(proc.pid, signal.SIGKILL)
+        said.seek(0)
+        return status, said.read().decode(errors="replace")
+
+
+def _lost_outputs(plan: Plan, status: int, folder: Path) -> list[str]:
+    """The outputs a run stopped by one signal (or run through) was asked for and did not write."""
+    if plan.command != "sim.run" or not plan.signals or status not in (0, 128 + plan.signals[0]):
+        return []
+    if len(plan.signals) > 1:  # a second signal may cut the video short: the old one stays
+        return []
+    from sim.outputs.plots import PLOT_NAMES
+
+    metrics = folder / "new.json"
+    try:
+        steps = json.loads(metrics.read_text())["steps"]
+    except (OSError, ValueError, KeyError):
+        return ["new.json"]
+    lost = []
+    for output in plan.outputs:
+        path = Path(output.replace("FOLDER", str(folder)))
+        whole = all((path / n).is_file() for n in PLOT_NAMES) if output.endswith("plots") else path.is_file()
+        if not whole and not (output.endswith(".mp4") and steps == 0):  # no frame, no video
+            lost.append(output.replace("FOLDER/", ""))
+    return lost
 
 
 def fuzz(
@@ -325,22 +477,56 @@ def fuzz(
     )
 
 
+def _expected_status(row: dict) -> bool:
+    """0, 1 or 2, and for a case sent a signal 128 + the first signal's number (130 too, Ctrl-C's)."""
+    stopped = {128 + signal.Signals[row["signals"][0]].value} if row.get("signals") else set()
+    return row["status"] in {0, 1, 2, 130} | stopped
+
+
+def _one_line_expected(row: dict) -> bool:
+    """A failure says one line; a stopped run says at most one (none when it was --quiet)."""
+    if row["status"] == 0:
+        return True
+    return row["lines"] <= 1 if row.get("signals") and row["status"] >= 128 else row["lines"] == 1
+
+
 def summarise(rows: list[dict]) -> dict:
-    bad = [r for r in rows if r["traceback"] or r["changed"] or r["status"] not in (0, 1, 2, 130)]
-    noisy = [r for r in rows if r["status"] != 0 and r["lines"] != 1]
+    bad = [r for r in rows if r["traceback"] or r["changed"] or r.get("lost") or not _expected_status(r)]
+    noisy = [r for r in rows if not _one_line_expected(r)]
+    keys = ("seed", "command", "signals", "status", "changed", "lost", "first_line")
     return {
         "cases": len(rows),
         "seeds": [rows[0]["seed"], rows[-1]["seed"]] if rows else [],
         "by_exit": {str(k): v for k, v in sorted(Counter(r["status"] for r in rows).items())},
         "by_command": dict(sorted(Counter(r["command"].split()[2] for r in rows).items())),
+        "signals": sum(bool(r.get("signals")) for r in rows),
+        "signals_by_command": dict(
+            sorted(Counter(r["command"].split()[2] for r in rows if r.get("signals")).items())
+        ),
         "tracebacks": sum(r["traceback"] for r in rows),
         "changed_files": sum(len(r["changed"]) for r in rows),
+        "lost_outputs": sum(len(r.get("lost", [])) for r in rows),
         "not_one_line": len(noisy),
-        "findings": [{k: r[k] for k in ("seed", "command", "status", "changed", "first_line")} for r in bad][
-            :20
-        ],
+        "findings": [{k: r.get(k) for k in keys} for r in bad][:20],
         "not_one_line_cases": [{k: r[k] for k in ("seed", "command", "lines")} for r in noisy][:10],
     }
+
+
+def commit() -> dict:
+    """The commit the fuzzer runs on, and whether the tree holds changes not committed (None: no git)."""
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        status = subprocess.run(
+            ["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return {"commit": None, "dirty": None}
+    return {"commit": head, "dirty": bool(status.strip())}
 
 
 def run(
@@ -352,4 +538,4 @@ def run(
 ) -> dict:
     count = seeds or (CI_CASES if quick else FULL_CASES)
     start = first_seed or 0
-    return summarise(fuzz(range(start, start + count), backend, results=results))
+    return commit() | summarise(fuzz(range(start, start + count), backend, results=results))

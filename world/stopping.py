@@ -127,11 +127,13 @@ def ignore_signals() -> None:
 
 def command(main: Callable[[], int]) -> int:
     """Run a command's `main` as `python -m` runs it, and its exit status: the stop signals are
-    noted and ignored before and after the command's own handling of them (`Stops`, inside `main`),
-    and a standard output that was closed (`... | head -1`, a parent that exited) ends it quietly
-    with status 141, as a shell reports it, instead of a BrokenPipeError traceback."""
+    ignored before and after the command's own handling of them (`Stops`, inside `main`), also while
+    Python shuts down (it gives a signal handler of its own back to the system's default then, and a
+    late signal would kill the process with its status lost), and a standard output that was closed
+    (`... | head -1`, a parent that exited) ends it quietly with status 141, as a shell reports it,
+    instead of a BrokenPipeError traceback."""
     for s in SIGNALS:
-        signal.signal(s, lambda signum, frame: None)
+        signal.signal(s, signal.SIG_IGN)
     try:
         status = main()
         sys.stdout.flush()
@@ -141,4 +143,7 @@ def command(main: Callable[[], int]) -> int:
         os.dup2(nowhere, sys.stdout.fileno())
         os.close(nowhere)
         return BROKEN_PIPE_STATUS
+    finally:
+        for s in SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
     return status
