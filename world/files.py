@@ -100,8 +100,13 @@ class PendingFile:
         kind = special_kind(self.path)
         if kind is not None:  # replacing it would take it from whoever reads or writes it
             raise OutputError(f"cannot write {self.path}: it is {kind}, not a regular file")
-        with signals_held():  # a stop signal now would leave a part that nobody removes
-            self._create()
+        self._fd: int | None = None
+        try:
+            with signals_held():  # a stop signal now would leave a part that nobody removes
+                self._create()
+        except BaseException:  # a stop signal held meanwhile comes as the block ends: no part stays
+            self.discard()
+            raise
 
     def _create(self) -> None:
         try:
@@ -118,7 +123,7 @@ class PendingFile:
                 fd = os.open(self.part, flags | os.O_EXCL, 0o666)
             finally:
                 os.close(stale)
-            self._fd: int | None = self._locked(fd)
+            self._fd = self._locked(fd)
         except OutputError:
             raise
         except FileExistsError:

@@ -54,6 +54,7 @@ class Stops:
         self.writing = False
         self._cuttable = False
         self._previous: dict[int, object] = {}
+        self._deferred: list[int] = []  # signals that came inside `signals_held`, taken as it ends
 
     @property
     def requested(self) -> bool:
@@ -68,6 +69,18 @@ class Stops:
         return self.requested
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
+        if _HELD[0]:  # inside signals_held: another thread took it; it is taken as the block ends
+            self._deferred.append(signum)
+            return
+        self._take(signum)
+
+    def _replay(self) -> None:
+        """Take the signals deferred while held, in order (the first may raise Interrupted)."""
+        deferred, self._deferred = self._deferred, []
+        for signum in deferred:
+            self._take(signum)
+
+    def _take(self, signum: int) -> None:
         first = self.signum is None
         if first:
             self.signum = signum
@@ -94,27 +107,44 @@ class Stops:
     def __enter__(self) -> Stops:
         if threading.current_thread() is threading.main_thread():
             self._previous = {s: signal.signal(s, self._handle) for s in SIGNALS}
+            _ACTIVE.append(self)
         return self
 
     def __exit__(self, *exc: object) -> None:
         for s, handler in self._previous.items():
             signal.signal(s, handler)  # type: ignore[arg-type]
+        if self._previous:
+            _ACTIVE.remove(self)
         self._previous = {}
+
+
+# The process's signal handling is one per process: the Stops in force (innermost last) and how deep the
+# main thread is in signals_held blocks. Only the main thread changes them, and handlers run there.
+_ACTIVE: list[Stops] = []
+_HELD = [0]
 
 
 @contextmanager
 def signals_held() -> Iterator[None]:
-    """Hold the stop signals (they wait, and come once the block ends): while a child process is
-    started, so that it starts with them blocked (a worker that ignores them, an encoder the caller
-    must know of before a signal may cut it short). Nothing in a thread other than the main one."""
+    """Hold the stop signals: they wait, and come once the block ends. For what a signal must not
+    cut: a part file created and not yet known, a child process started (it starts with them
+    blocked: a worker that ignores them, an encoder the caller must know of before a signal may cut
+    it short), and a library that takes the exception a handler raises inside it for a fault of its
+    own (CasADi checks for signals while it solves, and a solve that fails is no stop). They are
+    blocked in the main thread; one that another thread takes is deferred by the handler. Nothing
+    in a thread other than the main one."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, set(SIGNALS))
+    _HELD[0] += 1
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        _HELD[0] -= 1
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a signal blocked meanwhile comes now
+        if not _HELD[0] and _ACTIVE:
+            _ACTIVE[-1]._replay()
 
 
 def ignore_signals() -> None:

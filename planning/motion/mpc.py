@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from world.geometry import Pose
+from world.stopping import signals_held
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,22 @@ class MPCSolution:
 
 def _unicycle(x: ca.SX, u: ca.SX) -> ca.SX:
     return ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1])
+
+
+def _solved(solver: ca.Function, args: dict[str, Any]) -> dict[str, np.ndarray] | None:
+    """The solver's solution and multipliers as flat arrays; None when the solve failed.
+
+    CasADi takes a stop signal that comes while it works (in a solve, or in its conversion of a
+    result, which calls back into Python) for a failure of its own, and the run would go on: the
+    signals wait the few milliseconds until its part is over."""
+    with signals_held():
+        try:
+            out = solver(**args)
+            if not bool(solver.stats().get("success", False)):
+                return None
+            return {k: np.asarray(out[k], dtype=float).reshape(-1) for k in ("x", "lam_x", "lam_g")}
+        except RuntimeError:
+            return None
 
 
 class MPC:
@@ -118,8 +135,9 @@ class MPC:
                 "warm_start_init_point": "yes",
             },
         }
-        self._sqp = ca.nlpsol("mpc_sqp", "sqpmethod", nlp, sqp_options)
-        self._ipopt = ca.nlpsol("mpc_ipopt", "ipopt", nlp, ipopt_options)
+        with signals_held():  # as in a solve (_solved): CasADi would take a stop signal for its own fault
+            self._sqp = ca.nlpsol("mpc_sqp", "sqpmethod", nlp, sqp_options)
+            self._ipopt = ca.nlpsol("mpc_ipopt", "ipopt", nlp, ipopt_options)
         self.reset()
 
     def reset(self) -> None:
@@ -174,18 +192,13 @@ class MPC:
             args: dict[str, Any] = {"x0": guess, "p": p, **self._bounds}
             if self._lam_x is not None:
                 args["lam_x0"], args["lam_g0"] = self._lam_x, self._lam_g
-            try:
-                out = solver(**args)
-                ok = bool(solver.stats().get("success", False))
-            except RuntimeError:
-                ok = False
+            solved = _solved(solver, args)
+            ok = solved is not None and bool(np.all(np.isfinite(solved["x"])))
             if ok:
-                sol = np.asarray(out["x"]).reshape(-1)
-                ok = bool(np.all(np.isfinite(sol)))
-            if ok:
+                assert solved is not None
+                sol = solved["x"]
                 self._guess = sol
-                self._lam_x = np.asarray(out["lam_x"]).reshape(-1)
-                self._lam_g = np.asarray(out["lam_g"]).reshape(-1)
+                self._lam_x, self._lam_g = solved["lam_x"], solved["lam_g"]
                 controls = sol[self._n_x :].reshape(n, 2)
                 controls[:, 0] = np.clip(controls[:, 0], s.v_min, s.v_max)
                 controls[:, 1] = np.clip(controls[:, 1], -s.w_max, s.w_max)

@@ -195,8 +195,12 @@ class _Pool:
     def __init__(self, size: int) -> None:
         self.context = mp.get_context("spawn")
         self.workers: dict[Connection, tuple[BaseProcess, int | None]] = {}
-        for _ in range(size):
-            self.add()
+        try:
+            for _ in range(size):
+                self.add()
+        except BaseException:  # a stop signal while the workers start: none is left running
+            self.close(kill=True)
+            raise
 
     def add(self) -> None:
         parent, child = self.context.Pipe()
@@ -207,16 +211,16 @@ class _Pool:
         saved = {k: os.environ.get(k) for k in ONE_THREAD}
         os.environ.update(ONE_THREAD)
         try:
-            with signals_held():
+            with signals_held():  # a signal held meanwhile comes as the block ends: the worker is known
                 process.start()
+                self.workers[parent] = (process, None)
         finally:
+            child.close()
             for k, v in saved.items():
                 if v is None:
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
-        child.close()
-        self.workers[parent] = (process, None)
 
     def idle(self) -> list[Connection]:
         return [c for c, (_, job) in self.workers.items() if job is None]
