@@ -1,9 +1,9 @@
 """The commands fuzzed: random option values, random byte flips of a scene file, a checkpoint and a
-dataset, and stop signals sent mid-run, fed to `sim.run`, `sim.dataset`, `sim.evaluate`, `sim.train`
-and `sim.experiments`. Every case must end with exit status 0, 1, 2 or 128 + the signal it was sent
-(130, 143, 129), print no traceback, and leave every file it was not asked to write as it was (bad
-input, exit 2: no file at all created or changed, MuJoCo's log included); a run stopped by one signal
-must still have written every output it was asked for.
+dataset, and stop signals sent mid-run, fed to `sim.run`, `sim.dataset`, `sim.evaluate`, `sim.train`,
+`sim.experiments` and a benchmark's sweep. Every case must end with exit status 0, 1, 2 or 128 + the
+signal it was sent (130, 143, 129), print no traceback, and leave every file it was not asked to
+write as it was (bad input, exit 2: no file at all created or changed, MuJoCo's log included); a run
+stopped by one signal must still have written every output it was asked for.
 
 A case is a pure function of its seed (`make_case`): one in SIGNAL_EVERY (an eighth) sends SIGTERM,
 SIGHUP or SIGINT (now and then a second one) to the command a few seconds into its work, run as
@@ -42,7 +42,9 @@ MODEL = ROOT / "assets" / "models" / "fleming_depth1.pt"
 TINY = (15, 18)  # the grid of the small dataset sim.train is given (the grid world's)
 OLD = b'{"old": true}\n'
 COMMANDS = ("sim.run", "sim.run", "sim.run", "sim.dataset", "sim.evaluate", "sim.train")
-SIGNAL_COMMANDS = ("sim.run", "sim.dataset", "sim.train", "sim.evaluate", "sim.run", "sim.experiments")
+SIGNAL_COMMANDS = (
+    "sim.run", "sim.dataset", "sim.train", "sim.evaluate", "sim.run", "sim.experiments", "benchmarks",
+)  # fmt: skip
 SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
 SIGNAL_EVERY = 8  # one case in 8 is sent a signal (seeds 3, 11, 19, ...)
 SIGNAL_WAIT_S = 300.0  # a case sent a signal that has not ended by then is a finding (it hung)
@@ -168,6 +170,10 @@ def _signal_argv(command: str, rng: np.random.Generator) -> tuple[list[str], lis
         "sim.experiments": (
             ["gridworld", "--quick", "--work", "FOLDER/work", "--out", "FOLDER/study"],
             ["FOLDER/work", "FOLDER/study"],
+        ),
+        "benchmarks": (  # a benchmark's sweep, its finished episodes kept
+            ["search", "--quick", "--seeds", "3", "--schedulers", "none,random", "--results", "FOLDER/res"],
+            ["FOLDER/res"],
         ),
     }
     argv, outputs = runs[command]
@@ -401,6 +407,8 @@ def _under_way(proc: subprocess.Popen, folder: Path) -> bool:
     deadline = time.monotonic() + SIGNAL_WAIT_S
     while proc.poll() is None and time.monotonic() < deadline:
         if any(p.name != "link.part" for p in folder.rglob("*.part")):  # the planted link is no part
+            return True
+        if (folder / "res").is_dir():  # a sweep's results folder: its episodes are under way
             return True
         time.sleep(0.05)
     return proc.poll() is None

@@ -17,7 +17,7 @@ from benchmarks.__main__ import main
         (["cnn", "--data", "{tmp}/garbage.npz"], "not a NumPy .npz archive"),
         (["decision_cnn"], "needs --data"),
         (["decision_cnn", "--data", "{tmp}/garbage.npz"], "not a NumPy .npz archive"),
-        (["search", "--first-seed", "-1"], "--first-seed must be a non-negative seed"),
+        (["search", "--first-seed", "-1"], "--first-seed must be between 0 and 2**63 - 1"),
         (["search", "--schedulers", "psychic"], "unknown 'psychic'"),
         (["voi", "--first-seed", "3"], "takes no --first-seed"),
     ],
