@@ -11,8 +11,9 @@ SIGHUP or SIGINT (now and then a second one) to the command a few seconds into i
 signals a job); the others call the command's `main` in a process of the sweep runner, its error
 output caught at the file-descriptor level. Each runs in a fresh working folder. Figures: `cases`,
 `by_exit` (exit status -> count), `by_command`, `signals` (cases sent one), `tracebacks`,
-`changed_files`, `lost_outputs` (all 0 when all is well), the first `findings` (a case's seed and
-command), and the `commit` it ran on (`dirty`: with changes not committed)."""
+`changed_files`, `lost_outputs`, `signal_faults` (a signal ignored, a process that outlived its
+command; all 0 when all is well), the first `findings` (a case's seed and command), and the
+`commit` it ran on (`dirty`: with changes not committed)."""
 
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ SIGNAL_COMMANDS = (
 SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
 SIGNAL_EVERY = 8  # one case in 8 is sent a signal (seeds 3, 11, 19, ...)
 SIGNAL_WAIT_S = 300.0  # a case sent a signal that has not ended by then is a finding (it hung)
+IGNORED_AFTER_S = 5.0  # exit 0 this long after a stop signal: the signal was lost
 # A signal comes 0.5-10 s after the command began its work (its first part file): before, it is still
 # importing its libraries and has nothing to keep (a SIGTERM then ends it at once, as any program).
 CI_CASES = 24  # the test's share (tests/test_fuzz.py)
@@ -350,8 +352,9 @@ def run_case(case: FuzzCase) -> dict:
         _prepare(folder, plan, case.seed)
         before = _snapshot(folder)
         argv = [a.replace("FOLDER", str(folder)) for a in plan.argv]
+        faults: list[str] = []
         if plan.signals:
-            status, err = _run_signalled(plan, argv, work, folder)
+            status, err, faults = _run_signalled(plan, argv, work, folder)
         else:
             status, err = _run_in_process(plan, argv, work)
         after = _snapshot(folder)
@@ -375,6 +378,7 @@ def run_case(case: FuzzCase) -> dict:
         "lines": len(err.strip().splitlines()),
         "changed": changed + [f"cwd/{name}" for name in stray],
         "lost": lost,
+        "faults": faults,
         "first_line": (err.strip().splitlines() or [""])[0][:300],
     }
 
@@ -414,11 +418,13 @@ def _under_way(proc: subprocess.Popen, folder: Path) -> bool:
     return proc.poll() is None
 
 
-def _run_signalled(plan: Plan, argv: list[str], work: Path, folder: Path) -> tuple[int, str]:
+def _run_signalled(plan: Plan, argv: list[str], work: Path, folder: Path) -> tuple[int, str, list[str]]:
     """`python -m COMMAND` in a session of its own, sent the plan's signals `delay_s` after its work
     began (to its process group or to it alone): its exit status (-9: it had not ended SIGNAL_WAIT_S
-    after the signal, and was killed) and its error output."""
+    after the signal, and was killed), its error output, and what went wrong besides (the signal
+    ignored: exit 0 long after it; a process of its group still running after it ended)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}  # this project's code, whatever the working folder
+    faults = []
     with tempfile.TemporaryFile() as said:
         proc = subprocess.Popen(
             [sys.executable, "-m", plan.command, *argv],
@@ -429,26 +435,55 @@ def _run_signalled(plan: Plan, argv: list[str], work: Path, folder: Path) -> tup
             stderr=said,
             start_new_session=True,
         )
-        if _under_way(proc, folder):
-            try:
-                proc.wait(timeout=plan.delay_s)
-            except subprocess.TimeoutExpired:
-                for i, signum in enumerate(plan.signals):
-                    if i:
-                        time.sleep(0.3)
-                    with contextlib.suppress(ProcessLookupError):
-                        os.killpg(proc.pid, signum) if plan.group else proc.send_signal(signum)
+        sent = _send_signals(proc, plan, folder)
         try:
             status = proc.wait(timeout=SIGNAL_WAIT_S)
         except subprocess.TimeoutExpired:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
             status = -9
-        with contextlib.suppress(ProcessLookupError):  # a worker left behind would be a finding too
+        if sent is not None and status == 0 and time.monotonic() - sent > IGNORED_AFTER_S:
+            faults.append(f"exit 0 {time.monotonic() - sent:.1f} s after the signal: it was ignored")
+        deadline = time.monotonic() + 10.0  # workers leave within seconds of their sweep
+        while _live_in_group(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        if _live_in_group(proc.pid):
+            faults.append(f"processes {_live_in_group(proc.pid)} outlived the command")
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
         said.seek(0)
-        return status, said.read().decode(errors="replace")
+        return status, said.read().decode(errors="replace"), faults
+
+
+def _send_signals(proc: subprocess.Popen, plan: Plan, folder: Path) -> float | None:
+    """Send the plan's signals once the command's work is under way; when the first went (None: the
+    command ended before)."""
+    if not _under_way(proc, folder):
+        return None
+    try:
+        proc.wait(timeout=plan.delay_s)
+        return None
+    except subprocess.TimeoutExpired:
+        pass
+    sent = time.monotonic()
+    for i, signum in enumerate(plan.signals):
+        if i:
+            time.sleep(0.3)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signum) if plan.group else proc.send_signal(signum)
+    return sent
+
+
+def _live_in_group(group: int) -> list[int]:
+    """The processes of a process group that still run (a zombie waiting to be reaped is not one)."""
+    live = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            live.append(int(stat.parent.name))
+    return live
 
 
 def _lost_outputs(plan: Plan, status: int, folder: Path) -> list[str]:
@@ -499,9 +534,13 @@ def _one_line_expected(row: dict) -> bool:
 
 
 def summarise(rows: list[dict]) -> dict:
-    bad = [r for r in rows if r["traceback"] or r["changed"] or r.get("lost") or not _expected_status(r)]
+    bad = [
+        r
+        for r in rows
+        if r["traceback"] or r["changed"] or r.get("lost") or r.get("faults") or not _expected_status(r)
+    ]
     noisy = [r for r in rows if not _one_line_expected(r)]
-    keys = ("seed", "command", "signals", "status", "changed", "lost", "first_line")
+    keys = ("seed", "command", "signals", "status", "changed", "lost", "faults", "first_line")
     return {
         "cases": len(rows),
         "seeds": [rows[0]["seed"], rows[-1]["seed"]] if rows else [],
@@ -514,6 +553,7 @@ def summarise(rows: list[dict]) -> dict:
         "tracebacks": sum(r["traceback"] for r in rows),
         "changed_files": sum(len(r["changed"]) for r in rows),
         "lost_outputs": sum(len(r.get("lost", [])) for r in rows),
+        "signal_faults": sum(len(r.get("faults", [])) for r in rows),
         "not_one_line": len(noisy),
         "findings": [{k: r.get(k) for k in keys} for r in bad][:20],
         "not_one_line_cases": [{k: r[k] for k in ("seed", "command", "lines")} for r in noisy][:10],
