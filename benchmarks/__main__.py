@@ -8,18 +8,19 @@ import argparse
 import importlib
 import inspect
 import json
-import signal
 import sys
-import threading
 from collections.abc import Sequence
 from pathlib import Path
 
 from benchmarks import BENCHMARKS
 from planning.learned.data import DatasetError
+from sim.environments.settings import MAX_STEPS, STEPS_WHY
 from sim.sweeps.runner import add_backend_arguments, backend_from
 from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
-from world.cli import Parser, UsageError
+from world.cli import Parser, UsageError, check_seeds, error, note
+from world.stopping import Stops, command
 
+MAX_JOBS = 100_000  # episodes or seeds of a sweep: its jobs are listed up front
 TABLES = "tables"  # not a benchmark: the command that renders the documents' tables (benchmarks.tables.main)
 
 
@@ -70,9 +71,12 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
             raise UsageError(f"benchmark {args.name!r} takes no --{flag}")
         if name in ("episodes", "seeds", "steps") and value < 2:
             raise UsageError(f"--{name} must be at least 2")
-        if name == "first_seed" and not 0 <= value < 2**63:
-            raise UsageError(f"--first-seed must be a non-negative seed, got {value}")
+        if name in ("episodes", "seeds") and value > MAX_JOBS:
+            raise UsageError(f"--{name} must be at most {MAX_JOBS:,} (a sweep lists its jobs up front)")
+        if name == "steps" and value > MAX_STEPS:
+            raise UsageError(f"--steps must be at most {MAX_STEPS:,} ({STEPS_WHY}), got {value}")
         options[name] = value
+    check_seeds("--first-seed", args.first_seed or 0, args.seeds or 1)
     backend = backend_from(args)
     if "backend" in takes:
         options["backend"] = backend
@@ -87,22 +91,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         from benchmarks.tables import main as tables_main
 
         return tables_main(given[1:])
-    # Ctrl-C stops a sweep and keeps what finished, also when the command was started with SIGINT
-    # ignored (a shell's background job, a harness): as sim.run does, take it back.
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    # A stop signal (Ctrl-C, SIGTERM, SIGHUP) stops a sweep and keeps what finished, also when the
+    # command was started with SIGINT ignored (a shell's background job, a harness): Stops takes it.
     parser = build_parser(BENCHMARKS)
+    with Stops() as stops:
+        try:
+            return _main(parser, given)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, argv: list[str]) -> int:
+    args = None
     try:
-        args = parser.parse_args(given)
+        args = parser.parse_args(argv)
         if args.name not in BENCHMARKS:
             raise UsageError(f"unknown benchmark {args.name!r}; known: {', '.join(BENCHMARKS)}")
         module = importlib.import_module(f"benchmarks.{args.name}")
         figures = module.run(**options_from(args, module))
     except (UsageError, DatasetError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     except (*SWEEP_ERRORS, KeyboardInterrupt) as err:
-        return sweep_stopped(parser.prog, err, args.results)
+        return sweep_stopped(parser.prog, err, None if args is None else args.results)
     if args.json:
         print(json.dumps(figures))
     else:
@@ -112,4 +124,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command(main))

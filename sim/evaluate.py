@@ -33,7 +33,7 @@ from planning.registry import SCHEDULERS
 from sim.environments.by_scenario import exact_voi
 from sim.environments.episode import network_question_set, scenario_question_set
 from sim.environments.scenarios import scenario, scenario_names
-from sim.environments.settings import MAX_VOI_DEPTH, QUESTION_SETS, EpisodeSettings
+from sim.environments.settings import MAX_STEPS, MAX_VOI_DEPTH, QUESTION_SETS, STEPS_WHY, EpisodeSettings
 from sim.sweeps.runner import (
     Backend,
     add_backend_arguments,
@@ -43,10 +43,11 @@ from sim.sweeps.runner import (
 )
 from sim.sweeps.statistics import steps_to_capture
 from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
-from world.cli import Parser, UsageError
+from world.cli import Parser, UsageError, check_seeds, error, note
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder, json_writer
 from world.layout import DEFAULT_QUESTIONS
+from world.stopping import Stops, command
 
 if TYPE_CHECKING:
     from planning.learned.model import CNNVOI
@@ -204,8 +205,9 @@ def trials_from(args: argparse.Namespace) -> list[Trial]:
             raise UsageError(f"{flag} must be at least 1, got {value}")
     if args.trials > MAX_TRIALS:
         raise UsageError(f"--trials must be at most {MAX_TRIALS:,}, got {args.trials}")
-    if not 0 <= args.seed < 2**62:
-        raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.steps > MAX_STEPS:
+        raise UsageError(f"--steps must be at most {MAX_STEPS:,} ({STEPS_WHY}), got {args.steps}")
+    check_seeds("--seed", args.seed, args.trials)
     if args.out is not None and (args.out.suffix != ".json" or not is_folder(args.out.parent)):
         raise UsageError(f"--out {args.out} must be a .json file in an existing folder")
     chosen = scenario(args.scene)
@@ -241,6 +243,15 @@ def check_model(trial: Trial) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    with Stops() as stops:
+        try:
+            return _main(parser, argv)
+        except KeyboardInterrupt:
+            note(parser.prog, "interrupted; no report written")
+            return stops.status
+
+
+def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     try:
         args = parser.parse_args(argv)
         trials = trials_from(args)
@@ -248,7 +259,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_model(trials[0])
         out = PendingFile(args.out) if args.out is not None else None  # unusable: fails now
     except (UsageError, SceneError, ModelError, OutputError) as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        error(parser.prog, err)
         return 2
     try:
         return _evaluate(parser.prog, args, trials, backend, out)
@@ -274,7 +285,7 @@ def _evaluate(
         try:
             out.commit(json_writer(report))
         except OutputError as err:
-            print(f"{prog}: error: {err}", file=sys.stderr)
+            error(prog, err)
             return 1
     if args.json:
         print(json.dumps(report))
@@ -291,4 +302,4 @@ def _evaluate(
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command(main))
