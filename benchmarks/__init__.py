@@ -19,6 +19,7 @@ BENCHMARKS = (
     "questions",
     "scaling",
     "search",
+    "seconds_saved",
     "soak",
     "tuning",
     "voi",
