@@ -612,7 +612,7 @@ def test_a_stop_check_changes_no_number_of_the_exact_voi() -> None:
         (train_main, ["--data", "DATA", "--epochs", str(10**9), "--out", "OUT.pt"], "at most 10,000"),
     ],
     ids=["plan-budget", "plan-simulations", "run-steps", "dataset-steps", "evaluate-steps", "soak-steps",
-         "search-seeds", "tables", "train-epochs"],
+         "search-seeds", "train-epochs"],
 )  # fmt: skip
 def test_budgets_and_counts_have_bounds_that_say_why(
     tmp_path: Path, main: Main, argv: list[str], expected: str, capsys: pytest.CaptureFixture[str]
