@@ -1,50 +1,24 @@
-"""`python -m benchmarks.tables [--check]`: write the measured tables of README.md and docs/RESULTS.md
-from their JSON in docs/.
-
-Each table sits in its document between `<!-- table:NAME -->` and `<!-- /table:NAME -->`; its rows are
-made here from the JSON a named command wrote (`TABLES`: one entry per table), so the text cannot
-drift from the measurement. `--check` changes nothing and exits 1 when a table differs from its JSON
-(the test suite runs the same check).
-"""
+"""The measured tables of README.md and docs/*.md, each made from the JSON a named command wrote (the
+registry that places them is benchmarks/documents/registry.py); `python -m benchmarks tables [--check]`
+rewrites them, or fails where one differs from its JSON."""
 
 from __future__ import annotations
 
-import functools
-import json
-import re
 import sys
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
-from typing import BinaryIO
-
-from world.files import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
-README = ROOT / "README.md"
-RESULTS = "docs/RESULTS.md"
-DOCS = ROOT / "docs" / "benchmarks"
-EVALUATE = ("docs/benchmarks/evaluate_depth1.json", "docs/benchmarks/evaluate_depth3.json")
-GRID = "docs/gridworld/results.json"
-FLEMING_CLOSED_LOOP = tuple(
-    f"docs/benchmarks/{name}.json"
-    for name in (
-        "evaluate_depth1_reward",
-        "evaluate_depth1_shipped_seeds0-30",
-        "evaluate_depth1_shipped_rerun",
-    )
-)
-# the same study on the paper's 100 episodes (seeds 5000-5099), and its networks in the closed loop
-FLEMING_100 = "docs/benchmarks/fleming_reward_100.json"
-FLEMING_CLOSED_LOOP_100 = tuple(
-    f"docs/benchmarks/{name}.json"
-    for name in ("evaluate_depth1_reward_100", "evaluate_depth1_policy_100", "evaluate_depth1")
-)
 
+DASH = "\u2014"  # a figure the JSON does not hold (an em dash)
 LABELS = {
-    "oracle": "oracle (the truth at every step: the limit)",
+    "oracle": "oracle (reference: the truth at every step)",
+    "all-questions": "all-questions (reference: every question answered every period)",
+    "clairvoyant": "clairvoyant (reference: the question the truth says is best)",
     "none": "none (the lone robot)",
     "random": "random question",
+    "lookahead 68 swift": "lookahead, 68 questions, swift moves",
+    "decision 68 swift": "decision, 68 questions, swift moves",
+    "lookahead 68": "lookahead, 68 questions",
     "decision 68": "decision, the testbed's 68 questions",
     "exact 68": "exact, 68 questions",
     "cnn T=1 68": "cnn T=1, 68 questions (fleming68_depth1.pt)",
@@ -54,6 +28,8 @@ LABELS = {
     "random 68": "random, 68 questions",
     "cnn-decision": "cnn-decision (a network of the decision VOI)",
 }
+LONE = "none"  # the search table's rows are paired against the lone robot ...
+ANCHOR = "decision 68"  # ... and against the decision VOI asking the testbed's 68
 
 
 def _interval(values: list[float] | None, digits: int) -> str:
@@ -69,29 +45,87 @@ def _paired(entry: dict | None) -> str:
     )
 
 
-def search_table(figures: dict) -> str:
-    """The search table: one row per scheduler, in the benchmark's order, the default first."""
-    default = figures.get("default_scheduler")
-    best = figures.get("best_baseline")
+def paired_with(figures: dict, row: str, other: str) -> dict | None:
+    """The seed-paired comparison of `row` against `other` (row minus other), whichever order the JSON
+    holds the pair in; None for a row against itself or a pair the JSON lacks."""
+    pairs = figures["paired"]
+    if f"{row} vs {other}" in pairs:
+        return pairs[f"{row} vs {other}"]
+    entry = pairs.get(f"{other} vs {row}")
+    if entry is None:
+        return None
+    low, high = entry["mean_difference_ci95"] or (None, None)
+    turned = None if low is None else [-high, -low]
+    difference = None if entry["mean_difference"] is None else -entry["mean_difference"]
+    return {**entry, "first": row, "second": other, "wins": entry["losses"], "losses": entry["wins"],
+            "mean_difference": difference, "mean_difference_ci95": turned}  # fmt: skip
+
+
+def _short_paired(entry: dict | None) -> str:
+    if not entry or entry.get("mean_difference") is None:
+        return DASH
+    return f"{entry['mean_difference']:+.1f}{_interval(entry['mean_difference_ci95'], 1)}"
+
+
+def _ms(value: float | None) -> str:
+    return DASH if value is None else f"{value:.0f}" if value >= 10 else f"{value:.1f}"
+
+
+def _share(entry: dict) -> str:
+    share = entry.get("share_of_gap")
+    return DASH if share is None else f"{share:.2f}"
+
+
+def _label(figures: dict, name: str, labels: dict[str, str]) -> str:
+    if name == "default":
+        return "**default**" if not labels else f"**default ({figures.get('default_scheduler')})**"
+    return labels.get(name, name)
+
+
+def search_summary_table(figures: dict) -> str:
+    """The README's search table, one row per scheduler in the benchmark's order (the default first):
+    the mean capture step with its 95 % interval, the median, the capture rate, the share of the gap
+    from the lone robot to the clairvoyant it closes, the seed-paired mean difference against the lone
+    robot and against `decision 68`, and the median decision time."""
     head = (
-        "| scheduler | mean capture step [95 %] | x oracle | median | capture rate | decision ms "
-        "(median / p95) | vs none: mean difference [95 %] (wins/losses, sign test) | vs best baseline"
-        f" ({best}) | questions per episode |\n|---|---|---|---|---|---|---|---|---|"
+        f"| row | mean step [95 %] | median | caught | gap closed | vs {LONE} [95 %] | vs {ANCHOR} [95 %] "
+        "| ms |\n|---|---|---|---|---|---|---|---|"
     )
     rows = []
     for name, entry in figures["schedulers"].items():
-        label = LABELS.get(name, name)
-        if name == "default":
-            label = f"**default ({default})**"
+        ms = entry["decision_ms"]["median"]
+        rows.append(
+            f"| {_label(figures, name, {})} | {entry['mean_capture_step']:.1f}"
+            f"{_interval(entry['mean_capture_step_ci95'], 1)} | {entry['median_capture_step']:g} "
+            f"| {entry['capture_rate']:.2f} | {_share(entry)} "
+            f"| {_short_paired(paired_with(figures, name, LONE))} "
+            f"| {_short_paired(paired_with(figures, name, ANCHOR))} | {_ms(ms)} |"
+        )
+    return "\n".join([head, *rows])
+
+
+def search_table(figures: dict) -> str:
+    """docs/search.md's search table: every figure of a row, the paired columns with their seeds won and
+    lost and the sign test."""
+    best = figures.get("best_baseline")
+    head = (
+        "| scheduler | mean capture step [95 %] | x oracle | median | capture rate | gap closed "
+        f"| decision ms (median / p95) | vs {LONE}: mean difference [95 %] (wins/losses, sign test) "
+        f"| vs {ANCHOR} | vs best baseline ({best}) | questions per episode |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    rows = []
+    for name, entry in figures["schedulers"].items():
         times = entry["decision_ms"]
         ms = "-" if times["median"] is None else f"{times['median']:.1f} / {times['p95']:.1f}"
-        table = figures["table"][name]
         ratio = "-" if entry["ratio_to_oracle"] is None else f"{entry['ratio_to_oracle']:.2f}"
         rows.append(
-            f"| {label} | {entry['mean_capture_step']:.1f}{_interval(entry['mean_capture_step_ci95'], 1)} "
-            f"| {ratio} | {entry['median_capture_step']:.1f} | {entry['capture_rate']:.2f} | {ms} "
-            f"| {_paired(entry.get('vs_none'))} | {_paired(entry.get('vs_best_baseline'))} "
-            f"| {table['questions_per_episode']:.1f} |"
+            f"| {_label(figures, name, LABELS)} | {entry['mean_capture_step']:.1f}"
+            f"{_interval(entry['mean_capture_step_ci95'], 1)} | {ratio} | {entry['median_capture_step']:.1f} "
+            f"| {entry['capture_rate']:.2f} | {_share(entry)} | {ms} "
+            f"| {_paired(paired_with(figures, name, LONE))} | {_paired(paired_with(figures, name, ANCHOR))} "
+            f"| {_paired(entry.get('vs_best_baseline'))} "
+            f"| {figures['table'][name]['questions_per_episode']:.1f} |"
         )
     return "\n".join([head, *rows])
 
@@ -365,90 +399,11 @@ def fleming_closed_loop_table(*runs: dict) -> str:
     return "\n".join([head, *rows])
 
 
-@dataclass(frozen=True)
-class Table:
-    """One measured table: where it sits, the JSON it is made from and the function that writes it."""
-
-    name: str
-    document: str  # relative to the repository
-    sources: tuple[str, ...]  # the JSON, relative to the repository; the renderer takes one dict each
-    make: Callable[..., str]
-
-
-TABLES: list[Table] = [
-    Table("search", "README.md", ("docs/benchmarks/search.json",), search_table),
-    Table("formulations", RESULTS, ("docs/benchmarks/cnn.json",), formulations_table),
-    Table("evaluation", RESULTS, EVALUATE, evaluation_table),
-    Table("evaluation-baselines", RESULTS, EVALUATE, evaluation_baselines_table),
-    Table("datasize", RESULTS, ("docs/benchmarks/cnn.json",), datasize_table),
-    Table("gridworld-heldout", RESULTS, (GRID,), grid_heldout_table),
-    Table("gridworld-datasize", RESULTS, (GRID,), grid_datasize_table),
-    Table("gridworld-agreement", RESULTS, (GRID,), grid_agreement_table),
-    Table("gridworld-loop", RESULTS, (GRID,), grid_loop_table),
-    Table("gridworld-paired", RESULTS, (GRID,), grid_paired_table),
-    Table("fleming-reward", RESULTS, ("docs/benchmarks/fleming_reward.json",), fleming_reward_table),
-    Table(
-        "fleming-reward-runs", RESULTS, ("docs/benchmarks/fleming_reward.json",), fleming_reward_runs_table
-    ),
-    Table("fleming-reward-closed-loop", RESULTS, FLEMING_CLOSED_LOOP, fleming_closed_loop_table),
-    Table("fleming-reward-100", RESULTS, (FLEMING_100,), fleming_reward_table),
-    Table("fleming-reward-runs-100", RESULTS, (FLEMING_100,), fleming_reward_runs_table),
-    Table("fleming-reward-closed-loop-100", RESULTS, FLEMING_CLOSED_LOOP_100, fleming_closed_loop_table),
-]
-DOCUMENTS = tuple(dict.fromkeys(t.document for t in TABLES))
-
-
-def _pattern(name: str) -> re.Pattern[str]:
-    return re.compile(rf"(<!-- table:{re.escape(name)} -->\n)(.*?)(<!-- /table:{re.escape(name)} -->)", re.S)
-
-
-def _replacement(table: str) -> Callable[[re.Match[str]], str]:
-    return lambda match: match.group(1) + table + "\n" + match.group(3)
-
-
-def _write_text(stream: BinaryIO, text: str) -> None:
-    stream.write(text.encode())
-
-
-def render(text: str, document: str = "README.md", root: Path = ROOT) -> str:
-    """`text` (the document `document`) with every table of it replaced by the one made from its JSON
-    (read under `root`)."""
-    for table in (t for t in TABLES if t.document == document):
-        made = table.make(*(json.loads((root / source).read_text()) for source in table.sources))
-        text, count = _pattern(table.name).subn(_replacement(made), text)
-        if count != 1:
-            raise ValueError(
-                f"{document} must hold the table {table.name!r} once between its markers, not {count}"
-            )
-    return text
-
-
 def main(argv: list[str] | None = None, root: Path = ROOT) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    stale = []
-    for document in DOCUMENTS:
-        path = root / document
-        try:
-            text = path.read_text()
-            new = render(text, document, root)
-        except (
-            OSError,
-            ValueError,
-            KeyError,
-            TypeError,
-        ) as err:  # a missing or malformed JSON, a marker lost
-            print(f"python -m benchmarks.tables: error: {err}", file=sys.stderr)
-            return 2
-        if new == text:
-            continue
-        stale.append(document)
-        if "--check" not in args:
-            write_atomic(path, functools.partial(_write_text, text=new))
-    if "--check" in args and stale:
-        message = f"tables in {', '.join(stale)} differ from their JSON: run python -m benchmarks.tables"
-        print(message, file=sys.stderr)
-        return 1
-    return 0
+    """`python -m benchmarks tables [--check]` (benchmarks.documents.command.main)."""
+    from benchmarks.documents.command import main as documents_main
+
+    return documents_main(argv, root)
 
 
 if __name__ == "__main__":
