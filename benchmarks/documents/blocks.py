@@ -13,6 +13,8 @@ from pathlib import Path
 KINDS = ("table", "text", "figure")
 WIDTH = 100  # the columns a generated paragraph is filled to (the README allows 110)
 MARKER = re.compile(r"<!-- (/?)([a-z]+):([A-Za-z0-9_.+-]+) -->")
+CODE = re.compile(r"`[^`]*`")  # a code span is never split across lines
+KEEP = "\x00"  # a space inside a code span while a paragraph is filled
 IMAGE = re.compile(r"!\[[^\]]*\]\(([^)\s]+)\)")
 
 
@@ -117,7 +119,7 @@ def prose(*paragraphs: str, width: int = WIDTH) -> str:
     '- ' is a bullet (hanging indent) and joins the bullets before it in one list."""
     out: list[str] = []
     for paragraph in paragraphs:
-        words = " ".join(paragraph.split())
+        words = CODE.sub(lambda m: m.group(0).replace(" ", KEEP), " ".join(paragraph.split()))
         bullet = words.startswith("- ")
         filled = textwrap.fill(
             words[2:] if bullet else words,
@@ -126,7 +128,7 @@ def prose(*paragraphs: str, width: int = WIDTH) -> str:
             subsequent_indent="  " if bullet else "",
             break_long_words=False,
             break_on_hyphens=False,
-        )
+        ).replace(KEEP, " ")
         if out:
             out.append("\n" if bullet and out[-1].startswith("- ") else "\n\n")
         out.append(filled)

@@ -4,6 +4,7 @@ function that makes it (one entry per block; a page's own blocks are listed by i
 from __future__ import annotations
 
 from benchmarks import tables
+from benchmarks.documents import benchmarks_page, person_page, search_page
 from benchmarks.documents.blocks import Block
 
 README = "README.md"
@@ -49,3 +50,54 @@ TABLES = [
 ]
 
 BLOCKS: list[Block] = [*TABLES]
+
+
+def _text(name: str, document: str, sources: tuple[str, ...], make: object) -> Block:
+    return Block("text", name, document, sources, make)  # type: ignore[arg-type]
+
+
+BLOCKS += [
+    _text("search-runs", README, (SEARCH,), search_page.runs),
+    _text("search-notes", README, (SEARCH,), search_page.notes),
+]
+
+SEARCH_PAGE = "docs/search.md"
+BELIEF_TURN = "docs/benchmarks/belief_keep_clear_turn.json"
+BELIEF_AFTER = "docs/benchmarks/belief_close_range_after.json"
+BLOCKS += [
+    _text("search-method", SEARCH_PAGE, (SEARCH,), search_page.method),
+    _table("search-full", SEARCH_PAGE, (SEARCH,), tables.search_table),
+    _text("search-findings", SEARCH_PAGE, (SEARCH,), search_page.findings),
+    _text("search-keep-clear", SEARCH_PAGE, (SEARCH, BELIEF_TURN, BELIEF_AFTER), search_page.keep_clear),
+    _text("search-oracle-seeds", SEARCH_PAGE, (SEARCH,), search_page.oracle_seeds),
+    _text(
+        "search-decision-timing",
+        SEARCH_PAGE,
+        (SEARCH, "docs/benchmarks/search_decision_quiet.json"),
+        search_page.decision_timing,
+    ),
+    _text("search-cnn-decision", SEARCH_PAGE, ("docs/benchmarks/decision_cnn.json",), search_page.cnn_decision_data),
+    _text("search-cnn-decision-loop", SEARCH_PAGE, (SEARCH,), search_page.cnn_decision_loop),
+    _text("search-plan", SEARCH_PAGE, (SEARCH, "docs/benchmarks/plan.json"), search_page.plan_results),
+]
+
+BENCHMARKS_PAGE = "docs/benchmarks.md"
+BLOCKS += [
+    _text("usage-summary", "docs/usage.md", (SEARCH,), search_page.summary_line),
+    Block("figure", "web-page", person_page.PAGE, ("docs/benchmarks/web.json",), person_page.screenshot),
+    _text("web", person_page.PAGE, ("docs/benchmarks/web.json",), person_page.web),
+    _text("web-flood", person_page.PAGE, ("docs/benchmarks/web_flood.json",), person_page.web_flood),
+    _table("benchmarks", BENCHMARKS_PAGE, benchmarks_page.BENCHMARK_SOURCES, benchmarks_page.benchmarks_table),
+    _text(
+        "search-rerun",
+        BENCHMARKS_PAGE,
+        ("docs/benchmarks/search_after_moves_seeds0-19.json", SEARCH),
+        benchmarks_page.search_rerun,
+    ),
+    _text(
+        "belief-rerun",
+        BENCHMARKS_PAGE,
+        ("docs/benchmarks/belief_after_moves.json", BELIEF_TURN),
+        benchmarks_page.belief_rerun,
+    ),
+]
