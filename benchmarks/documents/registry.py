@@ -4,7 +4,7 @@ function that makes it (one entry per block; a page's own blocks are listed by i
 from __future__ import annotations
 
 from benchmarks import tables
-from benchmarks.documents import benchmarks_page, person_page, search_page
+from benchmarks.documents import benchmarks_page, estimation_page, guards_page, person_page, search_page
 from benchmarks.documents.blocks import Block
 
 README = "README.md"
@@ -100,4 +100,52 @@ BLOCKS += [
         ("docs/benchmarks/belief_after_moves.json", BELIEF_TURN),
         benchmarks_page.belief_rerun,
     ),
+]
+
+ESTIMATION = "docs/benchmarks/estimation.json"
+QUESTIONS = "docs/benchmarks/questions.json"
+MOTION = "docs/benchmarks/motion.json"
+BELIEF_BEFORE_FIT, BELIEF_AFTER_FIT = "docs/benchmarks/belief_before.json", "docs/benchmarks/belief_after.json"
+BELIEF_BEFORE = "docs/benchmarks/belief_close_range_before.json"
+E = estimation_page
+BLOCKS += [
+    _text("estimation-costs", E.PAGE, (ESTIMATION,), E.costs),
+    _text("question-peaks", E.PAGE, (QUESTIONS,), E.question_peaks),
+    Block("figure", "questions", E.PAGE, (QUESTIONS,), E.question_images),
+    _text("detector", E.PAGE, (ESTIMATION,), E.detector),
+    _text("close-range", E.PAGE, ("docs/benchmarks/close_range.json",), E.close_range),
+    _text("motion-measured", E.PAGE, (MOTION,), E.motion_measured),
+    _text("motion-fit", E.PAGE, (MOTION,), E.motion_fit),
+    _text("belief-before-after-runs", E.PAGE, (BELIEF_BEFORE_FIT, BELIEF_AFTER_FIT), E.before_after_runs),
+    _table("belief-before-after", E.PAGE, (BELIEF_BEFORE_FIT, BELIEF_AFTER_FIT), E.before_after),
+    _text("belief-before-after", E.PAGE, (BELIEF_AFTER_FIT,), E.before_after_notes),
+    Block("figure", "reliability-before", E.PAGE, (BELIEF_BEFORE_FIT,), E.reliability_before),
+    _text("calibration", E.PAGE, (BELIEF_AFTER, BELIEF_BEFORE), E.calibration),
+    Block("figure", "reliability", E.PAGE, (BELIEF_AFTER,), E.reliability),
+]
+
+G = guards_page
+GUARDS_40, GUARDS_100 = "docs/benchmarks/guards.json", "docs/benchmarks/guards_seeds0-99.json"
+SHIFTS = "docs/benchmarks/guards_with_shifts.json"
+SHIFTS_VALIDATION = "docs/benchmarks/guards_hypotheses_validation.json"
+PRIOR_COIN = "docs/benchmarks/guards_prior_coin_seeds0-99.json"
+PRIOR_VALIDATION = "docs/benchmarks/guards_prior_validation.json"
+COST = "docs/benchmarks/guards_cost.json"
+BLOCKS += [
+    _text("guards-hypotheses-validation", G.PAGE, (SHIFTS_VALIDATION,), G.validation),
+    _table("guards-hypotheses", G.PAGE, (GUARDS_40, SHIFTS), G.hypotheses),
+    _text("guards-hypotheses-verdict", G.PAGE, (GUARDS_40, SHIFTS), G.hypotheses_verdict),
+    _text("guards-long-search", G.PAGE, (SHIFTS_VALIDATION,), G.long_search),
+    _text("guards-prior-intro", G.PAGE, (GUARDS_40,), G.prior_intro),
+    _text("guards-prior-validation", G.PAGE, (PRIOR_VALIDATION,), G.prior_validation),
+    _table("guards-prior", G.PAGE, (GUARDS_100, PRIOR_COIN), G.prior),
+    _text("guards-prior-result", G.PAGE, (GUARDS_100, PRIOR_COIN, PRIOR_VALIDATION), G.prior_result),
+    _text("guards-model-reading", G.PAGE, (GUARDS_100,), G.model_reading),
+    _table("guards-seeds0-39", G.PAGE, (GUARDS_40,), G.block),
+    _text("guards-hundred", G.PAGE, (GUARDS_40, GUARDS_100), G.hundred_intro),
+    _table("guards-seeds0-99", G.PAGE, (GUARDS_100,), G.block),
+    _text("guards-cost-intro", G.PAGE, (COST,), G.cost_intro),
+    _table("guards-cost", G.PAGE, (COST,), G.cost_table),
+    _text("guards-cost-notes", G.PAGE, (COST, GUARDS_40), G.cost_notes),
+    _text("guards-figures", G.PAGE, (GUARDS_40, GUARDS_100), G.figures_say),
 ]
