@@ -121,6 +121,7 @@ def prose(*paragraphs: str, width: int = WIDTH) -> str:
     for paragraph in paragraphs:
         words = CODE.sub(lambda m: m.group(0).replace(" ", KEEP), " ".join(paragraph.split()))
         bullet = words.startswith("- ")
+        words = words.replace(" - ", f"{KEEP}-{KEEP}")  # no line of the paragraph starts a list
         filled = textwrap.fill(
             words[2:] if bullet else words,
             width,

@@ -4,7 +4,16 @@ function that makes it (one entry per block; a page's own blocks are listed by i
 from __future__ import annotations
 
 from benchmarks import tables
-from benchmarks.documents import benchmarks_page, estimation_page, guards_page, person_page, search_page
+from benchmarks.documents import (
+    benchmarks_page,
+    estimation_page,
+    guards_page,
+    gridworld_page,
+    person_page,
+    results_page,
+    scaling_page,
+    search_page,
+)
 from benchmarks.documents.blocks import Block
 
 README = "README.md"
@@ -149,3 +158,70 @@ BLOCKS += [
     _text("guards-cost-notes", G.PAGE, (COST, GUARDS_40), G.cost_notes),
     _text("guards-figures", G.PAGE, (GUARDS_40, GUARDS_100), G.figures_say),
 ]
+
+S = scaling_page
+SCALING = "docs/benchmarks/scaling.json"
+VOI_QUIET = "docs/benchmarks/voi_after.json"
+EVALUATE68 = ("docs/benchmarks/evaluate68_depth1.json", "docs/benchmarks/evaluate68_depth2.json")
+BLOCKS += [
+    _text("scaling-intro", S.PAGE, (SCALING, VOI_QUIET), S.scaling_intro),
+    _table("scaling", S.PAGE, (SCALING,), S.scaling_table),
+    _text("scaling-notes", S.PAGE, (SCALING,), S.scaling_notes),
+    Block("figure", "scaling", S.PAGE, (SCALING,), S.scaling_figure),
+    _text("voi-testbed", S.PAGE, ("docs/benchmarks/voi_testbed.json", SCALING), S.voi_testbed),
+    _text("voi-paper-batched", S.PAGE, ("docs/benchmarks/voi_paper_with_batched.json", VOI_QUIET), S.voi_paper),
+    _text("questions68", S.PAGE, ("docs/benchmarks/search_questions68.json",), S.questions68),
+    _table("evaluate68", S.PAGE, EVALUATE68, S.evaluate68),
+    _text(
+        "finetune",
+        S.PAGE,
+        ("docs/benchmarks/fleming68_search_finetune.json", "docs/benchmarks/evaluate68_depth1_finetuned.json",
+         EVALUATE68[0]),
+        S.finetune,
+    ),
+    _text("targets68", S.PAGE, (*EVALUATE68, SCALING), S.targets68),
+    _text("networks68-loop", S.PAGE, (SEARCH,), S.networks68_loop),
+    _text("reward68", S.PAGE, ("docs/benchmarks/evaluate68_depth1_reward.json",), S.reward68),
+]
+
+R, W = results_page, gridworld_page
+D1, D3 = EVALUATE
+QUIET = ("docs/benchmarks/evaluate_depth1_quiet_2026-12-14.json", "docs/benchmarks/evaluate_depth3_quiet_2026-12-14.json")
+SEARCH40 = "docs/benchmarks/search_seeds40.json"
+BLOCKS += [
+    _text("study-split", RESULTS, (CNN,), R.study_split),
+    _text("study-notes", RESULTS, (CNN,), R.study_notes),
+    _text(
+        "closed-loop-runs",
+        RESULTS,
+        (*EVALUATE, "docs/benchmarks/evaluate_depth1_before_close_range.json",
+         "docs/benchmarks/evaluate_depth3_before_close_range.json", "docs/benchmarks/evaluate_depth3_seeds0-19.json"),
+        R.closed_loop_runs,
+    ),
+    _text("closed-loop-notes", RESULTS, (*EVALUATE, "docs/benchmarks/evaluate_depth3_seeds0-19.json"), R.closed_loop_notes),
+    _table(
+        "targets",
+        RESULTS,
+        (*EVALUATE, SEARCH40, EVALUATE68[0], "docs/benchmarks/evaluate68_depth1_finetuned.json"),
+        R.targets,
+    ),
+    _text("earlier", RESULTS, (*QUIET, SEARCH40, CNN), R.earlier),
+    _text("comparison-split", RESULTS, (FLEMING_REWARD,), R.comparison_split),
+    _text("comparison20", RESULTS, (FLEMING_REWARD, *FLEMING_CLOSED_LOOP), R.comparison20),
+    _text("comparison-split-100", RESULTS, (FLEMING_100,), R.comparison_split),
+    _text("comparison100", RESULTS, (FLEMING_100, *FLEMING_CLOSED_LOOP_100), R.comparison100),
+    Block("figure", "datasize", RESULTS, (CNN,), R.datasize_figure),
+    _text("gridworld-study", RESULTS, (GRID,), W.study),
+    _text("gridworld-labels", RESULTS, (GRID,), W.labels),
+    _text("gridworld-agreement", RESULTS, (GRID,), W.agreement_intro),
+    _text("gridworld-agreement-notes", RESULTS, (GRID,), W.agreement_notes),
+    _text("gridworld-amdp", RESULTS, (GRID,), W.amdp),
+    _text("gridworld-loop", RESULTS, (GRID,), W.loop_intro),
+    Block("figure", "gridworld", RESULTS, (GRID,), W.figures),
+    _table("gridworld-paper", RESULTS, (GRID, CNN), W.paper_table),
+    _text("gridworld-targets", RESULTS, (GRID,), W.targets),
+    _text("gridworld-amdp-discussion", RESULTS, (GRID,), W.amdp_discussion),
+]
+BLOCKS.append(
+    _text("learned-summary", "docs/learned.md", (*EVALUATE, QUIET[1], FLEMING_100, FLEMING_REWARD), R.learned_summary)
+)
