@@ -6,8 +6,6 @@ same answers teach where the robber's cells are known (the bound on what the fil
 
 from __future__ import annotations
 
-import json
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -454,35 +452,9 @@ def hypotheses_comparison(
     return rows
 
 
-PAGE = Path(__file__).resolve().parent.parent / "docs" / "guards.md"
-
-
-def markers(name: str = "guards.json") -> tuple[str, str]:
-    """The comments of docs/guards.md around the block made from docs/benchmarks/`name`."""
-    return (
-        "<!-- guards table: made by benchmarks/guards.py table() and targets() from "
-        f"docs/benchmarks/{name} -->",
-        f"<!-- end of the guards table from {name} -->",
-    )
-
-
 def page_block(figures: dict) -> str:
-    """What docs/guards.md holds between a pair of markers: the seeds, the table and the targets."""
+    """What docs/guards.md holds of one run (the block benchmarks/documents renders from its JSON): the
+    seeds, the table and the targets."""
     first, seeds = figures["first_seed"], figures["seeds"]
     head = f"Seeds {first}-{first + seeds - 1} ({seeds} per row), at most {figures['steps']} steps."
     return "\n".join([head, "", *table(figures), "", *targets(figures), "", *reading_table(figures)])
-
-
-def write_page(figures: dict, name: str = "guards.json", page: Path = PAGE) -> None:
-    """Replace the block between the markers for docs/benchmarks/`name` with the one made from
-    `figures`."""
-    begin, end = markers(name)
-    text = page.read_text()
-    before, rest = text.split(begin, 1)
-    _, after = rest.split(end, 1)
-    page.write_text(f"{before}{begin}\n{page_block(figures)}\n{end}{after}")
-
-
-if __name__ == "__main__":  # python -m benchmarks.guards docs/benchmarks/NAME.json ...: the page's blocks
-    for path in map(Path, sys.argv[1:]):
-        write_page(json.loads(path.read_text()), path.name)

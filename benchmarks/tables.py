@@ -54,8 +54,8 @@ def paired_with(figures: dict, row: str, other: str) -> dict | None:
     entry = pairs.get(f"{other} vs {row}")
     if entry is None:
         return None
-    low, high = entry["mean_difference_ci95"] or (None, None)
-    turned = None if low is None else [-high, -low]
+    ci = entry["mean_difference_ci95"]
+    turned = None if ci is None else [-ci[1], -ci[0]]
     difference = None if entry["mean_difference"] is None else -entry["mean_difference"]
     return {**entry, "first": row, "second": other, "wins": entry["losses"], "losses": entry["wins"],
             "mean_difference": difference, "mean_difference_ci95": turned}  # fmt: skip

@@ -23,6 +23,7 @@ from sim.run import main
 from world.scenes import Scene
 
 DATA = Path(__file__).resolve().parent / "data"
+PAGE = DATA.parent.parent / "docs" / "guards.md"  # its blocks are made by benchmarks/documents from the JSON
 IN_KITCHEN = (-5.0, 2.6)  # well inside the kitchen: 'inside the kitchen' holds with p ~ 1
 IN_LIBRARY = (2.0, -2.6)  # ... and does not hold at all
 
@@ -175,7 +176,7 @@ def test_the_gymnasium_env_takes_a_guard_and_reports_the_trust() -> None:
 
 
 def test_the_guards_page_is_made_from_its_json() -> None:
-    from benchmarks.guards import PAGE, page_block
+    from benchmarks.guards import page_block
 
     figures = json.loads((DATA.parent.parent / "docs" / "benchmarks" / "guards.json").read_text())
     assert page_block(figures) in PAGE.read_text()
@@ -185,7 +186,7 @@ def test_the_guards_page_is_made_from_its_json() -> None:
 
 
 def test_the_hypotheses_comparison_on_the_page_is_made_from_its_json() -> None:
-    from benchmarks.guards import PAGE, hypotheses_comparison
+    from benchmarks.guards import hypotheses_comparison
 
     bench = DATA.parent.parent / "docs" / "benchmarks"
     adopted = json.loads((bench / "guards.json").read_text())
@@ -200,7 +201,6 @@ def test_the_hypotheses_comparison_on_the_page_is_made_from_its_json() -> None:
 
 def test_the_hypotheses_validation_on_the_page_is_its_json() -> None:
     """docs/guards.md's account of the validation run: how many profiles each set won, from its JSON."""
-    from benchmarks.guards import PAGE
 
     figures = json.loads(
         (DATA.parent.parent / "docs" / "benchmarks" / "guards_hypotheses_validation.json").read_text()
@@ -218,14 +218,16 @@ def test_the_hypotheses_validation_on_the_page_is_its_json() -> None:
     )
     covers = (careful[0]["coverage_90"], careful[1]["coverage_90"])
     assert f"(all but the careful guard: {covers[0]:.3f} against {covers[1]:.3f})" in text
-    assert f"({eight['mean_reliability_error']:.3f} against {six['mean_reliability_error']:.3f}," in text
+    assert (
+        f"was {eight['mean_reliability_error']:.3f} against {six['mean_reliability_error']:.3f}, over" in text
+    )
 
 
 def test_the_hundred_seed_run_on_the_page_is_its_json_and_extends_the_forty() -> None:
     """docs/guards.md's seeds 0-99 block is made from its JSON, whose first 40 seeds are the 40-seed
     run episode for episode; and the page's account of it (the learning's cost seed by seed, what
     the answers teach with the cells known) is those figures."""
-    from benchmarks.guards import PAGE, page_block
+    from benchmarks.guards import page_block
     from sim.sweeps.statistics import paired_comparison
 
     bench = DATA.parent.parent / "docs" / "benchmarks"
@@ -252,15 +254,15 @@ def test_the_hundred_seed_run_on_the_page_is_its_json_and_extends_the_forty() ->
     on, off = hundred["profiles"]["model"], hundred["no_learning"]["model"]
     ratio = on["mean_steps_censored"] / off["mean_steps_censored"] - 1.0
     assert (
-        f"{on['mean_steps_censored']:.2f} against {off['mean_steps_censored']:.2f} ({100 * ratio:.1f} %)"
-        in text
+        f"is {on['mean_steps_censored']:.2f} steps with the learning against "
+        f"{off['mean_steps_censored']:.2f} without ({100 * ratio:.1f} %;" in text
     )
     known = {
         name: [f["profiles"][name]["known_cells_after_answers_median"] for f in (forty, hundred)]
         for name in ("liar", "yes-sayer")
     }
     liar, yes_sayer = known["liar"], known["yes-sayer"]
-    assert f"learn the liar to {liar[0]:.3f} after ten answers (seeds 0-39; {liar[1]:.3f} on 0-99)" in text
+    assert f"learn the liar to {liar[0]:.3f} ({liar[1]:.3f}) after ten answers" in text
     assert f"the six hypotheses learn {yes_sayer[0]:.3f} ({yes_sayer[1]:.3f})" in text
 
 
@@ -282,7 +284,7 @@ def test_the_share_of_question_periods_asked_by_hand() -> None:
 def test_the_prior_tried_on_the_page_is_its_json() -> None:
     """docs/guards.md's comparison of the default prior with coin+ on seeds 0-99 is made from the two
     JSONs, which differ only where the learning is on; and the validation's account is its JSON."""
-    from benchmarks.guards import PAGE, hypotheses_comparison, targets
+    from benchmarks.guards import hypotheses_comparison, targets
 
     bench = DATA.parent.parent / "docs" / "benchmarks"
     adopted = json.loads((bench / "guards_seeds0-99.json").read_text())
@@ -297,7 +299,7 @@ def test_the_prior_tried_on_the_page_is_its_json() -> None:
     on, off = tried["profiles"]["model"], tried["no_learning"]["model"]
     cost = 100 * (on["mean_steps_censored"] / off["mean_steps_censored"] - 1.0)
     assert f"the model guard pays {cost:.1f} %" in text
-    assert missed == [4, 9] and "nine targets are missed instead of four" in text
+    assert missed == [4, 9] and "Nine targets are missed instead of four" in text
     validation = json.loads((bench / "guards_prior_validation.json").read_text())["results"]
     five = ("model", "coin", "liar", "careless", "yes-sayer")
     steps = {k: [validation[k][p]["mean_steps_censored"] for p in five] for k in validation}
@@ -325,7 +327,6 @@ def test_a_question_that_costs_more_than_any_is_worth_is_never_asked() -> None:
 
 
 def test_the_question_cost_table_on_the_page_is_its_json() -> None:
-    from benchmarks.guards import PAGE
     from benchmarks.guards_cost import table
 
     figures = json.loads((DATA.parent.parent / "docs" / "benchmarks" / "guards_cost.json").read_text())

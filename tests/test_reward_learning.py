@@ -175,14 +175,13 @@ def test_class_edges_that_do_not_make_62_increasing_classes_are_refused() -> Non
 
 
 def test_the_results_tables_of_the_comparison_match_their_json() -> None:
-    from benchmarks.tables import RESULTS, ROOT, render
+    """docs/RESULTS.md's comparison table is the block made from fleming_reward.json (its shipped-network
+    and baseline rows included)."""
+    from benchmarks.documents.registry import BLOCKS
 
-    text = (ROOT / RESULTS).read_text()
-    assert render(text, RESULTS) == text, (
-        "a RESULTS.md table differs from its JSON: python -m benchmarks.tables"
-    )
-    start = text.index("<!-- table:fleming-reward -->")
-    row = text.index("| baseline: most-mass |", start)
-    end = text.index("\n", row)
-    edited = text[:row] + "| baseline: most-mass | 0.999 |" + text[end:]
-    assert edited != text and render(edited, RESULTS) == text  # a figure edited by hand is put back
+    root = Path(__file__).resolve().parent.parent
+    (block,) = [b for b in BLOCKS if b.marker == "table:fleming-reward"]
+    made = block.render(lambda source: json.loads((root / source).read_text()))
+    text = (root / block.document).read_text()
+    assert made in text
+    assert "| the shipped `fleming_depth1.pt` |" in made and "| baseline: most-mass |" in made

@@ -9,8 +9,10 @@ from benchmarks.documents.blocks import prose, table
 def world_cell(w: dict) -> str:
     render = " / ".join(f"{ms:.1f}" for ms in w["render_ms"].values())
     return (
-        f"physics step {w['physics_step_ms']:.2f} ms, world step {w['world_step_ms']:.2f} ms, cop camera render "
-        f"{render} ms at {' / '.join(w['render_ms'])}, MPC solve median {w['mpc_solve_ms_median']:.2f} ms and "
+        f"physics step {w['physics_step_ms']:.2f} ms, world step {w['world_step_ms']:.2f} ms, cop camera "
+        "render "
+        f"{render} ms at {' / '.join(w['render_ms'])}, MPC solve median {w['mpc_solve_ms_median']:.2f} ms "
+        "and "
         f"p95 {w['mpc_solve_ms_p95']:.2f} ms, {w['goals_reached']} of {w['goals_total']} goals reached, "
         f"{w['collisions']} collisions"
     )
@@ -38,7 +40,8 @@ def voi_testbed_cell(v: dict) -> str:
         f"the same decision with the testbed's {v['n_questions']} questions, CPU time on a busy machine: the "
         f"batched kernel T=1 {v['T1_cpu_ms']:.2f} ms, T=2 {v['T2_cpu_ms']:.0f} ms, T=3 "
         f"{v['T3_cpu_ms'] / 1000:.2f} s (pruned: {100 * v['T3_evaluated_fraction']:.0f} % of the sequences "
-        f"evaluated); planning.voi.exact's T=1 {v['before_T1_cpu_ms']:.2f} ms, T=2 {v['before_T2_cpu_ms']:.0f} "
+        f"evaluated); planning.voi.exact's T=1 {v['before_T1_cpu_ms']:.2f} ms, T=2 "
+        f"{v['before_T2_cpu_ms']:.0f} "
         f"ms, T=3 about {v['before_T3_cpu_ms_estimated'] / 1000:.0f} s (estimated; [Exact VOI past 16 "
         "questions](voi_scaling.md))"
     )
@@ -55,11 +58,16 @@ def loop_cell(loop: dict) -> str:
 
 
 def env_cell(env: dict) -> str:
-    fresh, repeat, rate = env["resets_match_fresh_builds"], env["repeated_run_identical"], env["env_steps_per_s"]
+    fresh, repeat, rate = (
+        env["resets_match_fresh_builds"],
+        env["repeated_run_identical"],
+        env["env_steps_per_s"],
+    )
     same = "identical" if fresh["identical"] else "not identical"
     return (
         f"environment built in {env['build_ms'] / 1000:.1f} s (mostly the motion model), first reset "
-        f"{env['first_reset_ms']:.1f} ms, later resets {env['reset_ms']:.1f} ms (median); {fresh['episodes']} "
+        f"{env['first_reset_ms']:.1f} ms, later resets {env['reset_ms']:.1f} ms (median); "
+        f"{fresh['episodes']} "
         f"episodes of {fresh['steps']} steps after resets of one environment {same} to as many freshly "
         f"built ones, and a {repeat['steps']}-step run repeated with one seed "
         f"{'identical' if repeat['identical'] else 'not identical'}; {rate['without_info_voi']:.1f} question "
@@ -88,9 +96,11 @@ def soak_cell(s: dict) -> str:
         f"Measured at {s['steps']:,} steps with {s['scheduler']}, T={s['horizon']} (the default then): "
         f"`nan_count` {s['nan_count']}, resident memory {s['rss_mb_at_1000']:.1f} MB at step 1,000 and "
         f"{s['rss_mb_at_10000']:.1f} MB at {s['steps']:,} (+{s['rss_growth_mb']:.1f} MB), "
-        f"{s['steps_per_s_first_1000']:.1f} steps/s over the first 1,000 and {s['steps_per_s_last_1000']:.1f} "
+        f"{s['steps_per_s_first_1000']:.1f} steps/s over the first 1,000 and "
+        f"{s['steps_per_s_last_1000']:.1f} "
         f"over the last 1,000; MPC fallbacks: {mpc['ipopt']} IPOPT solves, {mpc['previous_plan']} to the "
-        f"previous plan, {mpc['stop']} to a stop; {s['collisions']} collisions (obstacle {kinds['obstacle']}, "
+        f"previous plan, {mpc['stop']} to a stop; {s['collisions']} collisions (obstacle "
+        f"{kinds['obstacle']}, "
         f"robber {kinds['robber']}); {s['wall_s']:.0f} s on a shared machine; the cop held back a forward "
         f"command near the robber in {s['forward_commands_held_back']:,} control periods"
     )
@@ -98,7 +108,8 @@ def soak_cell(s: dict) -> str:
 
 def web_cell(w: dict) -> str:
     return (
-        f"a person's page in headless Chromium (answering {w['answers']} questions of a {w['steps']}-step run, "
+        f"a person's page in headless Chromium (answering {w['answers']} questions of a {w['steps']}-step "
+        "run, "
         f"seed {w['seed']}): click to the next overhead frame median {w['click_to_frame_ms_median']:.0f} ms, "
         f"p95 {w['click_to_frame_ms_p95']:.0f} ms (target {w['latency_target_ms']:.0f} ms); mean step "
         f"{w['mean_step_s']:.3f} s against {w['target_step_s']:g} s; writes `{w['screenshot']}` "
@@ -114,25 +125,45 @@ def fuzz_cell(f: dict, first: dict) -> str:
         "of a scene file, a checkpoint and a dataset, fed to each command's `main`; a case fails on a "
         "traceback, an exit status other than 0, 1, 2 or 130, a failure not in one line, or a file changed "
         f"that it was not asked to write. `docs/benchmarks/fuzz.json`: {f['cases']} cases (seeds "
-        f"{f['seeds'][0]}-{f['seeds'][1]}), exit status 0 in {f['by_exit']['0']} and 2 in {f['by_exit']['2']}: "
+        f"{f['seeds'][0]}-{f['seeds'][1]}), exit status 0 in {f['by_exit']['0']} and 2 in "
+        f"{f['by_exit']['2']}: "
         f"{f['tracebacks']} tracebacks, {f['changed_files']} changed files, {f['not_one_line']} failed cases "
         f"not in one line ({by}, as the commands were named then). The pass before the fixes "
-        f"(`docs/benchmarks/fuzz_first_pass.json`) had {first['tracebacks']} traceback (seed {found}), now a test"
+        f"(`docs/benchmarks/fuzz_first_pass.json`) had {first['tracebacks']} traceback (seed {found}), now "
+        "a test"
     )
 
 
-BENCHMARK_SOURCES = tuple(
-    f"docs/benchmarks/{name}.json"
-    for name in (
-        "world", "estimation", "voi_after", "voi_testbed", "loop", "env", "close_range", "soak", "web", "fuzz",
-        "fuzz_first_pass",
-    )
-)  # fmt: skip
+NAMES = (
+    "world",
+    "estimation",
+    "voi_after",
+    "voi_testbed",
+    "loop",
+    "env",
+    "close_range",
+    "soak",
+    "web",
+    "fuzz",
+)
+BENCHMARK_SOURCES = tuple(f"docs/benchmarks/{name}.json" for name in (*NAMES, "fuzz_first_pass"))
 LINKED = (  # benchmarks whose figures live on another page: (name, what it measures, where)
     ("scaling", "exact and CNN decision time for 16, 32 and 68 questions", "[Exact VOI](voi_scaling.md)"),
-    ("questions", "the softmax models of both question sets, and their images", "[Estimation](estimation.md)"),
-    ("belief", "the belief's calibration: coverage of its 50 % and 90 % regions", "[Estimation](estimation.md)"),
-    ("motion", "the robber's measured displacements against the motion model's", "[Estimation](estimation.md)"),
+    (
+        "questions",
+        "the softmax models of both question sets, and their images",
+        "[Estimation](estimation.md)",
+    ),
+    (
+        "belief",
+        "the belief's calibration: coverage of its 50 % and 90 % regions",
+        "[Estimation](estimation.md)",
+    ),
+    (
+        "motion",
+        "the robber's measured displacements against the motion model's",
+        "[Estimation](estimation.md)",
+    ),
     ("search", "every scheduler's capture steps on the same seeds", "[The search](search.md)"),
     ("tuning", "the candidate rows on the tuning seeds and the default's rule", "[The search](search.md)"),
     ("web_flood", "a person's page flooded with statements", "[Play the guard](person.md)"),
@@ -147,20 +178,27 @@ LINKED = (  # benchmarks whose figures live on another page: (name, what it meas
 def benchmarks_table(*figures: dict) -> str:
     """The benchmarks and their figures, one row each (the JSON of `BENCHMARK_SOURCES`, in order)."""
     world, est, voi, testbed, loop, env, close, soak, web, fuzz, first = figures
-    rows = [
-        ["`world`", world_cell(world)],
-        ["`estimation`", estimation_cell(est)],
-        ["`voi`", voi_cell(voi)],
-        ["`voi --questions testbed`", voi_testbed_cell(testbed)],
-        ["`loop`", loop_cell(loop)],
-        ["`env`", env_cell(env)],
-        ["`close_range`", close_range_cell(close)],
-        ["`soak`", soak_cell(soak)],
-        ["`web`", web_cell(web)],
-        ["`fuzz`", fuzz_cell(fuzz, first)],
+    cells = [
+        world_cell(world), estimation_cell(est), voi_cell(voi), voi_testbed_cell(testbed), loop_cell(loop),
+        env_cell(env), close_range_cell(close), soak_cell(soak), web_cell(web), fuzz_cell(fuzz, first),
+    ]  # fmt: skip
+    names = [
+        "world",
+        "estimation",
+        "voi",
+        "voi --questions testbed",
+        "loop",
+        "env",
+        "close_range",
+        "soak",
+        "web",
     ]
-    rows += [[f"`{name}`", f"{what}: {where}"] for name, what, where in LINKED]
-    return table(["benchmark", "figures"], rows)
+    rows = [
+        [f"`{name}`", cell, f"`{source.rsplit('/', 1)[1]}`"]
+        for name, cell, source in zip([*names, "fuzz"], cells, BENCHMARK_SOURCES, strict=False)
+    ]
+    rows += [[f"`{name}`", f"{what}: {where}", ""] for name, what, where in LINKED]
+    return table(["benchmark", "figures", "JSON (`docs/benchmarks/`)"], rows)
 
 
 def _episode_key(episode: dict) -> tuple[str, int]:
@@ -176,7 +214,8 @@ def search_rerun(rerun: dict, table_run: dict) -> str:
     rows = sorted({e["scheduler"] for e in shared})
     return prose(
         "`python -m benchmarks search --json --seeds 20` on the code after `planning/` moved into folders "
-        f"(`docs/benchmarks/search_after_moves_seeds0-19.json`, {len(rows)} rows): of its {len(shared)} episodes "
+        f"(`docs/benchmarks/search_after_moves_seeds0-19.json`, {len(rows)} rows): of its {len(shared)} "
+        "episodes "
         f"that `docs/benchmarks/search.json` also holds, {len(same)} have the same capture step and the same "
         "number of questions"
         + (f"; the rows that differ: {', '.join(f'`{r}`' for r in differ)}." if differ else ".")

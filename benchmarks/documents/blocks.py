@@ -50,7 +50,7 @@ class Block:
         data = [read(source) for source in self.sources]
         try:
             made = self.make(*data)
-        except (KeyError, IndexError, TypeError, ValueError, ZeroDivisionError) as err:
+        except (KeyError, IndexError, TypeError, ValueError, ZeroDivisionError, StopIteration) as err:
             raise BlockError(
                 f"{self.marker} ({self.document}) cannot be made from {', '.join(self.sources)}: "
                 f"{type(err).__name__}: {err}"

@@ -17,7 +17,8 @@ def costs(e: dict) -> str:
         f"{e['grid'][0]} x {e['grid'][1]} grid, one belief): the motion model holds "
         f"{e['transitions']:,} transitions (built in {e['motion_build_ms'] / 1000:.1f} s); a prediction "
         f"step takes {e['predict_ms']:.2f} ms ({e['predict_batch16_5steps_ms']:.0f} ms for 16 beliefs over 5 "
-        f"steps), an update {e['update_ms']:.2f} ms, the camera likelihood {e['camera_likelihood_ms']:.2f} ms "
+        f"steps), an update {e['update_ms']:.2f} ms, the camera likelihood {e['camera_likelihood_ms']:.2f} "
+        "ms "
         f"with a detection and {e['camera_likelihood_no_detection_ms']:.2f} ms without, the detector "
         f"{e['detector']['detect_ms']:.2f} ms a frame, the question set's tables "
         f"{e['query_set_build_ms']:.0f} ms to build."
@@ -48,7 +49,10 @@ def _relation(key: str) -> str:
 
 
 def question_images(q: dict) -> str:
-    captions = ("The paper's 16 questions", "The testbed's relations of the fridge, the desk and the kitchen")
+    captions = (
+        f"The paper's {q['questions_paper']} questions",
+        f"The testbed's {q['questions_testbed']}: the relations of the fridge, the desk and the kitchen",
+    )
     return "\n".join(image(path, PAGE, caption) for path, caption in zip(q["images"], captions, strict=True))
 
 
@@ -76,7 +80,8 @@ def close_range(c: dict) -> str:
         f"320x240, against MuJoCo's ground truth; {c['visible']} visible, {c['detected']} detected). Errors, "
         f"95th percentile: whole robber ({w['detections']}) {w['bearing_deg_p95']:.2f} deg and "
         f"{w['range_m_p95']:.3f} m; cut by the image side ({k['detections']}) {k['bearing_deg_p95']:.2f} deg "
-        f"and {k['range_m_p95']:.3f} m; range guessed ({g['detections']}; true ranges {low:.2f}-{high:.2f} m) "
+        f"and {k['range_m_p95']:.3f} m; range guessed ({g['detections']}; true ranges {low:.2f}-{high:.2f} "
+        "m) "
         f"{g['bearing_deg_p95']:.1f} deg and {g['range_m_p95']:.2f} m. The far-field likelihood's widths are "
         "several times these, and at 0.1 m cells the Gaussian of the cell's own variance dominates and "
         "spreads its tails over the neighbouring cells. Within 1 m the likelihood is now the cell as it is "
@@ -112,7 +117,8 @@ def motion_fit(m: dict) -> str:
         f"of `radius`. `stay` = the measured fraction of still single steps ({fit['stay']:g}, rounded). The "
         f"radius, among {radii} m within the 2 ms prediction budget, minimises the sum over k = 1..30 of "
         "log(model RMS / measured RMS)^2, the model's RMS taken from point masses on the robber's own cells "
-        f"every 10 steps of the same routes. Losses {losses}; predict {predicts} ms: radius {fit['radius']:g} "
+        f"every 10 steps of the same routes. Losses {losses}; predict {predicts} ms: radius "
+        f"{fit['radius']:g} "
         f"m. The model is too wide for small k ({model['1']:.2f} m RMS at k = 1) and too narrow for large k "
         f"({model['10']:.2f} at k = 10, {model['20']:.2f} at k = 20, {model['30']:.2f} at k = 30); a wider "
         "disc would break the prediction budget and slow depth-2 VOI."
@@ -129,7 +135,8 @@ def before_after_runs(before: dict, after: dict) -> str:
         f"{before['episodes']} seeded episodes x {before['steps_per_episode']} steps on the former filter, "
         "`docs/benchmarks/belief_before.json`; after: `--episodes "
         f"{after['episodes']}`, {after['episodes']} episodes x {after['steps_per_episode']} steps, seeds "
-        f"0-{after['episodes'] - 1}, `docs/benchmarks/belief_after.json`). Coverage of the 50 % / 90 % regions "
+        f"0-{after['episodes'] - 1}, `docs/benchmarks/belief_after.json`). Coverage of the 50 % / 90 % "
+        "regions "
         "overall and per bin of steps; after, with the standard error over episodes:"
     )
 
@@ -141,11 +148,19 @@ def before_after(before: dict, after: dict) -> str:
         for label, run in (("before", before), ("after", after)):
             s = run["schedulers"][name]
             rows.append(
-                [name, label, _pair(s["coverage"]), *(_pair(s["coverage_by_steps"][b]) for b in BINS),
-                 f"{s['log_score']:.2f}", f"{s['map_error_m']:.2f} m"]  # fmt: skip
+                [
+                    name,
+                    label,
+                    _pair(s["coverage"]),
+                    *(_pair(s["coverage_by_steps"][b]) for b in BINS),
+                    f"{s['log_score']:.2f}",
+                    f"{s['map_error_m']:.2f} m",
+                ]
             )
         s = after["schedulers"][name]
-        rows.append(["", "(s.e.)", _se(s["coverage_se"]), *(_se(s["coverage_se_by_steps"][b]) for b in BINS), "", ""])
+        rows.append(
+            ["", "(s.e.)", _se(s["coverage_se"]), *(_se(s["coverage_se_by_steps"][b]) for b in BINS), "", ""]
+        )
     return table(["scheduler", "", "overall", *BINS, "log score", "MAP err"], rows)
 
 
@@ -155,13 +170,18 @@ def _se(coverage: dict) -> str:
 
 def before_after_notes(after: dict) -> str:
     exact, none = after["schedulers"]["exact"], after["schedulers"]["none"]
-    by = {n: " / ".join(f"{s['log_score_by_steps'][b]:.2f}" for b in BINS) for n, s in (("exact", exact), ("none", none))}
+    by = {
+        n: " / ".join(f"{s['log_score_by_steps'][b]:.2f}" for b in BINS)
+        for n, s in (("exact", exact), ("none", none))
+    }
     return prose(
         f"Log score by bin after: exact {by['exact']}, none {by['none']} (uniform: "
         f"{after['uniform_log_score']:.2f}). The targets are 0.40-0.60 for the 50 % region and 0.85-0.95 for "
         "the 90 % region. In steps 0-10 the belief is the start distribution the robber was drawn from, so "
-        f"that bin is calibrated by construction and its deviation is the noise of {after['episodes']} starts "
-        f"(the lone robot's {_pair(none['coverage_by_steps']['0-10'])}, s.e. {_se(none['coverage_se_by_steps']['0-10'])})."
+        f"that bin is calibrated by construction and its deviation is the noise of {after['episodes']} "
+        "starts "
+        f"(the lone robot's {_pair(none['coverage_by_steps']['0-10'])}, s.e. "
+        f"{_se(none['coverage_se_by_steps']['0-10'])})."
     )
 
 
@@ -171,7 +191,7 @@ TARGETS = {"50": (0.40, 0.60), "90": (0.85, 0.95)}  # the calibration issue's ba
 def _split(run: dict, name: str) -> str:
     s = run["schedulers"][name]
     before, after = s["coverage_before_capture"], s["coverage_after_capture"]
-    return f"{before['50']:.3f} / {before['90']:.3f} before the capture and {after['50']:.3f} / {after['90']:.3f} after it"
+    return f"{_se(before)} before the capture and {_se(after)} after it"
 
 
 def _outside(run: dict, name: str) -> list[str]:
@@ -182,7 +202,9 @@ def _outside(run: dict, name: str) -> list[str]:
             value = s[f"coverage_{when}_capture"][level]
             if not low <= value <= high:
                 side = "over" if value > high else "under"
-                out.append(f"the {level} % region {when} the capture ({value:.3f}, {side} [{low:.2f}, {high:.2f}])")
+                out.append(
+                    f"the {level} % region {when} the capture ({value:.3f}, {side} [{low:.2f}, {high:.2f}])"
+                )
     return out
 
 
@@ -196,7 +218,8 @@ def calibration(after: dict, before: dict) -> str:
         "- **Calibrated**: `python -m benchmarks belief --json` ranks the robber's true cell under the "
         "belief at every step, and splits the steps at the capture (`coverage_before_capture`, "
         f"`coverage_after_capture`). On {after['episodes']} seeded episodes of {after['steps_per_episode']} "
-        f"steps (`--episodes {after['episodes']} --workers 1`, seeds 0-{after['episodes'] - 1}, going on after "
+        f"steps (`--episodes {after['episodes']} --workers 1`, seeds 0-{after['episodes'] - 1}, going on "
+        "after "
         f"the capture; {steps} of the {exact['steps']:,} steps come before it), exact VOI: the truth lies "
         f"inside the belief's 50 % / 90 % regions at {_split(after, 'exact')} "
         "(`docs/benchmarks/belief_close_range_after.json`). The same episodes before the close-range "
@@ -209,12 +232,26 @@ def calibration(after: dict, before: dict) -> str:
     )
 
 
+def testbed(asked68: dict, asked16: dict) -> str:
+    """The belief benchmark asking the testbed's 68 questions, beside the same run with the 16."""
+    return prose(
+        "Asking the testbed's 68 questions (`python -m benchmarks belief --json --episodes "
+        f"{asked68['episodes']} "
+        "--questions testbed`, `docs/benchmarks/belief_testbed.json`), exact VOI: "
+        f"{_split(asked68, 'exact')}, log score {asked68['schedulers']['exact']['log_score']:.3f} nats; "
+        "with the 16 "
+        f"(`docs/benchmarks/belief_keep_clear_turn.json`) {_split(asked16, 'exact')}, log score "
+        f"{asked16['schedulers']['exact']['log_score']:.3f}."
+    )
+
+
 def reliability(after: dict) -> str:
     c = after["schedulers"]["exact"]["coverage"]
     return image(
         "docs/reliability.png",
         PAGE,
-        f"Coverage against the nominal level, {after['episodes']} episodes (exact VOI: {_pair(c)} at 50 % / 90 %)",
+        f"Coverage against the nominal level, {after['episodes']} episodes (exact VOI: {_pair(c)} at 50 % / "
+        "90 %)",
     )
 
 

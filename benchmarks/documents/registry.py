@@ -7,8 +7,8 @@ from benchmarks import tables
 from benchmarks.documents import (
     benchmarks_page,
     estimation_page,
-    guards_page,
     gridworld_page,
+    guards_page,
     person_page,
     results_page,
     scaling_page,
@@ -25,7 +25,11 @@ GRID = "docs/gridworld/results.json"
 FLEMING_REWARD = "docs/benchmarks/fleming_reward.json"
 FLEMING_CLOSED_LOOP = tuple(
     f"docs/benchmarks/{name}.json"
-    for name in ("evaluate_depth1_reward", "evaluate_depth1_shipped_seeds0-30", "evaluate_depth1_shipped_rerun")
+    for name in (
+        "evaluate_depth1_reward",
+        "evaluate_depth1_shipped_seeds0-30",
+        "evaluate_depth1_shipped_rerun",
+    )
 )
 # the same study on the paper's 100 episodes (seeds 5000-5099), and its networks in the closed loop
 FLEMING_100 = "docs/benchmarks/fleming_reward_100.json"
@@ -55,7 +59,9 @@ TABLES = [
     _table("fleming-reward-closed-loop", RESULTS, FLEMING_CLOSED_LOOP, tables.fleming_closed_loop_table),
     _table("fleming-reward-100", RESULTS, (FLEMING_100,), tables.fleming_reward_table),
     _table("fleming-reward-runs-100", RESULTS, (FLEMING_100,), tables.fleming_reward_runs_table),
-    _table("fleming-reward-closed-loop-100", RESULTS, FLEMING_CLOSED_LOOP_100, tables.fleming_closed_loop_table),
+    _table(
+        "fleming-reward-closed-loop-100", RESULTS, FLEMING_CLOSED_LOOP_100, tables.fleming_closed_loop_table
+    ),
 ]
 
 BLOCKS: list[Block] = [*TABLES]
@@ -82,10 +88,19 @@ BLOCKS += [
     _text(
         "search-decision-timing",
         SEARCH_PAGE,
-        (SEARCH, "docs/benchmarks/search_decision_quiet.json"),
+        (
+            SEARCH,
+            "docs/benchmarks/search_decision_quiet.json",
+            "docs/benchmarks/search_decision68_quiet.json",
+        ),
         search_page.decision_timing,
     ),
-    _text("search-cnn-decision", SEARCH_PAGE, ("docs/benchmarks/decision_cnn.json",), search_page.cnn_decision_data),
+    _text(
+        "search-cnn-decision",
+        SEARCH_PAGE,
+        ("docs/benchmarks/decision_cnn.json",),
+        search_page.cnn_decision_data,
+    ),
     _text("search-cnn-decision-loop", SEARCH_PAGE, (SEARCH,), search_page.cnn_decision_loop),
     _text("search-plan", SEARCH_PAGE, (SEARCH, "docs/benchmarks/plan.json"), search_page.plan_results),
 ]
@@ -96,7 +111,9 @@ BLOCKS += [
     Block("figure", "web-page", person_page.PAGE, ("docs/benchmarks/web.json",), person_page.screenshot),
     _text("web", person_page.PAGE, ("docs/benchmarks/web.json",), person_page.web),
     _text("web-flood", person_page.PAGE, ("docs/benchmarks/web_flood.json",), person_page.web_flood),
-    _table("benchmarks", BENCHMARKS_PAGE, benchmarks_page.BENCHMARK_SOURCES, benchmarks_page.benchmarks_table),
+    _table(
+        "benchmarks", BENCHMARKS_PAGE, benchmarks_page.BENCHMARK_SOURCES, benchmarks_page.benchmarks_table
+    ),
     _text(
         "search-rerun",
         BENCHMARKS_PAGE,
@@ -114,7 +131,10 @@ BLOCKS += [
 ESTIMATION = "docs/benchmarks/estimation.json"
 QUESTIONS = "docs/benchmarks/questions.json"
 MOTION = "docs/benchmarks/motion.json"
-BELIEF_BEFORE_FIT, BELIEF_AFTER_FIT = "docs/benchmarks/belief_before.json", "docs/benchmarks/belief_after.json"
+BELIEF_BEFORE_FIT, BELIEF_AFTER_FIT = (
+    "docs/benchmarks/belief_before.json",
+    "docs/benchmarks/belief_after.json",
+)
 BELIEF_BEFORE = "docs/benchmarks/belief_close_range_before.json"
 E = estimation_page
 BLOCKS += [
@@ -131,6 +151,7 @@ BLOCKS += [
     Block("figure", "reliability-before", E.PAGE, (BELIEF_BEFORE_FIT,), E.reliability_before),
     _text("calibration", E.PAGE, (BELIEF_AFTER, BELIEF_BEFORE), E.calibration),
     Block("figure", "reliability", E.PAGE, (BELIEF_AFTER,), E.reliability),
+    _text("belief-testbed", E.PAGE, ("docs/benchmarks/belief_testbed.json", BELIEF_TURN), E.testbed),
 ]
 
 G = guards_page
@@ -169,14 +190,19 @@ BLOCKS += [
     _text("scaling-notes", S.PAGE, (SCALING,), S.scaling_notes),
     Block("figure", "scaling", S.PAGE, (SCALING,), S.scaling_figure),
     _text("voi-testbed", S.PAGE, ("docs/benchmarks/voi_testbed.json", SCALING), S.voi_testbed),
-    _text("voi-paper-batched", S.PAGE, ("docs/benchmarks/voi_paper_with_batched.json", VOI_QUIET), S.voi_paper),
+    _text(
+        "voi-paper-batched", S.PAGE, ("docs/benchmarks/voi_paper_with_batched.json", VOI_QUIET), S.voi_paper
+    ),
     _text("questions68", S.PAGE, ("docs/benchmarks/search_questions68.json",), S.questions68),
     _table("evaluate68", S.PAGE, EVALUATE68, S.evaluate68),
     _text(
         "finetune",
         S.PAGE,
-        ("docs/benchmarks/fleming68_search_finetune.json", "docs/benchmarks/evaluate68_depth1_finetuned.json",
-         EVALUATE68[0]),
+        (
+            "docs/benchmarks/fleming68_search_finetune.json",
+            "docs/benchmarks/evaluate68_depth1_finetuned.json",
+            EVALUATE68[0],
+        ),
         S.finetune,
     ),
     _text("targets68", S.PAGE, (*EVALUATE68, SCALING), S.targets68),
@@ -186,7 +212,10 @@ BLOCKS += [
 
 R, W = results_page, gridworld_page
 D1, D3 = EVALUATE
-QUIET = ("docs/benchmarks/evaluate_depth1_quiet_2026-12-14.json", "docs/benchmarks/evaluate_depth3_quiet_2026-12-14.json")
+QUIET = (
+    "docs/benchmarks/evaluate_depth1_quiet_2026-12-14.json",
+    "docs/benchmarks/evaluate_depth3_quiet_2026-12-14.json",
+)
 SEARCH40 = "docs/benchmarks/search_seeds40.json"
 BLOCKS += [
     _text("study-split", RESULTS, (CNN,), R.study_split),
@@ -194,11 +223,20 @@ BLOCKS += [
     _text(
         "closed-loop-runs",
         RESULTS,
-        (*EVALUATE, "docs/benchmarks/evaluate_depth1_before_close_range.json",
-         "docs/benchmarks/evaluate_depth3_before_close_range.json", "docs/benchmarks/evaluate_depth3_seeds0-19.json"),
+        (
+            *EVALUATE,
+            "docs/benchmarks/evaluate_depth1_before_close_range.json",
+            "docs/benchmarks/evaluate_depth3_before_close_range.json",
+            "docs/benchmarks/evaluate_depth3_seeds0-19.json",
+        ),
         R.closed_loop_runs,
     ),
-    _text("closed-loop-notes", RESULTS, (*EVALUATE, "docs/benchmarks/evaluate_depth3_seeds0-19.json"), R.closed_loop_notes),
+    _text(
+        "closed-loop-notes",
+        RESULTS,
+        (*EVALUATE, "docs/benchmarks/evaluate_depth3_seeds0-19.json"),
+        R.closed_loop_notes,
+    ),
     _table(
         "targets",
         RESULTS,
@@ -223,5 +261,10 @@ BLOCKS += [
     _text("gridworld-amdp-discussion", RESULTS, (GRID,), W.amdp_discussion),
 ]
 BLOCKS.append(
-    _text("learned-summary", "docs/learned.md", (*EVALUATE, QUIET[1], FLEMING_100, FLEMING_REWARD), R.learned_summary)
+    _text(
+        "learned-summary",
+        "docs/learned.md",
+        (*EVALUATE, QUIET[1], FLEMING_100, FLEMING_REWARD),
+        R.learned_summary,
+    )
 )

@@ -16,7 +16,8 @@ def scaling_intro(scaling: dict, quiet: dict) -> str:
         f"{', '.join(str(n) for n in scaling['sizes'][:-1])} and {scaling['sizes'][-1]} questions (32: "
         f"{scaling['subset_32']}). Times are CPU milliseconds of the process (single-threaded kernels), "
         "taken on the shared 2-core machine under load, where even CPU time runs well above a quiet "
-        f"machine's (planning.voi.exact's 16-question T=2 took {quiet['T2_ms']:.0f} ms in the `voi` benchmark's "
+        f"machine's (planning.voi.exact's 16-question T=2 took {quiet['T2_ms']:.0f} ms in the `voi` "
+        "benchmark's "
         f"quiet run, {scaling['reference_ms:n16_T2']:.0f} ms here): compare the rows with each other, not "
         "with the quiet figures elsewhere."
     )
@@ -52,7 +53,8 @@ def scaling_notes(s: dict) -> str:
         f"planning.voi.exact's kernel takes {s[f'reference_ms:n{n}_T2']:g} ms at {n}, and the batched one's "
         f"gain there is small; at T=3 it is {faster:.1f} times faster at {n} (pruning evaluates "
         f"{100 * s[f'exact_evaluated_fraction:n{n}_T3']:.0f} % of the {sequences:,} sequences).",
-        f"- **Break-even** (`break_even_n`). At T=1: {_break_even(s, 1)}; at T=2: {_break_even(s, 2)}; at T=3: "
+        f"- **Break-even** (`break_even_n`). At T=1: {_break_even(s, 1)}; at T=2: {_break_even(s, 2)}; at "
+        "T=3: "
         f"{_break_even(s, 3)}. At {n} questions the policy network is {s['speedup_at_68:policy_T2']:g} times "
         f"faster than exact at T=2 and {s['speedup_at_68:policy_T3']:g} times at T=3; the reward network, "
         f"whose cost grows with n (one action map per question), {s['speedup_at_68:reward_T2']:g} and "
@@ -66,7 +68,9 @@ def scaling_notes(s: dict) -> str:
 
 def _break_even(s: dict, depth: int) -> str:
     """Where each network becomes faster than exact VOI at one depth, as the benchmark states it."""
-    return ", ".join(f"the {kind} network {s[f'break_even_n:{kind}_T{depth}']}" for kind in ("policy", "reward"))
+    return ", ".join(
+        f"the {kind} network {s[f'break_even_n:{kind}_T{depth}']}" for kind in ("policy", "reward")
+    )
 
 
 def scaling_figure(s: dict) -> str:
@@ -81,18 +85,23 @@ def voi_testbed(v: dict, s: dict) -> str:
         f"`T1_ms` etc., on the busy machine beside it): batched `T1_cpu_ms` {v['T1_cpu_ms']:g}, `T2_cpu_ms` "
         f"{v['T2_cpu_ms']:g}, `T3_cpu_ms` {v['T3_cpu_ms']:g} (wall {v['T1_ms']:g}, {v['T2_ms']:g} and "
         f"{v['T3_ms']:g} ms); planning.voi.exact's kernel, before: {v['before_T1_cpu_ms']:g} and "
-        f"{v['before_T2_cpu_ms']:g} ms at T=1 and 2, and T=3 {v['before_T3_cpu_ms_estimated']:g} ms estimated "
+        f"{v['before_T2_cpu_ms']:g} ms at T=1 and 2, and T=3 {v['before_T3_cpu_ms_estimated']:g} ms "
+        "estimated "
         "from a sample (`before_T3_cpu_ms_estimated`; the scaling benchmark measured it at "
         f"{s['reference_ms:n68_T3']:g}). Targets of the issue: T=1 <= 5 ms "
-        f"({verdict(v['T1_cpu_ms'] <= 5)}) and T=2 <= 1 s ({verdict(v['T2_cpu_ms'] <= 1000)}) in CPU time; T=3 "
+        f"({verdict(v['T1_cpu_ms'] <= 5)}) and T=2 <= 1 s ({verdict(v['T2_cpu_ms'] <= 1000)}) in CPU time; "
+        "T=3 "
         f"is measured. Both kernels choose {'the same' if same else 'different'} questions at T=1 and T=2 "
-        f"(largest difference of a first question's VOI {v['T2_max_abs_diff_from_before']:.1e} nats, float32); "
+        f"(largest difference of a first question's VOI {v['T2_max_abs_diff_from_before']:.1e} nats, "
+        "float32); "
         f"the best sequence at T=3 is worth {v['T3_best_voi']:g} nats.",
         f"- Prediction of one level at 68 questions (69 beliefs, 5 steps of the {v['transition_nnz']:,}-"
         f"transition walk): scipy's float32 sparse product {v['predict_69_scipy_cpu_ms']:g} ms, torch's CSR "
-        f"kernel (int32 indices) {v['predict_69_torch_cpu_ms']:g} ms, in CPU time: torch pays a little, and it "
+        f"kernel (int32 indices) {v['predict_69_torch_cpu_ms']:g} ms, in CPU time: torch pays a little, and "
+        "it "
         "is what runs on a GPU. A precomputed operator does not pay: two steps of the walk already hold "
-        f"{v['transition_squared_nnz']:,} transitions ({v['transition_squared_nnz'] / v['transition_nnz']:.1f} "
+        f"{v['transition_squared_nnz']:,} transitions "
+        f"({v['transition_squared_nnz'] / v['transition_nnz']:.1f} "
         "times one step's), so one two-step product costs more than two one-step ones.",
     )
 
@@ -118,17 +127,22 @@ def questions68(q: dict) -> str:
     ms = {k: q["schedulers"][k]["decision_ms"]["median"] for k in ("default", "default 68")}
     captured = all(q["schedulers"][k]["capture_rate"] == 1.0 for k in ms)
     return prose(
-        f"`docs/benchmarks/search_questions68.json`: the default scheduler (decision, T=1) asking the paper's "
-        f"16 questions or the testbed's 68, on the same seeds {q['first_seed']}-{q['first_seed'] + q['seeds'] - 1} "
+        "`docs/benchmarks/search_questions68.json`: the default scheduler (decision, T=1) asking the "
+        "paper's "
+        "16 questions or the testbed's 68, on the same seeds "
+        f"{q['first_seed']}-{q['first_seed'] + q['seeds'] - 1} "
         f"(the same robber start and route), at most {q['steps']} steps. "
         + ("Every episode of both rows ended in a capture: " if captured else "")
-        + f"mean capture step {mean(q, 'default')} with the 16 and {mean(q, 'default 68')} with the 68; paired "
+        + f"mean capture step {mean(q, 'default')} with the 16 and {mean(q, 'default 68')} with the 68; "
+        "paired "
         f"over the seeds, the 16 took {p['mean_difference']:.2f} steps longer (95 % bootstrap interval "
-        f"{low:.2f} to {high:.2f}), the 68 were sooner on {p['losses']} seeds, later on {p['wins']}, the same on "
+        f"{low:.2f} to {high:.2f}), the 68 were sooner on {p['losses']} seeds, later on {p['wins']}, the "
+        "same on "
         f"{p['ties']} (sign test p = {p['sign_test_p']:.3f}). The 68 cost more time a decision: a median "
-        f"{ms['default 68']:.0f} ms against {ms['default']:.0f} ms (wall time on the busy machine; the decision "
+        f"{ms['default 68']:.0f} ms against {ms['default']:.0f} ms (wall time on the busy machine; the "
+        "decision "
         "VOI scores every question). The 68 win, so they are now the scene's default question set "
-        "(`questions=\"testbed\"` in the Fleming scenario): a run that names no `--questions` asks the 68, "
+        '(`questions="testbed"` in the Fleming scenario): a run that names no `--questions` asks the 68, '
         "except a network scheduler, which asks the set its checkpoint was trained on."
     )
 
@@ -154,16 +168,21 @@ def finetune(f: dict, tuned: dict, shipped: dict) -> str:
         "**More of the search, tried (not shipped).** The closed loop scores only the search (each episode "
         "ends at the capture), while most of the shipped network's training beliefs follow the capture. "
         f"New episodes of 40 steps ({f['beliefs']['900 episodes']:,} beliefs from 900 episodes) trained "
-        f"{len(f['runs'])} networks, one chosen on validation (`docs/benchmarks/fleming68_search_finetune.json`, "
+        f"{len(f['runs'])} networks, one chosen on validation "
+        "(`docs/benchmarks/fleming68_search_finetune.json`, "
         f"a one-off script over the trainer; {chosen['validation']['beliefs']} distinct validation beliefs, "
-        f"{chosen['test']['beliefs']} test): trained afresh, validation top-1 {scratch['validation']['new']:.3f} "
-        f"against the shipped network's {scratch['validation']['shipped']:.3f} on the same beliefs; fine-tuned "
+        f"{chosen['test']['beliefs']} test): trained afresh, validation top-1 "
+        f"{scratch['validation']['new']:.3f} "
+        f"against the shipped network's {scratch['validation']['shipped']:.3f} on the same beliefs; "
+        "fine-tuned "
         f"from the shipped weights (learning rate {chosen['settings']['learning_rate']:g}), "
         f"{chosen['validation']['new']:.3f}, chosen (test {chosen['test']['new']:.3f} against "
-        f"{chosen['test']['shipped']:.3f}). In the closed loop on seeds {tuned['seeds'][0]}-{tuned['seeds'][1]} "
+        f"{chosen['test']['shipped']:.3f}). In the closed loop on seeds "
+        f"{tuned['seeds'][0]}-{tuned['seeds'][1]} "
         f"(`docs/benchmarks/evaluate68_depth1_finetuned.json`) it picks the best question on "
         f"{tuned['top1_agreement']:.3f} of {tuned['unique_decisions']} distinct beliefs against the shipped "
-        f"network's {shipped['top1_agreement']:.3f} of {shipped['unique_decisions']}, with a normalised regret of "
+        f"network's {shipped['top1_agreement']:.3f} of {shipped['unique_decisions']}, with a normalised "
+        "regret of "
         f"{tuned['normalised_regret']:.3f} against {shipped['normalised_regret']:.3f} and a mean capture of "
         f"{tuned['mean_capture_step']:.1f} steps against {shipped['mean_capture_step']:.1f}. "
         + ("Its top-1 is lower, so the shipped network stays." if kept else "Its top-1 is higher.")
@@ -176,10 +195,12 @@ def targets68(d1: dict, d2: dict, s: dict) -> str:
     return prose(
         "**Targets (issue 18).** Depth 2 within 1 % of exact at >= 0.85 of the closed-loop decisions and "
         f"regret <= 0.02: **{verdict(within >= 0.85 and regret <= 0.02)}** ({within:.3f} and {regret:.3f}). "
-        f"CNN <= 5 ms a decision: {verdict(cnn <= 5)} ({d1['cnn_ms']:.1f} and {d2['cnn_ms']:.1f} ms at depths 1 "
+        f"CNN <= 5 ms a decision: {verdict(cnn <= 5)} ({d1['cnn_ms']:.1f} and {d2['cnn_ms']:.1f} ms at "
+        "depths 1 "
         "and 2, medians inside the evaluation on the busy machine). >= 100 times faster than exact at T=2: "
         f"**{verdict(d2['speedup'] >= 100)}** ({d2['speedup']:g} times: exact {d2['exact_ms']:.0f} ms on the "
-        f"same run; the scaling table's untrained policy network gave {s['speedup_at_68:policy_T2']:g} on CPU "
+        f"same run; the scaling table's untrained policy network gave {s['speedup_at_68:policy_T2']:g} on "
+        "CPU "
         "time). "
         + ("Both beat" if _beats_baselines(d1) and _beats_baselines(d2) else "Not both beat")
         + " every cheap baseline's normalised regret on the same decisions (the table above)."
@@ -197,9 +218,11 @@ def networks68_loop(search: dict) -> str:
         f"**In the closed loop** (the search table, seeds 0-{search['seeds'] - 1}, "
         "`docs/benchmarks/search_networks68.json` merged into `docs/benchmarks/search.json`): "
         + ", ".join(f"`{r}` {mean(search, r)} steps" for r in rows)
-        + f"; `exact 68` and `exact` reach the same capture step on {same} of the {search['seeds']} seeds (the "
-        "entropy VOI keeps choosing questions the two sets share, the rooms' \"inside\" ones above all). "
-        f"`cnn T=1 68` against `exact 68`: {pairing(search, 'cnn T=1 68', 'exact 68')}. Only the decision VOI "
+        + f"; `exact 68` and `exact` reach the same capture step on {same} of the {search['seeds']} seeds "
+        "(the "
+        'entropy VOI keeps choosing questions the two sets share, the rooms\' "inside" ones above all). '
+        f"`cnn T=1 68` against `exact 68`: {pairing(search, 'cnn T=1 68', 'exact 68')}. Only the decision "
+        "VOI "
         "turns the new relations into sooner captures."
     )
 
@@ -208,9 +231,11 @@ def reward68(r: dict) -> str:
     constant = r["baselines"]["constant"]["top1_agreement"]
     return prose(
         "In the same closed loop (`docs/benchmarks/evaluate68_depth1_reward.json`, `--model` that file) it "
-        f"picks the best question at {r['top1_agreement']:.3f} of the {r['unique_decisions']} unique decisions, "
+        f"picks the best question at {r['top1_agreement']:.3f} of the {r['unique_decisions']} unique "
+        "decisions, "
         f"**{'no better than' if r['top1_agreement'] <= constant else 'better than'} the constant question "
-        f"({constant:.3f})**, in {r['cnn_ms']:.1f} ms a decision (the 68 action maps). It is not shipped. This "
+        f"({constant:.3f})**, in {r['cnn_ms']:.1f} ms a decision (the 68 action maps). It is not shipped. "
+        "This "
         "is a budget-limited attempt, not the fair chance issue 19 asks of reward learning: its loss, class "
         "edges and capacity were not tuned, and it saw a quarter of the data."
     )

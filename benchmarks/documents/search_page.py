@@ -38,10 +38,13 @@ def runs(figures: dict) -> str:
     """What the table was measured on."""
     first, count, steps = figures["first_seed"], figures["seeds"], figures["steps"]
     return prose(
-        f"Measured by `python -m benchmarks search` (`docs/benchmarks/search.json`) on {seeds(first, count)}, "
-        f"{figures['episodes_per_scheduler']} episodes a row (on a seed every row meets the same robber start "
+        "Measured by `python -m benchmarks search` (`docs/benchmarks/search.json`) on "
+        f"{seeds(first, count)}, "
+        f"{figures['episodes_per_scheduler']} episodes a row (on a seed every row meets the same robber "
+        "start "
         f"and route), at most {steps} decision steps of 1 s each, a question every 5 steps; capture steps "
-        f"count from 1. The default row is `python -m sim.run`'s own scheduler (`{figures['default_scheduler']}`"
+        "count from 1. The default row is `python -m sim.run`'s own scheduler "
+        f"(`{figures['default_scheduler']}`"
         ") with the scene's question set; a row named `... 68` asks the testbed's 68 questions, `... swift` "
         "drives the swift moves, and the other rows ask the paper's 16."
     )
@@ -87,7 +90,9 @@ def notes(figures: dict) -> str:
     parts = [_soonest(figures), _captured(figures), oracle_beaten(figures)]
     if has(figures, ANCHOR) and figures.get("best_baseline"):
         best = figures["best_baseline"]
-        parts.append(f"`{ANCHOR}` against the best cheap baseline, `{best}`: {pairing(figures, ANCHOR, best)}.")
+        parts.append(
+            f"`{ANCHOR}` against the best cheap baseline, `{best}`: {pairing(figures, ANCHOR, best)}."
+        )
     return prose(" ".join(p for p in parts if p))
 
 
@@ -177,23 +182,41 @@ def keep_clear(figures: dict, turned: dict, before: dict) -> str:
         f"`docs/benchmarks/belief_keep_clear_turn.json`, exact VOI, {seeds(0, turned['episodes'])}, "
         f"{turned['steps_per_episode']} steps going on after the capture): the truth lies inside the 50 % / "
         f"90 % regions at {_coverage(turned, 'before')} of the steps before the capture and "
-        f"{_coverage(turned, 'after')} after it ({_coverage(before, 'before')} and {_coverage(before, 'after')}"
+        f"{_coverage(turned, 'after')} after it ({_coverage(before, 'before')} and "
+        f"{_coverage(before, 'after')}"
         f" before the change, `docs/benchmarks/belief_close_range_after.json`), log score "
         f"{turned['schedulers']['exact']['log_score']:.2f} nats "
         f"({before['schedulers']['exact']['log_score']:.2f})."
     )
 
 
-def decision_timing(figures: dict, quiet: dict) -> str:
+def _same_steps(run: dict, row: str, table_run: dict, table_row: str) -> str:
+    """Whether a rerun's row caught the robber at the same steps as the table's row on the same seeds."""
+    mine = {e["seed"]: e["capture_step"] for e in run["episodes"] if e["scheduler"] == row}
+    theirs = {e["seed"]: e["capture_step"] for e in table_run["episodes"] if e["scheduler"] == table_row}
+    same = sum(mine[s] == theirs.get(s) for s in mine)
+    return f"the same capture step as the table's `{table_row}` on {same} of its {len(mine)} seeds"
+
+
+def decision_timing(figures: dict, quiet: dict, quiet68: dict) -> str:
     """The decision VOI's time a decision, on the quiet machine and inside the table's sweep."""
-    alone, inside = quiet["schedulers"]["decision"]["decision_ms"], figures["schedulers"]["decision"]["decision_ms"]
+    alone, inside = (
+        quiet["schedulers"]["decision"]["decision_ms"],
+        figures["schedulers"]["decision"]["decision_ms"],
+    )
+    alone68 = quiet68["schedulers"]["default 68"]["decision_ms"]
+    inside68 = figures["schedulers"][ANCHOR]["decision_ms"]
     return prose(
         f"A decision takes a median of {alone['median']:.1f} ms (p95 {alone['p95']:.1f} ms) over the "
-        f"{alone['decisions']} decisions of {seeds(quiet['first_seed'], quiet['seeds'])} on the quiet machine "
-        "(`docs/benchmarks/search_decision_quiet.json`, `--schedulers \"default,decision\"`, the same capture "
-        f"steps as the table), and {inside['median']:.1f} ms (p95 {inside['p95']:.1f} ms) inside the table's "
-        f"sweep on the busy machine; with the testbed's 68 questions, "
-        f"{figures['schedulers']['decision 68']['decision_ms']['median']:.0f} ms there."
+        f"{alone['decisions']} decisions of {seeds(quiet['first_seed'], quiet['seeds'])} on the quiet "
+        "machine "
+        '(`docs/benchmarks/search_decision_quiet.json`, `--schedulers "default,decision"`; '
+        f"{_same_steps(quiet, 'decision', figures, 'decision')}), and {inside['median']:.1f} ms (p95 "
+        f"{inside['p95']:.1f} ms) inside the table's sweep on the busy machine. With the testbed's 68 "
+        f"questions: {alone68['median']:.1f} ms (p95 {alone68['p95']:.1f} ms) on the quiet machine "
+        f"({seeds(quiet68['first_seed'], quiet68['seeds'])}, `docs/benchmarks/search_decision68_quiet.json`, "
+        f"the row then named `default 68`; {_same_steps(quiet68, 'default 68', figures, ANCHOR)}), and "
+        f"{inside68['median']:.0f} ms (p95 {inside68['p95']:.0f} ms) inside the table's sweep."
     )
 
 
@@ -210,14 +233,17 @@ def cnn_decision_data(network: dict) -> str:
         f"{','.join(data['schedulers'])}` (not committed): each episode until its capture, every question "
         "time's belief with the decision VOI of all 16 questions where the cop stood and at "
         f"{data['cop_samples']} reachable goal cells drawn for it ({data['beliefs_where_the_cop_stood']:,} "
-        f"beliefs, {data['rows']:,} rows). A test checks the labels against `tour_values` at the stored places "
+        f"beliefs, {data['rows']:,} rows). A test checks the labels against `tour_values` at the stored "
+        "places "
         "and the cop maps against `GoalChooser.reach`.",
         "- Training: `python -m benchmarks decision_cnn --data decision.npz --json` "
-        f"(`docs/benchmarks/decision_cnn.json`): split by episode (seeded; {last - first + 1 - held} training, "
+        f"(`docs/benchmarks/decision_cnn.json`): split by episode (seeded; {last - first + 1 - held} "
+        "training, "
         f"{len(split['validation_seeds'])} validation, {len(split['test_seeds'])} test episodes), early "
         "stopping on the validation seconds lost (the best question's decision VOI minus the pick's, on the "
         "beliefs where the cop stood); hard labels, soft labels (a softmax over "
-        f"{soft['label_temperature']:g} s) and the vector regression were tried, `{network['chosen']}` chosen "
+        f"{soft['label_temperature']:g} s) and the vector regression were tried, `{network['chosen']}` "
+        "chosen "
         f"on validation ({chosen['validation']['seconds_lost']:.3f} s lost).",
         cnn_decision_test(network),
     )
@@ -270,7 +296,8 @@ def plan_results(figures: dict, plan: dict) -> str:
         f"{budget['median']:.0f} ms, p95 {budget['p95']:.0f} ms on seeds 0-4, {min(simulations):,}-"
         f"{max(simulations):,} simulations at the last decision: `docs/benchmarks/plan.json`), but a "
         "wall-time budget makes the run depend on the machine. Its settings were chosen on seeds 100-119 "
-        f"({chosen['mean_capture_step']:.1f} against `uncertain`'s {tuning['uncertain']['mean_capture_step']:.1f}"
+        f"({chosen['mean_capture_step']:.1f} against `uncertain`'s "
+        f"{tuning['uncertain']['mean_capture_step']:.1f}"
         " there), except that the standard-error test was added after the margin alone lost on seeds 0-19; "
         "the planner's own 60-seed run before the keep-clear fix is kept in the same file "
         f"({sixty['plan (500 simulations)']['mean_capture_step']:.1f} steps against `uncertain`'s "
