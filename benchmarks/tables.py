@@ -67,6 +67,13 @@ def _short_paired(entry: dict | None) -> str:
     return f"{entry['mean_difference']:+.1f}{_interval(entry['mean_difference_ci95'], 1)}"
 
 
+def _counted(entry: dict | None) -> str:
+    """'-30.7 (57/19)': the paired mean difference and the seeds sooner / later."""
+    if not entry or entry.get("mean_difference") is None:
+        return DASH
+    return f"{entry['mean_difference']:+.1f} ({entry['wins']}/{entry['losses']})"
+
+
 def _ms(value: float | None) -> str:
     return DASH if value is None else f"{value:.0f}" if value >= 10 else f"{value:.1f}"
 
@@ -86,9 +93,10 @@ def search_summary_table(figures: dict) -> str:
     """The README's search table, one row per scheduler in the benchmark's order (the default first):
     the mean capture step with its 95 % interval, the median, the capture rate, the share of the gap
     from the lone robot to the clairvoyant it closes, the seed-paired mean difference against the lone
-    robot and against `decision 68`, and the median decision time."""
+    robot (with the seeds sooner / later) and against `decision 68` (with its interval), and the median
+    decision time."""
     head = (
-        f"| row | mean step [95 %] | median | caught | gap closed | vs {LONE} [95 %] | vs {ANCHOR} [95 %] "
+        f"| row | mean step [95 %] | median | caught | gap closed | vs {LONE} (won/lost) | vs {ANCHOR} [95 %] "
         "| ms |\n|---|---|---|---|---|---|---|---|"
     )
     rows = []
@@ -98,7 +106,7 @@ def search_summary_table(figures: dict) -> str:
             f"| {_label(figures, name, {})} | {entry['mean_capture_step']:.1f}"
             f"{_interval(entry['mean_capture_step_ci95'], 1)} | {entry['median_capture_step']:g} "
             f"| {entry['capture_rate']:.2f} | {_share(entry)} "
-            f"| {_short_paired(paired_with(figures, name, LONE))} "
+            f"| {_counted(paired_with(figures, name, LONE))} "
             f"| {_short_paired(paired_with(figures, name, ANCHOR))} | {_ms(ms)} |"
         )
     return "\n".join([head, *rows])

@@ -220,3 +220,20 @@ def test_the_search_table_shows_the_rows_the_json_holds_and_the_new_fields() -> 
     assert "on 1 of the 100 seeds some row catches the robber sooner than it" in " ".join(
         notes(fewer).split()
     )
+
+
+def test_the_rows_to_come_fit_the_readme() -> None:
+    """The README's 110 columns hold the longest row name to come, a share of the gap, slow decisions
+    and wide pairings."""
+    from benchmarks.tables import search_summary_table
+
+    figures = _loaded("docs/benchmarks/search.json")
+    row = {**copy.deepcopy(figures["schedulers"]["decision 68"]), "share_of_gap": 0.712}
+    row["decision_ms"] = {**row["decision_ms"], "median": 1234.5}
+    figures["schedulers"]["lookahead 68 swift"] = row
+    pair = {**figures["paired"]["decision 68 vs random 68"], "wins": 100, "losses": 100}
+    figures["paired"]["lookahead 68 swift vs none"] = {**pair, "mean_difference": -33.33}
+    figures["paired"]["decision 68 vs lookahead 68 swift"] = {**pair, "mean_difference_ci95": [10.23, 13.46]}
+    lines = search_summary_table(figures).splitlines()
+    assert any(line.startswith("| lookahead 68 swift | 21.9 [") and "| 0.71 |" in line for line in lines)
+    assert max(len(line) for line in lines) <= 110
