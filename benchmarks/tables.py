@@ -96,8 +96,8 @@ def search_summary_table(figures: dict) -> str:
     robot (with the seeds sooner / later) and against `decision 68` (with its interval), and the median
     decision time."""
     head = (
-        f"| row | mean step [95 %] | median | caught | gap closed | vs {LONE} (won/lost) | vs {ANCHOR} [95 %] "
-        "| ms |\n|---|---|---|---|---|---|---|---|"
+        "| row | mean step [95 %] | median | caught | gap closed "
+        f"| vs {LONE} (won/lost) | vs {ANCHOR} [95 %] | ms |\n|---|---|---|---|---|---|---|---|"
     )
     rows = []
     for name, entry in figures["schedulers"].items():
