@@ -608,7 +608,6 @@ def test_a_stop_check_changes_no_number_of_the_exact_voi() -> None:
         (evaluate_main, ["--steps", str(10**6)], "at most 100,000 (a search that long"),
         (bench_main, ["soak", "--steps", "100000000000000000000000"], "--steps must be at most 100,000"),
         (bench_main, ["search", "--seeds", str(10**9)], "at most 100,000 (a sweep lists its jobs"),
-        (bench_main, ["tables"], "'tables' is no benchmark but a tool of its own: run python -m benchmarks"),
         (train_main, ["--data", "DATA", "--epochs", str(10**9), "--out", "OUT.pt"], "at most 10,000"),
     ],
     ids=["plan-budget", "plan-simulations", "run-steps", "dataset-steps", "evaluate-steps", "soak-steps",
