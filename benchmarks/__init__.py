@@ -8,6 +8,7 @@ BENCHMARKS = (
     "close_range",
     "cnn",
     "decision_cnn",
+    "driving",
     "env",
     "estimation",
     "fleming_reward",
