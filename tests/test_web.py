@@ -31,7 +31,7 @@ pytestmark = pytest.mark.skipif(
 )
 playwright = pytest.importorskip("playwright.sync_api")
 
-STEPS = 60
+STEPS = 400  # 100 s at 4x: the test ends the run with Ctrl-C, never races its last step
 
 
 @pytest.fixture(scope="module")
