@@ -129,7 +129,12 @@ SCENARIOS: dict[str, Scenario] = {
             ("testbed", 1, MODELS / "fleming68_depth1.pt"),
             ("testbed", 2, MODELS / "fleming68_depth2.pt"),
         ),
-        decision_models=(("paper", MODELS / "fleming_decision.pt"),),
+        # cnn-decision's networks per question set; the 68's learned the look-ahead teacher's values
+        # (sim.dataset --labels lookahead --moves swift, seeds 20000-20599; docs/questions.md)
+        decision_models=(
+            ("paper", MODELS / "fleming_decision.pt"),
+            ("testbed", MODELS / "fleming68_lookahead.pt"),
+        ),
         # The decision scheduler catches sooner with the testbed's 68 questions than with the paper's
         # 16 on seeds 0-99 (21.93 against 25.36 steps, docs/benchmarks/search.json).
         questions="testbed",
