@@ -121,8 +121,10 @@ SCENARIOS: dict[str, Scenario] = {
         name="fleming",
         scene_file=scene_path("fleming"),
         prior="mixture",
-        # The soonest capture on seeds 0-99 (docs/benchmarks/search.json): the decision-theoretic VOI.
-        scheduler="decision",
+        # Chosen by the protocol's rule on the tuning seeds 100-199 (benchmarks/protocol.py,
+        # docs/benchmarks/tuning.json): the network of the look-ahead teacher's values, driving the swift
+        # moves, with the 68 questions; it replaced `decision` (the depth-1 decision VOI, steady moves).
+        scheduler="cnn-decision",
         horizon=3,
         models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
         set_models=(
@@ -135,9 +137,9 @@ SCENARIOS: dict[str, Scenario] = {
             ("paper", MODELS / "fleming_decision.pt"),
             ("testbed", MODELS / "fleming68_lookahead.pt"),
         ),
-        # The decision scheduler catches sooner with the testbed's 68 questions than with the paper's
-        # 16 on seeds 0-99 (21.93 against 25.36 steps, docs/benchmarks/search.json).
+        # the testbed's 68 questions: the set the default network was trained on
         questions="testbed",
+        moves="swift",
     ),
     # The paper's grid world (section 2, figure 1): a camera every step, exact VOI four steps ahead.
     "gridworld": Scenario(
