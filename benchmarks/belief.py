@@ -38,8 +38,13 @@ class BeliefJob:
 def _episode(job: BeliefJob) -> dict:
     """One episode's per-step randomised truth levels, log p(true cell) and MAP errors."""
     scheduler, seed, steps = job.scheduler, job.seed, job.steps
-    settings = EpisodeSettings(
-        steps=steps, scheduler=scheduler, voi_depth=1, continue_after_capture=True, questions=job.questions
+    settings = EpisodeSettings(  # the steady moves, as every belief JSON in docs/benchmarks was measured
+        steps=steps,
+        scheduler=scheduler,
+        voi_depth=1,
+        continue_after_capture=True,
+        questions=job.questions,
+        moves="steady",
     )
     env = episode(settings)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 2016]))  # ties only; one per episode

@@ -47,9 +47,17 @@ class GuardJob:
 
 def _settings(job: GuardJob) -> EpisodeSettings:
     if job.guard == LONE:
-        return EpisodeSettings(steps=job.steps, scheduler="none")
-    # the paper's 16 questions, as docs/benchmarks/guards.json was measured
-    return EpisodeSettings(steps=job.steps, guard=job.guard, learn_guard=job.learn, questions="paper")
+        return EpisodeSettings(steps=job.steps, scheduler="none", moves="steady")
+    # the decision VOI, the paper's 16 questions and the steady moves, as docs/benchmarks/guards.json was
+    # measured (the default then)
+    return EpisodeSettings(
+        steps=job.steps,
+        guard=job.guard,
+        learn_guard=job.learn,
+        scheduler="decision",
+        questions="paper",
+        moves="steady",
+    )
 
 
 def _episode(job: GuardJob) -> dict:

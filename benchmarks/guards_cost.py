@@ -1,5 +1,5 @@
 """A question with a cost, to guards the filter learns to distrust: seeded Fleming searches in which the
-default scheduler (the decision VOI, in seconds of search saved) asks only when a question's value
+decision VOI (in seconds of search saved; the default scheduler when it was measured) asks only when a question's value
 exceeds COST, with the filter learning the guard's reliability and not. Per profile, how often the cop
 asks (the share of question periods with a question, before and after AFTER steps) and the steps to
 capture: a question to a guard the filter has learned not to trust is worth less, so the cop stops
@@ -37,8 +37,14 @@ class CostJob:
 
 def cost_episode(job: CostJob) -> dict:
     """One job's search with its question cost: the sweep's row (the steps at which the cop asked)."""
-    settings = EpisodeSettings(
-        steps=job.steps, guard=job.guard, learn_guard=job.learn, questions="paper", question_cost=job.cost
+    settings = EpisodeSettings(  # the decision VOI and steady moves, as guards_cost.json was measured
+        steps=job.steps,
+        guard=job.guard,
+        learn_guard=job.learn,
+        scheduler="decision",
+        questions="paper",
+        moves="steady",
+        question_cost=job.cost,
     )
     env = episode(settings)
     assert isinstance(env, Episode)  # the Fleming search

@@ -102,7 +102,7 @@ def test_the_capture_aware_schedulers_run_with_the_same_metrics(tmp_path: Path) 
     assert result.returncode == 0, result.stderr
     assert "fleming seed 1 scheduler decision" in result.stdout
     data = json.loads(metrics.read_text())
-    assert data["scheduler"] == "cnn-decision" and data["steps"] == 7
+    assert data["scheduler"] == "decision" and data["steps"] == 7
     assert [q["step"] for q in data["questions"]] == [0, 5]
     assert {q["voi_unit"] for q in data["questions"]} == {"s"}
     # The first question's value is the seconds of search it saves on the first belief, the most any
@@ -151,7 +151,7 @@ def test_short_run_writes_metrics_video_and_plots(tmp_path: Path) -> None:
         "entropy", "map_error_m", "questions", "timing",
     ):  # fmt: skip
         assert key in data
-    assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "cnn-decision"
+    assert data["scene"] == "fleming" and data["seed"] == 3 and data["scheduler"] == "decision"
     assert data["steps"] == steps and len(data["entropy"]) == steps and len(data["map_error_m"]) == steps
     assert [q["step"] for q in data["questions"]] == [0, 5, 10]
     assert all(q["voi"] is None or q["voi"] > 0.0 for q in data["questions"])  # seconds an answer saves

@@ -251,7 +251,7 @@ def cost_intro(c: dict) -> str:
     return prose(
         "`python -m benchmarks guards_cost --json --workers 2 --results DIR > "
         "docs/benchmarks/guards_cost.json`. "
-        "This runs the default scheduler (the decision VOI, valued in seconds of search saved) with "
+        "This runs the decision VOI (valued in seconds of search saved; the default scheduler then) with "
         f"`question_cost` {c['question_cost_s']:g} s. It covers seeds {c['first_seed']}-"
         f"{c['first_seed'] + c['seeds'] - 1}, the paper's 16 questions, and {len(guards_)} guards "
         f"({', '.join(guards_)}), each with the learning on and off ({len(c['episodes'])} episodes). A "

@@ -36,7 +36,7 @@ from planning.questions.interface import Decision, Scheduler, SchedulerInputs
 from planning.questions.trust import TrustingScheduler
 from planning.registry import make_scheduler, spec
 from sim.environments.scenarios import Scenario, scenario
-from sim.environments.settings import EpisodeSettings
+from sim.environments.settings import MOVES, EpisodeSettings
 from sim.environments.task import (
     EpisodeLog,
     EpisodeResult,
@@ -266,8 +266,10 @@ class Episode(QuestionLoop):
 
     def _intercepting_cop(self, s: EpisodeSettings) -> InterceptCop:
         """The oracle's cop: it knows where the robber is and will be, and drives to intercept it at
-        the robot's top speed (a cop that need not search need not slow down to look)."""
-        fast = dataclasses.replace(s.navigator, cruise_speed=s.mpc.v_max)
+        the robot's top speed and takes turns as fast as the fastest moves do (a cop that need not
+        search need not slow down to look, and no row's cop may out-drive the limit)."""
+        corner = max(moves.get("corner_speed", s.navigator.corner_speed) for moves in MOVES.values())
+        fast = dataclasses.replace(s.navigator, cruise_speed=s.mpc.v_max, corner_speed=corner)
         return InterceptCop(
             Navigator(self.grid, MPC(s.mpc), fast, self.planner),
             self.world.robber_pose,

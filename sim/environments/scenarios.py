@@ -121,10 +121,11 @@ SCENARIOS: dict[str, Scenario] = {
         name="fleming",
         scene_file=scene_path("fleming"),
         prior="mixture",
-        # Chosen by the protocol's rule on the tuning seeds 100-199 (benchmarks/protocol.py,
-        # docs/benchmarks/tuning.json): the network of the look-ahead teacher's values, driving the swift
-        # moves, with the 68 questions; it replaced `decision` (the depth-1 decision VOI, steady moves).
-        scheduler="cnn-decision",
+        # The depth-1 decision VOI with the 68 questions and the steady moves. The protocol's rule chose
+        # cnn-decision with the swift moves on the tuning seeds 100-199 (docs/benchmarks/tuning.json),
+        # but the report seeds 0-99 did not confirm it (benchmarks/protocol.py `confirmed`;
+        # docs/questions.md), so the default stays.
+        scheduler="decision",
         horizon=3,
         models=((1, MODELS / "fleming_depth1.pt"), (3, MODELS / "fleming_depth3.pt")),
         set_models=(
@@ -137,9 +138,9 @@ SCENARIOS: dict[str, Scenario] = {
             ("paper", MODELS / "fleming_decision.pt"),
             ("testbed", MODELS / "fleming68_lookahead.pt"),
         ),
-        # the testbed's 68 questions: the set the default network was trained on
+        # The decision scheduler catches sooner with the testbed's 68 questions than with the paper's
+        # 16 (docs/benchmarks/search.json).
         questions="testbed",
-        moves="swift",
     ),
     # The paper's grid world (section 2, figure 1): a camera every step, exact VOI four steps ahead.
     "gridworld": Scenario(
