@@ -11,7 +11,10 @@ figures. The rule:
    product asks from a network, and a rule or teacher that takes longer is a reference, not a default.
 3. The incumbent (today's default) stays unless a challenger catches sooner than it, seed-paired:
    the sign test's p < 0.05 and the upper end of the paired mean difference's 95 % interval < 0.
-4. Of the challengers that pass 2 and 3, the one with the lowest mean capture step becomes the default.
+4. Of the challengers that pass 2 and 3, the one with the lowest mean capture step is chosen.
+5. The chosen challenger ships as the default only when the report seeds confirm it, and then the fresh
+   block: on each, it catches sooner than the incumbent as in 3 (`confirmed`). Unconfirmed, the
+   incumbent stays and the pages say so.
 """
 
 from __future__ import annotations
@@ -49,6 +52,13 @@ def sooner(paired: dict) -> bool:
         and interval is not None
         and interval[1] < 0.0
     )
+
+
+def confirmed(figures: dict, chosen: str, incumbent: str) -> dict:
+    """Rule 5 on one seed block's search figures (the report seeds, or the fresh block): the chosen
+    row's seed-paired comparison against the incumbent, and whether it confirms the choice."""
+    paired = _paired(figures["paired"], chosen, incumbent)
+    return {"chosen": chosen, "incumbent": incumbent, "paired": paired, "confirmed": sooner(paired)}
 
 
 def choose(figures: dict, incumbent: str, candidates: list[str]) -> dict:

@@ -81,6 +81,18 @@ def test_a_comparison_stored_the_other_way_round_reads_the_same() -> None:
         )
 
 
+def test_a_choice_sooner_on_most_seeds_but_later_on_average_is_not_confirmed() -> None:
+    incumbent = [20, 22, 18, 30, 25, 21, 19, 24, 26, 23] * 3
+    # sooner by 2 steps on 27 seeds, 60 steps later on 3: the sign test passes, the mean does not
+    tail = [s + 60 if i % 10 == 0 else s - 2 for i, s in enumerate(incumbent)]
+    figures = table({"decision 68": incumbent, "cnn-decision 68 swift": tail})
+    check = protocol.confirmed(figures, "cnn-decision 68 swift", "decision 68")
+    assert check["paired"]["wins"] == 27 and check["paired"]["sign_test_p"] < 0.05
+    assert check["paired"]["mean_difference"] == 4.2 and not check["confirmed"]
+    steady = table({"decision 68": incumbent, "cnn-decision 68 swift": [s - 2 for s in incumbent]})
+    assert protocol.confirmed(steady, "cnn-decision 68 swift", "decision 68")["confirmed"]
+
+
 def test_the_rule_commit_is_the_last_commit_that_changed_the_rule() -> None:
     import subprocess
     from pathlib import Path
