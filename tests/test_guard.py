@@ -119,6 +119,14 @@ def test_a_closed_desk_refuses_replies_and_rooms_of_questions(episode: Episode) 
     layout = episode.scene.layout
     assert room_of_question(layout, "near", "Fridge") == "Kitchen"
     assert room_of_question(layout, "inside", "Study") == "Study"
+    # every question of the testbed's 68 has its room or none: a room's 'near' is the room, its
+    # 'outside' no one room, a landmark's every relation the landmark's room
+    assert room_of_question(layout, "near", "Hallway") == "Hallway"
+    assert room_of_question(layout, "outside", "Hallway") is None
+    assert room_of_question(layout, "behind", "Fridge") == "Kitchen"
+    for query in episode.queries:
+        room = room_of_question(layout, query.relation, query.subject)
+        assert room is None or room in {r.name for r in layout.rooms}
     with pytest.raises(ValueError):
         GuardSettings(realtime_factor=0.0)
     with pytest.raises(ValueError):

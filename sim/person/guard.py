@@ -51,12 +51,11 @@ def security_cameras(layout: Layout) -> tuple[CameraSpec, ...]:
 
 
 def room_of_question(layout: Layout, relation: str, subject: str) -> str | None:
-    """The room a question is about: the room itself, or the room a landmark stands in."""
-    if relation == "inside":
-        return subject
-    if relation == "near":
-        return layout.landmark(subject).room
-    return None
+    """The room a question is about: the room itself (inside or near it; outside a room is no one
+    room), or the room a landmark stands in (any relation to it)."""
+    if any(room.name == subject for room in layout.rooms):
+        return None if relation == "outside" else subject
+    return layout.landmark(subject).room
 
 
 @dataclass(frozen=True)
