@@ -1,9 +1,9 @@
 """A question with a cost, to guards the filter learns to distrust: seeded Fleming searches in which the
-decision VOI (in seconds of search saved; the default scheduler when it was measured) asks only when a question's value
-exceeds COST, with the filter learning the guard's reliability and not. Per profile, how often the cop
-asks (the share of question periods with a question, before and after AFTER steps) and the steps to
-capture: a question to a guard the filter has learned not to trust is worth less, so the cop stops
-asking a coin or a liar, and goes on asking a guard who answers as modelled."""
+decision VOI (in seconds of search saved; the default scheduler when it was measured) asks only when a
+question's value exceeds COST, with the filter learning the guard's reliability and not. Per profile,
+how often the cop asks (the share of question periods with a question, before and after AFTER steps) and
+the steps to capture: a question to a guard the filter has learned not to trust is worth less, so the
+cop stops asking a coin or a liar, and goes on asking a guard who answers as modelled."""
 
 from __future__ import annotations
 

@@ -120,15 +120,26 @@ def web_cell(w: dict) -> str:
 def fuzz_cell(f: dict, first: dict) -> str:
     by = ", ".join(f"{n} `{c}`" for c, n in sorted(f["by_command"].items(), key=lambda kv: -kv[1]))
     found = ", ".join(str(x["seed"]) for x in first["findings"])
+    exits = ", ".join(f"{code} in {n}" for code, n in f["by_exit"].items())
+    if "signals" not in f:  # the fuzzer before its signal cases
+        said = "an exit status other than 0, 1, 2 or 130"
+        signals = ""
+    else:
+        said = "an exit status other than 0, 1, 2 or 128 + the signal it was sent"
+        signals = (
+            f"; {f['signals']} cases sent a stop signal: {f['signal_faults']} signals ignored or processes "
+            f"left, {f['lost_outputs']} outputs lost"
+        )
+    commit = f", on commit `{f['commit'][:10]}`" if f.get("commit") else ""
     return (
-        "`--seeds N` cases from `--first-seed`: random option values (good and bad) and random bit flips "
-        "of a scene file, a checkpoint and a dataset, fed to each command's `main`; a case fails on a "
-        "traceback, an exit status other than 0, 1, 2 or 130, a failure not in one line, or a file changed "
+        "`--seeds N` cases from `--first-seed`: random option values (good and bad), random bit flips "
+        "of a scene file, a checkpoint and a dataset, and stop signals, fed to each command; a case fails "
+        "on a "
+        f"traceback, {said}, a failure not in one line, or a file changed "
         f"that it was not asked to write. `docs/benchmarks/fuzz.json`: {f['cases']} cases (seeds "
-        f"{f['seeds'][0]}-{f['seeds'][1]}), exit status 0 in {f['by_exit']['0']} and 2 in "
-        f"{f['by_exit']['2']}: "
+        f"{f['seeds'][0]}-{f['seeds'][1]}{commit}), exit status {exits}: "
         f"{f['tracebacks']} tracebacks, {f['changed_files']} changed files, {f['not_one_line']} failed cases "
-        f"not in one line ({by}, as the commands were named then). The pass before the fixes "
+        f"not in one line{signals} ({by}). The pass before the first fixes "
         f"(`docs/benchmarks/fuzz_first_pass.json`) had {first['tracebacks']} traceback (seed {found}), now "
         "a test"
     )

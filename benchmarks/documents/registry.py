@@ -10,6 +10,7 @@ from benchmarks.documents import (
     gridworld_page,
     guards_page,
     person_page,
+    questions_page,
     results_page,
     scaling_page,
     search_page,
@@ -268,3 +269,21 @@ BLOCKS.append(
         R.learned_summary,
     )
 )
+
+Q = questions_page
+TUNING = "docs/benchmarks/tuning.json"
+NETWORKS = "docs/benchmarks/questions_networks.json"
+DRIVING = "docs/benchmarks/driving.json"
+SECONDS = "docs/benchmarks/seconds_saved.json"
+BLOCKS += [
+    _text("questions-tuning-runs", Q.PAGE, (TUNING,), Q.tuning_runs),
+    _table("questions-tuning", Q.PAGE, (TUNING,), Q.tuning_table),
+    _text("questions-tuning-reading", Q.PAGE, (TUNING,), Q.tuning_reading),
+    _text("questions-report", Q.PAGE, (SEARCH, TUNING), Q.report_reading),
+    _text("questions-networks-reading", Q.PAGE, (NETWORKS,), Q.networks_reading),
+    _table("questions-networks", Q.PAGE, (NETWORKS,), Q.networks_table),
+    _text("questions-seconds", Q.PAGE, (SECONDS,), Q.seconds_saved_reading),
+    Block("figure", "seconds-saved", Q.PAGE, (SECONDS,), Q.seconds_saved_figure),
+    _text("questions-driving", Q.PAGE, (DRIVING,), Q.driving_reading),
+    _table("questions-driving", Q.PAGE, (DRIVING,), Q.driving_table),
+]

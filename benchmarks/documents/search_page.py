@@ -45,8 +45,10 @@ def runs(figures: dict) -> str:
         f"and route), at most {steps} decision steps of 1 s each, a question every 5 steps; capture steps "
         "count from 1. The default row is `python -m sim.run`'s own scheduler "
         f"(`{figures['default_scheduler']}`"
-        ") with the scene's question set; a row named `... 68` asks the testbed's 68 questions, `... swift` "
-        "drives the swift moves, and the other rows ask the paper's 16."
+        ") with the scene's question set and moves (chosen on the tuning seeds: "
+        "`docs/questions.md`); a row named `... 68` asks the testbed's 68 questions, "
+        "`... swift` drives the swift moves (the others the steady ones), and the other rows ask the "
+        "paper's 16."
     )
 
 

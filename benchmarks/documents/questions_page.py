@@ -1,0 +1,295 @@
+"""docs/questions.md's blocks: the look-ahead teacher, the network that learned it, and the default's choice
+on the tuning seeds (docs/benchmarks/tuning.json), with the measurements that explain it (driving.json,
+seconds_saved.json, questions_networks.json) and the report seeds' confirmation (search.json)."""
+
+from __future__ import annotations
+
+from benchmarks import protocol
+from benchmarks.documents.blocks import image, interval, prose, table
+from benchmarks.documents.search_page import pairing
+from benchmarks.tables import paired_with
+from sim.sweeps.statistics import capture_statistics, paired_comparison
+
+PAGE = "docs/questions.md"
+TEACHER = "lookahead 68 swift"
+RULE = "decision 68 swift"  # the depth-1 rule with the same moves and questions as the teacher
+NETWORK = "cnn-decision 68 swift"
+INCUMBENT = "decision 68"
+TUNING_COMMAND = (
+    "python -m benchmarks tuning --json --workers 2 --results DIR --schedulers "
+    "'decision 68,cnn-decision 68 swift,decision 68 swift,lookahead 68 swift,uncertain 68,exact 68,"
+    "cnn T=1 68,decision,cnn-decision'"
+)
+
+
+def _ms(entry: dict) -> str:
+    median = entry["decision_ms"]["median"]
+    return "-" if median is None else f"{median:.1f}"
+
+
+def _versus(entry: dict | None) -> str:
+    if entry is None or entry["mean_difference"] is None:
+        return "-"
+    return (
+        f"{entry['mean_difference']:+.1f} {interval(entry['mean_difference_ci95'], '+.1f')} "
+        f"({entry['wins']}/{entry['losses']}, p = {entry['sign_test_p']:.2g})"
+    )
+
+
+def tuning_table(figures: dict) -> str:
+    """One row per candidate: the mean capture step with its interval, the median, the capture rate, the
+    median decision time, the paired comparison against the incumbent, and what the rule made of it."""
+    choice = figures["choice"]
+    incumbent = choice["incumbent"]
+
+    def verdict(name: str) -> str:
+        if name == choice["chosen"]:
+            return "**chosen**" if not choice["kept"] else "**kept** (the incumbent)"
+        if name == incumbent:
+            return "the incumbent, replaced"
+        if name in choice["left_out"]:
+            return "out: missed a capture"
+        if name in choice["too_slow"]:
+            return "out: decides in more than 10 ms"
+        if name in choice["sooner_than_incumbent"]:
+            return "sooner, not the soonest"
+        return "not sooner than the incumbent"
+
+    rows = []
+    for name, entry in figures["schedulers"].items():
+        rows.append(
+            [
+                f"`{name}`",
+                f"{entry['mean_capture_step']:.1f} {interval(entry['mean_capture_step_ci95'])}",
+                f"{entry['median_capture_step']:g}",
+                f"{entry['capture_rate']:.2f}",
+                _ms(entry),
+                "-" if name == incumbent else _versus(paired_with(figures, name, incumbent)),
+                verdict(name),
+            ]
+        )
+    head = [
+        "row",
+        "mean step [95 %]",
+        "median",
+        "caught",
+        "decision ms",
+        f"vs `{incumbent}` (won/lost)",
+        "rule",
+    ]
+    return table(head, rows)
+
+
+def tuning_runs(figures: dict) -> str:
+    """What the tuning table was measured on, and the rule that judged it."""
+    first, last = figures["first_seed"], figures["first_seed"] + figures["seeds"] - 1
+    commit = figures["choice"]["rule_commit"]
+    return prose(
+        f"`{TUNING_COMMAND}` (`docs/benchmarks/tuning.json`): the candidates on the tuning seeds "
+        f"{first}-{last}, "
+        f"at most {figures['steps']} steps, the same robber on a seed for every row. The rule "
+        "(`benchmarks/protocol.py`, "
+        + (f"last changed in commit `{commit[:10]}`, " if commit else "")
+        + "written before this run): a candidate catches in every episode; a challenger decides in at most "
+        "10 ms (median); it replaces the incumbent only when it catches sooner, seed-paired, with the sign "
+        "test's p < 0.05 and the paired interval below zero; the soonest such challenger wins."
+    )
+
+
+def tuning_reading(figures: dict) -> str:
+    """What the tuning run says about the teacher, the network and the moves."""
+    choice, per = figures["choice"], figures["schedulers"]
+    parts = []
+    if choice["kept"]:
+        parts.append(f"The rule keeps `{choice['incumbent']}`: no challenger passed it.")
+    else:
+        parts.append(
+            f"The rule chooses `{choice['chosen']}` over `{choice['incumbent']}` on the tuning seeds: "
+            f"{pairing(figures, choice['chosen'], choice['incumbent'])}."
+        )
+    items = []
+    for row, other, lead in (
+        (TEACHER, RULE, "The teacher against the depth-1 rule, both with the swift moves"),
+        (TEACHER, INCUMBENT, "The teacher against the incumbent"),
+        (NETWORK, RULE, "The network against the depth-1 rule it is to beat, the same moves"),
+        (NETWORK, TEACHER, "The network against its teacher"),
+        (RULE, INCUMBENT, "The swift moves alone: the depth-1 rule with them against without"),
+    ):
+        if row in per and other in per:
+            items.append(
+                f"- {lead}: `{row}` ({per[row]['mean_capture_step']:.1f} steps) against `{other}` "
+                f"({per[other]['mean_capture_step']:.1f}): {pairing(figures, row, other)}."
+            )
+    if TEACHER in per and NETWORK in per:
+        items.append(
+            f"- Decision time (median): the teacher {_ms(per[TEACHER])} ms, "
+            f"the network {_ms(per[NETWORK])} ms"
+            + (f", the depth-1 rule {_ms(per[RULE])} ms." if RULE in per else ".")
+        )
+    return prose(" ".join(parts), *items)
+
+
+def networks_table(figures: dict) -> str:
+    """The networks trained on the teacher's labels: their data, their validation figures and their
+    closed-loop capture steps on tuning seeds, against the depth-1 rule with the same moves."""
+    loop = figures["closed_loop"]["rows"]
+    rule = loop[RULE]["capture_steps"]
+    rows = []
+    for name, net in figures["networks"].items():
+        v = net["validation"]
+        label = f"`{name}`" + (" (shipped)" if net["shipped"] else "")
+        row = [
+            label,
+            str(net["beliefs"]),
+            f"{v['mean_loss']:.3f}",
+            f"{v['top1_agreement']:.2f}",
+            f"{v['regret']:.3f}",
+        ]
+        closed = loop.get(name)
+        if closed is None:
+            row += ["-", "-", "-"]
+        else:
+            steps = closed["capture_steps"]
+            mean = capture_statistics([s for s in steps if s is not None])["mean_capture_step"]
+            row += [
+                f"{mean:.1f}",
+                _versus(paired_comparison(steps, rule)),
+                f"{closed['decision_ms_median']:.1f}",
+            ]
+        rows.append(row)
+    head = [
+        "network",
+        "beliefs",
+        "validation loss",
+        "top-1 agreement",
+        "regret",
+        "mean step",
+        f"vs `{RULE}` (won/lost)",
+        "decision ms",
+    ]
+    return table(head, rows)
+
+
+def networks_reading(figures: dict) -> str:
+    loop, data = figures["closed_loop"], figures["datasets"]
+    first, last = loop["seeds"]
+    rule = loop["rows"][RULE]["capture_steps"]
+    teacher = loop["rows"][TEACHER]["capture_steps"]
+    said = []
+    for name, entry in data.items():
+        said.append(
+            f"`{name}`: {entry['episodes']} episodes, {entry['beliefs']} beliefs, `{entry['command']}`"
+        )
+    shipped = next(n for n, net in figures["networks"].items() if net["shipped"])
+    return prose(
+        "`docs/benchmarks/questions_networks.json`. The datasets (seed block 20000-29999, apart from "
+        "every table's seeds): " + "; ".join(said) + ". "
+        "The second holds the beliefs the first network visits when it chooses (one round of DAgger), each "
+        "labelled with the teacher's values. Each network: "
+        f"`{figures['networks'][shipped]['command']}` and its variants; the vector formulation gives all 68 "
+        "values in one forward pass. Validation figures are those of the last epoch on the held-out "
+        "episodes; regret is the teacher's value lost by the network's choice, as a share of the best "
+        f"question's. The closed loop: {loop['how']}. The shipped network is the one of the lowest "
+        "validation "
+        "loss. On the same seeds the teacher itself caught in "
+        f"{capture_statistics([s for s in teacher if s is not None])['mean_capture_step']:.1f} steps and the "
+        f"depth-1 rule in {capture_statistics([s for s in rule if s is not None])['mean_capture_step']:.1f} "
+        f"(seeds {first}-{last})."
+    )
+
+
+def driving_table(figures: dict) -> str:
+    rows = []
+    for name, entry in figures["variants"].items():
+        settings = {**entry["settings"]["navigator"], **entry["settings"]["search"]}
+        said = ", ".join(f"{k} {v:g}" for k, v in settings.items()) or "the defaults"
+        rows.append(
+            [
+                f"`{name}`",
+                said,
+                f"{entry['mean_capture_step']:.1f} {interval(entry['mean_capture_step_ci95'])}",
+                f"{entry['median_capture_step']:g}",
+                str(entry["collisions"]),
+                _versus(entry.get("vs_steady")),
+            ]
+        )
+    return table(
+        ["moves", "settings", "mean step [95 %]", "median", "contacts", "vs `steady` (won/lost)"], rows
+    )
+
+
+def driving_reading(figures: dict) -> str:
+    first, last = figures["seeds"]
+    return prose(
+        "`python -m benchmarks driving --json --workers 2` (`docs/benchmarks/driving.json`): the depth-1 "
+        "rule "
+        f"with the 68 questions, every variant of the cop's driving on the tuning seeds {first}-{last}, "
+        f"at most {figures['steps']} steps. The swift moves (`--moves swift`: cruise 0.5 m/s, corners "
+        "0.25 m/s) were chosen from these on these seeds; the steady moves are the ones every older row "
+        "of the search table was measured with."
+    )
+
+
+def seconds_saved_figure(figures: dict) -> str:
+    return image(figures["plot"], PAGE, "Predicted against actual seconds saved")
+
+
+def seconds_saved_reading(figures: dict) -> str:
+    first, last = figures["seeds"]
+    items = []
+    for row, entry in figures["rows"].items():
+        if not entry.get("pairs"):
+            continue
+        r = "-" if entry["correlation"] is None else f"{entry['correlation']:.2f}"
+        items.append(
+            f"- `{row}`: {entry['pairs']} questions, predicted {entry['mean_predicted_s']:.1f} s saved on "
+            f"average, {entry['mean_saved_s']:.1f} s actually lost without them (correlation {r})."
+        )
+    return prose(
+        "`python -m benchmarks seconds_saved --json --workers 2 --seeds "
+        f"{last - first + 1}` (`docs/benchmarks/seconds_saved.json`), tuning seeds {first}-{last}: each "
+        f"episode once as it is and once with each of its first {figures['skipped_decisions']} questions "
+        "left unasked; a question's actual seconds saved are the capture time without it less the capture "
+        "time with it. One pair is noisy (the runs part after the question), so the plot bins them by the "
+        "predicted seconds.",
+        *items,
+    )
+
+
+def report_reading(figures: dict, tuning: dict) -> str:
+    """The report seeds' check of the tuning run's choice (the protocol's rule 5) and of its findings
+    (search.json)."""
+    per = figures["schedulers"]
+    chosen, incumbent = tuning["choice"]["chosen"], tuning["choice"]["incumbent"]
+    first, count = figures["first_seed"], figures["seeds"]
+    block = f"the report seeds {first}-{first + count - 1}"
+    if tuning["choice"]["kept"]:
+        verdict = f"The tuning run kept `{incumbent}`; on {block} nothing is to confirm."
+    else:
+        check = protocol.confirmed(figures, chosen, incumbent)
+        verdict = (
+            f"On {block} (`docs/benchmarks/search.json`, the table on [the search](search.md)), never used "
+            f"for a choice, the tuning run's choice `{chosen}` against `{incumbent}`: "
+            f"{pairing(figures, chosen, incumbent)}. "
+            + (
+                "That confirms it (rule 5)."
+                if check["confirmed"]
+                else "That does not confirm it (rule 5 asks for the sign test and the whole interval "
+                f"below zero), so `{incumbent}` stays the default and the fresh block was not run."
+            )
+        )
+    items = []
+    for row, other, lead in (
+        (NETWORK, RULE, "The network against the depth-1 rule with the same moves"),
+        (TEACHER, RULE, "The teacher against the depth-1 rule, both swift"),
+        (TEACHER, INCUMBENT, "The teacher against the default"),
+        (RULE, INCUMBENT, "The swift moves alone"),
+    ):
+        if row in per and other in per:
+            items.append(
+                f"- {lead}: `{row}` ({per[row]['mean_capture_step']:.1f} steps, median "
+                f"{per[row]['median_capture_step']:g}) against `{other}` "
+                f"({per[other]['mean_capture_step']:.1f}, "
+                f"median {per[other]['median_capture_step']:g}): {pairing(figures, row, other)}."
+            )
+    return prose(verdict, *items)
