@@ -89,10 +89,12 @@ def tuning_runs(figures: dict) -> str:
         f"{first}-{last}, "
         f"at most {figures['steps']} steps, the same robber on a seed for every row. The rule "
         "(`benchmarks/protocol.py`, "
-        + (f"last changed in commit `{commit[:10]}`, " if commit else "")
+        + (f"as of commit `{commit[:10]}`, " if commit else "")
         + "written before this run): a candidate catches in every episode; a challenger decides in at most "
-        "10 ms (median); it replaces the incumbent only when it catches sooner, seed-paired, with the sign "
-        "test's p < 0.05 and the paired interval below zero; the soonest such challenger wins."
+        "10 ms (median); it is chosen over the incumbent only when it catches sooner, seed-paired, with "
+        "the sign test's p < 0.05 and the paired interval below zero; the soonest such challenger is "
+        "chosen, and it ships only when the report seeds and then the fresh block confirm it (rule 5, "
+        "added after this run from the same criterion: below)."
     )
 
 
