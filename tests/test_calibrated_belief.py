@@ -23,6 +23,7 @@ def routes() -> np.ndarray:
     return np.stack([robber_route(seed, 120) for seed in (100, 101)])
 
 
+@pytest.mark.slow
 def test_motion_spread_follows_the_robber(grid: Grid, routes: np.ndarray) -> None:
     measured = measured_spread(routes, KS)
     fitted = model_rms(motion_model(grid), routes, KS, every=10)

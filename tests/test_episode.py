@@ -69,6 +69,7 @@ def test_resets_of_one_environment_match_fresh_builds() -> None:
     assert again[0] != again[1]
 
 
+@pytest.mark.slow
 def test_questions_follow_the_period_and_carry_their_voi() -> None:
     settings = EpisodeSettings(
         steps=12, scheduler="exact", voi_depth=1, question_period=3, continue_after_capture=True
@@ -88,6 +89,7 @@ def test_question_costlier_than_any_voi_is_never_asked() -> None:
     assert run_episode("fleming", 4, settings).questions == ()
 
 
+@pytest.mark.slow
 def test_steps_report_the_world_and_the_question_asked() -> None:
     with Episode("fleming", EpisodeSettings(steps=4, scheduler="none", continue_after_capture=True)) as env:
         first = env.reset(5)
@@ -107,6 +109,7 @@ def test_steps_report_the_world_and_the_question_asked() -> None:
         assert 0.0 <= r.truth_level <= 1.0
 
 
+@pytest.mark.slow
 def test_misuse_is_refused() -> None:
     with Episode("fleming", EpisodeSettings(steps=1)) as env:
         with pytest.raises(RuntimeError, match="reset"):

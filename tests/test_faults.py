@@ -84,6 +84,7 @@ def a_file(tmp_path: Path) -> Path:
     ],
     ids=["video-proc", "metrics-proc", "plots-proc", "plots-under-a-file"],
 )
+@pytest.mark.slow
 def test_unusable_output_paths_exit_2_before_the_run(
     tmp_path: Path, a_file: Path, option: str, target: str, expected: str
 ) -> None:
@@ -144,6 +145,7 @@ def on_full_disk(tmp_path: Path, setup: str, command: str) -> None:
     subprocess.run(["unshare", "-rm", "sh", "-c", script], check=True, timeout=300)
 
 
+@pytest.mark.slow
 @needs_tmpfs
 def test_a_full_disk_leaves_the_old_video_and_metrics_untouched(tmp_path: Path) -> None:
     good = old_video(tmp_path / "good.mp4")
@@ -164,6 +166,7 @@ def test_a_full_disk_leaves_the_old_video_and_metrics_untouched(tmp_path: Path) 
     assert no_parts(after) == []
 
 
+@pytest.mark.slow
 @needs_tmpfs
 def test_metrics_are_written_before_the_plots_fail_on_a_full_disk(tmp_path: Path) -> None:
     metrics = tmp_path / "run.json"
@@ -275,6 +278,7 @@ def test_verification_refuses_a_file_with_missing_frames(tmp_path: Path) -> None
 # --- stale temporary files from runs killed with SIGKILL --------------------------------------------
 
 
+@pytest.mark.slow
 def test_parts_left_by_a_killed_run_are_replaced_by_the_next_run(tmp_path: Path) -> None:
     video, metrics, plots = tmp_path / "run.mp4", tmp_path / "run.json", tmp_path / "plots"
     proc = subprocess.Popen(
@@ -309,6 +313,7 @@ def test_parts_left_by_a_killed_run_are_replaced_by_the_next_run(tmp_path: Path)
 # --- broken scenes: one line, exit 2 --------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_video_of_a_scene_without_an_overhead_camera_is_refused(tmp_path: Path, scene_variant) -> None:  # type: ignore[no-untyped-def]
     path = scene_variant('<camera name="overhead"', '<camera name="ceiling"')
     video = tmp_path / "run.mp4"
@@ -319,6 +324,7 @@ def test_a_video_of_a_scene_without_an_overhead_camera_is_refused(tmp_path: Path
     assert run_cli("--scene", str(path), "--steps", "3", "--quiet", timeout=120).returncode == 0
 
 
+@pytest.mark.slow
 def test_a_timestep_that_does_not_divide_the_control_period_is_a_scene_error(scene_variant) -> None:  # type: ignore[no-untyped-def]
     path = scene_variant('timestep="0.01"', 'timestep="0.03"')
     with pytest.raises(SceneError, match=r"timestep 0.03 s must divide the control period 0.1 s"):
@@ -344,6 +350,7 @@ def test_a_belief_grid_that_covers_only_part_of_the_map_is_refused(scene_variant
 @pytest.mark.parametrize(
     "backend", ["glfw", "osmesa", "", "bogus"], ids=["glfw", "osmesa", "empty", "unknown"]
 )
+@pytest.mark.slow
 def test_a_backend_that_cannot_render_here_is_named_with_those_that_can(backend: str) -> None:
     # as a user's shell starts it: no PYOPENGL_PLATFORM (MuJoCo's egl backend set it in this process)
     env = {
@@ -406,6 +413,7 @@ def _when(ready: Callable[[], bool], proc: subprocess.Popen[str], timeout: float
         time.sleep(0.1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_a_supervisors_signal_writes_every_output_of_a_run(tmp_path: Path, signum: int) -> None:
     """docker stop, systemd, Slurm, Ray and CI timeouts send SIGTERM; a closed terminal SIGHUP: the run
@@ -428,6 +436,7 @@ def test_a_supervisors_signal_writes_every_output_of_a_run(tmp_path: Path, signu
     assert no_parts(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_sigterm_to_a_sweeps_whole_group_keeps_the_finished_episodes(tmp_path: Path) -> None:
     """systemd and Slurm signal every process of the job: the workers leave the stopping to the
     sweep, which keeps the finished episodes and writes no half dataset (no empty --out.part)."""
@@ -468,6 +477,7 @@ def _live_in_group(group: int) -> list[int]:
     return live
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["sim.train", "sim.evaluate"])
 def test_sigterm_stops_training_and_evaluation_and_leaves_no_part(tmp_path: Path, command: str) -> None:
     from benchmarks.fuzz import write_tiny_dataset
@@ -497,6 +507,7 @@ def test_sigterm_stops_training_and_evaluation_and_leaves_no_part(tmp_path: Path
     ],
     ids=["sim.run", "sim.evaluate"],
 )
+@pytest.mark.slow
 def test_a_closed_standard_output_ends_quietly(args: tuple[str, ...]) -> None:
     """`... | true`, or a parent that exited: no BrokenPipeError traceback, exit status 141 as a shell
     reports a writer whose reader left."""
@@ -517,6 +528,7 @@ def test_a_closed_standard_output_ends_quietly(args: tuple[str, ...]) -> None:
     assert done.stderr.strip() == ""
 
 
+@pytest.mark.slow
 def test_a_pyopengl_platform_that_contradicts_mujoco_gl_is_named() -> None:
     env = {**os.environ, "MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "osmesa"}
     result = run_cli("--steps", "2", env=env, timeout=300)

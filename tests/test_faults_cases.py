@@ -246,6 +246,7 @@ def test_a_name_too_long_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_planted_part_symlink_is_not_followed(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     target = tmp_path / "elsewhere.txt"
     (tmp_path / "m.json.part").symlink_to(target)  # dangling: following it would create the target
@@ -338,6 +339,7 @@ def _check_written(tmp_path: Path) -> None:
     assert sorted(tmp_path.rglob("*.part")) == []
 
 
+@pytest.mark.slow
 def test_thirty_ctrl_c_still_write_the_metrics_and_plots(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -347,6 +349,7 @@ def test_thirty_ctrl_c_still_write_the_metrics_and_plots(
     _check_written(tmp_path)
 
 
+@pytest.mark.slow
 def test_a_second_ctrl_c_while_writing_keeps_the_metrics_and_plots(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -457,6 +460,7 @@ def test_an_episode_file_without_keys_is_one_line(tmp_path: Path) -> None:
         folder.load(_Job(1))
 
 
+@pytest.mark.slow
 def test_ray_at_an_address_that_is_no_cluster_is_one_line_and_quick(
     capfd: pytest.CaptureFixture[str],
 ) -> None:
@@ -495,6 +499,7 @@ def test_ray_at_an_address_that_is_no_cluster_is_one_line_and_quick(
 # --- sim.train's checkpoint on a full disk ------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_checkpoint_that_cannot_be_written_is_one_line_and_exit_1(tmp_path: Path) -> None:
     """Without root: the file size limit (RLIMIT_FSIZE) makes the write fail after the training, as a
     full disk would; the old checkpoint stays and no part is left."""
@@ -675,6 +680,7 @@ def test_training_options_are_read_as_numbers_and_refused_where_they_do_not_appl
     assert sorted(p.name for p in tmp_path.iterdir()) == ["data.npz"]
 
 
+@pytest.mark.slow
 def test_training_that_diverges_stops_in_one_line_and_writes_no_checkpoint(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -706,6 +712,7 @@ def test_dataset_and_its_results_on_one_path_are_refused_before_the_sweep(
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_checkpoint_of_the_papers_questions_drives_a_dataset_of_its_own_questions(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -782,6 +789,7 @@ def test_control_characters_in_a_path_stay_on_one_line(
     assert "new\\nline\\x1b[31m" in err and "\x1b" not in err
 
 
+@pytest.mark.slow
 def test_an_answer_to_a_question_never_asked_says_so() -> None:
     from sim.environments.episode import Episode
     from sim.person.guard import Desk, GuardLoop, GuardSettings, GuardView, Reply

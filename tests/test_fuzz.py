@@ -6,6 +6,8 @@ The longer run: python -m benchmarks fuzz --json (docs/benchmarks/fuzz.json)."""
 
 from __future__ import annotations
 
+import pytest
+
 from benchmarks.fuzz import CI_CASES, FULL_CASES, SIGNAL_COMMANDS, commit, fuzz, make_case, summarise
 from sim.sweeps.runner import Backend
 
@@ -26,6 +28,7 @@ def test_signals_are_a_tenth_of_the_cases_across_every_command() -> None:
     assert len(commit()["commit"] or "") == 40
 
 
+@pytest.mark.slow
 def test_fuzzed_commands_end_cleanly_and_change_no_file() -> None:
     summary = summarise(fuzz(range(CI_CASES), Backend(1), progress=False))
     assert summary["tracebacks"] == 0 and summary["changed_files"] == 0, summary["findings"]

@@ -133,6 +133,7 @@ def test_a_closed_desk_refuses_replies_and_rooms_of_questions(episode: Episode) 
         GuardSettings(answer_timeout_s=-1.0)
 
 
+@pytest.mark.slow
 def test_a_simulated_human_who_cannot_tell_leaves_the_belief_alone(episode: Episode) -> None:
     episode.reset(3)
     episode.human = FixedHuman(None)

@@ -113,6 +113,7 @@ def test_render_is_the_video_frame() -> None:
     env.close()
 
 
+@pytest.mark.slow
 def test_step_before_reset_and_an_oversized_seed_are_refused() -> None:
     env = SearchEnv("fleming", settings=SHORT)
     try:

@@ -27,6 +27,7 @@ def tour(episode: Episode) -> SearchTour:
     return SearchTour(episode.search_context)
 
 
+@pytest.mark.slow
 def test_the_tour_plan_replays_the_tours_expected_time(episode: Episode, tour: SearchTour) -> None:
     x, y, _ = episode.world.cop_pose()
     for belief in (episode.belief.p, episode.belief.p * episode.queries.p_yes[7]):

@@ -114,6 +114,7 @@ def test_mpc_failed_solves_fall_back_without_raising() -> None:
         mpc.solve(state, np.zeros((3, 3)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("room", ROOMS)
 def test_cop_drives_from_the_hallway_to_each_room_without_collision(scene, grid: Grid, room: str) -> None:  # type: ignore[no-untyped-def]
     world = World(scene, seed=1)

@@ -21,6 +21,7 @@ def run_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     return subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.slow
 def test_a_person_answers_on_the_terminal(tmp_path: Path) -> None:
     metrics = tmp_path / "run.json"
     command = [
@@ -81,6 +82,7 @@ def test_nonsense_person_options_get_one_line(
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_a_port_in_use_gets_one_line() -> None:
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))

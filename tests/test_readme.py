@@ -75,6 +75,7 @@ def test_the_readme_links_lead_to_pages_and_plots_that_exist() -> None:
     assert not missing, f"README links to {missing}"
 
 
+@pytest.mark.slow
 def test_render_snippet_writes_a_frame(tmp_path: Path) -> None:
     (snippet,) = [b for b in _blocks("python", USAGE) if "world.render" in b]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}

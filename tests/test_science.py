@@ -157,6 +157,7 @@ def test_the_baselines_fall_short_of_the_same_check(name: str) -> None:
         assert not meets(name, quality), (baseline, quality)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_a_network_with_shuffled_weights_fails_the_same_check(name: str) -> None:
     model = shipped(name)

@@ -140,6 +140,7 @@ def test_choice_quality_against_a_hand_computed_case() -> None:
     assert math.isclose(q["normalised_regret"], (0.0 + 0.5 + 1.0) / 3)
 
 
+@pytest.mark.slow
 def test_training_lowers_the_loss_and_reproduces(data_file: Path, trained: tuple[Trainer, Path]) -> None:
     trainer, _ = trained
     losses = [h["train_loss"] for h in trainer.history]
@@ -193,6 +194,7 @@ def _one_line_exit_2(
     return err
 
 
+@pytest.mark.slow
 def test_a_mismatched_or_corrupted_checkpoint_is_one_line_and_exit_2(
     trained: tuple[Trainer, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
