@@ -98,6 +98,23 @@ def tuning_runs(figures: dict) -> str:
     )
 
 
+def _steps(entry: dict, medians: bool) -> str:
+    said = f"{entry['mean_capture_step']:.1f}"
+    return f"{said}, median {entry['median_capture_step']:g}" if medians else said
+
+
+def _pair_items(figures: dict, pairs: tuple[tuple[str, str, str], ...], medians: bool = False) -> list[str]:
+    """A bullet per (row, other, what it asks) whose two rows ran: the means (and medians) and the
+    seed-paired comparison."""
+    per = figures["schedulers"]
+    return [
+        f"- {lead}: `{row}` ({_steps(per[row], medians)} steps) against `{other}` "
+        f"({_steps(per[other], medians)}): {pairing(figures, row, other)}."
+        for row, other, lead in pairs
+        if row in per and other in per
+    ]
+
+
 def tuning_reading(figures: dict) -> str:
     """What the tuning run says about the teacher, the network and the moves."""
     choice, per = figures["choice"], figures["schedulers"]
@@ -109,19 +126,16 @@ def tuning_reading(figures: dict) -> str:
             f"The rule chooses `{choice['chosen']}` over `{choice['incumbent']}` on the tuning seeds: "
             f"{pairing(figures, choice['chosen'], choice['incumbent'])}."
         )
-    items = []
-    for row, other, lead in (
-        (TEACHER, RULE, "The teacher against the depth-1 rule, both with the swift moves"),
-        (TEACHER, INCUMBENT, "The teacher against the incumbent"),
-        (NETWORK, RULE, "The network against the depth-1 rule it is to beat, the same moves"),
-        (NETWORK, TEACHER, "The network against its teacher"),
-        (RULE, INCUMBENT, "The swift moves alone: the depth-1 rule with them against without"),
-    ):
-        if row in per and other in per:
-            items.append(
-                f"- {lead}: `{row}` ({per[row]['mean_capture_step']:.1f} steps) against `{other}` "
-                f"({per[other]['mean_capture_step']:.1f}): {pairing(figures, row, other)}."
-            )
+    items = _pair_items(
+        figures,
+        (
+            (TEACHER, RULE, "The teacher against the depth-1 rule, both with the swift moves"),
+            (TEACHER, INCUMBENT, "The teacher against the incumbent"),
+            (NETWORK, RULE, "The network against the depth-1 rule it is to beat, the same moves"),
+            (NETWORK, TEACHER, "The network against its teacher"),
+            (RULE, INCUMBENT, "The swift moves alone: the depth-1 rule with them against without"),
+        ),
+    )
     if TEACHER in per and NETWORK in per:
         items.append(
             f"- Decision time (median): the teacher {_ms(per[TEACHER])} ms, "
@@ -261,7 +275,6 @@ def seconds_saved_reading(figures: dict) -> str:
 def report_reading(figures: dict, tuning: dict) -> str:
     """The report seeds' check of the tuning run's choice (the protocol's rule 5) and of its findings
     (search.json)."""
-    per = figures["schedulers"]
     chosen, incumbent = tuning["choice"]["chosen"], tuning["choice"]["incumbent"]
     first, count = figures["first_seed"], figures["seeds"]
     block = f"the report seeds {first}-{first + count - 1}"
@@ -280,18 +293,14 @@ def report_reading(figures: dict, tuning: dict) -> str:
                 f"below zero), so `{incumbent}` stays the default and the fresh block was not run."
             )
         )
-    items = []
-    for row, other, lead in (
-        (NETWORK, RULE, "The network against the depth-1 rule with the same moves"),
-        (TEACHER, RULE, "The teacher against the depth-1 rule, both swift"),
-        (TEACHER, INCUMBENT, "The teacher against the default"),
-        (RULE, INCUMBENT, "The swift moves alone"),
-    ):
-        if row in per and other in per:
-            items.append(
-                f"- {lead}: `{row}` ({per[row]['mean_capture_step']:.1f} steps, median "
-                f"{per[row]['median_capture_step']:g}) against `{other}` "
-                f"({per[other]['mean_capture_step']:.1f}, "
-                f"median {per[other]['median_capture_step']:g}): {pairing(figures, row, other)}."
-            )
+    items = _pair_items(
+        figures,
+        (
+            (NETWORK, RULE, "The network against the depth-1 rule with the same moves"),
+            (TEACHER, RULE, "The teacher against the depth-1 rule, both swift"),
+            (TEACHER, INCUMBENT, "The teacher against the default"),
+            (RULE, INCUMBENT, "The swift moves alone"),
+        ),
+        medians=True,
+    )
     return prose(verdict, *items)
