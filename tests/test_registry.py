@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from planning.problems.capture import PlanSettings
 from planning.questions.interface import Decision
 from planning.registry import SCHEDULERS, SchedulerSpec, registered, scheduler_label, spec
 from sim.environments.by_scenario import open_episode
@@ -23,7 +24,12 @@ def first_choices(name: str, periods: int = 2) -> list[tuple[int, ...] | None]:
     on one environment: the two lists must agree."""
     kind = spec(name)
     settings = EpisodeSettings(
-        steps=12, scheduler=name, questions="paper" if kind.home == "fleming" else None
+        steps=12,
+        scheduler=name,
+        questions="paper" if kind.home == "fleming" else None,
+        # a search of wall-clock seconds differs with the machine's load: the reproducible plan is one
+        # of a simulation count alone (PlanSettings)
+        plan=PlanSettings(budget_s=None, simulations=100) if name == "plan" else PlanSettings(),
     )
     runs = []
     with open_episode(kind.home, settings) as env:
@@ -102,6 +108,7 @@ TOY = '''"""A toy scheduler: always the question whose subject holds the most be
 
 import numpy as np
 
+from planning.problems.capture import PlanSettings
 from planning.questions.interface import Decision
 
 
