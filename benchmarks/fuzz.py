@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.sweeps.runner import Backend, run_sweep
+from world.stopping import survivors
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = ROOT / "assets" / "scenes"
@@ -442,11 +443,9 @@ def _run_signalled(plan: Plan, argv: list[str], work: Path, folder: Path) -> tup
             status = -9
         if sent is not None and status == 0 and time.monotonic() - sent > IGNORED_AFTER_S:
             faults.append(f"exit 0 {time.monotonic() - sent:.1f} s after the signal: it was ignored")
-        deadline = time.monotonic() + 10.0  # workers leave within seconds of their sweep
-        while _live_in_group(proc.pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        if _live_in_group(proc.pid):
-            faults.append(f"processes {_live_in_group(proc.pid)} outlived the command")
+        left = survivors(proc.pid, 10.0)  # workers leave within seconds of their sweep
+        if left:
+            faults.append(f"processes {left} outlived the command")
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
@@ -471,19 +470,6 @@ def _send_signals(proc: subprocess.Popen, plan: Plan, folder: Path) -> float | N
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signum) if plan.group else proc.send_signal(signum)
     return sent
-
-
-def _live_in_group(group: int) -> list[int]:
-    """The processes of a process group that still run (a zombie waiting to be reaped is not one)."""
-    live = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        if int(fields[2]) == group and fields[0] != "Z":
-            live.append(int(stat.parent.name))
-    return live
 
 
 def _lost_outputs(plan: Plan, status: int, folder: Path) -> list[str]:

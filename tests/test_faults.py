@@ -25,6 +25,7 @@ from world.errors import SceneError
 from world.files import OutputError, PendingFile, write_json_atomic
 from world.scenes import load_scene_file
 from world.simulation import World
+from world.stopping import survivors
 
 ROOT = Path(__file__).resolve().parent.parent
 PROG = "python -m sim.run: error: "
@@ -458,23 +459,7 @@ def test_sigterm_to_a_sweeps_whole_group_keeps_the_finished_episodes(tmp_path: P
         f"python -m sim.dataset: interrupted; {out} not written; finished episodes are kept in {out}.episodes"
     ]
     assert not out.exists() and no_parts(tmp_path) == [] and finished()
-    deadline = time.monotonic() + 30
-    while _live_in_group(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert _live_in_group(proc.pid) == []  # no worker outlived the sweep
-
-
-def _live_in_group(group: int) -> list[int]:
-    """The processes of a process group that still run (a zombie waiting for init is not one)."""
-    live = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        if int(fields[2]) == group and fields[0] != "Z":
-            live.append(int(stat.parent.name))
-    return live
+    assert survivors(proc.pid, 30.0) == []  # no worker outlived the sweep
 
 
 @pytest.mark.slow

@@ -8,8 +8,10 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from types import FrameType
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -177,3 +179,25 @@ def command(main: Callable[[], int]) -> int:
         for s in SIGNALS:
             signal.signal(s, signal.SIG_IGN)
     return status
+
+
+def live_in_group(group: int) -> list[int]:
+    """The processes of a process group that still run (a zombie waiting to be reaped is not one)."""
+    live = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            live.append(int(stat.parent.name))
+    return live
+
+
+def survivors(group: int, wait_s: float) -> list[int]:
+    """The processes of a process group still running after up to `wait_s` seconds of waiting for
+    them to leave (empty as soon as none is left)."""
+    deadline = time.monotonic() + wait_s
+    while (live := live_in_group(group)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return live
