@@ -45,19 +45,24 @@ class GuardJob:
     steps: int
 
 
-def _settings(job: GuardJob) -> EpisodeSettings:
-    if job.guard == LONE:
-        return EpisodeSettings(steps=job.steps, scheduler="none", moves="steady")
-    # the decision VOI, the paper's 16 questions and the steady moves, as docs/benchmarks/guards.json was
-    # measured (the default then)
+def guarded_settings(steps: int, guard: str, learn: bool, question_cost: float = 0.0) -> EpisodeSettings:
+    """A search asking `guard`: the decision VOI, the paper's 16 questions and the steady moves, as
+    docs/benchmarks/guards.json and guards_cost.json were measured (the default then)."""
     return EpisodeSettings(
-        steps=job.steps,
-        guard=job.guard,
-        learn_guard=job.learn,
+        steps=steps,
+        guard=guard,
+        learn_guard=learn,
         scheduler="decision",
         questions="paper",
         moves="steady",
+        question_cost=question_cost,
     )
+
+
+def _settings(job: GuardJob) -> EpisodeSettings:
+    if job.guard == LONE:
+        return EpisodeSettings(steps=job.steps, scheduler="none", moves="steady")
+    return guarded_settings(job.steps, job.guard, job.learn)
 
 
 def _episode(job: GuardJob) -> dict:

@@ -12,9 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.guards import capture_steps, episode_head
+from benchmarks.guards import capture_steps, episode_head, guarded_settings
 from sim.environments.episode import Episode
-from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import Backend, episode, run_sweep
 
 COST = 0.5  # seconds of search saved: about a tenth of a first question's value
@@ -37,16 +36,7 @@ class CostJob:
 
 def cost_episode(job: CostJob) -> dict:
     """One job's search with its question cost: the sweep's row (the steps at which the cop asked)."""
-    settings = EpisodeSettings(  # the decision VOI and steady moves, as guards_cost.json was measured
-        steps=job.steps,
-        guard=job.guard,
-        learn_guard=job.learn,
-        scheduler="decision",
-        questions="paper",
-        moves="steady",
-        question_cost=job.cost,
-    )
-    env = episode(settings)
+    env = episode(guarded_settings(job.steps, job.guard, job.learn, job.cost))
     assert isinstance(env, Episode)  # the Fleming search
     result = env.run(job.seed)
     period = env.question_period
