@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.search import VARIANTS, row_moves, row_questions
+from benchmarks.search import VARIANTS, parse_schedulers, row_moves, row_questions
 from planning.questions.interface import Decision, Scheduler
 from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import Backend, episode, run_sweep
@@ -191,7 +191,7 @@ def run(
 ) -> dict:
     """`seeds` seeds from `first_seed` (default: the tuning seeds 100-139) per row (`schedulers`:
     rows of the search table valued in seconds; default ROWS)."""
-    names = [n.strip() for n in (schedulers or ",".join(ROWS)).split(",") if n.strip()]
+    names = parse_schedulers(schedulers or ",".join(ROWS))
     count = seeds or (2 if quick else SEEDS)
     first = FIRST_SEED if first_seed is None else first_seed
     jobs = [SkipJob(n, s, k) for s in range(first, first + count) for n in names for k in range(-1, SKIPPED)]
