@@ -7,6 +7,8 @@ which any row catches the robber sooner than the oracle are listed (`oracle_beat
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
@@ -15,7 +17,9 @@ import numpy as np
 
 from planning.problems.capture import PlanSettings
 from planning.registry import scheduler_label, spec
+from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
+from sim.environments.task import StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import (
     BOOTSTRAP_SEED,
@@ -125,8 +129,9 @@ def _episode(job: SearchJob) -> dict:
         moves=row_moves(job.variant),
     )
     env = episode(settings)
-    result = env.run(job.seed)
-    return {
+    approach: list[list] = []
+    result = env.run(job.seed, on_step=_approach_of(approach) if job.variant == REFERENCE else None)
+    row = {
         "decision_ms": [round(t * 1000.0, 3) for t in env.decision_s],
         "scheduler": job.variant,
         "seed": job.seed,
@@ -141,6 +146,44 @@ def _episode(job: SearchJob) -> dict:
         "horizon": env.voi_depth,
         "moves": getattr(env, "moves", None),
     }
+    if job.variant == REFERENCE and isinstance(env, Episode):
+        row["approach"] = {
+            "capture_range_m": env.settings.capture_range,
+            "half_view_deg": round(math.degrees(env.camera.model.geometry.hfov) / 2.0, 2),
+            "steps": approach,
+        }
+    return row
+
+
+def _approach_of(approach: list[list]) -> Callable[[StepRecord], None]:
+    """An on_step that appends, at every step, the robber's distance from the cop (m), its bearing
+    off the cop's heading (degrees) and whether the camera detected it: what decides a capture."""
+
+    def record(step: StepRecord) -> None:
+        assert step.cop_pose is not None  # the search episode always has a cop
+        (cx, cy, heading), (rx, ry, _) = step.cop_pose, step.robber_pose
+        bearing = math.degrees(math.remainder(math.atan2(ry - cy, rx - cx) - heading, 2.0 * math.pi))
+        approach.append([round(math.hypot(rx - cx, ry - cy), 3), round(bearing, 1), step.detection.detected])
+
+    return record
+
+
+def why_not_yet(approach: dict | None, step: int) -> dict | None:
+    """Where the oracle's cop stood at a step (from 1) on which another row caught the robber (its
+    episode's `approach`): the robber's distance and bearing, and which part of the capture rule the
+    oracle missed there; None for a run that did not record its approach."""
+    if not approach or not 1 <= step <= len(approach["steps"]):
+        return None
+    distance, bearing, detected = approach["steps"][step - 1]
+    if distance > approach["capture_range_m"]:
+        missed = "range"  # farther than the capture range
+    elif abs(bearing) > approach["half_view_deg"]:
+        missed = "view"  # within range, outside the camera's view
+    else:
+        missed = "detection"  # within range and view: occluded, or the detector missed it
+    return {
+        "step": step, "distance_m": distance, "bearing_deg": bearing, "detected": detected, "missed": missed
+    }  # fmt: skip
 
 
 def summarise(rows: list[dict], steps: int) -> dict:
@@ -241,6 +284,7 @@ def oracle_beaten_on(rows: list[dict], names: list[str]) -> list[dict]:
     if REFERENCE not in names:
         return []
     steps = {name: dict(zip(seeds_of(rows, name), capture_steps(rows, name), strict=True)) for name in names}
+    approaches = {r["seed"]: r.get("approach") for r in rows if r["scheduler"] == REFERENCE}
     beaten = []
     for seed, limit in steps[REFERENCE].items():
         sooner = {}
@@ -249,7 +293,11 @@ def oracle_beaten_on(rows: list[dict], names: list[str]) -> list[dict]:
             if name != REFERENCE and mine is not None and (limit is None or mine < limit):
                 sooner[name] = mine
         if sooner:
-            beaten.append({"seed": seed, "oracle": limit, "sooner": sooner})
+            entry = {"seed": seed, "oracle": limit, "sooner": sooner}
+            why = why_not_yet(approaches.get(seed), min(sooner.values()))
+            if why is not None:
+                entry["oracle_then"] = why
+            beaten.append(entry)
     return beaten
 
 

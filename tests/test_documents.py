@@ -205,7 +205,7 @@ def test_the_figure_check_would_catch_a_typed_figure() -> None:
 def test_the_search_table_shows_the_rows_the_json_holds_and_the_new_fields() -> None:
     """Rows absent from the JSON are not shown; share_of_gap is a dash until the JSON holds it, and the
     oracle's seeds are counted once it lists them."""
-    from benchmarks.documents.search_page import notes
+    from benchmarks.documents.search_page import notes, oracle_seeds
     from benchmarks.tables import search_summary_table
 
     figures = _loaded("docs/benchmarks/search.json")
@@ -220,6 +220,11 @@ def test_the_search_table_shows_the_rows_the_json_holds_and_the_new_fields() -> 
     assert "on 1 of the 100 seeds some row catches the robber sooner than it" in " ".join(
         notes(fewer).split()
     )
+    then = {"step": 7, "distance_m": 1.01, "bearing_deg": -5.3, "detected": True, "missed": "range"}
+    fewer["oracle_beaten_on"][0]["oracle_then"] = then
+    listed = " ".join(oracle_seeds(fewer).split())
+    assert "seed 3: the oracle 9; `decision` 7. At step 7 the robber stood 1.01 m from the oracle" in listed
+    assert "farther than the capture range" in listed
 
 
 def test_the_rows_to_come_fit_the_readme() -> None:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from estimation.queries import Query, QuerySet
-from planning.motion.intercept import InterceptCop
+from planning.motion.intercept import InterceptCop, InterceptSettings
 from planning.motion.navigation import Navigator
 from planning.motion.paths import PathPlanner
 from planning.motion.robber import RandomGoalRobber
@@ -89,6 +89,32 @@ def test_the_oracle_aims_where_it_first_comes_within_reach_of_the_robber(grid_pl
     assert first is not None and aim == pytest.approx(first)
     # head-on at 0.8 m/s closing, 7 m apart less the 0.8 m reach: about 7.75 s, the robber 2.3 m on
     assert aim[0] == pytest.approx(-6.0 + 0.3 * 7.75, abs=0.2)
+
+
+def test_the_oracle_drives_at_a_robber_in_sight_and_stops_to_face_a_close_one(grid_planner: tuple) -> None:
+    grid, planner = grid_planner
+    robber = [(-4.5, 0.2 + 1.5 * math.tan(math.radians(30.0)), 0.0)]  # 30 degrees left, 1.73 m away
+    cop = InterceptCop(
+        Navigator(grid, planner=planner), lambda: robber[0], 0.5, 1.0, InterceptSettings(chase_range=2.0)
+    )
+    pose = (-6.0, 0.2, 0.0)
+    v, w = cop.command(pose)
+    assert v == pytest.approx(0.5 * math.cos(math.radians(30.0)), rel=1e-9)
+    assert w == pytest.approx(min(3.0 * math.radians(30.0), 1.5))  # the face gain, capped
+    robber[0] = (-5.4, 0.2 - 0.1, 0.0)  # within the face range: it stops and turns
+    v, w = cop.command(pose)
+    assert v == 0.0 and w == pytest.approx(3.0 * math.atan2(-0.1, 0.6))
+    robber[0] = (-4.5, 0.2, 0.0)  # 1.5 m ahead; without a chase range the navigator drives
+    far, twin = (
+        InterceptCop(
+            Navigator(grid, planner=planner), lambda: robber[0], 0.5, 1.0, InterceptSettings(chase_range=0.0)
+        )
+        for _ in range(2)
+    )
+    for c in (far, twin):
+        c.observe(np.zeros(grid.shape), pose)
+    assert far.command(pose) == pytest.approx(twin.navigator.command(pose))
+    assert far.command(pose) != pytest.approx((0.5, 0.0))  # not the chase's full speed straight on
 
 
 @pytest.mark.slow

@@ -171,6 +171,29 @@ def test_share_of_gap_and_the_seeds_that_beat_the_oracle_on_a_hand_table() -> No
     assert share_of_gap(statistics(missed, names)[0], "decision") is None
 
 
+def test_the_oracles_approach_says_which_part_of_the_capture_rule_it_missed() -> None:
+    from benchmarks.search import oracle_beaten_on, why_not_yet
+
+    # per step: the robber's distance (m), its bearing off the cop's heading (deg), detected
+    approach = {"capture_range_m": 1.0, "half_view_deg": 28.5, "steps": [
+        [3.0, 0.0, True], [1.01, -5.0, True], [0.9, 36.0, False], [0.8, 10.0, False], [0.7, 2.0, True],
+    ]}  # fmt: skip
+    assert why_not_yet(approach, 2)["missed"] == "range"  # type: ignore[index]
+    assert why_not_yet(approach, 3)["missed"] == "view"  # type: ignore[index]
+    assert why_not_yet(approach, 4) == {
+        "step": 4, "distance_m": 0.8, "bearing_deg": 10.0, "detected": False, "missed": "detection"
+    }  # fmt: skip
+    assert why_not_yet(approach, 6) is None and why_not_yet(None, 2) is None
+    rows = [
+        {"scheduler": "oracle", "seed": 7, "captured": True, "capture_step": 4, "approach": approach},
+        {"scheduler": "decision", "seed": 7, "captured": True, "capture_step": 2},  # step 3: sooner
+        {"scheduler": "random", "seed": 7, "captured": True, "capture_step": 1},  # step 2: soonest
+    ]
+    (entry,) = oracle_beaten_on(rows, ["oracle", "decision", "random"])
+    assert entry["sooner"] == {"decision": 3, "random": 2}
+    assert entry["oracle_then"]["step"] == 2 and entry["oracle_then"]["missed"] == "range"
+
+
 @pytest.mark.slow
 def test_a_row_run_alone_merges_into_the_figures_of_one_run() -> None:
     """The 100-seed search table split into two runs of different rows: merged, every figure (the

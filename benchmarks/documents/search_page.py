@@ -159,8 +159,26 @@ def oracle_seeds(figures: dict) -> str:
     lines = [oracle_beaten(figures)]
     for entry in figures["oracle_beaten_on"]:
         rows = ", ".join(f"`{name}` {step}" for name, step in entry["sooner"].items())
-        lines.append(f"- seed {entry['seed']}: the oracle {entry['oracle']}; {rows}")
+        lines.append(f"- seed {entry['seed']}: the oracle {entry['oracle']}; {rows}{_oracle_then(entry)}")
     return prose(*lines)
+
+
+MISSED = {
+    "range": "farther than the capture range",
+    "view": "in range but outside the camera's view",
+    "detection": "in range and in view, yet not detected (occluded, or the detector missed it)",
+}
+
+
+def _oracle_then(entry: dict) -> str:
+    """Where the oracle's cop stood when the soonest row caught the robber (runs that record it)."""
+    then = entry.get("oracle_then")
+    if then is None:
+        return ""
+    return (
+        f". At step {then['step']} the robber stood {then['distance_m']:.2f} m from the oracle's cop, "
+        f"{then['bearing_deg']:+.0f} degrees off its heading: {MISSED[then['missed']]}"
+    )
 
 
 def _capture(figures: dict, row: str, seed: int) -> int | None:

@@ -18,9 +18,15 @@ class InterceptSettings:
     """How the intercepting cop closes in. The robber's course over `horizon_s` is its forecast (the
     robber's own driving played forward, later goals included) or, with none, straight ahead at its
     measured speed, stopped at the first wall; the goal is the first predicted point the cop can
-    come within `reach` of no later than the robber gets there. Within `face_range` of a robber in line of
-    sight the cop stops and turns its camera onto it (w = gain x bearing error, capped), so the
-    camera, not the planner, decides the capture."""
+    come within `reach` of no later than the robber gets there. Within `chase_range` of a robber in
+    line of sight the cop drives straight at it, at v = top speed x cos(bearing error) and the same
+    turn rate as below, so its camera comes onto the robber on the way (an intercept point beside the
+    robber's course lets it pass outside the camera's view); within `face_range` it stops and turns
+    its camera onto it (w = gain x bearing error, capped), so the camera, not the planner, decides
+    the capture. The straight drive keeps `chase_clearance` of room except near its two ends, so a
+    door frame between the two is passed on the planner's path. Chosen on the tuning seeds 100-199
+    (ranges 1.5-6 m, room 0-0.2 m tried): 0.25 steps sooner on average than without the chase, a
+    row sooner on 1 seed against 2 (with 0.1 m of room the cop touched a door frame on seed 95)."""
 
     horizon_s: float = 30.0  # s of the robber's course considered
     reach: float = 0.8  # m: as near as the cop must come (the capture range is 1.0 m)
@@ -28,10 +34,15 @@ class InterceptSettings:
     face_range: float = 0.8  # m: stop and face the robber this close (the capture range is 1.0 m)
     face_gain: float = 3.0  # 1/s
     face_max_rate: float = 1.5  # rad/s
+    chase_range: float = 4.0  # m: a robber in line of sight this close is driven at
+    chase_clearance: float = 0.2  # m of room (beyond the robot's radius) the straight drive keeps
+    chase_leave: float = 0.5  # m: near the cop and the robber the straight drive needs no room
 
     def __post_init__(self) -> None:
         if not (self.horizon_s > 0.0 and self.dt_s > 0.0 and self.face_range > 0.0):
             raise ValueError("an intercept needs a positive horizon, time step and facing range")
+        if not (self.chase_range >= 0.0 and self.chase_clearance >= 0.0 and self.chase_leave >= 0.0):
+            raise ValueError("the chase's range, room and leave must be non-negative")
 
 
 class InterceptCop:
@@ -121,23 +132,42 @@ class InterceptCop:
             self.goal = None
         self._last = robber
 
+    def _in_sight(self, pose: Pose, robber: Pose, within: float, clearance: float = 0.0) -> Point | None:
+        """The robber's position when it is within `within` m and in line of sight, else None; with a
+        `clearance`, the segment must keep that much room except within `chase_leave` of either end
+        (the cop and the robber may stand close to furniture; a doorway between them is refused)."""
+        xy, there = (pose[0], pose[1]), (robber[0], robber[1])
+        if math.hypot(there[0] - xy[0], there[1] - xy[1]) > within:
+            return None
+        planner, leave = self.navigator.planner, self.settings.chase_leave if clearance > 0.0 else 0.0
+        middle = ((xy[0] + there[0]) / 2.0, (xy[1] + there[1]) / 2.0)
+        seen = planner.line_of_sight(xy, middle, clearance, leave) and planner.line_of_sight(
+            there, middle, clearance, leave
+        )
+        return there if seen else None
+
     def _close(self, pose: Pose) -> Point | None:
         """The robber's position when it is within `face_range` and in line of sight, else None."""
-        robber = self.target()
-        xy, there = (pose[0], pose[1]), (robber[0], robber[1])
-        if math.hypot(there[0] - xy[0], there[1] - xy[1]) > self.settings.face_range:
-            return None
-        return there if self.navigator.planner.line_of_sight(xy, there, 0.0) else None
+        return self._in_sight(pose, self.target(), self.settings.face_range)
 
     def command(self, pose: Pose) -> tuple[float, float]:
-        """(v, w) at the control rate: turn onto a close robber in sight, else follow the navigator."""
-        close = self._close(pose)
-        if close is None:
-            return self.navigator.command(pose)
-        self.held_back += 1
+        """(v, w) at the control rate: turn onto a close robber in sight; drive at one in sight within
+        `chase_range` (slowing as it turns, so the camera comes onto it); else follow the navigator."""
         s = self.settings
-        error = math.remainder(math.atan2(close[1] - pose[1], close[0] - pose[0]) - pose[2], 2 * math.pi)
-        return 0.0, clamp(s.face_gain * error, -s.face_max_rate, s.face_max_rate)
+        close = self._close(pose)
+        chased = None
+        if close is None:
+            chased = self._in_sight(pose, self.target(), s.chase_range, s.chase_clearance)
+        if close is None and chased is None:
+            return self.navigator.command(pose)
+        there = close or chased
+        assert there is not None
+        error = math.remainder(math.atan2(there[1] - pose[1], there[0] - pose[0]) - pose[2], 2 * math.pi)
+        w = clamp(s.face_gain * error, -s.face_max_rate, s.face_max_rate)
+        if close is not None:
+            self.held_back += 1
+            return 0.0, w
+        return self.cop_speed * max(0.0, math.cos(error)), w
 
     def direct(self, point: Point, pose: Pose) -> None:
         """A planner's goal means nothing to a cop that knows where the robber is."""
