@@ -45,3 +45,16 @@ def scene_variant(tmp_path: Path) -> SceneVariant:
         return folder / "fleming.xml"
 
     return make
+
+
+# The files whose tests take longest run first: with a test file to each of two workers (-n 2 --dist
+# loadfile) a long file handed out last keeps one worker busy while the other has nothing left.
+LONGEST_FIRST = ("test_web.py", "test_voinet.py", "test_faults.py", "test_faults_cases.py")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    def rank(item: pytest.Item) -> int:
+        name = item.path.name
+        return LONGEST_FIRST.index(name) if name in LONGEST_FIRST else len(LONGEST_FIRST)
+
+    items.sort(key=rank)  # stable: the order within each file, and of the other files, is kept
