@@ -155,13 +155,9 @@ class InterceptCop:
         `chase_range` (slowing as it turns, so the camera comes onto it); else follow the navigator."""
         s = self.settings
         close = self._close(pose)
-        chased = None
-        if close is None:
-            chased = self._in_sight(pose, self.target(), s.chase_range, s.chase_clearance)
-        if close is None and chased is None:
+        there = close or self._in_sight(pose, self.target(), s.chase_range, s.chase_clearance)
+        if there is None:
             return self.navigator.command(pose)
-        there = close or chased
-        assert there is not None
         error = math.remainder(math.atan2(there[1] - pose[1], there[0] - pose[0]) - pose[2], 2 * math.pi)
         w = clamp(s.face_gain * error, -s.face_max_rate, s.face_max_rate)
         if close is not None:
