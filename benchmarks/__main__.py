@@ -17,8 +17,8 @@ from planning.learned.data import DatasetError
 from sim.environments.settings import MAX_STEPS, STEPS_WHY
 from sim.sweeps.runner import add_backend_arguments, backend_from
 from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
-from world.cli import Parser, UsageError, check_seeds, error, note
-from world.stopping import Stops, command
+from world.cli import Parser, UsageError, check_seeds, error
+from world.stopping import command, until_stopped
 
 MAX_JOBS = 100_000  # episodes or seeds of a sweep: its jobs are listed up front
 TABLES = "tables"  # not a benchmark: the command that renders the documents' tables (benchmarks.tables.main)
@@ -94,12 +94,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # A stop signal (Ctrl-C, SIGTERM, SIGHUP) stops a sweep and keeps what finished, also when the
     # command was started with SIGINT ignored (a shell's background job, a harness): Stops takes it.
     parser = build_parser(BENCHMARKS)
-    with Stops() as stops:
-        try:
-            return _main(parser, given)
-        except KeyboardInterrupt:
-            note(parser.prog, "interrupted")
-            return stops.status
+    return until_stopped(parser.prog, lambda: _main(parser, given))
 
 
 def _main(parser: argparse.ArgumentParser, argv: list[str]) -> int:

@@ -53,7 +53,7 @@ from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError, check_seeds, error, note
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder, part_path
-from world.stopping import Stops, command, interrupted_status
+from world.stopping import command, interrupted_status, until_stopped
 
 DECISION_LABELS = ("decision", "lookahead")  # labels of the seconds an answer saves the cop's search
 DEFAULT_SCHEDULERS = ("exact", "random", "none")  # asking and not asking shape the beliefs differently
@@ -371,12 +371,7 @@ def check_out(args: argparse.Namespace) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    with Stops() as stops:
-        try:
-            return _main(parser, argv)
-        except KeyboardInterrupt:
-            note(parser.prog, "interrupted; no dataset written")
-            return stops.status
+    return until_stopped(parser.prog, lambda: _main(parser, argv), "no dataset written")
 
 
 def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:

@@ -43,11 +43,11 @@ from sim.sweeps.runner import (
 )
 from sim.sweeps.statistics import steps_to_capture
 from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
-from world.cli import Parser, UsageError, check_seeds, error, note
+from world.cli import Parser, UsageError, check_seeds, error
 from world.errors import SceneError
 from world.files import OutputError, PendingFile, is_folder, json_writer
 from world.layout import DEFAULT_QUESTIONS
-from world.stopping import Stops, command
+from world.stopping import command, until_stopped
 
 if TYPE_CHECKING:
     from planning.learned.model import CNNVOI
@@ -243,12 +243,7 @@ def check_model(trial: Trial) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    with Stops() as stops:
-        try:
-            return _main(parser, argv)
-        except KeyboardInterrupt:
-            note(parser.prog, "interrupted; no report written")
-            return stops.status
+    return until_stopped(parser.prog, lambda: _main(parser, argv), "no report written")
 
 
 def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:

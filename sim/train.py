@@ -28,7 +28,7 @@ from planning.learned.training import (
 )
 from world.cli import Parser, UsageError, check_seeds, error, note
 from world.files import OutputError, PendingFile
-from world.stopping import Stops, command, interrupted_status
+from world.stopping import command, interrupted_status, until_stopped
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -148,12 +148,7 @@ def settings_from(args: argparse.Namespace) -> TrainSettings:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    with Stops() as stops:
-        try:
-            return _main(parser, argv)
-        except KeyboardInterrupt:
-            note(parser.prog, "interrupted; no checkpoint written")
-            return stops.status
+    return until_stopped(parser.prog, lambda: _main(parser, argv), "no checkpoint written")
 
 
 def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:

@@ -181,6 +181,20 @@ def command(main: Callable[[], int]) -> int:
     return status
 
 
+def until_stopped(prog: str, run: Callable[[], int], lost: str | None = None) -> int:
+    """`run()`'s exit status, under the stop signals' handling (`Stops`); when a stop signal or
+    Ctrl-C ends it, one line (`prog: interrupted[; lost]`, `lost` saying what was not written) and the
+    status that signal calls for."""
+    from world.cli import note
+
+    with Stops() as stops:
+        try:
+            return run()
+        except KeyboardInterrupt:
+            note(prog, "interrupted" + (f"; {lost}" if lost else ""))
+            return stops.status
+
+
 def live_in_group(group: int) -> list[int]:
     """The processes of a process group that still run (a zombie waiting to be reaped is not one)."""
     live = []

@@ -25,7 +25,7 @@ from sim.sweeps.runner import add_backend_arguments, backend_from
 from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError, error, note
 from world.files import OutputError, PendingFile, exists, is_file, is_folder, json_writer, reason
-from world.stopping import Stops, command, interrupted_status
+from world.stopping import command, interrupted_status, until_stopped
 
 # the stages `--stages` may name, in order, and the keys of the results JSON each one writes
 STAGES: dict[str, tuple[str, ...]] = {
@@ -171,12 +171,7 @@ def _needed(work: Path, stages: Sequence[str]) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    with Stops() as stops:
-        try:
-            return _main(parser, argv)
-        except KeyboardInterrupt:
-            note(parser.prog, "interrupted; results.json not written")
-            return stops.status
+    return until_stopped(parser.prog, lambda: _main(parser, argv), "results.json not written")
 
 
 def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
