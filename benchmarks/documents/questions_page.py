@@ -246,6 +246,31 @@ def driving_reading(figures: dict) -> str:
     )
 
 
+def driving_all_reading(figures: dict) -> str:
+    """The variants rerun on the whole tuning block, after the choice made on its first 40 seeds."""
+    first, last = figures["seeds"]
+    v = figures["variants"]
+    best = min(v, key=lambda n: v[n]["mean_capture_step"])
+    lowest = (
+        "the lowest mean"
+        if best == "swift"
+        else f"the lowest mean is `{best}`'s, {v[best]['mean_capture_step']:.1f} ({_contacts(v[best])})"
+    )
+    return prose(
+        f"The same variants on all {last - first + 1} tuning seeds, {first}-{last} "
+        "(`python -m benchmarks driving --json --workers 2 --seeds 100`, "
+        "`docs/benchmarks/driving_all_tuning.json`), run after the choice: `swift` "
+        f"{v['swift']['mean_capture_step']:.1f} steps ({_contacts(v['swift'])}) against "
+        f"`steady` {v['steady']['mean_capture_step']:.1f}; {lowest}. The moves were not chosen again: "
+        "every swift row of the tables drives `swift` as chosen on the first 40 seeds."
+    )
+
+
+def _contacts(entry: dict) -> str:
+    n = entry["collisions"]
+    return f"{n} contact" + ("" if n == 1 else "s")
+
+
 def seconds_saved_figure(figures: dict) -> str:
     return image(figures["plot"], PAGE, "Predicted against actual seconds saved")
 

@@ -274,6 +274,7 @@ Q = questions_page
 TUNING = "docs/benchmarks/tuning.json"
 NETWORKS = "docs/benchmarks/questions_networks.json"
 DRIVING = "docs/benchmarks/driving.json"
+DRIVING_ALL = "docs/benchmarks/driving_all_tuning.json"
 SECONDS = "docs/benchmarks/seconds_saved.json"
 BLOCKS += [
     _text("questions-tuning-runs", Q.PAGE, (TUNING,), Q.tuning_runs),
@@ -286,4 +287,6 @@ BLOCKS += [
     Block("figure", "seconds-saved", Q.PAGE, (SECONDS,), Q.seconds_saved_figure),
     _text("questions-driving", Q.PAGE, (DRIVING,), Q.driving_reading),
     _table("questions-driving", Q.PAGE, (DRIVING,), Q.driving_table),
+    _text("questions-driving-all", Q.PAGE, (DRIVING_ALL,), Q.driving_all_reading),
+    _table("questions-driving-all", Q.PAGE, (DRIVING_ALL,), Q.driving_table),
 ]
