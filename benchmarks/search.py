@@ -43,6 +43,8 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "cnn-decision 68 swift": ("cnn-decision", 1),
     "lookahead 68 swift": ("lookahead", 1),
     "decision 68 swift": ("decision", 1),
+    "localize 68 swift": ("localize", 1),
+    "localize 68": ("localize", 1),
     "lookahead 68": ("lookahead", 1),
     "plan": ("plan", 1),
     "decision": ("decision", 1),

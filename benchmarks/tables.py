@@ -18,6 +18,8 @@ LABELS = {
     "random": "random question",
     "lookahead 68 swift": "lookahead, 68 questions, swift moves",
     "decision 68 swift": "decision, 68 questions, swift moves",
+    "localize 68 swift": "localize, 68 questions, swift moves",
+    "localize 68": "localize, 68 questions",
     "lookahead 68": "lookahead, 68 questions",
     "decision 68": "decision, the testbed's 68 questions",
     "exact 68": "exact, 68 questions",

@@ -104,6 +104,11 @@ SCHEDULERS: dict[str, SchedulerSpec] = {
     "uncertain": SchedulerSpec(
         "planning.questions.baselines:make_uncertain", "the question whose P(yes) is nearest 1/2"
     ),
+    "localize": SchedulerSpec(
+        "planning.questions.localize:make_localize",
+        "the question whose answer is expected to leave the most belief near the robber",
+        search=True,
+    ),
     "most-mass": SchedulerSpec(
         "planning.questions.baselines:make_most_mass", "the question whose subject holds the most mass"
     ),
