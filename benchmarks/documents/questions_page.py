@@ -297,27 +297,31 @@ def seconds_saved_reading(figures: dict) -> str:
     )
 
 
-def report_reading(figures: dict, tuning: dict) -> str:
-    """The report seeds' check of the tuning run's choice (the protocol's rule 5) and of its findings
-    (search.json)."""
+def _confirmation(figures: dict, tuning: dict) -> str:
+    """Rule 5 on the report seeds for one tuning run's choice."""
     chosen, incumbent = tuning["choice"]["chosen"], tuning["choice"]["incumbent"]
     first, count = figures["first_seed"], figures["seeds"]
     block = f"the report seeds {first}-{first + count - 1}"
     if tuning["choice"]["kept"]:
-        verdict = f"The tuning run kept `{incumbent}`; on {block} nothing is to confirm."
-    else:
-        check = protocol.confirmed(figures, chosen, incumbent)
-        verdict = (
-            f"On {block} (`docs/benchmarks/search.json`, the table on [the search](search.md)), never used "
-            f"for a choice, the tuning run's choice `{chosen}` against `{incumbent}`: "
-            f"{pairing(figures, chosen, incumbent)}. "
-            + (
-                "That confirms it (rule 5)."
-                if check["confirmed"]
-                else "That does not confirm it (rule 5 asks for the sign test and the whole interval "
-                f"below zero), so `{incumbent}` stays the default and the fresh block was not run."
-            )
+        return f"The tuning run kept `{incumbent}`; on {block} nothing is to confirm."
+    check = protocol.confirmed(figures, chosen, incumbent)
+    return (
+        f"On {block} (`docs/benchmarks/search.json`, the table on [the search](search.md)), never used "
+        f"for a choice, the tuning run's choice `{chosen}` against `{incumbent}`: "
+        f"{pairing(figures, chosen, incumbent)}. "
+        + (
+            "That confirms it (rule 5)."
+            if check["confirmed"]
+            else "That does not confirm it (rule 5 asks for the sign test and the whole interval "
+            f"below zero), so `{incumbent}` stays the default and the fresh block was not run."
         )
+    )
+
+
+def report_reading(figures: dict, tuning: dict) -> str:
+    """The report seeds' check of the tuning run's choice (the protocol's rule 5) and of its findings
+    (search.json)."""
+    verdict = _confirmation(figures, tuning)
     items = _pair_items(
         figures,
         (
@@ -329,3 +333,45 @@ def report_reading(figures: dict, tuning: dict) -> str:
         medians=True,
     )
     return prose(verdict, *items)
+
+
+LOCALIZE = "localize 68 swift"
+LOCALIZE_STEADY = "localize 68"
+LOCALIZE_COMMAND = (
+    "python -m benchmarks tuning --json --workers 2 --results DIR --schedulers "
+    "'decision 68,decision 68 swift,localize 68,localize 68 swift'"
+)
+
+
+def localize_runs(figures: dict) -> str:
+    """The second candidate run: the localize rule on the tuning seeds, judged by the same rule."""
+    first, last = figures["first_seed"], figures["first_seed"] + figures["seeds"] - 1
+    commit = figures["choice"]["rule_commit"]
+    return prose(
+        f"`{LOCALIZE_COMMAND}` (`docs/benchmarks/tuning_localize.json`): the tuning seeds {first}-{last}, "
+        f"at most {figures['steps']} steps, judged by the same rule"
+        + (
+            f" (`benchmarks/protocol.py` as of commit `{commit[:10]}`, unchanged since the first run)"
+            if commit
+            else ""
+        )
+        + ". The `decision` rows repeat the first run's episodes exactly (the same seeds, the same code)."
+    )
+
+
+def localize_report(figures: dict, tuning: dict) -> str:
+    """Rule 5 for the localize run's choice, and the rule against the others with the same moves."""
+    items = _pair_items(
+        figures,
+        (
+            (LOCALIZE, RULE, "Against the depth-1 rule with the same moves"),
+            (LOCALIZE, TEACHER, "Against the two-question teacher, the same moves"),
+            (LOCALIZE, NETWORK, "Against the network, the same moves"),
+            (LOCALIZE_STEADY, INCUMBENT, "With the steady moves, against the default"),
+        ),
+        medians=True,
+    )
+    per = figures["schedulers"]
+    if LOCALIZE in per:
+        items.append(f"- Decision time (median): {_ms(per[LOCALIZE])} ms.")
+    return prose(_confirmation(figures, tuning), *items)

@@ -275,12 +275,16 @@ TUNING = "docs/benchmarks/tuning.json"
 NETWORKS = "docs/benchmarks/questions_networks.json"
 DRIVING = "docs/benchmarks/driving.json"
 DRIVING_ALL = "docs/benchmarks/driving_all_tuning.json"
+LOCALIZE = "docs/benchmarks/tuning_localize.json"
 SECONDS = "docs/benchmarks/seconds_saved.json"
 BLOCKS += [
     _text("questions-tuning-runs", Q.PAGE, (TUNING,), Q.tuning_runs),
     _table("questions-tuning", Q.PAGE, (TUNING,), Q.tuning_table),
     _text("questions-tuning-reading", Q.PAGE, (TUNING,), Q.tuning_reading),
     _text("questions-report", Q.PAGE, (SEARCH, TUNING), Q.report_reading),
+    _text("questions-localize-runs", Q.PAGE, (LOCALIZE,), Q.localize_runs),
+    _table("questions-localize", Q.PAGE, (LOCALIZE,), Q.tuning_table),
+    _text("questions-localize-report", Q.PAGE, (SEARCH, LOCALIZE), Q.localize_report),
     _text("questions-networks-reading", Q.PAGE, (NETWORKS,), Q.networks_reading),
     _table("questions-networks", Q.PAGE, (NETWORKS,), Q.networks_table),
     _text("questions-seconds", Q.PAGE, (SECONDS,), Q.seconds_saved_reading),
