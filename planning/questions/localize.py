@@ -115,6 +115,7 @@ class LocalizeScheduler:
 
 
 def localize_scheduler(queries: QuerySet, resolution_m: float, radius_m: float = RADIUS) -> LocalizeScheduler:
+    """The rule on a grid of `resolution_m` cells: pooled to about POOL_M, its disc built once."""
     pool = max(1, round(POOL_M / resolution_m))
     rows, cols = queries.p_yes.shape[1:]
     shape = (-(-rows // pool), -(-cols // pool))
