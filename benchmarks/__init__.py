@@ -4,6 +4,7 @@ NAME [--json]`), and the documents' tables rendered from their JSON (`python -m 
 # The benchmarks `python -m benchmarks` lists and runs, by module name (tests/test_benchmark_cli.py holds the
 # tuple to the modules of this package that define `run`); the other modules are rules, renderers and helpers.
 BENCHMARKS = (
+    "answers",
     "belief",
     "close_range",
     "cnn",

@@ -375,3 +375,72 @@ def localize_report(figures: dict, tuning: dict) -> str:
     if LOCALIZE in per:
         items.append(f"- Decision time (median): {_ms(per[LOCALIZE])} ms.")
     return prose(_confirmation(figures, tuning), *items)
+
+
+CLAIRVOYANT = "clairvoyant"
+
+
+def answers_table(figures: dict) -> str:
+    """Per row: its mean capture step on these seeds, and what its answers did to the belief."""
+    rows = []
+    for name, entry in figures["rows"].items():
+        rows.append(
+            [
+                f"`{name}`",
+                f"{entry['mean_capture_step']:.1f}",
+                str(entry["answers"]),
+                f"{entry['mean_bits']:.2f}",
+                f"{entry['mean_expected_bits']:.2f}",
+                f"{entry['mean_near_gain']:.3f} {interval(entry['near_gain_ci95'], '.3f')}",
+                f"{entry['share_nearer']:.2f}",
+            ]
+        )
+    head = ["row", "mean step", "answers", "bits moved", "bits expected", "belief brought near", "nearer"]
+    return table(head, rows)
+
+
+def answers_reading(figures: dict) -> str:
+    """What the answers say about the clairvoyant's lead over the rules that read only the belief."""
+    first, last = figures["seeds"]
+    per = figures["rows"]
+    others = {n: e for n, e in per.items() if n != CLAIRVOYANT}
+    said = (
+        "`python -m benchmarks answers --json --workers 2` (`docs/benchmarks/answers.json`): every answer "
+        f"of each row on the report seeds {first}-{last} (at most {figures['steps']} steps), measured alone: "
+        "the belief the question was chosen on against that belief times the answer's likelihood. Bits "
+        "moved: how far the answer moved the belief (the KL divergence of the posterior from the prior); "
+        "bits expected: what the question's answer was worth to a reader of the belief alone (its mutual "
+        "information with the robber's cell, at most 1); belief brought near: the posterior's mass within "
+        f"{figures['near_m']:g} m of the robber less the prior's; nearer: the share of answers that "
+        "raised it."
+    )
+    if CLAIRVOYANT not in per or not others:
+        return prose(said)
+    c = per[CLAIRVOYANT]
+    best = max(others, key=lambda n: others[n]["mean_near_gain"])
+    low = min(e["mean_bits"] for e in others.values())
+    high = max(e["mean_bits"] for e in others.values())
+    return prose(
+        said,
+        f"The clairvoyant's answers move the belief about as far as the others' ({c['mean_bits']:.2f} bits "
+        f"an answer against {low:.2f}-{high:.2f}) but bring {c['mean_near_gain']:.3f} of belief near the "
+        f"robber, against {others[best]['mean_near_gain']:.3f} for the best of the rules that read only "
+        f"the belief (`{best}`): its lead is where its answers move the belief, by a choice made from where "
+        "the robber is, which no rule of the belief alone can copy. `localize` maximises the expected "
+        "belief near the robber after one answer, so on the beliefs it meets no question of the set can be "
+        "expected to bring more." + _near_is_not_capture(others),
+    )
+
+
+def _near_is_not_capture(others: dict) -> str:
+    """A sentence when the belief brought near does not order the belief-only rows as their capture does."""
+    by_near = sorted(others, key=lambda n: -others[n]["mean_near_gain"])
+    by_step = sorted(others, key=lambda n: others[n]["mean_capture_step"])
+    if by_near == by_step:
+        return ""
+    first, second = next((a, b) for a, b in zip(by_step, by_near, strict=True) if a != b)
+    return (
+        f" Among those rules the belief brought near is not the whole story: `{first}` catches sooner here "
+        f"({others[first]['mean_capture_step']:.1f} steps) than `{second}` "
+        f"({others[second]['mean_capture_step']:.1f}), whose answers bring more belief near the robber."
+    )

@@ -276,6 +276,7 @@ NETWORKS = "docs/benchmarks/questions_networks.json"
 DRIVING = "docs/benchmarks/driving.json"
 DRIVING_ALL = "docs/benchmarks/driving_all_tuning.json"
 LOCALIZE = "docs/benchmarks/tuning_localize.json"
+ANSWERS = "docs/benchmarks/answers.json"
 SECONDS = "docs/benchmarks/seconds_saved.json"
 BLOCKS += [
     _text("questions-tuning-runs", Q.PAGE, (TUNING,), Q.tuning_runs),
@@ -285,6 +286,8 @@ BLOCKS += [
     _text("questions-localize-runs", Q.PAGE, (LOCALIZE,), Q.localize_runs),
     _table("questions-localize", Q.PAGE, (LOCALIZE,), Q.tuning_table),
     _text("questions-localize-report", Q.PAGE, (SEARCH, LOCALIZE), Q.localize_report),
+    _text("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_reading),
+    _table("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_table),
     _text("questions-networks-reading", Q.PAGE, (NETWORKS,), Q.networks_reading),
     _table("questions-networks", Q.PAGE, (NETWORKS,), Q.networks_table),
     _text("questions-seconds", Q.PAGE, (SECONDS,), Q.seconds_saved_reading),
