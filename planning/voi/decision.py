@@ -34,7 +34,7 @@ from estimation.queries import QuerySet
 from planning.questions.baselines import uncertain_scores
 from planning.questions.context import SearchContext
 from planning.questions.interface import Decision, Scheduler, SchedulerInputs
-from planning.voi.tour import SearchTour, tour_values
+from planning.voi.tour import HoldsTour, SearchTour, tour_values
 
 # Where every question leaves the cop's choice unchanged (all values zero), the ranking falls back
 # to the most uncertain answer; the tie-break is scaled far below any value that moves a goal.
@@ -60,7 +60,7 @@ UTILITIES = ("tour", "goal")
 
 
 @dataclass(eq=False)
-class DecisionVOIScheduler:
+class DecisionVOIScheduler(HoldsTour):
     """Asks the question of highest decision VOI under `utility` (see the module docstring), ties
     broken by the most uncertain answer. With a `cost` (in the utility's units: seconds for `tour`,
     the chooser's score for `goal`) nothing is asked unless some question's value exceeds it; with
@@ -82,11 +82,6 @@ class DecisionVOIScheduler:
         self.last_values = None
         if self.utility == "tour":
             self._tour()
-
-    def _tour(self) -> SearchTour:
-        if self.tour is None:
-            self.tour = SearchTour(self.context)
-        return self.tour
 
     def values(self, belief: np.ndarray) -> np.ndarray:
         """(n_queries,) the decision VOI of every question on this belief."""

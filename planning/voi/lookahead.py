@@ -26,7 +26,7 @@ from estimation.queries import QuerySet
 from planning.questions.context import SearchContext
 from planning.questions.interface import Decision, Scheduler, SchedulerInputs
 from planning.voi.decision import seconds_decision
-from planning.voi.tour import SearchTour, tour_costs, tour_plan, tour_values
+from planning.voi.tour import HoldsTour, SearchTour, tour_costs, tour_plan, tour_values
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,7 @@ class Lookahead:
 
 
 @dataclass(eq=False)
-class LookaheadScheduler:
+class LookaheadScheduler(HoldsTour):
     """Asks the question of highest two-question value; with a `cost` (s) nothing unless some
     question's value exceeds it."""
 
@@ -146,11 +146,6 @@ class LookaheadScheduler:
         """A new episode; the first one builds the tour (about 1 s), before the episode's clock runs."""
         self.last_values, self._last_key = None, None
         self._tour()
-
-    def _tour(self) -> SearchTour:
-        if self.tour is None:
-            self.tour = SearchTour(self.context)
-        return self.tour
 
     def values(self, belief: np.ndarray) -> np.ndarray:
         """The two-question value of every question where the cop stands now; the last belief's are

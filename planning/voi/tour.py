@@ -107,6 +107,19 @@ class SearchTour:
         return cost + (clock + s.tail_s) * np.maximum(total - found, 0.0)
 
 
+class HoldsTour:
+    """For a scheduler that values questions on the cop's tour: the tour of its search context, built
+    on first use (about 1 s) and kept for the episodes after."""
+
+    context: SearchContext
+    tour: SearchTour | None
+
+    def _tour(self) -> SearchTour:
+        if self.tour is None:
+            self.tour = SearchTour(self.context)
+        return self.tour
+
+
 @dataclass(frozen=True)
 class TourPlan:
     """The tour one belief gets: its stops (candidate indices), the clock at each (arrival plus the
