@@ -212,8 +212,8 @@ def test_the_search_table_shows_the_rows_the_json_holds_and_the_new_fields() -> 
     table = search_summary_table(figures)
     assert len(table.splitlines()) == 2 + len(figures["schedulers"])
     fewer = copy.deepcopy(figures)
-    del fewer["schedulers"]["plan"]
-    assert "| plan |" in table and "| plan |" not in search_summary_table(fewer)
+    del fewer["schedulers"]["random"]
+    assert "| random |" in table and "| random |" not in search_summary_table(fewer)
     fewer["schedulers"]["decision"]["share_of_gap"] = 0.4567
     fewer["oracle_beaten_on"] = [{"seed": 3, "oracle": 9, "sooner": {"decision": 7}}]
     assert "| 0.46 |" in search_summary_table(fewer)

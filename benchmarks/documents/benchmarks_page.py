@@ -216,9 +216,10 @@ def _episode_key(episode: dict) -> tuple[str, int]:
     return episode["scheduler"], episode["seed"]
 
 
-def search_rerun(rerun: dict, table_run: dict) -> str:
-    """The search benchmark rerun after the moves, set episode by episode beside the table's run."""
-    before = {_episode_key(e): e for e in table_run["episodes"]}
+def search_rerun(rerun: dict, table_run: dict, plan_run: dict) -> str:
+    """The search benchmark rerun after the moves, set episode by episode beside the table's run (and the
+    planner's episodes, kept apart since the planner left the table)."""
+    before = {_episode_key(e): e for e in table_run["episodes"] + plan_run["episodes"]}
     shared = [e for e in rerun["episodes"] if _episode_key(e) in before]
     same = [e for e in shared if (e["capture_step"], e["questions"]) == _outcome(before[_episode_key(e)])]
     differ = sorted({e["scheduler"] for e in shared if e not in same})
@@ -227,7 +228,8 @@ def search_rerun(rerun: dict, table_run: dict) -> str:
         "`python -m benchmarks search --json --seeds 20` on the code after `planning/` moved into folders "
         f"(`docs/benchmarks/search_after_moves_seeds0-19.json`, {len(rows)} rows): of its {len(shared)} "
         "episodes "
-        f"that `docs/benchmarks/search.json` also holds, {len(same)} have the same capture step and the same "
+        "that `docs/benchmarks/search.json` or `docs/benchmarks/search_plan.json` also holds, "
+        f"{len(same)} have the same capture step and the same "
         "number of questions"
         + (f"; the rows that differ: {', '.join(f'`{r}`' for r in differ)}." if differ else ".")
     )

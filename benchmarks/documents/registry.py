@@ -103,7 +103,12 @@ BLOCKS += [
         search_page.cnn_decision_data,
     ),
     _text("search-cnn-decision-loop", SEARCH_PAGE, (SEARCH,), search_page.cnn_decision_loop),
-    _text("search-plan", SEARCH_PAGE, (SEARCH, "docs/benchmarks/plan.json"), search_page.plan_results),
+    _text(
+        "search-plan",
+        SEARCH_PAGE,
+        ("docs/benchmarks/search_plan.json", "docs/benchmarks/plan.json"),
+        search_page.plan_results,
+    ),
 ]
 
 BENCHMARKS_PAGE = "docs/benchmarks.md"
@@ -118,7 +123,7 @@ BLOCKS += [
     _text(
         "search-rerun",
         BENCHMARKS_PAGE,
-        ("docs/benchmarks/search_after_moves_seeds0-19.json", SEARCH),
+        ("docs/benchmarks/search_after_moves_seeds0-19.json", SEARCH, "docs/benchmarks/search_plan.json"),
         benchmarks_page.search_rerun,
     ),
     _text(

@@ -132,7 +132,6 @@ PAIRS = (  # (row, other, what the pairing asks), each shown when both rows ran
     ("cnn T=1 68", "exact 68", "The 68-question network at depth 1 against exact VOI with the 68"),
     ("cnn T=2 68", "exact 68", "The 68-question network at depth 2 against exact VOI with the 68"),
     ("exact 68", "exact", "Exact VOI with the 68 against the 16"),
-    ("plan", "uncertain", "The POMCP planner against the best rule of the 16"),
     ("lookahead 68 swift", "decision 68 swift", "Two questions deep against one, both with the swift moves"),
 )
 
@@ -307,8 +306,10 @@ def plan_results(figures: dict, plan: dict) -> str:
     chosen = next(v for k, v in tuning.items() if "(the default)" in k)
     sixty = plan["schedulers"]
     return prose(
-        f"Measured in the search table (500 simulations a decision): **the planner {verdict} the strongest "
-        f"cheap baseline of the 16.** `plan` against `uncertain`: {pairing(figures, 'plan', 'uncertain')}; "
+        "Measured on the search's seeds (500 simulations a decision; `docs/benchmarks/search_plan.json`, "
+        "the planner's episodes with the rows it is paired with, kept when the planner left the table): "
+        f"**the planner {verdict} the strongest cheap baseline of the 16.** `plan` against `uncertain`: "
+        f"{pairing(figures, 'plan', 'uncertain')}; "
         f"`decision` takes {mean(figures, 'decision')}; against the lone robot: "
         f"{pairing(figures, 'plan', 'none')}.",
         f"Its decisions took {ms['median']:.0f} ms (median; p95 {ms['p95']:.0f} ms) with 500 simulations on "
