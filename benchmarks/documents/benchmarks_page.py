@@ -183,6 +183,13 @@ LINKED = (  # benchmarks whose figures live on another page: (name, what it meas
     ("decision_cnn", "the network of the decision VOI", "[The search](search.md)"),
     ("guards", "every guard profile, the learning on and off", "[Guards](guards.md)"),
     ("guards_cost", "a question cost with four guards", "[Guards](guards.md)"),
+    ("driving", "the cop's driving variants on the tuning seeds", "[Questions worth asking](questions.md)"),
+    (
+        "seconds_saved",
+        "predicted against actual seconds saved by a question",
+        "[Questions worth asking](questions.md)",
+    ),
+    ("answers", "what each answer does to the belief, by row", "[Questions worth asking](questions.md)"),
 )
 
 
