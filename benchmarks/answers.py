@@ -21,14 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.protocol import REPORT
-from benchmarks.search import VARIANTS, parse_schedulers, row_moves, row_questions
+from benchmarks.protocol import REPORT, seeds_in
+from benchmarks.search import parse_schedulers, row_settings
 from planning.questions.interface import Decision, Scheduler
-from sim.environments.settings import EpisodeSettings
 from sim.environments.task import StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import bootstrap_interval, steps_to_capture
-from world.cli import UsageError
 
 ROWS = ("clairvoyant", "decision 68", "localize 68", "uncertain 68")
 SEEDS = 40  # the first of the report seeds
@@ -86,15 +84,7 @@ class Recording:
 
 
 def _episode(job: AnswerJob) -> dict:
-    scheduler, depth = VARIANTS[job.row]
-    settings = EpisodeSettings(
-        steps=STEPS,
-        scheduler=scheduler,
-        voi_depth=depth,
-        questions=row_questions(job.row),
-        moves=row_moves(job.row),
-    )
-    env = episode(settings)
+    env = episode(row_settings(job.row, STEPS))
     inner = env.scheduler
     env.scheduler = recording = Recording(inner)
     centres = env.grid.centres()
@@ -155,16 +145,13 @@ def run(
     """The first `seeds` report seeds (default 40) per row (`schedulers`: rows of the search table that
     ask one question a period; default ROWS)."""
     names = parse_schedulers(schedulers or ",".join(ROWS))
-    count = seeds or (2 if quick else SEEDS)
-    if count > len(REPORT):
-        raise UsageError(f"--seeds: the report block holds {len(REPORT)} seeds, not {count}")
-    first = REPORT.start
-    jobs = [AnswerJob(n, s) for s in range(first, first + count) for n in names]
+    block = seeds_in(REPORT, seeds or (2 if quick else SEEDS), "report")
+    jobs = [AnswerJob(n, s) for s in block for n in names]
     rows = run_sweep(
         _episode, jobs, backend, results=results, settings={"benchmark": "answers", "steps": STEPS}
     )
     return {
-        "seeds": [first, first + count - 1],
+        "seeds": [block.start, block.stop - 1],
         "steps": STEPS,
         "near_m": NEAR_M,
         "rows": {n: summary(rows, n) for n in names},

@@ -22,6 +22,8 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
+from world.cli import UsageError
+
 REPORT = range(0, 100)  # the seeds every table reports
 TUNING = range(100, 200)  # the seeds every choice is made on
 FRESH = range(11_000, 11_100)  # run once, when a default changes: no dataset, tuning or table used it
@@ -40,6 +42,13 @@ def overlapping(*blocks: range) -> bool:
             return True
         seen |= set(block)
     return False
+
+
+def seeds_in(block: range, count: int, name: str) -> range:
+    """The first `count` seeds of a block; UsageError (one line) when it holds fewer."""
+    if count > len(block):
+        raise UsageError(f"--seeds: the {name} block holds {len(block)} seeds, not {count}")
+    return block[:count]
 
 
 def sooner(paired: dict) -> bool:

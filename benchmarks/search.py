@@ -119,18 +119,22 @@ def _scenario_row(name: str) -> bool:
     return name == DEFAULT or (scheduler is not None and spec(scheduler).reference)
 
 
-def _episode(job: SearchJob) -> dict:
-    scheduler, depth = VARIANTS[job.variant]
-    questions = row_questions(job.variant)
-    settings = EpisodeSettings(
-        steps=job.steps,
+def row_settings(name: str, steps: int) -> EpisodeSettings:
+    """The episode settings of a table row: its scheduler and depth, question set and moves, the plan
+    row's fixed simulation count."""
+    scheduler, depth = VARIANTS[name]
+    return EpisodeSettings(
+        steps=steps,
         scheduler=scheduler,
         voi_depth=depth,
         plan=PLAN_SETTINGS,
-        questions=questions,
-        moves=row_moves(job.variant),
+        questions=row_questions(name),
+        moves=row_moves(name),
     )
-    env = episode(settings)
+
+
+def _episode(job: SearchJob) -> dict:
+    env = episode(row_settings(job.variant, job.steps))
     approach: list[list] = []
     result = env.run(job.seed, on_step=_approach_of(approach) if job.variant == REFERENCE else None)
     row = {

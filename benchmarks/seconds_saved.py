@@ -21,9 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.search import VARIANTS, parse_schedulers, row_moves, row_questions
+from benchmarks.search import parse_schedulers, row_settings
 from planning.questions.interface import Decision, Scheduler
-from sim.environments.settings import EpisodeSettings
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import bootstrap_interval, steps_to_capture
 
@@ -62,15 +61,7 @@ class Skipping:
 
 
 def _episode(job: SkipJob) -> dict:
-    scheduler, depth = VARIANTS[job.row]
-    settings = EpisodeSettings(
-        steps=STEPS,
-        scheduler=scheduler,
-        voi_depth=depth,
-        questions=row_questions(job.row),
-        moves=row_moves(job.row),
-    )
-    env = episode(settings)
+    env = episode(row_settings(job.row, STEPS))
     inner = env.scheduler
     env.scheduler = Skipping(inner, job.skip)
     try:

@@ -7,7 +7,6 @@ from pathlib import Path
 
 from benchmarks import protocol, search
 from sim.sweeps.runner import Backend
-from world.cli import UsageError
 
 INCUMBENT = "decision 68"  # the shipped default's row (the scenario's scheduler and question set)
 CANDIDATES = (
@@ -32,9 +31,7 @@ def run(
     tuning seeds (all 100, or the first `seeds` of them), and the rule's choice."""
     candidates = search.parse_schedulers(schedulers or ",".join(CANDIDATES))
     incumbent = INCUMBENT if INCUMBENT in candidates else candidates[0]
-    count = seeds or (4 if quick else len(protocol.TUNING))
-    if count > len(protocol.TUNING):
-        raise UsageError(f"--seeds: the tuning block holds {len(protocol.TUNING)} seeds, not {count}")
+    count = len(protocol.seeds_in(protocol.TUNING, seeds or (4 if quick else len(protocol.TUNING)), "tuning"))
     figures = search.run(
         quick=quick,
         seeds=count,
