@@ -25,7 +25,7 @@ from world.errors import SceneError
 from world.files import OutputError, PendingFile, write_json_atomic
 from world.scenes import load_scene_file
 from world.simulation import World
-from world.stopping import survivors
+from world.stopping import Interrupted, Stops, survivors
 
 ROOT = Path(__file__).resolve().parent.parent
 PROG = "python -m sim.run: error: "
@@ -379,6 +379,31 @@ def world() -> World:
 def test_a_frame_of_no_pixels_is_refused(world: World, size: tuple[float, float]) -> None:
     with pytest.raises(ValueError, match="whole numbers of pixels"):
         world.render(names.COP_CAMERA, *size)  # type: ignore[arg-type]
+
+
+def test_a_stop_signal_that_comes_mid_frame_is_a_stop_not_a_ctypes_fault(world: World) -> None:
+    """The EGL calls of a frame go through ctypes, which converts each argument in Python
+    (PyOpenGL's from_param): a signal whose handler ran there raised Interrupted inside ctypes, which
+    gave it back as ctypes.ArgumentError, a traceback (seen once in CI: sim.evaluate under SIGTERM).
+    The signal is sent from inside that conversion, so it comes exactly there: the frame finishes and
+    the stop comes as it ends."""
+    world.render(names.COP_CAMERA, 64, 48)  # the renderer exists: the next frame only converts and draws
+    sent: list[str] = []
+
+    def send_inside_conversion(frame, event, arg):  # type: ignore[no-untyped-def]
+        if event == "call" and frame.f_code.co_name == "from_param" and not sent:
+            sent.append(frame.f_code.co_filename)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with Stops() as stops, pytest.raises(Interrupted):
+        sys.setprofile(send_inside_conversion)
+        try:
+            world.render(names.COP_CAMERA, 64, 48)
+        finally:
+            sys.setprofile(None)
+    assert sent, "no argument conversion ran in Python during the frame"
+    assert stops.signum == signal.SIGTERM
+    assert world.render(names.COP_CAMERA, 64, 48).shape == (48, 64, 3)  # the renderer still works
 
 
 @pytest.mark.parametrize("command", [(math.nan, 0.0), (0.2, math.inf), (-math.inf, math.nan)], ids=str)

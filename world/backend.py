@@ -11,9 +11,13 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from world.errors import RenderingError
+from world.stopping import signals_held
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     import mujoco
+    import numpy as np
 
 GL_VARIABLE = "MUJOCO_GL"
 HEADLESS_GL = "egl"
@@ -95,3 +99,38 @@ def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Rend
         except Exception as err:
             why = str(said[0].message) if said else f"{type(err).__name__}: {err}"
             raise RenderingError(_cannot_render(why)) from None
+
+
+class Frames:
+    """The offscreen renderers of one model, one for each frame size, made on first use.
+
+    A frame is rendered with the stop signals held (`world.stopping.signals_held`, a few ms): MuJoCo's
+    EGL calls go through ctypes, which takes the Interrupted a stop signal's handler raises while it
+    converts an argument for a fault of its own (ctypes.ArgumentError), so a stop that came mid-frame
+    would end a command with a traceback instead of its stop."""
+
+    def __init__(self, model: mujoco.MjModel, made: Callable[[], object] | None = None) -> None:
+        self.model = model
+        self._made = made  # run after a renderer is made (making one runs mj_forward on its own data)
+        self._by_size: dict[tuple[int, int], mujoco.Renderer] = {}
+
+    def render(self, data: mujoco.MjData, camera: str, width: int, height: int) -> np.ndarray:
+        """An RGB frame (height, width, 3) uint8 of `camera` in the state `data` holds."""
+        key = (int(width), int(height))
+        if key != (width, height) or min(key) < 1:
+            raise ValueError(f"a frame needs whole numbers of pixels, at least 1 x 1; got {width} x {height}")
+        with signals_held():
+            renderer = self._by_size.get(key)
+            if renderer is None:
+                renderer = self._by_size[key] = make_renderer(self.model, *key)
+                if self._made is not None:
+                    self._made()
+            renderer.update_scene(data, camera=camera)
+            return renderer.render()
+
+    def close(self) -> None:
+        """Free the renderers' OpenGL contexts."""
+        with signals_held():
+            for renderer in self._by_size.values():
+                renderer.close()
+            self._by_size.clear()

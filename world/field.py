@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from world import names
-from world.backend import load_mujoco, make_renderer
+from world.backend import Frames, load_mujoco
 from world.errors import SceneError
 from world.layout import Layout, PatchCamera, Wall
 from world.scenes import Scene, _cameras, _grid, _ModelReader, _robber_shape, _rooms, compile_model
@@ -160,7 +160,7 @@ class FieldWorld:
                 f"control period {s.control_dt} s, itself a multiple of the physics timestep {dt} s"
             )
         self._cameras = {mj.mj_id2name(m, mj.mjtObj.mjOBJ_CAMERA, i) for i in range(m.ncam)}
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._frames = Frames(self.model)
         self.reset((self.layout.cop_start[0], self.layout.cop_start[1]))
 
     def _id(self, kind: mujoco.mjtObj, name: str) -> int:
@@ -207,16 +207,8 @@ class FieldWorld:
         """An offscreen RGB frame (height, width, 3) uint8 of a named camera."""
         if camera not in self._cameras:
             raise ValueError(f"unknown camera {camera!r}; cameras: {', '.join(self.camera_names)}")
-        key = (int(width), int(height))
-        if key != (width, height) or min(key) < 1:
-            raise ValueError(f"a frame needs whole numbers of pixels, at least 1 x 1; got {width} x {height}")
-        renderer = self._renderers.get(key)
-        if renderer is None:
-            renderer = self._renderers[key] = make_renderer(self.model, *key)
-        renderer.update_scene(self.data, camera=camera)
-        return renderer.render()
+        return self._frames.render(self.data, camera, width, height)
 
     def close(self) -> None:
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers.clear()
+        """Free the renderers' OpenGL contexts."""
+        self._frames.close()

@@ -5,19 +5,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from world import names
-from world.backend import load_mujoco, make_renderer
+from world.backend import Frames, load_mujoco
 from world.errors import SceneError
 from world.geometry import Pose
 from world.physics import Physics
 from world.scenes import Scene, load_scene
-
-if TYPE_CHECKING:
-    import mujoco
 
 Command = tuple[float, float]  # forward speed v (m/s), yaw rate w (rad/s)
 CopController = Callable[[Pose], Command]  # called at the control rate with the cop's true pose
@@ -123,7 +120,8 @@ class World:
                 f"scene file {self.scene.path}: the physics timestep {dt:g} s must divide the control "
                 f"period {s.control_dt:g} s, itself a divisor of the decision step {s.decision_dt:g} s"
             )
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        # frames are black until the derived quantities exist: a new renderer's mj_forward is on its own data
+        self._frames = Frames(self.scene.model, made=lambda: self.physics.forward())
         mj = load_mujoco()
         self._cameras = {
             mj.mj_id2name(self.scene.model, mj.mjtObj.mjOBJ_CAMERA, i) for i in range(self.scene.model.ncam)
@@ -217,22 +215,11 @@ class World:
         """An offscreen RGB frame (height, width, 3) uint8 of a named camera."""
         if camera not in self._cameras:
             raise ValueError(f"unknown camera {camera!r}; cameras: {', '.join(self.camera_names)}")
-        key = (int(width), int(height))
-        if key != (width, height) or min(key) < 1:
-            raise ValueError(f"a frame needs whole numbers of pixels, at least 1 x 1; got {width} x {height}")
-        renderer = self._renderers.get(key)
-        if renderer is None:
-            renderer = make_renderer(self.scene.model, *key)
-            self._renderers[key] = renderer
-            self.physics.forward()  # frames are black until the derived quantities exist
-        renderer.update_scene(self.physics.data, camera=camera)
-        return renderer.render()
+        return self._frames.render(self.physics.data, camera, width, height)
 
     def close(self) -> None:
         """Free the renderers' OpenGL contexts."""
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers.clear()
+        self._frames.close()
 
     def __enter__(self) -> World:
         return self
