@@ -242,3 +242,29 @@ def test_the_rows_to_come_fit_the_readme() -> None:
     lines = search_summary_table(figures).splitlines()
     assert any(line.startswith("| lookahead 68 swift | 21.9 [") and "| 0.71 |" in line for line in lines)
     assert max(len(line) for line in lines) <= 110
+
+
+def test_the_power_rows_pair_the_seeds_both_rows_caught_across_both_tuning_runs() -> None:
+    from benchmarks.documents import questions_page as q
+    from sim.sweeps.statistics import detectable
+
+    def run(rows: dict[str, list[int | None]], first: int) -> dict:
+        return {
+            "episodes": [
+                {"scheduler": row, "seed": first + i, "captured": s is not None, "capture_step": s or 0}
+                for row, steps in rows.items()
+                for i, s in enumerate(steps)
+            ]
+        }
+
+    tuning = run({q.INCUMBENT: [10, 20, 30], q.NETWORK: [8, 16, None]}, 100)
+    localize = run({q.INCUMBENT: [10, 20, 30], q.LOCALIZE: [5, 25, 27]}, 100)  # the incumbent's again
+    search = run({q.INCUMBENT: [4, 6], q.LOCALIZE: [3, 9]}, 0)
+    rows = {(row, other): (t, r) for row, other, t, r in q.power_rows(search, tuning, localize)}
+    tuned, reported = rows[(q.LOCALIZE, q.INCUMBENT)]
+    assert tuned == detectable([-5, 5, -3]) and reported == detectable([-1, 3])
+    assert rows[(q.NETWORK, q.INCUMBENT)] == (detectable([-2, -4]), None)  # seed 102: the network missed
+    assert rows[(q.TEACHER, q.INCUMBENT)] == (None, None)  # a row that ran on neither block
+    table = q.power_table(search, tuning, localize)
+    line = next(x for x in table.splitlines() if x.startswith(f"| `{q.NETWORK}` vs `{q.INCUMBENT}`"))
+    assert line.endswith("| -3.0 ± 2.0 | 1.4 | - | - | - |")  # s.d. sqrt(2), 1.96 s.d. / sqrt(2 seeds)

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from benchmarks.search import capture_steps, parse_schedulers, statistics
-from sim.sweeps.statistics import bootstrap_interval, capture_statistics, paired_comparison, steps_to_capture
+from sim.sweeps.statistics import (
+    bootstrap_interval,
+    capture_statistics,
+    detectable,
+    paired_comparison,
+    steps_to_capture,
+)
 from world.cli import UsageError
 
 
@@ -29,6 +35,29 @@ def test_sign_test_against_the_binomial_by_hand() -> None:
     same = paired_comparison([3, 4], [3, 4])
     assert (same["wins"], same["losses"], same["ties"], same["sign_test_p"]) == (0, 0, 2, 1.0)
     assert same["mean_difference"] == 0.0 and same["mean_difference_ci95"] == [0.0, 0.0]
+
+
+def test_what_a_paired_comparison_can_show_by_hand() -> None:
+    # differences -3, -1, 1, -5: mean -2, squares about it 1 + 1 + 9 + 9 = 20, s.d. sqrt(20 / 3)
+    got = detectable([-3.0, -1.0, 1.0, -5.0])
+    sd = math.sqrt(20.0 / 3.0)
+    z = 1.959964
+    assert got["seeds"] == 4 and got["mean_difference"] == -2.0
+    assert got["paired_sd"] == pytest.approx(sd)
+    assert got["half_width"] == pytest.approx(z * sd / math.sqrt(4), rel=1e-6)  # 2.53 > |mean|: holds zero
+    assert got["seeds_to_clear"] == math.ceil((z * sd / abs(-2.0)) ** 2) == 7  # (z sd / |mean|)^2 = 6.4
+    assert detectable([1.0, -1.0])["seeds_to_clear"] is None  # a mean of zero clears at no size
+    with pytest.raises(ValueError, match="at least two"):
+        detectable([1.0])
+
+
+def test_the_normal_half_width_is_near_the_bootstrap_one_at_a_hundred_seeds() -> None:
+    """The docs read `detectable` beside the tables' bootstrap intervals: on 100 seeds of a spread like
+    the search's (s.d. about 19 steps, a heavy tail) the two half-widths agree to within a tenth."""
+    rng = np.random.default_rng(3)
+    d = np.round(rng.standard_t(4, size=100) * 14.0 - 1.5)
+    low, high = bootstrap_interval(d, np.mean)  # type: ignore[misc]
+    assert detectable(d)["half_width"] == pytest.approx((high - low) / 2.0, rel=0.1)
 
 
 def test_an_uncaptured_episode_loses_to_any_capture_and_ties_another() -> None:

@@ -8,7 +8,7 @@ from benchmarks import protocol
 from benchmarks.documents.blocks import image, interval, prose, table
 from benchmarks.documents.search_page import pairing
 from benchmarks.tables import paired_with
-from sim.sweeps.statistics import capture_statistics, paired_comparison
+from sim.sweeps.statistics import capture_statistics, detectable, paired_comparison, steps_to_capture
 
 PAGE = "docs/questions.md"
 TEACHER = "lookahead 68 swift"
@@ -443,4 +443,114 @@ def _near_is_not_capture(others: dict) -> str:
         f" Among those rules the belief brought near is not the whole story: `{first}` catches sooner here "
         f"({others[first]['mean_capture_step']:.1f} steps) than `{second}` "
         f"({others[second]['mean_capture_step']:.1f}), whose answers bring more belief near the robber."
+    )
+
+
+# What 100 seeds can show: each challenger against the incumbent, and each swift row against the depth-1
+# rule with the same moves, on the tuning block (both tuning runs) and on the report seeds.
+POWER_PAIRS = (
+    (NETWORK, INCUMBENT),
+    (TEACHER, INCUMBENT),
+    (LOCALIZE, INCUMBENT),
+    (LOCALIZE_STEADY, INCUMBENT),
+    (RULE, INCUMBENT),
+    (NETWORK, RULE),
+    (TEACHER, RULE),
+    (LOCALIZE, RULE),
+)
+
+
+def _capture_steps(*runs: dict) -> dict[str, dict[int, int | None]]:
+    """Per row, per seed, the capture step of the runs' episodes (a row two runs share has the same
+    episodes in both: the tuning runs repeat the incumbent's)."""
+    steps: dict[str, dict[int, int | None]] = {}
+    for run in runs:
+        for episode in run["episodes"]:
+            steps.setdefault(episode["scheduler"], {})[episode["seed"]] = steps_to_capture(episode)
+    return steps
+
+
+def _detectable(steps: dict[str, dict[int, int | None]], row: str, other: str) -> dict | None:
+    """`detectable` over the seeds both rows ran and caught on; None when a row did not run."""
+    if row not in steps or other not in steps:
+        return None
+    first, second = steps[row], steps[other]
+    both = sorted(s for s in first if s in second and first[s] is not None and second[s] is not None)
+    return detectable([first[s] - second[s] for s in both])  # type: ignore[operator]
+
+
+def power_rows(search: dict, tuning: dict, localize: dict) -> list[tuple[str, str, dict | None, dict | None]]:
+    """(row, other, on the tuning seeds, on the report seeds) for every pair of POWER_PAIRS."""
+    tuned, reported = _capture_steps(tuning, localize), _capture_steps(search)
+    return [
+        (row, other, _detectable(tuned, row, other), _detectable(reported, row, other))
+        for row, other in POWER_PAIRS
+    ]
+
+
+def _seeds_needed(entry: dict | None) -> str:
+    if entry is None:
+        return "-"
+    needed = entry["seeds_to_clear"]
+    if needed is None:
+        return "none suffice"
+    if entry["mean_difference"] > 0:
+        return f"{needed} (later)"
+    return str(needed)
+
+
+def power_table(search: dict, tuning: dict, localize: dict) -> str:
+    """Per pair: the mean difference and paired s.d. on each block, the half-width of its 95 % interval
+    on the block's seeds, and the seeds the report seeds' difference would need to clear zero."""
+    rows = []
+    for row, other, tuned, reported in power_rows(search, tuning, localize):
+        cells = [f"`{row}` vs `{other}`"]
+        for entry in (tuned, reported):
+            if entry is None:
+                cells += ["-", "-"]
+            else:
+                difference = f"{entry['mean_difference']:+.1f} ± {entry['half_width']:.1f}"
+                cells += [difference, f"{entry['paired_sd']:.1f}"]
+        cells.append(_seeds_needed(reported))
+        rows.append(cells)
+    head = [
+        "comparison",
+        "tuning: difference ± half-width",
+        "s.d.",
+        "report: difference ± half-width",
+        "s.d.",
+        "seeds to show the report's difference",
+    ]
+    return table(head, rows)
+
+
+def power_reading(search: dict, tuning: dict, localize: dict) -> str:
+    """What the spread of the paired differences lets 100 seeds show, and how the tuning seeds' gains
+    fared on the report seeds."""
+    measured = [(row, other, t, r) for row, other, t, r in power_rows(search, tuning, localize) if t and r]
+    if not measured:
+        return prose("No pair of rows ran on both blocks.")
+    widths = [e["half_width"] for _, _, t, r in measured for e in (t, r)]
+    sds = [e["paired_sd"] for _, _, t, r in measured for e in (t, r)]
+    chosen = [(row, t, r) for row, other, t, r in measured if other == INCUMBENT and row != RULE]
+    shrank = "; ".join(
+        f"`{row}` {t['mean_difference']:+.1f} on the tuning seeds, {r['mean_difference']:+.1f} on the "
+        "report seeds"
+        for row, t, r in chosen
+    )
+    same = [(row, r) for row, other, _, r in measured if other == RULE]
+    needed = ", ".join(f"`{row}` {_seeds_needed(r)}" for row, r in same)
+    return prose(
+        "Each pair below is the same seeds run by two rows; the difference is one row's capture step "
+        "minus the other's, seed by seed (`sim.sweeps.statistics.detectable`, a normal interval beside "
+        "the tables' bootstrap ones). Its spread, not the number of episodes a machine can run, is "
+        f"what limits the protocol: the paired s.d. is {min(sds):.0f}-{max(sds):.0f} steps, so on a "
+        f"block of 100 seeds an interval clears zero only for a mean gain of about "
+        f"{min(widths):.1f}-{max(widths):.1f} steps.",
+        "The gains the tuning seeds showed against the incumbent shrank on the report seeds: "
+        f"{shrank}. A row chosen as the best of several on the same 100 seeds carries the luck of those "
+        "seeds with it, which is why the choice is confirmed on seeds no one chose on (rule 5).",
+        "At the report seeds' differences with the same moves, a paired comparison would need about "
+        f"these many seeds to clear zero: {needed}; the protocol's blocks hold 100 each, fixed before "
+        "any of these runs.",
     )

@@ -291,6 +291,8 @@ BLOCKS += [
     _text("questions-localize-runs", Q.PAGE, (LOCALIZE,), Q.localize_runs),
     _table("questions-localize", Q.PAGE, (LOCALIZE,), Q.tuning_table),
     _text("questions-localize-report", Q.PAGE, (SEARCH, LOCALIZE), Q.localize_report),
+    _text("questions-power", Q.PAGE, (SEARCH, TUNING, LOCALIZE), Q.power_reading),
+    _table("questions-power", Q.PAGE, (SEARCH, TUNING, LOCALIZE), Q.power_table),
     _text("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_reading),
     _table("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_table),
     _text("questions-networks-reading", Q.PAGE, (NETWORKS,), Q.networks_reading),

@@ -77,6 +77,27 @@ def capture_statistics(capture_steps: Sequence[int | None]) -> dict:
     }
 
 
+def detectable(differences: Sequence[float], level: float = LEVEL) -> dict:
+    """What a seed-paired comparison with this spread can show. Over per-seed differences (one row's
+    capture step minus the other's): their mean and standard deviation (the paired s.d.), the
+    half-width of the normal `level` interval of the mean on these seeds (the smallest mean
+    difference whose interval clears zero here), and the seeds a mean difference of this size would
+    need for its interval to clear zero, the s.d. held (None for a mean of zero). Normal
+    approximation: the tables' bootstrap intervals come out within a few tenths of a step of it."""
+    d = np.asarray(differences, dtype=np.float64)
+    if d.size < 2:
+        raise ValueError("the spread of paired differences needs at least two seeds")
+    z = float(stats.norm.ppf(0.5 + level / 2.0))
+    mean, sd = float(d.mean()), float(d.std(ddof=1))
+    return {
+        "seeds": int(d.size),
+        "mean_difference": mean,
+        "paired_sd": sd,
+        "half_width": z * sd / math.sqrt(d.size),
+        "seeds_to_clear": math.ceil((z * sd / abs(mean)) ** 2) if mean != 0.0 else None,
+    }
+
+
 def _cost(step: int | None) -> float:
     return math.inf if step is None else float(step)
 
