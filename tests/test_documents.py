@@ -268,3 +268,23 @@ def test_the_power_rows_pair_the_seeds_both_rows_caught_across_both_tuning_runs(
     table = q.power_table(search, tuning, localize)
     line = next(x for x in table.splitlines() if x.startswith(f"| `{q.NETWORK}` vs `{q.INCUMBENT}`"))
     assert line.endswith("| -3.0 ± 2.0 | 1.4 | - | - | - |")  # s.d. sqrt(2), 1.96 s.d. / sqrt(2 seeds)
+
+
+def test_the_wide_block_says_which_way_rule_3s_criterion_goes() -> None:
+    from benchmarks.documents import questions_page as q
+    from benchmarks.search import figures_from
+
+    rows = []
+    for seed in range(40):  # the network 3 steps sooner on every seed but one; the rule 1 step later on all
+        base = 10 + seed % 7
+        for row, step in ((q.INCUMBENT, base), (q.NETWORK, base - 3 + 9 * (seed == 0)), (q.RULE, base + 1)):
+            rows.append({"scheduler": row, "seed": seed, "captured": True, "capture_step": step, "steps": 60,
+                         "mean_entropy": 1.0, "mean_map_error_m": 1.0, "questions": 1, "collisions": 0,
+                         "decision_ms": [1.0]})  # fmt: skip
+    wide = figures_from(rows, [q.INCUMBENT, q.NETWORK, q.RULE], 40, 200, 60)
+    lines = q.wide_table(wide).splitlines()
+    verdict = {line.split(" | ")[0][2:]: line.rsplit(" | ", 1)[1][:-2] for line in lines if " vs " in line}
+    assert verdict[f"`{q.NETWORK}` vs `{q.INCUMBENT}`"] == "sooner"
+    assert verdict[f"`{q.RULE}` vs `{q.INCUMBENT}`"] == "later"
+    assert verdict[f"`{q.NETWORK}` vs `{q.RULE}`"] == "sooner"
+    assert "seeds 200-239" in q.wide_reading(wide)

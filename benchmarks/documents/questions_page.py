@@ -5,7 +5,7 @@ seconds_saved.json, questions_networks.json) and the report seeds' confirmation 
 from __future__ import annotations
 
 from benchmarks import protocol
-from benchmarks.documents.blocks import image, interval, prose, table
+from benchmarks.documents.blocks import image, interval, prose, seeds, table
 from benchmarks.documents.search_page import pairing
 from benchmarks.tables import paired_with
 from sim.sweeps.statistics import capture_statistics, detectable, paired_comparison, steps_to_capture
@@ -553,4 +553,91 @@ def power_reading(search: dict, tuning: dict, localize: dict) -> str:
         "At the report seeds' differences with the same moves, a paired comparison would need about "
         f"these many seeds to clear zero: {needed}; the protocol's blocks hold 100 each, fixed before "
         "any of these runs.",
+    )
+
+
+# The wide block: the rows the power section reads, run on 600 more seeds to measure, never to choose.
+WIDE_COMMAND = (
+    "python -m benchmarks search --json --workers 2 --seeds 600 --first-seed 200 --schedulers "
+    "'decision 68,localize 68 swift,decision 68 swift,cnn-decision 68 swift'"
+)
+WIDE_PAIRS = (
+    (LOCALIZE, INCUMBENT),
+    (NETWORK, INCUMBENT),
+    (RULE, INCUMBENT),
+    (LOCALIZE, RULE),
+    (NETWORK, RULE),
+)
+
+
+def _wide_pairs(wide: dict) -> list[tuple[str, str, dict, dict]]:
+    """(row, other, the bootstrap comparison, `detectable`) for the pairs of WIDE_PAIRS that ran."""
+    steps = _capture_steps(wide)
+    out = []
+    for row, other in WIDE_PAIRS:
+        entry, spread = paired_with(wide, row, other), _detectable(steps, row, other)
+        if entry is not None and spread is not None and entry["mean_difference"] is not None:
+            out.append((row, other, entry, spread))
+    return out
+
+
+def wide_table(wide: dict) -> str:
+    """Per row its mean capture step on the wide block; per pair the seed-paired comparison, the paired
+    s.d., and whether rule 3's criterion (sign test and interval) would call the first row sooner."""
+    per = wide["schedulers"]
+    rows = [
+        [
+            f"`{name}`",
+            f"{e['mean_capture_step']:.1f} {interval(e['mean_capture_step_ci95'])}",
+            f"{e['median_capture_step']:g}",
+            f"{e['capture_rate']:.2f}",
+            _ms(e),
+        ]
+        for name, e in per.items()
+    ]
+    first = table(["row", "mean step [95 %]", "median", "caught", "decision ms"], rows)
+    pairs = []
+    for row, other, entry, spread in _wide_pairs(wide):
+        sooner = protocol.sooner(entry)
+        reverse = paired_with(wide, other, row)
+        later = reverse is not None and protocol.sooner(reverse)
+        pairs.append(
+            [
+                f"`{row}` vs `{other}`",
+                _versus(entry),
+                f"{spread['paired_sd']:.1f}",
+                "sooner" if sooner else "later" if later else "neither",
+            ]
+        )
+    second = table(["comparison", "difference [95 %] (won/lost)", "s.d.", "rule 3's criterion"], pairs)
+    return first + "\n\n" + second
+
+
+def wide_reading(wide: dict) -> str:
+    """What the wide block says of the differences the 100-seed blocks could not tell."""
+    first, count = wide["first_seed"], wide["seeds"]
+    measured = _wide_pairs(wide)
+    items = [
+        f"- `{row}` against `{other}`: {pairing(wide, row, other)}"
+        + (
+            "; rule 3's criterion would call it sooner."
+            if protocol.sooner(entry)
+            else "; rule 3's criterion would not call it sooner."
+        )
+        for row, other, entry, _ in measured
+    ]
+    widths = [spread["half_width"] for *_, spread in measured]
+    return prose(
+        f"`{WIDE_COMMAND}` (`docs/benchmarks/search_wide.json`): the incumbent, the best question policy "
+        f"of the report table, the depth-1 rule with the swift moves and the network, on {count} more seeds "
+        f"({seeds(first, count)}; no dataset, tuning run or table has used them, and the protocol's blocks "
+        "lie outside them), at most "
+        f"{wide['steps']} steps. A measurement, not a choice: the protocol chooses on the tuning seeds and "
+        "confirms on the report seeds and the fresh block, and this block changes neither. "
+        + (
+            f"Here an interval is {min(widths):.1f}-{max(widths):.1f} steps either side of its mean."
+            if widths
+            else ""
+        ),
+        *items,
     )

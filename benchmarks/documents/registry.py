@@ -283,6 +283,7 @@ DRIVING_ALL = "docs/benchmarks/driving_all_tuning.json"
 LOCALIZE = "docs/benchmarks/tuning_localize.json"
 ANSWERS = "docs/benchmarks/answers.json"
 SECONDS = "docs/benchmarks/seconds_saved.json"
+WIDE = "docs/benchmarks/search_wide.json"
 BLOCKS += [
     _text("questions-tuning-runs", Q.PAGE, (TUNING,), Q.tuning_runs),
     _table("questions-tuning", Q.PAGE, (TUNING,), Q.tuning_table),
@@ -293,6 +294,8 @@ BLOCKS += [
     _text("questions-localize-report", Q.PAGE, (SEARCH, LOCALIZE), Q.localize_report),
     _text("questions-power", Q.PAGE, (SEARCH, TUNING, LOCALIZE), Q.power_reading),
     _table("questions-power", Q.PAGE, (SEARCH, TUNING, LOCALIZE), Q.power_table),
+    _text("questions-wide", Q.PAGE, (WIDE,), Q.wide_reading),
+    _table("questions-wide", Q.PAGE, (WIDE,), Q.wide_table),
     _text("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_reading),
     _table("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_table),
     _text("questions-networks-reading", Q.PAGE, (NETWORKS,), Q.networks_reading),
