@@ -406,6 +406,46 @@ def test_a_stop_signal_that_comes_mid_frame_is_a_stop_not_a_ctypes_fault(world: 
     assert world.render(names.COP_CAMERA, 64, 48).shape == (48, 64, 3)  # the renderer still works
 
 
+def test_a_stop_signal_inside_the_predictors_locks_leaves_none_held() -> None:
+    """An episode step hands the belief's motion prediction to a worker thread and takes it back through
+    the executor's locks. A stop whose handler ran just after `with` took one of them (the return of
+    threading.Condition.__enter__ in the executor's submit) raised before the block was entered, so the
+    lock stayed held: the worker, and the interpreter's exit that joins it, then waited forever (found
+    by sending a signal at the first call of every library function a question period runs). The
+    signal is sent exactly there; the stop comes after the hand-over, and no lock is left held."""
+    from sim.environments.episode import Episode
+    from sim.environments.settings import EpisodeSettings
+
+    sent: list[int] = []
+
+    def send_inside_the_lock(frame, event, arg):  # type: ignore[no-untyped-def]
+        caller = frame.f_back
+        if (
+            event == "return"
+            and frame.f_code.co_name == "__enter__"
+            and caller is not None
+            and caller.f_back is not None
+            and caller.f_back.f_code.co_name == "_adjust_thread_count"
+            and not sent
+        ):
+            sent.append(1)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with Episode("fleming", EpisodeSettings(steps=6, scheduler="none")) as env:
+        env.reset(3)
+        with Stops(), pytest.raises(Interrupted):
+            sys.setprofile(send_inside_the_lock)
+            try:
+                env.step(None)
+            finally:
+                sys.setprofile(None)
+        assert sent, "the executor's submit took no lock in Python"
+        idle = env._predictor._idle_semaphore._cond  # type: ignore[attr-defined]
+        assert idle.acquire(timeout=5.0), "a stop left the executor's lock held"
+        idle.release()
+    # leaving the block shut the executor down and joined its worker: the worker was not stuck
+
+
 @pytest.mark.parametrize("command", [(math.nan, 0.0), (0.2, math.inf), (-math.inf, math.nan)], ids=str)
 def test_a_drive_command_that_is_not_finite_is_refused(world: World, command: tuple[float, float]) -> None:
     world.reset(cop_pose=(0.0, 0.0, 0.0), robber_pose=(-8.5, 0.0, 0.0))

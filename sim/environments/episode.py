@@ -50,6 +50,7 @@ from world.errors import SceneError
 from world.geometry import Point, Pose
 from world.layout import Layout
 from world.simulation import World
+from world.stopping import signals_held
 
 SPREAD_STEPS = 3  # motion-model steps that spread the belief into 'mass worth seeing from a cell'
 PROXIMITY_RANGE = 1.0  # m: the cop's short-range sensor (a sonar ring) finds the robber this close
@@ -460,13 +461,19 @@ class Episode(QuestionLoop):
         if isinstance(question, Decision) and question.goal is not None:
             self.cop.direct(question.goal, self.world.cop_pose())
         # The motion prediction needs nothing of this step's world: it runs on the other core (the
-        # sparse product releases the GIL) while MuJoCo advances.
-        predicted = self._predictor.submit(self._predicted)
+        # sparse product releases the GIL) while MuJoCo advances. Handing it over and taking it back
+        # go through the executor's locks with the stop signals held: a stop that came inside one
+        # of those `with` blocks could leave its lock held, and the worker (and the exit that joins
+        # it) would wait for it forever.
+        with signals_held():
+            predicted = self._predictor.submit(self._predicted)
         report = self.world.step(self.cop.command)
         cop = self.world.cop_pose()
         frame = self.world.render(names.COP_CAMERA, *self.settings.camera_size)
         detection = detect(frame, self.detector)
-        self.belief = predicted.result().update(self.camera.likelihood(cop, detection))
+        with signals_held():  # a wait for a prediction that began before the world step
+            prior = predicted.result()
+        self.belief = prior.update(self.camera.likelihood(cop, detection))
         if self.reveals_truth:
             self.belief = self._truth()
         if self.task.is_capture(detection) and not self.captured:
