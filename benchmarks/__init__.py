@@ -22,6 +22,7 @@ BENCHMARKS = (
     "scaling",
     "search",
     "seconds_saved",
+    "signal_sites",
     "soak",
     "tuning",
     "voi",
