@@ -145,6 +145,25 @@ def fuzz_cell(f: dict, first: dict) -> str:
     )
 
 
+def signal_sites_cell(s: dict, before: dict) -> str:
+    rows = ", ".join(f"`{row}` {figures['sites']}" for row, figures in s["rows"].items())
+    commit = f", on commit `{s['commit'][:10]}`" if s.get("commit") else ""
+    return (
+        "a SIGTERM sent from inside, at the first call and return of every distinct function (Python's "
+        f"and C's) that {s['periods']} question periods of a search episode run (seed {s['seed']}), one "
+        "site a trial, under the commands' stop handling; a trial fails on an exception other than the "
+        "stop's, a stop lost, or a hang. `docs/benchmarks/signal_sites.json`: "
+        f"{s['sites']} sites ({rows}){commit}, "
+        f"{sum(f['seconds'] for f in s['rows'].values()):.0f} s: {s['faults']} faults, "
+        f"{s['ran_on']} stops lost, "
+        f"{s['hung']} hangs. On commit `{before['commit'][:10]}`, before the fixes it was built after "
+        f"(`docs/benchmarks/signal_sites_before_fixes.json`, row `default`): {before['faults']} faults "
+        f"and {before['hung']} hangs of {before['sites']} sites, a stop mid-frame that ctypes gave back "
+        "as its own ArgumentError (seen in CI) and a stop inside the belief predictor's hand-over that "
+        "left the executor's lock held; both are tests now (tests/test_faults.py)"
+    )
+
+
 NAMES = (
     "world",
     "estimation",
@@ -156,8 +175,11 @@ NAMES = (
     "soak",
     "web",
     "fuzz",
+    "signal_sites",
 )
-BENCHMARK_SOURCES = tuple(f"docs/benchmarks/{name}.json" for name in (*NAMES, "fuzz_first_pass"))
+BENCHMARK_SOURCES = tuple(
+    f"docs/benchmarks/{name}.json" for name in (*NAMES, "fuzz_first_pass", "signal_sites_before_fixes")
+)
 LINKED = (  # benchmarks whose figures live on another page: (name, what it measures, where)
     ("scaling", "exact and CNN decision time for 16, 32 and 68 questions", "[Exact VOI](voi_scaling.md)"),
     (
@@ -195,10 +217,11 @@ LINKED = (  # benchmarks whose figures live on another page: (name, what it meas
 
 def benchmarks_table(*figures: dict) -> str:
     """The benchmarks and their figures, one row each (the JSON of `BENCHMARK_SOURCES`, in order)."""
-    world, est, voi, testbed, loop, env, close, soak, web, fuzz, first = figures
+    world, est, voi, testbed, loop, env, close, soak, web, fuzz, sites, first, sites_before = figures
     cells = [
         world_cell(world), estimation_cell(est), voi_cell(voi), voi_testbed_cell(testbed), loop_cell(loop),
         env_cell(env), close_range_cell(close), soak_cell(soak), web_cell(web), fuzz_cell(fuzz, first),
+        signal_sites_cell(sites, sites_before),
     ]  # fmt: skip
     names = [
         "world",
@@ -213,7 +236,7 @@ def benchmarks_table(*figures: dict) -> str:
     ]
     rows = [
         [f"`{name}`", cell, f"`{source.rsplit('/', 1)[1]}`"]
-        for name, cell, source in zip([*names, "fuzz"], cells, BENCHMARK_SOURCES, strict=False)
+        for name, cell, source in zip([*names, *NAMES[-2:]], cells, BENCHMARK_SOURCES, strict=False)
     ]
     rows += [[f"`{name}`", f"{what}: {where}", ""] for name, what, where in LINKED]
     return table(["benchmark", "figures", "JSON (`docs/benchmarks/`)"], rows)
