@@ -289,7 +289,7 @@ def oracle_beaten_on(rows: list[dict], names: list[str]) -> list[dict]:
     and some row catches): each with the oracle's step and the rows that beat it, with theirs."""
     if REFERENCE not in names:
         return []
-    steps = {name: dict(zip(seeds_of(rows, name), capture_steps(rows, name), strict=True)) for name in names}
+    steps = {name: steps_by_seed(rows, name) for name in names}
     approaches = {r["seed"]: r.get("approach") for r in rows if r["scheduler"] == REFERENCE}
     beaten = []
     for seed, limit in steps[REFERENCE].items():
@@ -307,9 +307,9 @@ def oracle_beaten_on(rows: list[dict], names: list[str]) -> list[dict]:
     return beaten
 
 
-def seeds_of(rows: list[dict], name: str) -> list[int]:
-    """One scheduler's seeds, in order (the order of `capture_steps`)."""
-    return sorted(r["seed"] for r in rows if r["scheduler"] == name)
+def steps_by_seed(rows: list[dict], name: str) -> dict[int, int | None]:
+    """One scheduler's capture steps by seed (from 1; None when not captured)."""
+    return {r["seed"]: steps_to_capture(r) for r in rows if r["scheduler"] == name}
 
 
 def parse_schedulers(text: str | None) -> list[str]:

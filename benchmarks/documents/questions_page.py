@@ -7,8 +7,9 @@ from __future__ import annotations
 from benchmarks import protocol
 from benchmarks.documents.blocks import image, interval, prose, seeds, table
 from benchmarks.documents.search_page import pairing
+from benchmarks.search import steps_by_seed
 from benchmarks.tables import paired_with
-from sim.sweeps.statistics import capture_statistics, detectable, paired_comparison, steps_to_capture
+from sim.sweeps.statistics import capture_statistics, detectable, paired_comparison
 
 PAGE = "docs/questions.md"
 TEACHER = "lookahead 68 swift"
@@ -463,11 +464,8 @@ POWER_PAIRS = (
 def _capture_steps(*runs: dict) -> dict[str, dict[int, int | None]]:
     """Per row, per seed, the capture step of the runs' episodes (a row two runs share has the same
     episodes in both: the tuning runs repeat the incumbent's)."""
-    steps: dict[str, dict[int, int | None]] = {}
-    for run in runs:
-        for episode in run["episodes"]:
-            steps.setdefault(episode["scheduler"], {})[episode["seed"]] = steps_to_capture(episode)
-    return steps
+    rows = [episode for run in runs for episode in run["episodes"]]
+    return {name: steps_by_seed(rows, name) for name in {row["scheduler"] for row in rows}}
 
 
 def _detectable(steps: dict[str, dict[int, int | None]], row: str, other: str) -> dict | None:
