@@ -43,6 +43,7 @@ VARIANTS: dict[str, tuple[str | None, int | None]] = {
     "cnn-decision 68 swift": ("cnn-decision", 1),
     "lookahead 68 swift": ("lookahead", 1),
     "decision 68 swift": ("decision", 1),
+    "opening 68 swift": ("opening", 1),
     "localize 68 swift": ("localize", 1),
     "localize 68": ("localize", 1),
     "lookahead 68": ("lookahead", 1),

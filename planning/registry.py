@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 from planning.questions.interface import Scheduler, SchedulerFactory, SchedulerInputs
 
-CHECKPOINTS = ("network", "policy")  # a torch checkpoint of the deep VOI estimator; an AMDP policy file
+# a torch checkpoint of the deep VOI estimator; an AMDP policy file; an opening book (JSON)
+CHECKPOINTS = ("network", "policy", "book")
 LABELS = ("entropy", "decision")  # the VOI a network was trained on
 
 
@@ -107,6 +108,12 @@ SCHEDULERS: dict[str, SchedulerSpec] = {
     "localize": SchedulerSpec(
         "planning.questions.localize:make_localize",
         "the question whose answer is expected to leave the most belief near the robber",
+        search=True,
+    ),
+    "opening": SchedulerSpec(
+        "planning.questions.opening:make_opening",
+        "the first questions from an opening book chosen by closed-loop rollouts, then its base rule",
+        checkpoint="book",
         search=True,
     ),
     "most-mass": SchedulerSpec(

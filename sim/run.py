@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from estimation.guards import PROFILES
 from planning.errors import ModelError
 from planning.problems.capture import PlanSettings
-from planning.registry import SCHEDULERS, registered, scheduler_label, spec
+from planning.registry import CHECKPOINTS, SCHEDULERS, registered, scheduler_label, spec
 from sim.environments.by_scenario import Environment, open_episode
 from sim.environments.scenarios import PRIORS, SCENARIOS, Scenario, scenario, scenario_names
 from sim.environments.settings import MAX_VOI_DEPTH, MOVES, QUESTION_SETS, EpisodeSettings
@@ -140,8 +140,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--model",
         type=Path,
-        help="checkpoint of the cnn or cnn-decision scheduler, or policy file of the amdp scheduler "
-        "(default: the scene's shipped one, for the horizon)",
+        help="checkpoint of the cnn or cnn-decision scheduler, policy file of the amdp scheduler, or "
+        "opening book of the opening scheduler (default: the scene's shipped one, for the horizon)",
     )
     _add_questions_option(p)
     p.add_argument(
@@ -344,9 +344,9 @@ def build_episode(args: argparse.Namespace, settings: EpisodeSettings) -> Enviro
     try:
         chosen: Scenario = scenario(args.scene)
         if args.model is not None and spec(settings.scheduler or chosen.scheduler).checkpoint is None:
-            readers = registered(checkpoint="network") + registered(checkpoint="policy")
+            readers = sum((registered(checkpoint=kind) for kind in CHECKPOINTS), ())
             raise UsageError(
-                f"--model is the checkpoint or policy file of a scheduler that reads one; it needs "
+                f"--model is the checkpoint, policy or book file of a scheduler that reads one; it needs "
                 f"--scheduler {', '.join(readers[:-1])} or {readers[-1]}"
             )
         if chosen.kind != "search" and (args.guard != "model" or args.learn_guard):  # given, not default

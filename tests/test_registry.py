@@ -26,7 +26,8 @@ def first_choices(name: str, periods: int = 2) -> list[tuple[int, ...] | None]:
     settings = EpisodeSettings(
         steps=12,
         scheduler=name,
-        questions="paper" if kind.home == "fleming" else None,
+        # the paper's 16 keep the check quick; an opening book asks the set it was built for
+        questions="paper" if kind.home == "fleming" and kind.checkpoint != "book" else None,
         # a search of wall-clock seconds differs with the machine's load: the reproducible plan is one
         # of a simulation count alone (PlanSettings)
         plan=PlanSettings(budget_s=None, simulations=100) if name == "plan" else PlanSettings(),

@@ -33,6 +33,7 @@ from planning.motion.paths import PathPlanner
 from planning.motion.robber import RandomGoalRobber
 from planning.questions.context import SearchContext
 from planning.questions.interface import Decision, Scheduler, SchedulerInputs
+from planning.questions.opening import OpeningBook, load_book
 from planning.questions.trust import TrustingScheduler
 from planning.registry import make_scheduler, spec
 from sim.environments.scenarios import Scenario, scenario
@@ -237,7 +238,8 @@ class Episode(QuestionLoop):
         self.question_period = s.question_period or self.scenario.question_period
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
-        self.moves = s.moves or self.scenario.moves
+        book = self._book(s)
+        self.moves = s.moves or (book.moves if book is not None else self.scenario.moves)
         navigator = Navigator(grid, MPC(s.mpc), s.navigator_for(self.moves), self.planner)
         self.cop: CopAgent | InterceptCop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
         self.search_context = SearchContext(
@@ -296,6 +298,9 @@ class Episode(QuestionLoop):
         another set are asked for by naming the set). The scenario's own default scheduler asks the
         scenario's set, as `python -m sim.run` with no options does."""
         preferred = scenario_question_set(self.scenario, layout)
+        book = self._book(s)
+        if book is not None:
+            return book.questions
         if spec(self.scheduler_name).checkpoint != "network":
             return preferred
         if s.model is None and self.scheduler_name == self.scenario.scheduler:
@@ -303,6 +308,14 @@ class Episode(QuestionLoop):
         model = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
         trained = None if model is None else network_question_set(layout, model)
         return preferred if trained is None else trained  # no fit: the checkpoint's check refuses it
+
+    def _book(self, s: EpisodeSettings) -> OpeningBook | None:
+        """The opening book the scheduler reads (the given one, else the scenario's), or None: a run
+        that names no moves or question set drives and asks as the book was built to."""
+        if spec(self.scheduler_name).checkpoint != "book":
+            return None
+        path = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
+        return None if path is None else load_book(path)
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
         if spec(self.scheduler_name).checkpoint == "policy" and s.model is None:
@@ -333,6 +346,12 @@ class Episode(QuestionLoop):
                 stop=self.stop_requested,
             ),
         )
+        book = getattr(scheduler, "book", None)  # the opening scheduler's: built for one way of driving
+        if book is not None and book.moves != self.moves:
+            raise ModelError(
+                f"the opening book {model} was built for the {book.moves} moves, not {self.moves}; "
+                f"give --moves {book.moves}"
+            )
         if s.learn_guard:  # the VOI of a question reads the guard's learned reliability
             return TrustingScheduler(scheduler, self.queries, self._trusted_p_yes)
         return scheduler
@@ -561,6 +580,9 @@ class Episode(QuestionLoop):
         else:
             self.belief = self.belief.update(query.likelihood(answer))
         self.cop.observe(self.belief.p, self.world.cop_pose(), answered=True)
+        heard = getattr(self.scheduler, "heard", None)  # a scheduler that follows the answers (opening)
+        if heard is not None:
+            heard(query.text, answer)
 
     # --- a person's replies, which come between steps ------------------------------------------
     def hear_answer(self, asked: QuestionRecord) -> QuestionRecord:

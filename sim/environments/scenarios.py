@@ -41,6 +41,7 @@ class Scenario:
     amdp: Path | None = None
     # the cnn-decision scheduler's shipped checkpoints: (question set, file)
     decision_models: tuple[tuple[str, Path], ...] = ()
+    opening: Path | None = None  # the opening scheduler's shipped book (sim.opening)
     kind: str = "search"
     question_period: int = 5
     max_horizon: int = 3
@@ -79,6 +80,10 @@ class Scenario:
             return self.amdp
         if kind.labels == "entropy":
             return self.model_for(depth, questions)
+        if kind.checkpoint == "book":
+            if self.opening is None:
+                raise SceneError(f"scenario {self.name!r} ships no opening book; give --model")
+            return self.opening
         if kind.labels == "decision":
             for name, path in self.decision_models:
                 if name == questions:
@@ -138,6 +143,9 @@ SCENARIOS: dict[str, Scenario] = {
             ("paper", MODELS / "fleming_decision.pt"),
             ("testbed", MODELS / "fleming68_lookahead.pt"),
         ),
+        # the opening scheduler's book: its first questions chosen by rollouts (sim.opening, rollout
+        # seeds 40000-40199; docs/questions.md)
+        opening=MODELS / "fleming68_opening.json",
         # The decision scheduler catches sooner with the testbed's 68 questions than with the paper's
         # 16 (docs/benchmarks/search.json).
         questions="testbed",
