@@ -7,6 +7,7 @@ scheduler is a module with a factory `make(inputs: SchedulerInputs) -> Scheduler
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from dataclasses import dataclass
 
@@ -175,8 +176,8 @@ def registered(
 
 
 def make_scheduler(name: str, inputs: SchedulerInputs) -> Scheduler:
-    """The scheduler registered under `name`, built from `inputs`."""
-    return spec(name).load()(inputs)
+    """The scheduler registered under `name`, built from `inputs` (whose `build` makes another)."""
+    return spec(name).load()(dataclasses.replace(inputs, build=lambda other: make_scheduler(other, inputs)))
 
 
 def scheduler_label(name: str, depth: int) -> str:

@@ -18,6 +18,7 @@ the book (`built.nodes`), so a reader can see how close the choices were.
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 import time
 from collections.abc import Sequence
@@ -38,7 +39,7 @@ from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError, check_seeds, error, note
 from world.errors import SceneError
 from world.files import OutputError, PendingFile
-from world.stopping import command, until_stopped
+from world.stopping import command, interrupted_status, until_stopped
 
 ROLLOUT_SEEDS_FROM = 1000  # the report, tuning and study seeds lie below (benchmarks/protocol.py)
 MAX_DEPTH = 4  # questions the book asks at most (15 nodes)
@@ -171,7 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--steps", type=int, default=200, help="steps a rollout runs at most (default 200)")
     p.add_argument("--min-seeds", type=int, default=30, help="seeds a node needs (default 30)")
-    p.add_argument("--results", type=Path, help="folder that keeps the finished rollouts")
+    p.add_argument(
+        "--results",
+        type=Path,
+        help="folder that keeps the finished rollouts, kept after the book is written (default: "
+        "OUT.rollouts, removed then); a rerun skips the rollouts it holds",
+    )
     p.add_argument("--out", type=Path, required=True, help="the book's JSON file")
     add_backend_arguments(p)
     return p
@@ -184,6 +190,11 @@ def check(args: argparse.Namespace) -> None:
         raise UsageError(f"--candidates must be at least 1, got {args.candidates}")
     if args.seeds < 1 or args.min_seeds < 1:
         raise UsageError("--seeds and --min-seeds must be at least 1")
+    if args.min_seeds > args.seeds:
+        raise UsageError(
+            f"--min-seeds {args.min_seeds} is more than the {args.seeds} rollout seeds: the book would have "
+            "no first question"
+        )
     if args.first_seed < ROLLOUT_SEEDS_FROM:
         raise UsageError(
             f"--first-seed must be {ROLLOUT_SEEDS_FROM} or more: the report and tuning seeds lie below, "
@@ -227,85 +238,102 @@ def _main(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
         env.close()
 
 
-def _build(prog: str, args: argparse.Namespace, env: Episode, backend: Backend, out: PendingFile) -> int:
-    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+def _try_node(
+    prog: str,
+    args: argparse.Namespace,
+    env: Episode,
+    backend: Backend,
+    folder: Path,
+    tree: dict,
+    key: str,
+    at: list[dict],
+) -> tuple[dict, list[dict]]:
+    """Every candidate at node `key` on the rollout seeds `at` that reached it: the node's record (its
+    choice and every candidate's figures) and the chosen candidate's rollouts."""
+    texts = env.queries.texts
+    order = candidates_at(env, tree, at[0]["seed"], args.candidates)
+    tried: list[tuple[float, int, int, list[dict]]] = []
+    for index in order:
+        trial = tuple(sorted({**tree, key: texts[index]}.items()))
+        jobs = [
+            Rollout(env.scenario.name, r["seed"], args.steps, args.base, args.questions, args.moves, trial)
+            for r in at
+        ]
+        rows = run_sweep(rollout, jobs, backend, results=folder, settings={"book": "rollouts"})
+        mean = float(censored_steps(rows, args.steps).mean())
+        tried.append((mean, len(tried), index, rows))  # ties: the base rule's order
+        note(prog, f"node {key or 'first'}: {texts[index]!r} {mean:.2f} on {len(rows)} seeds")
+    _, _, chosen, rows = min(tried)
+    record = {
+        "seeds": len(at),
+        "chosen": texts[chosen],
+        "base_choice": texts[order[0]],
+        "candidates": [
+            {
+                "question": texts[i],
+                "mean_capture_step": round(m, 3),
+                "uncaught": sum(not r["captured"] for r in rs),
+            }
+            for m, _, i, rs in sorted(tried)
+        ],
+    }
+    return record, rows
+
+
+def _grow(
+    prog: str, args: argparse.Namespace, env: Episode, backend: Backend, folder: Path
+) -> tuple[dict[str, str], dict[str, dict]]:
+    """The book's tree, node by node breadth first, and every node's record."""
     tree: dict[str, str] = {}
     nodes: dict[str, dict] = {}
-    reached: dict[str, list[dict]] = {"": [{"seed": s} for s in seeds]}  # rollouts that reached each node
+    first = [{"seed": s} for s in range(args.first_seed, args.first_seed + args.seeds)]
+    reached: dict[str, list[dict]] = {"": first}  # the rollouts that reached each node
     frontier = [""]
-    texts = env.queries.texts
+    while frontier:
+        key = frontier.pop(0)
+        at = reached.get(key, [])
+        if len(at) < args.min_seeds:
+            nodes[key] = {"seeds": len(at), "chosen": None, "why": f"fewer than {args.min_seeds} seeds"}
+            continue
+        nodes[key], rows = _try_node(prog, args, env, backend, folder, tree, key, at)
+        tree[key] = nodes[key]["chosen"]
+        if len(key) + 1 < args.depth:
+            for answer in "10":  # the seeds part by their answer to the node's question
+                reached[key + answer] = [r for r in rows if r["answers"][len(key) : len(key) + 1] == answer]
+                frontier.append(key + answer)
+    return tree, nodes
+
+
+def _build(prog: str, args: argparse.Namespace, env: Episode, backend: Backend, out: PendingFile) -> int:
+    folder = args.results or args.out.with_name(args.out.name + ".rollouts")
     started = time.perf_counter()
     try:
-        while frontier:
-            key = frontier.pop(0)
-            at = reached.get(key, [])
-            if len(at) < args.min_seeds:
-                nodes[key] = {"seeds": len(at), "chosen": None, "why": f"fewer than {args.min_seeds} seeds"}
-                continue
-            order = candidates_at(env, tree, at[0]["seed"], args.candidates)
-            tried: list[tuple[float, int, int, list[dict]]] = []
-            for index in order:
-                trial = {**tree, key: texts[index]}
-                jobs = [
-                    Rollout(
-                        env.scenario.name,
-                        r["seed"],
-                        args.steps,
-                        args.base,
-                        args.questions,
-                        args.moves,
-                        tuple(sorted(trial.items())),
-                    )
-                    for r in at
-                ]
-                rows = run_sweep(rollout, jobs, backend, results=args.results, settings={"book": "rollouts"})
-                steps = censored_steps(rows, args.steps)
-                tried.append((float(steps.mean()), len(tried), index, rows))
-                note(
-                    prog,
-                    f"node {key or 'first'}: {texts[index]!r} {steps.mean():.2f} on {len(rows)} seeds",
-                )
-            _, _, chosen, rows = min(tried)
-            tree[key] = texts[chosen]
-            nodes[key] = {
-                "seeds": len(at),
-                "chosen": texts[chosen],
-                "base_choice": texts[order[0]],
-                "candidates": [
-                    {
-                        "question": texts[i],
-                        "mean_capture_step": round(m, 3),
-                        "uncaught": sum(not r["captured"] for r in rs),
-                    }
-                    for m, _, i, rs in sorted(tried)
-                ],
-            }
-            if len(key) + 1 < args.depth:
-                for answer in "10":
-                    child = key + answer
-                    reached[child] = [r for r in rows if r["answers"][len(key) : len(key) + 1] == answer]
-                    frontier.append(child)
-    except (*SWEEP_ERRORS, KeyboardInterrupt) as err:
-        return sweep_stopped(prog, err, args.results)
-    book = OpeningBook(
-        env.scenario.name,
-        args.questions,
-        args.moves,
-        args.base,
-        tree,
-        built={
-            "command": " ".join(["python -m sim.opening", *args.argv]),
-            "rollout_seeds": [seeds[0], seeds[-1]],
-            "steps": args.steps,
-            "minutes": round((time.perf_counter() - started) / 60, 1),
-            "nodes": nodes,
-        },
-    )
-    try:
+        tree, nodes = _grow(prog, args, env, backend, folder)
+        book = OpeningBook(
+            env.scenario.name,
+            args.questions,
+            args.moves,
+            args.base,
+            tree,
+            built={
+                "command": " ".join(["python -m sim.opening", *args.argv]),
+                "rollout_seeds": [args.first_seed, args.first_seed + args.seeds - 1],
+                "steps": args.steps,
+                "minutes": round((time.perf_counter() - started) / 60, 1),
+                "nodes": nodes,
+            },
+        )
         out.commit(book_writer(book))
+    except SWEEP_ERRORS as err:
+        return sweep_stopped(prog, err, folder)
     except OutputError as err:
-        error(prog, err)
-        return 2
+        error(prog, f"{err}; finished rollouts are kept in {folder}")
+        return 1
+    except KeyboardInterrupt as err:
+        note(prog, f"interrupted; {args.out} not written; finished rollouts are kept in {folder}")
+        return interrupted_status(err)
+    if args.results is None:
+        shutil.rmtree(folder, ignore_errors=True)
     note(prog, f"wrote {out.path}: {len(tree)} questions, depth {book.depth}")
     return 0
 

@@ -528,6 +528,31 @@ def test_sigterm_to_a_sweeps_whole_group_keeps_the_finished_episodes(tmp_path: P
 
 
 @pytest.mark.slow
+def test_sigterm_to_the_book_builder_keeps_its_rollouts_and_writes_no_book(tmp_path: Path) -> None:
+    """Stopped mid-rollouts, sim.opening keeps what finished for a rerun and leaves no half book."""
+    out = tmp_path / "book.json"
+    proc = _started(
+        "sim.opening", "--seeds", "8", "--first-seed", "5000", "--steps", "30", "--candidates", "3",
+        "--depth", "1", "--min-seeds", "1", "--workers", "2", "--out", str(out), group=True,
+    )  # fmt: skip
+    episodes = tmp_path / "book.json.rollouts" / "episodes"
+
+    def finished() -> list[Path]:
+        return [p for p in episodes.iterdir() if not p.name.endswith(".part")] if episodes.is_dir() else []
+
+    _when(lambda: bool(finished()), proc)
+    os.killpg(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == (
+        f"python -m sim.opening: interrupted; {out} not written; finished rollouts are kept in "
+        f"{out}.rollouts"
+    )
+    assert not out.exists() and no_parts(tmp_path) == [] and finished()
+    assert survivors(proc.pid, 30.0) == []
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["sim.train", "sim.evaluate"])
 def test_sigterm_stops_training_and_evaluation_and_leaves_no_part(tmp_path: Path, command: str) -> None:
     from benchmarks.fuzz import write_tiny_dataset

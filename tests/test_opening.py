@@ -188,6 +188,7 @@ def test_the_command_builds_a_book_whose_choices_are_its_rollouts_best(
         (["--candidates", "0"], "--candidates must be at least 1"),
         (["--steps", "0"], "--steps must be between 1"),
         (["--base", "oracle"], "invalid choice"),
+        (["--seeds", "10"], "--min-seeds 30 is more than the 10 rollout seeds"),
     ],
     ids=str,
 )
@@ -200,3 +201,14 @@ def test_nonsense_options_get_one_line_and_status_2(
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and said in lines[0], lines
     assert out.read_text() == "kept"
+
+
+def test_the_scenes_own_book_sets_the_moves_and_questions_a_run_names_none_of() -> None:
+    from assets import MODELS_DIR
+
+    with Episode("fleming", EpisodeSettings(steps=5, scheduler="opening")) as env:
+        shipped = load_book(MODELS_DIR / "fleming68_opening.json")
+        assert (env.moves, env.question_set) == (shipped.moves, shipped.questions)
+        assert env.model_file == str(MODELS_DIR / "fleming68_opening.json")
+        asked = env.run(0).questions
+        assert asked[0].question == shipped.tree[""]

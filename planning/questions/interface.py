@@ -70,6 +70,9 @@ class SchedulerInputs:
     options: object | None = None  # the scheduler's own settings; None: its defaults
     truth: Callable[[], Pose] | None = None  # the robber's pose now: for references only
     stop: Callable[[], bool] | None = None  # True once the run is asked to stop
+    # another registered scheduler by name, built from these same inputs (the registry sets it), for a
+    # scheduler that hands its decisions over to another (the opening book to its base rule)
+    build: Callable[[str], Scheduler] | None = None
 
     def search_of(self, who: str) -> SearchContext:
         """The search a scheduler reads the cop's side of; ValueError where there is no cop."""

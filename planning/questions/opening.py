@@ -168,10 +168,12 @@ class OpeningScheduler:
 
 
 def make_opening(inputs: SchedulerInputs) -> Scheduler:
-    from planning.registry import make_scheduler
-
     if inputs.model is None:
         raise ModelError("the opening scheduler reads an opening book (--model BOOK.json)")
+    if inputs.build is None:
+        raise ValueError(
+            "the opening scheduler builds its base rule through the registry (SchedulerInputs.build)"
+        )
     book = load_book(inputs.model)
-    base = make_scheduler(book.base, inputs)
+    base = inputs.build(book.base)
     return OpeningScheduler(book, inputs.queries, base, inputs.scene)

@@ -238,8 +238,7 @@ class Episode(QuestionLoop):
         self.question_period = s.question_period or self.scenario.question_period
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
-        book = self._book(s)
-        self.moves = s.moves or (book.moves if book is not None else self.scenario.moves)
+        self.moves = s.moves or self._default_moves(s)
         navigator = Navigator(grid, MPC(s.mpc), s.navigator_for(self.moves), self.planner)
         self.cop: CopAgent | InterceptCop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
         self.search_context = SearchContext(
@@ -316,6 +315,12 @@ class Episode(QuestionLoop):
             return None
         path = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
         return None if path is None else load_book(path)
+
+    def _default_moves(self, s: EpisodeSettings) -> str:
+        """How the cop drives when the run names no moves: as the opening book was built to, else as
+        the scenario does."""
+        book = self._book(s)
+        return self.scenario.moves if book is None else book.moves
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
         if spec(self.scheduler_name).checkpoint == "policy" and s.model is None:
