@@ -24,6 +24,7 @@ BENCHMARKS = (
     "seconds_saved",
     "signal_sites",
     "soak",
+    "starts",
     "tuning",
     "voi",
     "web",

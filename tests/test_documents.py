@@ -37,6 +37,9 @@ def _copy_tree(to: Path) -> None:
     """README.md and docs/ (pages, plots, JSON) under `to`: a tree the generator can render."""
     shutil.copy2(ROOT / "README.md", to / "README.md")
     shutil.copytree(ROOT / "docs", to / "docs", ignore=shutil.ignore_patterns("*.mp4"))
+    for source in {s for b in BLOCKS for s in b.sources if not s.startswith("docs/")}:  # shipped data
+        (to / source).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / source, to / source)
 
 
 def _texts(root: Path) -> dict[str, str]:

@@ -212,6 +212,7 @@ LINKED = (  # benchmarks whose figures live on another page: (name, what it meas
         "[Questions worth asking](questions.md)",
     ),
     ("answers", "what each answer does to the belief, by row", "[Questions worth asking](questions.md)"),
+    ("starts", "where the robber starts on each seed, by room", "[Questions worth asking](questions.md)"),
 )
 
 

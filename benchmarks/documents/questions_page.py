@@ -4,6 +4,8 @@ seconds_saved.json, questions_networks.json) and the report seeds' confirmation 
 
 from __future__ import annotations
 
+import numpy as np
+
 from benchmarks import protocol
 from benchmarks.documents.blocks import image, interval, prose, seeds, table
 from benchmarks.documents.search_page import pairing
@@ -639,3 +641,209 @@ def wide_reading(wide: dict) -> str:
         ),
         *items,
     )
+
+
+# Capture steps by where the robber starts (docs/benchmarks/starts.json joined with a search run).
+ROOM_ROWS = (
+    "oracle",
+    "clairvoyant",
+    INCUMBENT,
+    RULE,
+    LOCALIZE,
+    NETWORK,
+    "opening 68 swift",
+)
+ROOM_ORDER = ("Hallway east", "Billiard Room", "Library", "Hallway", "Kitchen", "Study", "Dining Room")
+
+
+def _rooms_of(starts: dict) -> dict[int, str]:
+    return {s["seed"]: s["room"] for s in starts["starts"]}
+
+
+def start_rooms_table(starts: dict, figures: dict) -> str:
+    """Per start room (its seeds in this run), each row's mean capture step on those seeds."""
+    room_of = _rooms_of(starts)
+    names = [n for n in ROOM_ROWS if n in figures["schedulers"]]
+    steps = {n: steps_by_seed(figures["episodes"], n) for n in names}
+    seeds_run = sorted(steps[names[0]]) if names else []
+    missing = [s for s in seeds_run if s not in room_of]
+    if missing:
+        raise ValueError(f"starts.json holds no start for seeds {missing[:3]}...; rerun it on more seeds")
+    rows = []
+    for room in (*ROOM_ORDER, *sorted({room_of[s] for s in seeds_run} - set(ROOM_ORDER))):
+        mine = [s for s in seeds_run if room_of[s] == room]
+        if not mine:
+            continue
+        cells = []
+        for n in names:
+            caught = [steps[n].get(s) for s in mine]
+            done = [c for c in caught if c is not None]
+            cells.append("-" if len(done) < len(caught) else f"{sum(done) / len(done):.1f}")
+        rows.append([room, str(len(mine)), *cells])
+    every = []
+    for n in names:
+        mean = _room_mean(steps[n], seeds_run)
+        every.append("-" if mean is None else f"{mean:.1f}")
+    rows.append(["all", str(len(seeds_run)), *every])
+    return table(["start room", "seeds", *(f"`{n}`" for n in names)], rows)
+
+
+OPENING = "opening 68 swift"
+OPENING_BOOK = "assets/models/fleming68_opening.json"
+OPENING_COMMAND = (
+    "python -m benchmarks tuning --json --workers 2 --results DIR --schedulers "
+    "'decision 68,decision 68 swift,localize 68 swift,opening 68 swift'"
+)
+
+
+def opening_book_table(book: dict) -> str:
+    """The book node by node: the seeds that reached it, the question chosen and its rollouts' mean
+    capture step, the base rule's own choice there and the runner-up."""
+    rows = []
+    for key, node in sorted(book["built"]["nodes"].items(), key=lambda kv: (len(kv[0]), kv[0])):
+        after = " then ".join("yes" if a == "1" else "no" for a in key) or "(the first question)"
+        if node["chosen"] is None:
+            rows.append([after, str(node["seeds"]), "- (the base rule)", "-", "-", "-"])
+            continue
+        tried = {c["question"]: c["mean_capture_step"] for c in node["candidates"]}
+        others = [c for c in node["candidates"] if c["question"] != node["chosen"]]
+        runner = f"{others[0]['question']} {others[0]['mean_capture_step']:.1f}" if others else "-"
+        rows.append(
+            [
+                after,
+                str(node["seeds"]),
+                node["chosen"],
+                f"{tried[node['chosen']]:.1f}",
+                f"{node['base_choice']} {tried[node['base_choice']]:.1f}",
+                runner,
+            ]
+        )
+    head = ["after", "seeds", "asks", "mean step", "the base rule's own choice", "runner-up"]
+    return table(head, rows)
+
+
+def opening_runs(book: dict, figures: dict, localize: dict) -> str:
+    """How the book was built, and the tuning run that judged it (by the localize run's rule text?)."""
+    built = book["built"]
+    first, last = built["rollout_seeds"]
+    commit = figures["choice"]["rule_commit"]
+    same = figures["choice"]["rule"] == localize["choice"]["rule"]
+    return prose(
+        f"`{built['command']}` (`{OPENING_BOOK}`, {built['minutes']:g} minutes on this machine): the "
+        f"rollout seeds {first}-{last} (apart from every table's and dataset's), each rollout cut at "
+        f"{built['steps']} steps, the base rule `{book['base']}` with the {book['moves']} moves after the "
+        "book. The table gives each node of the book; a node with fewer seeds than the builder's minimum "
+        "is left to the base rule.",
+        f"Then `{OPENING_COMMAND}` (`docs/benchmarks/tuning_opening.json`): the tuning seeds "
+        f"{figures['first_seed']}-{figures['first_seed'] + figures['seeds'] - 1}, at most "
+        f"{figures['steps']} steps, judged by the same rule"
+        + (f" (`benchmarks/protocol.py` as of commit `{commit[:10]}`" if commit else " (")
+        + (
+            ", its rule word for word the localize run's)."
+            if same
+            else "; its rule differs from the localize run's)."
+        ),
+    )
+
+
+def _after_book_ms(figures: dict, depth: int) -> float | None:
+    """The median time of the opening row's decisions after the book's first `depth` (the base rule's
+    alone: the book asks at most that many)."""
+    times = [ms for e in figures["episodes"] if e["scheduler"] == OPENING for ms in e["decision_ms"][depth:]]
+    return float(np.median(times)) if times else None
+
+
+def opening_reading(figures: dict, book: dict) -> str:
+    """The tuning run's verdict on the book, and the book against its own base rule."""
+    choice = figures["choice"]
+    if choice["kept"]:
+        verdict = f"The rule keeps `{choice['incumbent']}`: no challenger passed it."
+    else:
+        verdict = (
+            f"The rule chooses `{choice['chosen']}` over `{choice['incumbent']}` on the tuning seeds: "
+            f"{pairing(figures, choice['chosen'], choice['incumbent'])}."
+        )
+    items = _pair_items(
+        figures,
+        (
+            (OPENING, LOCALIZE, "The book against its base rule alone, the same moves"),
+            (OPENING, RULE, "Against the depth-1 rule with the same moves"),
+            (OPENING, INCUMBENT, "Against the incumbent"),
+        ),
+    )
+    per = figures["schedulers"]
+    depth = 1 + max(len(k) for k in book["tree"])
+    after = _after_book_ms(figures, depth)
+    if OPENING in per and after is not None:
+        items.append(
+            f"- Decision time (median): {_ms(per[OPENING])} ms over all its decisions, the book's "
+            f"included (they take next to none); {after:.1f} ms over the decisions after the first "
+            f"{depth} of each episode, the base rule's alone."
+        )
+    return prose(verdict, *items)
+
+
+OPENING_ROLLOUT_COMMAND = (
+    "python -m benchmarks search --json --workers 2 --seeds 200 --first-seed 40000 --schedulers "
+    "'opening 68 swift,localize 68 swift'"
+)
+
+
+def opening_report(figures: dict, tuning: dict, rollout: dict) -> str:
+    """Rule 5 for the opening run's choice on the report seeds, and the book against its base rule on
+    the three blocks: the rollout seeds it was chosen on, the tuning seeds and the report seeds."""
+    blocks = (
+        (rollout, f"on the rollout seeds the book was chosen on (`{OPENING_ROLLOUT_COMMAND}`, "
+         "`docs/benchmarks/search_opening_rollout_seeds.json`)"),
+        (tuning, "on the tuning seeds"),
+        (figures, "on the report seeds"),
+    )  # fmt: skip
+    items = [
+        f"- The book against its base rule alone, the same moves, {where}: `{OPENING}` "
+        f"({_steps(run['schedulers'][OPENING], True)} steps) against `{LOCALIZE}` "
+        f"({_steps(run['schedulers'][LOCALIZE], True)}): {pairing(run, OPENING, LOCALIZE)}."
+        for run, where in blocks
+        if OPENING in run["schedulers"] and LOCALIZE in run["schedulers"]
+    ]
+    return prose(_confirmation(figures, tuning), *items)
+
+
+BEHIND = ("Hallway east", "Billiard Room")  # east of the cop's start: its first moves lead away from them
+
+
+def _room_mean(steps: dict[int, int | None], seeds_in: list[int]) -> float | None:
+    caught = [steps.get(s) for s in seeds_in]
+    done = [c for c in caught if c is not None]
+    return sum(done) / len(done) if done and len(done) == len(caught) else None
+
+
+def start_rooms_reading(starts: dict, search: dict, wide: dict) -> str:
+    """Where the robber starts, and each row's mean on the starts east of the cop and elsewhere."""
+    room_of = _rooms_of(starts)
+    first, last = starts["seeds"]
+    said = [
+        f"`python -m benchmarks starts --json` (`docs/benchmarks/starts.json`): where the robber starts "
+        f"on each seed {first}-{last} (drawn from the prior, the same for every row of a seed), by room; "
+        "'Hallway east' is the hallway beyond the cop's start, which no room question tells apart from "
+        "the rest of the hallway. The first table joins it with the report seeds' search, the second "
+        "with the 600 seeds of the section above."
+    ]
+    items = []
+    for figures, block in ((search, "the report seeds"), (wide, "the 600 more seeds")):
+        steps = {n: steps_by_seed(figures["episodes"], n) for n in figures["schedulers"]}
+        if INCUMBENT not in steps:
+            continue
+        run = sorted(steps[INCUMBENT])
+        behind = [s for s in run if room_of.get(s) in BEHIND]
+        ahead = [s for s in run if room_of.get(s) not in BEHIND]
+        parts = []
+        for name in (INCUMBENT, LOCALIZE, NETWORK, "clairvoyant", "oracle"):
+            if name in steps:
+                b, a = _room_mean(steps[name], behind), _room_mean(steps[name], ahead)
+                if b is not None and a is not None:
+                    parts.append(f"`{name}` {b:.1f} steps there, {a:.1f} elsewhere")
+        items.append(
+            f"- On {block}, {len(behind)} of {len(run)} robbers start east of the cop, where its first "
+            f"moves lead away from ({' or '.join(BEHIND)}; 'there' below): " + "; ".join(parts) + "."
+        )
+    return prose(*said, *items)

@@ -284,6 +284,10 @@ LOCALIZE = "docs/benchmarks/tuning_localize.json"
 ANSWERS = "docs/benchmarks/answers.json"
 SECONDS = "docs/benchmarks/seconds_saved.json"
 WIDE = "docs/benchmarks/search_wide.json"
+STARTS = "docs/benchmarks/starts.json"
+BOOK = Q.OPENING_BOOK
+OPENING = "docs/benchmarks/tuning_opening.json"
+OPENING_ROLLOUTS = "docs/benchmarks/search_opening_rollout_seeds.json"
 BLOCKS += [
     _text("questions-tuning-runs", Q.PAGE, (TUNING,), Q.tuning_runs),
     _table("questions-tuning", Q.PAGE, (TUNING,), Q.tuning_table),
@@ -296,6 +300,14 @@ BLOCKS += [
     _table("questions-power", Q.PAGE, (SEARCH, TUNING, LOCALIZE), Q.power_table),
     _text("questions-wide", Q.PAGE, (WIDE,), Q.wide_reading),
     _table("questions-wide", Q.PAGE, (WIDE,), Q.wide_table),
+    _text("questions-rooms", Q.PAGE, (STARTS, SEARCH, WIDE), Q.start_rooms_reading),
+    _table("questions-rooms", Q.PAGE, (STARTS, SEARCH), Q.start_rooms_table),
+    _table("questions-rooms-wide", Q.PAGE, (STARTS, WIDE), Q.start_rooms_table),
+    _text("questions-opening-runs", Q.PAGE, (BOOK, OPENING, LOCALIZE), Q.opening_runs),
+    _table("questions-opening-book", Q.PAGE, (BOOK,), Q.opening_book_table),
+    _table("questions-opening", Q.PAGE, (OPENING,), Q.tuning_table),
+    _text("questions-opening-reading", Q.PAGE, (OPENING, BOOK), Q.opening_reading),
+    _text("questions-opening-report", Q.PAGE, (SEARCH, OPENING, OPENING_ROLLOUTS), Q.opening_report),
     _text("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_reading),
     _table("questions-answers", Q.PAGE, (ANSWERS,), Q.answers_table),
     _text("questions-networks-reading", Q.PAGE, (NETWORKS,), Q.networks_reading),
