@@ -1,6 +1,6 @@
 """The commands fuzzed: random option values, random byte flips of a scene file, a checkpoint and a
 dataset, and stop signals sent mid-run, fed to `sim.run`, `sim.dataset`, `sim.evaluate`, `sim.train`,
-`sim.experiments` and a benchmark's sweep. Every case must end with exit status 0, 1, 2 or 128 + the
+`sim.opening`, `sim.experiments` and a benchmark's sweep. Every case must end with exit status 0, 1, 2 or 128 + the
 signal it was sent (130, 143, 129), print no traceback, and leave every file it was not asked to
 write as it was (bad input, exit 2: no file at all created or changed, MuJoCo's log included); a run
 stopped by one signal must still have written every output it was asked for.
@@ -43,9 +43,10 @@ SCENES = ROOT / "assets" / "scenes"
 MODEL = ROOT / "assets" / "models" / "fleming_depth1.pt"
 TINY = (15, 18)  # the grid of the small dataset sim.train is given (the grid world's)
 OLD = b'{"old": true}\n'
-COMMANDS = ("sim.run", "sim.run", "sim.run", "sim.dataset", "sim.evaluate", "sim.train")
+COMMANDS = ("sim.run", "sim.run", "sim.run", "sim.dataset", "sim.evaluate", "sim.train", "sim.opening")
 SIGNAL_COMMANDS = (
     "sim.run", "sim.dataset", "sim.train", "sim.evaluate", "sim.run", "sim.experiments", "benchmarks",
+    "sim.opening",
 )  # fmt: skip
 SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
 SIGNAL_EVERY = 8  # one case in 8 is sent a signal (seeds 3, 11, 19, ...)
@@ -59,7 +60,7 @@ FULL_CASES = 1000
 BAD_NUMBERS = ("0", "-1", "-0.5", "nan", "inf", "-inf", "1e309", "x", "", " ", "2**8", "0x10", "1_0",
                str(2**64), "9" * 40, "½", "3.7")  # fmt: skip
 SCHEDULERS = ("none", "random", "uncertain", "exact", "cnn", "likely-room", "most-mass", "oracle", "amdp",
-              "decision")  # fmt: skip
+              "decision", "opening")  # fmt: skip
 MODELS = ("FOLDER/model.pt", str(MODEL), "FOLDER/a_file", "FOLDER/old.json")
 BAD_TEXT = ("", " ", "-", "--", "--steps", "é" * 40, "a" * 300, "../../etc/passwd", "\x7f", "None")
 
@@ -174,6 +175,25 @@ def _signal_argv(command: str, rng: np.random.Generator) -> tuple[list[str], lis
             ["gridworld", "--quick", "--work", "FOLDER/work", "--out", "FOLDER/study"],
             ["FOLDER/work", "FOLDER/study"],
         ),
+        "sim.opening": (  # a book of two questions on six rollout seeds, its rollouts kept when stopped
+            [
+                "--seeds",
+                "6",
+                "--first-seed",
+                "5000",
+                "--steps",
+                "20",
+                "--candidates",
+                "3",
+                "--depth",
+                "2",
+                "--min-seeds",
+                "1",
+                "--out",
+                "FOLDER/new.json",
+            ],
+            ["FOLDER/new.json", "FOLDER/new.json.rollouts"],
+        ),
         "benchmarks": (  # a benchmark's sweep, its finished episodes kept
             ["search", "--quick", "--seeds", "3", "--schedulers", "none,random", "--results", "FOLDER/res"],
             ["FOLDER/res"],
@@ -196,6 +216,22 @@ def _signal_case(seed: int) -> Plan:
     sent_to_group = bool(rng.random() < 0.5)  # systemd and Slurm signal every process; docker stop one
     signals = tuple(int(s) for s in sent)
     return Plan(command, tuple(argv), tuple(outputs), False, False, False, signals, delay, sent_to_group)
+
+
+def _opening_argv(rng: np.random.Generator) -> tuple[list[str], list[str]]:
+    """The book builder on two rollout seeds of a few steps, some options bad."""
+    out = _output(rng, ".json")
+    argv = ["--seeds", _pick(rng, ("2",), p_bad=0.1), "--first-seed", _pick(rng, ("5000", "100"), p_bad=0.1),
+            "--steps", _pick(rng, ("5",), p_bad=0.1), "--candidates", _pick(rng, ("1", "2"), p_bad=0.1),
+            "--depth", _pick(rng, ("1", "2", "5"), p_bad=0.1),
+            "--min-seeds", _pick(rng, ("1", "3"), p_bad=0.1), "--workers", "1", "--out", out]  # fmt: skip
+    if rng.random() < 0.3:
+        argv += ["--base", _pick(rng, ("localize", "decision", "uncertain"), BAD_TEXT)]
+    if rng.random() < 0.3:
+        argv += ["--moves", _pick(rng, ("swift", "steady"), BAD_TEXT)]
+    if rng.random() < 0.2:
+        argv += ["--questions", _pick(rng, ("testbed", "paper"), BAD_TEXT)]
+    return argv, [out, out + ".rollouts"]
 
 
 def make_case(seed: int) -> Plan:
@@ -231,6 +267,8 @@ def make_case(seed: int) -> Plan:
         if rng.random() < 0.3:
             argv += ["--scheduler", _pick(rng, ("cnn", "exact"), BAD_TEXT)]
         outputs = [out]
+    elif command == "sim.opening":
+        argv, outputs = _opening_argv(rng)
     else:
         out = _output(rng, ".pt")
         data = _pick(rng, ("FOLDER/data.npz", "FOLDER/data.npz", "FOLDER/old.json"), PATHS)
