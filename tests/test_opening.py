@@ -212,3 +212,18 @@ def test_the_scenes_own_book_sets_the_moves_and_questions_a_run_names_none_of() 
         assert env.model_file == str(MODELS_DIR / "fleming68_opening.json")
         asked = env.run(0).questions
         assert asked[0].question == shipped.tree[""]
+
+
+def test_sim_run_refuses_the_book_where_it_cannot_ask_from_it_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from tests.test_run import one_line_exit_2
+
+    base = ["--scheduler", "opening", "--steps", "3", "--quiet"]
+    assert "needs a search scenario with a cop" in one_line_exit_2([*base, "--scene", "gridworld"], capsys)
+    assert "give --moves swift" in one_line_exit_2([*base, "--moves", "steady"], capsys)
+    assert "built for the testbed questions" in one_line_exit_2([*base, "--questions", "paper"], capsys)
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"format": "something else"}))
+    said = one_line_exit_2([*base, "--model", str(other)], capsys)
+    assert f"opening book {other}: not an opening book" in said

@@ -168,6 +168,7 @@ class OpeningScheduler:
 
 
 def make_opening(inputs: SchedulerInputs) -> Scheduler:
+    inputs.search_of("the opening scheduler")  # its base rules read the search; the book, its start
     if inputs.model is None:
         raise ModelError("the opening scheduler reads an opening book (--model BOOK.json)")
     if inputs.build is None:
