@@ -7,6 +7,8 @@ import fcntl
 import json
 import os
 import stat
+import zipfile
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import BinaryIO
@@ -14,6 +16,10 @@ from typing import BinaryIO
 from world.stopping import signals_held
 
 PART_SUFFIX = ".part"
+# What reading a NumPy .npz archive raises for a file that is not a whole one: a damaged zip (its
+# directory, a member's CRC), a truncated member, or a compressed member whose stream is damaged
+# (zlib's own error, raised only when that member is read).
+NPZ_READ_ERRORS = (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, zlib.error)
 
 
 class OutputError(OSError):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -11,7 +10,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from world.files import input_fault
+from world.files import NPZ_READ_ERRORS, input_fault
 
 FORMAT = "deepvoi-voi-dataset"
 FORMAT_VERSION = 1
@@ -170,7 +169,7 @@ def load_dataset(path: Path | str) -> VOIDataset:
                     arrays[name] = np.asarray(data[name])
     except DatasetError:
         raise
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
+    except NPZ_READ_ERRORS as err:
         reason = " ".join(str(err).split()) or type(err).__name__
         if "pickled" in reason:  # numpy's word for any file that is neither .npy nor .npz
             reason = "not a NumPy .npz archive"

@@ -19,7 +19,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import BinaryIO
@@ -28,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from estimation.belief import entropy
-from world.files import input_fault
+from world.files import NPZ_READ_ERRORS, input_fault
 
 POLICY_FORMAT = "deepvoi-amdp-policy"
 POLICY_VERSION = 1
@@ -354,7 +353,7 @@ def load_policy(path: Path | str, n_cells: int, n_actions: int, maps: np.ndarray
             stored = np.asarray(data["maps"], dtype=np.float64) if "maps" in data.files else None
     except PolicyError:
         raise
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
+    except NPZ_READ_ERRORS as err:
         raise PolicyError(
             f"cannot read AMDP policy file {path}: {' '.join(str(err).split())[:160]}"
         ) from None

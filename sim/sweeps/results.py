@@ -15,13 +15,12 @@ import dataclasses
 import hashlib
 import json
 import tempfile
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from world.files import exists, write_atomic, write_json_atomic
+from world.files import NPZ_READ_ERRORS, exists, write_atomic, write_json_atomic
 
 FORMAT = "deepvoi-sweep"
 FORMAT_VERSION = 1
@@ -138,7 +137,7 @@ class ResultsFolder:
             with np.load(path, allow_pickle=False) as data:
                 record = json.loads(str(data["record"]))
                 arrays = {k[2:]: data[k] for k in data.files if k.startswith("a_")}
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, json.JSONDecodeError):
+        except NPZ_READ_ERRORS:  # json.JSONDecodeError is a ValueError
             raise ResultsError(
                 f"episode file {path} is corrupted; remove it to run that episode again"
             ) from None
