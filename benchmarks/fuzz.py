@@ -1,7 +1,7 @@
 """The commands fuzzed: random option values, random byte flips of a scene file, a checkpoint and a
 dataset, and stop signals sent mid-run, fed to `sim.run`, `sim.dataset`, `sim.evaluate`, `sim.train`,
-`sim.opening`, `sim.experiments` and a benchmark's sweep. Every case must end with exit status 0, 1, 2 or 128 + the
-signal it was sent (130, 143, 129), print no traceback, and leave every file it was not asked to
+`sim.opening`, `sim.experiments` and a benchmark's sweep. Every case must end with exit status 0, 1, 2
+or 128 + the signal it was sent (130, 143, 129), print no traceback, and leave every file it was not asked to
 write as it was (bad input, exit 2: no file at all created or changed, MuJoCo's log included); a run
 stopped by one signal must still have written every output it was asked for.
 

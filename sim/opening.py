@@ -262,7 +262,8 @@ def _try_node(
         rows = run_sweep(rollout, jobs, backend, results=folder, settings={"book": "rollouts"})
         mean = float(censored_steps(rows, args.steps).mean())
         tried.append((mean, len(tried), index, rows))  # ties: the base rule's order
-        note(prog, f"node {key or 'first'}: {texts[index]!r} {mean:.2f} on {len(rows)} seeds")
+        if sys.stderr.isatty():  # progress for a person watching; a failure or a stop stays one line
+            note(prog, f"node {key or 'first'}: {texts[index]!r} {mean:.2f} on {len(rows)} seeds")
     _, _, chosen, rows = min(tried)
     record = {
         "seeds": len(at),

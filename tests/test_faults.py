@@ -544,9 +544,9 @@ def test_sigterm_to_the_book_builder_keeps_its_rollouts_and_writes_no_book(tmp_p
     os.killpg(proc.pid, signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143, err
-    assert err.strip().splitlines()[-1] == (
+    assert err.strip().splitlines() == [
         f"python -m sim.opening: interrupted; {out} not written; finished rollouts are kept in {out}.rollouts"
-    )
+    ]
     assert not out.exists() and no_parts(tmp_path) == [] and finished()
     assert survivors(proc.pid, 30.0) == []
 
