@@ -117,7 +117,7 @@ def web_cell(w: dict) -> str:
     )
 
 
-def fuzz_cell(f: dict, first: dict) -> str:
+def fuzz_cell(f: dict, first: dict, opening: dict) -> str:
     by = ", ".join(f"{n} `{c}`" for c, n in sorted(f["by_command"].items(), key=lambda kv: -kv[1]))
     found = ", ".join(str(x["seed"]) for x in first["findings"])
     exits = ", ".join(f"{code} in {n}" for code, n in f["by_exit"].items())
@@ -131,6 +131,8 @@ def fuzz_cell(f: dict, first: dict) -> str:
             f"left, {f['lost_outputs']} outputs lost"
         )
     commit = f", on commit `{f['commit'][:10]}`" if f.get("commit") else ""
+    crashed = [x["seed"] for x in opening["findings"] if x["first_line"].startswith("Traceback")]
+    builds = opening["not_one_line"] - opening["tracebacks"]  # all stopped sim.opening builds in that pass
     return (
         "`--seeds N` cases from `--first-seed`: random option values (good and bad), random bit flips "
         "of a scene file, a checkpoint and a dataset, and stop signals, fed to each command; a case fails "
@@ -141,7 +143,10 @@ def fuzz_cell(f: dict, first: dict) -> str:
         f"{f['tracebacks']} tracebacks, {f['changed_files']} changed files, {f['not_one_line']} failed cases "
         f"not in one line{signals} ({by}). The pass before the first fixes "
         f"(`docs/benchmarks/fuzz_first_pass.json`) had {first['tracebacks']} traceback (seed {found}), now "
-        "a test"
+        "a test; the first pass that fed `sim.opening` too (`docs/benchmarks/fuzz_opening_first_pass.json`, "
+        f"commit `{opening['commit'][:10]}`) had {opening['tracebacks']} tracebacks (seeds "
+        f"{', '.join(map(str, crashed))}: a dataset whose compressed stream zlib refuses) and "
+        f"{builds} stopped builds whose progress lines made more than one line, now tests"
     )
 
 
@@ -178,7 +183,8 @@ NAMES = (
     "signal_sites",
 )
 BENCHMARK_SOURCES = tuple(
-    f"docs/benchmarks/{name}.json" for name in (*NAMES, "fuzz_first_pass", "signal_sites_before_fixes")
+    f"docs/benchmarks/{name}.json"
+    for name in (*NAMES, "fuzz_first_pass", "signal_sites_before_fixes", "fuzz_opening_first_pass")
 )
 LINKED = (  # benchmarks whose figures live on another page: (name, what it measures, where)
     ("scaling", "exact and CNN decision time for 16, 32 and 68 questions", "[Exact VOI](voi_scaling.md)"),
@@ -218,11 +224,11 @@ LINKED = (  # benchmarks whose figures live on another page: (name, what it meas
 
 def benchmarks_table(*figures: dict) -> str:
     """The benchmarks and their figures, one row each (the JSON of `BENCHMARK_SOURCES`, in order)."""
-    world, est, voi, testbed, loop, env, close, soak, web, fuzz, sites, first, sites_before = figures
+    world, est, voi, testbed, loop, env, close, soak, web, fuzz, sites, first, sites_before, opening = figures
     cells = [
         world_cell(world), estimation_cell(est), voi_cell(voi), voi_testbed_cell(testbed), loop_cell(loop),
-        env_cell(env), close_range_cell(close), soak_cell(soak), web_cell(web), fuzz_cell(fuzz, first),
-        signal_sites_cell(sites, sites_before),
+        env_cell(env), close_range_cell(close), soak_cell(soak), web_cell(web),
+        fuzz_cell(fuzz, first, opening), signal_sites_cell(sites, sites_before),
     ]  # fmt: skip
     names = [
         "world",
