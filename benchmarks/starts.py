@@ -9,7 +9,6 @@ from collections import Counter
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
 
-SIDE_X = 0.0  # m: the cop starts here (x); a robber with x above it starts behind the cop's first moves
 DEFAULT_SEEDS = 800  # the report and tuning seeds and the 600-seed block after them (0-799)
 
 
@@ -21,13 +20,12 @@ def run(quick: bool = False, seeds: int | None = None, first_seed: int | None = 
     rows = []
     with Episode("fleming", EpisodeSettings(steps=1, scheduler="none")) as env:
         layout = env.scene.layout
-        env.reset(first)
-        cop_x = env.world.cop_pose()[0]
+        cop_x = layout.cop_start[0]  # a robber east of it starts where the cop's first moves leave
         for seed in range(first, first + count):
             env.reset(seed)
             x, y = env.world.robber_pose()[:2]
             room = layout.room_of((x, y)) or "none"
-            if room == "Hallway" and x > cop_x + SIDE_X:
+            if room == "Hallway" and x > cop_x:
                 room = "Hallway east"
             rows.append({"seed": seed, "x": round(float(x), 3), "y": round(float(y), 3), "room": room})
     return {

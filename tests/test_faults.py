@@ -502,16 +502,33 @@ def test_a_supervisors_signal_writes_every_output_of_a_run(tmp_path: Path, signu
     assert no_parts(tmp_path) == []
 
 
+# A sweep command, its --out's name, the folder (beside --out) that keeps what finished, and its line.
+SWEEPS_STOPPED = {
+    "sim.dataset": (
+        ("--episodes", "6", "--steps", "15", "--depth", "1", "--schedulers", "none", "--quiet"),
+        "d.npz",
+        ".episodes",
+        "finished episodes",
+    ),
+    "sim.opening": (  # stopped mid-rollouts it keeps what finished for a rerun and leaves no half book
+        ("--seeds", "8", "--first-seed", "5000", "--steps", "30", "--candidates", "3", "--depth", "1",
+         "--min-seeds", "1"),
+        "book.json",
+        ".rollouts",
+        "finished rollouts",
+    ),
+}  # fmt: skip
+
+
 @pytest.mark.slow
-def test_sigterm_to_a_sweeps_whole_group_keeps_the_finished_episodes(tmp_path: Path) -> None:
+@pytest.mark.parametrize("command", sorted(SWEEPS_STOPPED))
+def test_sigterm_to_a_sweeps_whole_group_keeps_the_finished_episodes(tmp_path: Path, command: str) -> None:
     """systemd and Slurm signal every process of the job: the workers leave the stopping to the
-    sweep, which keeps the finished episodes and writes no half dataset (no empty --out.part)."""
-    out = tmp_path / "d.npz"
-    proc = _started(
-        "sim.dataset", "--episodes", "6", "--steps", "15", "--depth", "1", "--schedulers", "none",
-        "--workers", "2", "--out", str(out), "--quiet", group=True,
-    )  # fmt: skip
-    episodes = tmp_path / "d.npz.episodes" / "episodes"
+    sweep, which keeps the finished episodes and writes no half output (no empty --out.part)."""
+    args, name, kept, what = SWEEPS_STOPPED[command]
+    out = tmp_path / name
+    proc = _started(command, *args, "--workers", "2", "--out", str(out), group=True)
+    episodes = tmp_path / (name + kept) / "episodes"
 
     def finished() -> list[Path]:
         return [p for p in episodes.iterdir() if not p.name.endswith(".part")] if episodes.is_dir() else []
@@ -521,34 +538,10 @@ def test_sigterm_to_a_sweeps_whole_group_keeps_the_finished_episodes(tmp_path: P
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143, err
     assert err.strip().splitlines() == [
-        f"python -m sim.dataset: interrupted; {out} not written; finished episodes are kept in {out}.episodes"
+        f"python -m {command}: interrupted; {out} not written; {what} are kept in {out}{kept}"
     ]
     assert not out.exists() and no_parts(tmp_path) == [] and finished()
     assert survivors(proc.pid, 30.0) == []  # no worker outlived the sweep
-
-
-@pytest.mark.slow
-def test_sigterm_to_the_book_builder_keeps_its_rollouts_and_writes_no_book(tmp_path: Path) -> None:
-    """Stopped mid-rollouts, sim.opening keeps what finished for a rerun and leaves no half book."""
-    out = tmp_path / "book.json"
-    proc = _started(
-        "sim.opening", "--seeds", "8", "--first-seed", "5000", "--steps", "30", "--candidates", "3",
-        "--depth", "1", "--min-seeds", "1", "--workers", "2", "--out", str(out), group=True,
-    )  # fmt: skip
-    episodes = tmp_path / "book.json.rollouts" / "episodes"
-
-    def finished() -> list[Path]:
-        return [p for p in episodes.iterdir() if not p.name.endswith(".part")] if episodes.is_dir() else []
-
-    _when(lambda: bool(finished()), proc)
-    os.killpg(proc.pid, signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 143, err
-    assert err.strip().splitlines() == [
-        f"python -m sim.opening: interrupted; {out} not written; finished rollouts are kept in {out}.rollouts"
-    ]
-    assert not out.exists() and no_parts(tmp_path) == [] and finished()
-    assert survivors(proc.pid, 30.0) == []
 
 
 @pytest.mark.slow

@@ -11,6 +11,7 @@ from benchmarks.documents.blocks import image, interval, prose, seeds, table
 from benchmarks.documents.search_page import pairing
 from benchmarks.search import steps_by_seed
 from benchmarks.tables import paired_with
+from planning.questions.opening import OpeningBook
 from sim.sweeps.statistics import capture_statistics, detectable, paired_comparison
 
 PAGE = "docs/questions.md"
@@ -118,17 +119,20 @@ def _pair_items(figures: dict, pairs: tuple[tuple[str, str, str], ...], medians:
     ]
 
 
+def _verdict(figures: dict) -> str:
+    """The tuning run's choice in one sentence: the incumbent kept, or the challenger chosen and how."""
+    choice = figures["choice"]
+    if choice["kept"]:
+        return f"The rule keeps `{choice['incumbent']}`: no challenger passed it."
+    return (
+        f"The rule chooses `{choice['chosen']}` over `{choice['incumbent']}` on the tuning seeds: "
+        f"{pairing(figures, choice['chosen'], choice['incumbent'])}."
+    )
+
+
 def tuning_reading(figures: dict) -> str:
     """What the tuning run says about the teacher, the network and the moves."""
-    choice, per = figures["choice"], figures["schedulers"]
-    parts = []
-    if choice["kept"]:
-        parts.append(f"The rule keeps `{choice['incumbent']}`: no challenger passed it.")
-    else:
-        parts.append(
-            f"The rule chooses `{choice['chosen']}` over `{choice['incumbent']}` on the tuning seeds: "
-            f"{pairing(figures, choice['chosen'], choice['incumbent'])}."
-        )
+    per = figures["schedulers"]
     items = _pair_items(
         figures,
         (
@@ -145,7 +149,7 @@ def tuning_reading(figures: dict) -> str:
             f"the network {_ms(per[NETWORK])} ms"
             + (f", the depth-1 rule {_ms(per[RULE])} ms." if RULE in per else ".")
         )
-    return prose(" ".join(parts), *items)
+    return prose(_verdict(figures), *items)
 
 
 def networks_table(figures: dict) -> str:
@@ -643,6 +647,8 @@ def wide_reading(wide: dict) -> str:
     )
 
 
+OPENING = "opening 68 swift"  # the opening book's row: the book, then localize, with the swift moves
+
 # Capture steps by where the robber starts (docs/benchmarks/starts.json joined with a search run).
 ROOM_ROWS = (
     "oracle",
@@ -651,7 +657,7 @@ ROOM_ROWS = (
     RULE,
     LOCALIZE,
     NETWORK,
-    "opening 68 swift",
+    OPENING,
 )
 ROOM_ORDER = ("Hallway east", "Billiard Room", "Library", "Hallway", "Kitchen", "Study", "Dining Room")
 
@@ -674,21 +680,11 @@ def start_rooms_table(starts: dict, figures: dict) -> str:
         mine = [s for s in seeds_run if room_of[s] == room]
         if not mine:
             continue
-        cells = []
-        for n in names:
-            caught = [steps[n].get(s) for s in mine]
-            done = [c for c in caught if c is not None]
-            cells.append("-" if len(done) < len(caught) else f"{sum(done) / len(done):.1f}")
-        rows.append([room, str(len(mine)), *cells])
-    every = []
-    for n in names:
-        mean = _room_mean(steps[n], seeds_run)
-        every.append("-" if mean is None else f"{mean:.1f}")
-    rows.append(["all", str(len(seeds_run)), *every])
+        rows.append([room, str(len(mine)), *(_mean_cell(steps[n], mine) for n in names)])
+    rows.append(["all", str(len(seeds_run)), *(_mean_cell(steps[n], seeds_run) for n in names)])
     return table(["start room", "seeds", *(f"`{n}`" for n in names)], rows)
 
 
-OPENING = "opening 68 swift"
 OPENING_BOOK = "assets/models/fleming68_opening.json"
 OPENING_COMMAND = (
     "python -m benchmarks tuning --json --workers 2 --results DIR --schedulers "
@@ -755,14 +751,6 @@ def _after_book_ms(figures: dict, depth: int) -> float | None:
 
 def opening_reading(figures: dict, book: dict) -> str:
     """The tuning run's verdict on the book, and the book against its own base rule."""
-    choice = figures["choice"]
-    if choice["kept"]:
-        verdict = f"The rule keeps `{choice['incumbent']}`: no challenger passed it."
-    else:
-        verdict = (
-            f"The rule chooses `{choice['chosen']}` over `{choice['incumbent']}` on the tuning seeds: "
-            f"{pairing(figures, choice['chosen'], choice['incumbent'])}."
-        )
     items = _pair_items(
         figures,
         (
@@ -772,7 +760,7 @@ def opening_reading(figures: dict, book: dict) -> str:
         ),
     )
     per = figures["schedulers"]
-    depth = 1 + max(len(k) for k in book["tree"])
+    depth = OpeningBook.from_json(book).depth
     after = _after_book_ms(figures, depth)
     if OPENING in per and after is not None:
         items.append(
@@ -780,7 +768,7 @@ def opening_reading(figures: dict, book: dict) -> str:
             f"included (they take next to none); {after:.1f} ms over the decisions after the first "
             f"{depth} of each episode, the base rule's alone."
         )
-    return prose(verdict, *items)
+    return prose(_verdict(figures), *items)
 
 
 OPENING_ROLLOUT_COMMAND = (
@@ -812,9 +800,15 @@ BEHIND = ("Hallway east", "Billiard Room")  # east of the cop's start: its first
 
 
 def _room_mean(steps: dict[int, int | None], seeds_in: list[int]) -> float | None:
+    """The mean capture step on these seeds; None unless every one of them ended in a capture."""
     caught = [steps.get(s) for s in seeds_in]
     done = [c for c in caught if c is not None]
     return sum(done) / len(done) if done and len(done) == len(caught) else None
+
+
+def _mean_cell(steps: dict[int, int | None], seeds_in: list[int]) -> str:
+    mean = _room_mean(steps, seeds_in)
+    return "-" if mean is None else f"{mean:.1f}"
 
 
 def start_rooms_reading(starts: dict, search: dict, wide: dict) -> str:

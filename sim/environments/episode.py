@@ -238,7 +238,7 @@ class Episode(QuestionLoop):
         self.question_period = s.question_period or self.scenario.question_period
         self.world = World(self.scene, seed=0, settings=s.world)  # robots are placed at each reset
         chooser = GoalChooser(grid, self.planner, self._spread, self.camera.visibility, s.search)
-        self.moves = s.moves or self._default_moves(s)
+        self.moves = s.moves or self._default_moves()
         navigator = Navigator(grid, MPC(s.mpc), s.navigator_for(self.moves), self.planner)
         self.cop: CopAgent | InterceptCop = CopAgent(navigator, chooser, s.cop, proximity=self._robber_near)
         self.search_context = SearchContext(
@@ -286,6 +286,7 @@ class Episode(QuestionLoop):
         self.scheduler_name = s.scheduler or self.scenario.scheduler
         self.voi_depth = s.voi_depth or self.scenario.horizon
         self.scenario.check_horizon(self.voi_depth)
+        self.book = self._book(s)  # read once: it names the question set and moves it was built for
         self.question_set = s.questions or self._default_questions(layout, s)
         return _dictionary(layout, grid, self.question_set)
 
@@ -297,9 +298,8 @@ class Episode(QuestionLoop):
         another set are asked for by naming the set). The scenario's own default scheduler asks the
         scenario's set, as `python -m sim.run` with no options does."""
         preferred = scenario_question_set(self.scenario, layout)
-        book = self._book(s)
-        if book is not None:
-            return book.questions
+        if self.book is not None:
+            return self.book.questions
         if spec(self.scheduler_name).checkpoint != "network":
             return preferred
         if s.model is None and self.scheduler_name == self.scenario.scheduler:
@@ -309,18 +309,17 @@ class Episode(QuestionLoop):
         return preferred if trained is None else trained  # no fit: the checkpoint's check refuses it
 
     def _book(self, s: EpisodeSettings) -> OpeningBook | None:
-        """The opening book the scheduler reads (the given one, else the scenario's), or None: a run
-        that names no moves or question set drives and asks as the book was built to."""
+        """The opening book the scheduler reads (the given one, else the scenario's), or None for a
+        scheduler that reads none."""
         if spec(self.scheduler_name).checkpoint != "book":
             return None
         path = s.model or self.scenario.shipped_model(self.scheduler_name, self.voi_depth)
         return None if path is None else load_book(path)
 
-    def _default_moves(self, s: EpisodeSettings) -> str:
+    def _default_moves(self) -> str:
         """How the cop drives when the run names no moves: as the opening book was built to, else as
         the scenario does."""
-        book = self._book(s)
-        return self.scenario.moves if book is None else book.moves
+        return self.scenario.moves if self.book is None else self.book.moves
 
     def _make_scheduler(self, s: EpisodeSettings) -> Scheduler:
         if spec(self.scheduler_name).checkpoint == "policy" and s.model is None:
@@ -351,11 +350,10 @@ class Episode(QuestionLoop):
                 stop=self.stop_requested,
             ),
         )
-        book = getattr(scheduler, "book", None)  # the opening scheduler's: built for one way of driving
-        if book is not None and book.moves != self.moves:
+        if self.book is not None and self.book.moves != self.moves:  # built for one way of driving
             raise ModelError(
-                f"the opening book {model} was built for the {book.moves} moves, not {self.moves}; "
-                f"give --moves {book.moves}"
+                f"the opening book {model} was built for the {self.book.moves} moves, not {self.moves}; "
+                f"give --moves {self.book.moves}"
             )
         if s.learn_guard:  # the VOI of a question reads the guard's learned reliability
             return TrustingScheduler(scheduler, self.queries, self._trusted_p_yes)
