@@ -4,6 +4,8 @@ seconds_saved.json, questions_networks.json) and the report seeds' confirmation 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from benchmarks import protocol
@@ -841,3 +843,170 @@ def start_rooms_reading(starts: dict, search: dict, wide: dict) -> str:
             f"moves lead away from ({' or '.join(BEHIND)}; 'there' below): " + "; ".join(parts) + "."
         )
     return prose(*said, *items)
+
+
+# The wide block cut into blocks of the protocol's size: how often one block of 100 would confirm what
+# the 600 seeds tell (rule 5, and the issue's fallback for a network no worse than the incumbent).
+BLOCK = 100  # seeds: the size of the protocol's tuning, report and fresh blocks
+NO_WORSE = 1.0  # steps: the fallback's bound on the upper end of the paired interval
+BLOCK_ROWS = (NETWORK, LOCALIZE, RULE)  # each against the incumbent
+
+
+def _blocks(wide: dict) -> list[tuple[str, list[tuple[int, dict]]]]:
+    """Per row of BLOCK_ROWS that ran: each whole block of BLOCK seeds of the wide run, with the row's
+    seed-paired comparison against the incumbent on that block alone."""
+    steps = _capture_steps(wide)
+    if INCUMBENT not in steps:
+        return []
+    seeds_run = sorted(steps[INCUMBENT])
+    starts = seeds_run[::BLOCK][: len(seeds_run) // BLOCK]
+    out = []
+    for row in BLOCK_ROWS:
+        if row not in steps:
+            continue
+        per = []
+        for first in starts:
+            block = [s for s in seeds_run if first <= s < first + BLOCK]
+            mine, theirs = [steps[row][s] for s in block], [steps[INCUMBENT][s] for s in block]
+            per.append((first, paired_comparison(mine, theirs)))
+        out.append((row, per))
+    return out
+
+
+def _percent(share: float) -> str:
+    return f"about {100 * share:.0f} %" if share >= 0.01 else "under 1 %"
+
+
+def _no_worse(entry: dict) -> bool:
+    interval_ = entry["mean_difference_ci95"]
+    return interval_ is not None and interval_[1] <= NO_WORSE
+
+
+def wide_blocks_table(wide: dict) -> str:
+    """Each row against the incumbent on each block of 100 seeds of the wide run: the difference, and
+    whether that block alone would confirm it (rule 5) or call it no worse (the fallback's bound)."""
+    made = _blocks(wide)
+    if not made:
+        return table(["seeds"], [])
+    head = ["seeds", *(f"`{row}` vs `{INCUMBENT}`" for row, _ in made)]
+    rows = []
+    for i, (first, _) in enumerate(made[0][1]):
+        cells = [f"{first}-{first + BLOCK - 1}"]
+        for _, per in made:
+            entry = per[i][1]
+            mark = "sooner" if protocol.sooner(entry) else "no worse" if _no_worse(entry) else "neither"
+            cells.append(f"{_versus(entry)}: {mark}")
+        rows.append(cells)
+    count = len(made[0][1])
+    rows.append(
+        [
+            "blocks sooner / no worse (of them)",
+            *(
+                f"{sum(protocol.sooner(e) for _, e in per)} / {sum(_no_worse(e) for _, e in per)} of {count}"
+                for _, per in made
+            ),
+        ]
+    )
+    return table(head, rows)
+
+
+def wide_blocks_reading(wide: dict) -> str:
+    """How often a block of the protocol's size tells what the whole wide run tells."""
+    made = _blocks(wide)
+    items = []
+    for row, per in made:
+        whole = paired_with(wide, row, INCUMBENT)
+        if whole is None or whole["mean_difference"] is None:
+            continue
+        sooner_n = sum(protocol.sooner(e) for _, e in per)
+        worse_n = sum(_no_worse(e) for _, e in per)
+        said = (
+            f"- `{row}` against `{INCUMBENT}`: {whole['mean_difference']:+.1f} steps on all "
+            f"{wide['seeds']} seeds ({'sooner' if protocol.sooner(whole) else 'not sooner'} by rule 3's "
+            f"criterion); sooner on {sooner_n} of its {len(per)} blocks alone, no worse on {worse_n}"
+        )
+        if sooner_n:
+            said += (
+                f". At that share two more blocks would both confirm a choice (rule 5: the report "
+                f"seeds, then the fresh block) {_percent((sooner_n / len(per)) ** 2)} of the time"
+            )
+        if worse_n:
+            all_three = _percent((worse_n / len(per)) ** 3)
+            said += f", and three blocks would all find it no worse {all_three} of the time"
+        items.append(said + ".")
+    return prose(
+        f"The same {wide['seeds']} seeds cut into blocks of {BLOCK}, the size of the protocol's tuning, "
+        "report and fresh blocks, each judged alone: `sooner` where the block would confirm the row as "
+        f"rule 5 asks (sign test and the whole interval below zero), `no worse` where the upper end of the "
+        f"interval is at most +{NO_WORSE:g} step (the issue's bound for a network that imitates the best "
+        "online rule; a block that is sooner is no worse too). The shares are the blocks' own, not a "
+        f"model of them: {len(made[0][1]) if made else 0} blocks tell them roughly.",
+        *items,
+    )
+
+
+# Capture steps by how far the robber starts from the cop (starts.json's path lengths).
+DISTANCE_BANDS = ((0.0, 3.0), (3.0, 5.0), (5.0, 7.0), (7.0, math.inf))  # m along the shortest path
+
+
+def _band_name(low: float, high: float) -> str:
+    return f"{low:g} m and more" if math.isinf(high) else f"{low:g}-{high:g} m"
+
+
+def _paths_of(starts: dict) -> dict[int, float]:
+    missing = [s["seed"] for s in starts["starts"] if "path_m" not in s]
+    if missing:
+        raise ValueError("starts.json holds no path lengths; rerun `python -m benchmarks starts --json`")
+    return {s["seed"]: s["path_m"] for s in starts["starts"]}
+
+
+def start_distance_table(starts: dict, figures: dict) -> str:
+    """Per band of the robber's start distance from the cop (its seeds in this run), each row's mean
+    capture step on those seeds."""
+    path_of = _paths_of(starts)
+    names = [n for n in ROOM_ROWS if n in figures["schedulers"]]
+    steps = {n: steps_by_seed(figures["episodes"], n) for n in names}
+    seeds_run = sorted(steps[names[0]]) if names else []
+    if any(s not in path_of for s in seeds_run):
+        raise ValueError("starts.json holds no start for some seeds of this run; rerun it on more seeds")
+    rows = []
+    for low, high in DISTANCE_BANDS:
+        mine = [s for s in seeds_run if low <= path_of[s] < high]
+        if mine:
+            rows.append([_band_name(low, high), str(len(mine)), *(_mean_cell(steps[n], mine) for n in names)])
+    rows.append(["all", str(len(seeds_run)), *(_mean_cell(steps[n], seeds_run) for n in names)])
+    return table(["start path from the cop", "seeds", *(f"`{n}`" for n in names)], rows)
+
+
+def start_distance_reading(starts: dict, search: dict, wide: dict) -> str:
+    """Whether a row's capture step grows with the robber's start distance, as the oracle's does."""
+    path_of = _paths_of(starts)
+    (near_low, near_high), (far_low, far_high) = DISTANCE_BANDS[0], DISTANCE_BANDS[-1]
+    near_all = [s for s, p in path_of.items() if near_low <= p < near_high]
+    far_all = [s for s, p in path_of.items() if far_low <= p < far_high]
+    items = []
+    for figures, block in ((search, "the report seeds"), (wide, "the 600 more seeds")):
+        steps = {n: steps_by_seed(figures["episodes"], n) for n in figures["schedulers"]}
+        if INCUMBENT not in steps:
+            continue
+        run = sorted(steps[INCUMBENT])
+        near = [s for s in run if near_low <= path_of[s] < near_high]
+        far = [s for s in run if far_low <= path_of[s] < far_high]
+        parts = []
+        for name in ("oracle", "clairvoyant", INCUMBENT, LOCALIZE, NETWORK):
+            if name in steps:
+                n, f = _room_mean(steps[name], near), _room_mean(steps[name], far)
+                if n is not None and f is not None:
+                    parts.append(f"`{name}` {n:.1f} against {f:.1f}")
+        items.append(
+            f"- On {block} ({len(near)} starts within {near_high:g} m, {len(far)} from {far_low:g} m "
+            "on), the mean capture step of the near starts against the far ones: " + "; ".join(parts) + "."
+        )
+    return prose(
+        "`path_m` in `docs/benchmarks/starts.json` is the length of the shortest path over the grid's "
+        "feasible cells from the cop's start to the robber's start cell (walls count, clearance does "
+        f"not); {len(near_all)} of the {len(path_of)} starts lie within {near_high:g} m of the cop's "
+        f"start and {len(far_all)} at {far_low:g} m or more. Each item gives a row's mean capture "
+        "step on the near starts against the far ones.",
+        *items,
+    )
