@@ -94,3 +94,17 @@ def test_blocks_of_the_wide_run_are_each_judged_alone() -> None:
     said = " ".join(wide_blocks_reading(wide).split())
     assert "sooner on 1 of its 2 blocks alone, no worse on 2" in said
     assert "about 25 % of the time" in said and "about 100 % of the time" in said
+
+
+def test_the_gain_three_blocks_confirm_with_even_odds_and_the_tail_share_match_hand_figures() -> None:
+    from benchmarks.documents.questions_page import _even_odds_gain, _tail_share
+
+    per = [(0, {"mean_difference_ci95": [-6.4, 2.4]}), (100, {"mean_difference_ci95": [-4.4, 4.4]})]
+    # half-width 4.4, so se = 4.4 / 1.96; Phi(g / se - 1.96) ** 3 = 1/2 at g / se = 1.96 + 0.8193,
+    # the normal quantile of 0.5 ** (1 / 3) = 0.7937
+    assert _even_odds_gain({"mean_difference": -2.0}, per) == pytest.approx(2.7793 * 4.4 / 1.96, abs=1e-3)
+    network, incumbent = "cnn-decision 68 swift", "decision 68"
+    episodes = [_episode(network, s, 9 + 20 * (s == 19)) for s in range(20)]
+    episodes += [_episode(incumbent, s, 9) for s in range(20)]
+    # differences 0 x 19 and 20: mean 1, squared deviations 19 x 1 and 361; the top 5 % (1 seed): 361 / 380
+    assert _tail_share({"episodes": episodes}, network) == pytest.approx(361 / 380)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import stats
 
 from benchmarks import protocol
 from benchmarks.documents.blocks import image, interval, prose, seeds, table
@@ -873,6 +874,41 @@ def _blocks(wide: dict) -> list[tuple[str, list[tuple[int, dict]]]]:
     return out
 
 
+TAIL = 0.05  # the share of seeds of the largest paired differences
+
+
+def _tail_share(wide: dict, row: str) -> float | None:
+    """The share of the paired differences' variance (row minus the incumbent, over the seeds both
+    caught on) that the TAIL of seeds with the largest squared deviations give."""
+    steps = _capture_steps(wide)
+    first, second = steps[row], steps[INCUMBENT]
+    both = [s for s in first if s in second and first[s] is not None and second[s] is not None]
+    if len(both) < 2:
+        return None
+    d = np.array([float(first[s] or 0) - float(second[s] or 0) for s in both])  # both caught: no None
+    squares = np.sort((d - d.mean()) ** 2)
+    total = float(squares.sum())
+    top = max(1, int(TAIL * len(d)))
+    return float(squares[-top:].sum()) / total if total > 0 else None
+
+
+def _even_odds_gain(whole: dict, per: list[tuple[int, dict]]) -> float | None:
+    """The mean gain (steps) at which three blocks of BLOCK seeds would each have the whole 95 %
+    interval of the paired mean below zero with joint probability 1/2, the interval's half-width taken
+    as the blocks' mean half-width (a normal model; the sign test passes first at these sizes)."""
+    widths = [
+        (e["mean_difference_ci95"][1] - e["mean_difference_ci95"][0]) / 2
+        for _, e in per
+        if e["mean_difference_ci95"] is not None
+    ]
+    if not widths or whole["mean_difference"] is None:
+        return None
+    half = float(np.mean(widths))
+    # P(one block) = Phi(g / se - 1.96) with se = half / 1.96; three blocks: that cubed = 1/2.
+    z = float(stats.norm.ppf(0.5 ** (1 / 3)))
+    return (z + 1.96) * half / 1.96
+
+
 def _percent(share: float) -> str:
     return f"about {100 * share:.0f} %" if share >= 0.01 else "under 1 %"
 
@@ -933,6 +969,24 @@ def wide_blocks_reading(wide: dict) -> str:
         if worse_n:
             all_three = _percent((worse_n / len(per)) ** 3)
             said += f", and three blocks would all find it no worse {all_three} of the time"
+        signs = [e["sign_test_p"] for _, e in per if e["wins"] > e["losses"]]
+        if len(signs) == len(per):
+            said += (
+                f". Seed by seed it is sooner on every block (sign test p {max(signs):.2g} at most): the "
+                "blocks that fail, fail on the interval of the mean"
+            )
+            tail = _tail_share(wide, row)
+            if tail is not None:
+                said += (
+                    f", and the {100 * TAIL:.0f} % of the seeds with the largest differences give "
+                    f"{100 * tail:.0f} % of its paired variance"
+                )
+        needed = _even_odds_gain(whole, per)
+        if needed is not None:
+            said += (
+                f". At this pair's spread, three blocks of {BLOCK} would all confirm a gain with even odds "
+                f"only if it were about {needed:.1f} steps or more (a normal model of the interval)"
+            )
         items.append(said + ".")
     return prose(
         f"The same {wide['seeds']} seeds cut into blocks of {BLOCK}, the size of the protocol's tuning, "
