@@ -46,6 +46,12 @@ def build_parser(names: Sequence[str]) -> argparse.ArgumentParser:
         choices=("paper", "testbed"),
         help="the Fleming question set (voi, belief; default paper)",
     )
+    parser.add_argument(
+        "--figure",
+        type=Path,
+        help="draw the benchmark's figure to this PNG file, e.g. the one docs/ shows (belief, cnn, "
+        "scaling, seconds_saved; without it none is drawn)",
+    )
     return parser
 
 
@@ -62,6 +68,7 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
         "steps": args.steps,
         "first_seed": args.first_seed,
         "questions": args.questions,
+        "figure": args.figure,
     }
     for name, value in given.items():
         if value is None:
@@ -69,6 +76,8 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
         flag = name.replace("_", "-")
         if name not in takes:
             raise UsageError(f"benchmark {args.name!r} takes no --{flag}")
+        if name == "figure" and value.suffix.lower() != ".png":
+            raise UsageError(f"--figure must name a .png file, got {str(value)!r}")
         if name in ("episodes", "seeds", "steps") and value < 2:
             raise UsageError(f"--{name} must be at least 2")
         if name in ("episodes", "seeds") and value > MAX_JOBS:

@@ -22,7 +22,6 @@ STEPS = 200
 EPISODES = 20
 BINS = ((0, 10), (10, 30), (30, 100), (100, 200))
 NOMINALS = np.linspace(0.0, 1.0, 21)
-PLOT = Path(__file__).resolve().parent.parent / "docs" / "reliability.png"
 
 
 @dataclass(frozen=True)
@@ -167,7 +166,10 @@ def run(
     backend: Backend | None = None,
     results: Path | None = None,
     questions: str = "paper",
+    figure: Path | None = None,
 ) -> dict:
+    """The belief's calibration on closed-loop episodes; with `figure`, the reliability diagram drawn
+    there (docs/reliability.png is the one docs/estimation.md shows)."""
     episodes = episodes or (2 if quick else EPISODES)
     steps = 40 if quick else STEPS
     jobs = [BeliefJob(name, seed, steps, questions) for seed in range(episodes) for name in SCHEDULERS]
@@ -176,9 +178,9 @@ def run(
     )
     rows = run_sweep(_episode, jobs, backend, results=results, settings=settings)
     table = summarise(rows, steps)
-    if not quick:
-        plot(table, PLOT)
-        print(f"reliability diagram: {PLOT}", file=sys.stderr)
+    if figure is not None:
+        plot(table, figure)
+        print(f"reliability diagram: {figure}", file=sys.stderr)
     figures: dict = {
         "episodes": episodes,
         "steps_per_episode": steps,

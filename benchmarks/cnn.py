@@ -3,7 +3,8 @@ its held-out test episodes, and the data-size study (0.4 .. 1.0 of the training 
 
 `python -m benchmarks cnn --data FILE.npz --json` (a dataset of `python -m sim.dataset`). Each run's
 checkpoint and figures are kept under `build/cnn_study/`, keyed by the dataset's content, so an
-interrupted study goes on where it stopped. Writes `docs/datasize.png`. `--quick` makes a tiny
+interrupted study goes on where it stopped. `--figure docs/datasize.png` draws the data-size plot the
+results page shows. `--quick` makes a tiny
 dataset and trains one epoch of each run: a smoke test of the study itself.
 """
 
@@ -144,7 +145,7 @@ def _quick_data() -> Path:
     return out
 
 
-def run(quick: bool = False, data: str | None = None) -> dict:
+def run(quick: bool = False, data: str | None = None, figure: Path | None = None) -> dict:
     if data is None and not quick:
         raise UsageError("the cnn study needs --data FILE.npz (python -m sim.dataset), or --quick")
     data_file = _quick_data() if quick else Path(data or "")
@@ -160,6 +161,6 @@ def run(quick: bool = False, data: str | None = None) -> dict:
         best[d] = min(mine, key=lambda r: r["validation"]["regret"])["run"]  # chosen on validation
     # the data-size study: each depth's best run on 0.4 .. 0.8 of the training and validation data
     rows += [train_one(data_file, d, best[d], f, epochs) for d in plan for f in FRACTIONS[:-1]]
-    if not quick:
-        plot(rows, ROOT / "docs" / "datasize.png")
+    if figure is not None:
+        plot(rows, figure)
     return {"data": str(data_file), "depths": sorted(plan), "best_on_validation": best, "runs": rows}

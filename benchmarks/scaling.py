@@ -1,6 +1,6 @@
 """Decision time of exact VOI and of the CNN as the question set grows: n in {16, 32, 68} questions
 (the paper's 16, a documented 32 of the testbed's, the testbed's 68), depth T in {1, 2, 3}; peak
-memory; the break-even point; and the figure docs/scaling.png.
+memory; the break-even point; and with `--figure docs/scaling.png` the figure docs/voi_scaling.md shows.
 
 Exact: the batched kernel (planning.voi.batched, depth 3 pruned, the exact scheduler's at more than
 16 questions) and planning.voi.exact's (the 16-question scheduler's); a cell that would take more than
@@ -44,7 +44,6 @@ from world.files import write_atomic
 SIZES = (16, 32, 68)
 DEPTHS = (1, 2, 3)
 LIMIT_S = 60.0
-FIGURE = Path(__file__).resolve().parent.parent / "docs" / "scaling.png"
 
 
 def _decision(n: int) -> Decision:
@@ -101,7 +100,7 @@ def _reference(figures: dict, n: int, depth: int) -> float:
     return float(figures.get(f"reference_ms:{key}", figures.get(f"reference_ms_estimated:{key}", math.nan)))
 
 
-def _figure(figures: dict) -> None:
+def _figure(figures: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
     colours = {1: "tab:blue", 2: "tab:orange", 3: "tab:red"}
     for depth in DEPTHS:
@@ -132,12 +131,12 @@ def _figure(figures: dict) -> None:
     ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     try:
-        write_atomic(FIGURE, lambda f: fig.savefig(f, format="png"))
+        write_atomic(path, lambda f: fig.savefig(f, format="png"))
     finally:
         plt.close(fig)
 
 
-def run(quick: bool) -> dict:
+def run(quick: bool, figure: Path | None = None) -> dict:
     torch.set_num_threads(1)
     figures: dict[str, object] = {"sizes": list(SIZES), "depths": list(DEPTHS), "limit_s": LIMIT_S}
     for n in SIZES:
@@ -157,7 +156,7 @@ def run(quick: bool) -> dict:
     figures["cnn"] = (
         "untrained (seed 0) reward network with the questions' likelihood maps as action maps, and policy"
     )
-    if not quick:
-        _figure(figures)
-        figures["figure"] = "docs/scaling.png"
+    if figure is not None:
+        _figure(figures, figure)
+        figures["figure"] = str(figure)
     return figures

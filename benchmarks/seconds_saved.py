@@ -32,7 +32,6 @@ SEEDS = 40
 FIRST_SEED = 100  # tuning seeds: a measurement of the teachers, chosen on no report seed
 STEPS = 400
 BINS = 4
-PLOT = Path(__file__).resolve().parent.parent / "docs" / "seconds_saved.png"
 
 
 @dataclass(frozen=True)
@@ -179,9 +178,10 @@ def run(
     backend: Backend | None = None,
     results: Path | None = None,
     first_seed: int | None = None,
+    figure: Path | None = None,
 ) -> dict:
     """`seeds` seeds from `first_seed` (default: the tuning seeds 100-139) per row (`schedulers`:
-    rows of the search table valued in seconds; default ROWS)."""
+    rows of the search table valued in seconds; default ROWS); with `figure`, the plot drawn there."""
     names = parse_schedulers(schedulers or ",".join(ROWS))
     count = seeds or (2 if quick else SEEDS)
     first = FIRST_SEED if first_seed is None else first_seed
@@ -194,7 +194,7 @@ def run(
         "rows": {n: calibration(found, n) for n in names},
         "pairs": found,
     }
-    if not quick:
-        plot(figures, PLOT)
-        figures["plot"] = str(PLOT.relative_to(PLOT.parent.parent))
+    if figure is not None:
+        plot(figures, figure)
+        figures["plot"] = str(figure)
     return figures

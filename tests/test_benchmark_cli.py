@@ -24,10 +24,12 @@ from benchmarks.__main__ import main
         (["search", "--first-seed", "-1"], "--first-seed must be between 0 and 2**63 - 1"),
         (["search", "--schedulers", "psychic"], "unknown 'psychic'"),
         (["voi", "--first-seed", "3"], "takes no --first-seed"),
+        (["voi", "--figure", "{tmp}/voi.png"], "takes no --figure"),
+        (["belief", "--figure", "{tmp}/reliability.txt"], "--figure must name a .png file"),
     ],
     ids=["cnn-without-data", "cnn-missing-data", "cnn-garbage-data", "decision-cnn-without-data",
          "decision-cnn-garbage-data", "negative-first-seed",
-         "unknown-row", "option-it-does-not-take"],
+         "unknown-row", "option-it-does-not-take", "figure-it-does-not-draw", "figure-not-png"],
 )  # fmt: skip
 def test_bad_input_is_one_line_and_exit_2(
     args: list[str], expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
@@ -76,3 +78,15 @@ def test_help_lists_the_benchmarks_and_the_tables_command(capsys: pytest.Capture
 def test_tables_is_the_documents_command_and_its_check_passes(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["tables", "--check"]) == 0, capsys.readouterr().err
     assert capsys.readouterr() == ("", "")
+
+
+def test_the_belief_benchmark_draws_its_figure_only_where_told(tmp_path: Path) -> None:
+    from benchmarks import belief
+
+    shown = Path(benchmarks.__file__).parent.parent / "docs" / "reliability.png"
+    before = shown.read_bytes()
+    belief.run(quick=True)
+    drawn = belief.run(quick=True, figure=tmp_path / "reliability.png")
+    assert (tmp_path / "reliability.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert shown.read_bytes() == before  # the figure docs/ shows is another run's: left alone
+    assert drawn["coverage"]  # the figures come back as before

@@ -215,7 +215,8 @@ def calibration(after: dict, before: dict) -> str:
     steps = exact["steps_by_capture"]["before"]
     misses = _outside(after, "exact") + [f"for the lone robot {m}" for m in _outside(after, "none")]
     return prose(
-        "- **Calibrated**: `python -m benchmarks belief --json` ranks the robber's true cell under the "
+        "- **Calibrated**: `python -m benchmarks belief --json --figure docs/reliability.png` ranks the "
+        "robber's true cell under the "
         "belief at every step, and splits the steps at the capture (`coverage_before_capture`, "
         f"`coverage_after_capture`). On {after['episodes']} seeded episodes of {after['steps_per_episode']} "
         f"steps (`--episodes {after['episodes']} --workers 1`, seeds 0-{after['episodes'] - 1}, going on "

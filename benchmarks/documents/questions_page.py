@@ -298,7 +298,8 @@ def seconds_saved_reading(figures: dict) -> str:
         )
     return prose(
         "`python -m benchmarks seconds_saved --json --workers 2 --seeds "
-        f"{last - first + 1}` (`docs/benchmarks/seconds_saved.json`), tuning seeds {first}-{last}: each "
+        f"{last - first + 1} --figure {figures['plot']}` (`docs/benchmarks/seconds_saved.json`), tuning "
+        f"seeds {first}-{last}: each "
         f"episode once as it is and once with each of its first {figures['skipped_decisions']} questions "
         "left unasked; a question's actual seconds saved are the capture time without it less the capture "
         "time with it. One pair is noisy (the runs part after the question), so the plot bins them by the "

@@ -19,7 +19,8 @@ def study_split(cnn: dict) -> str:
     """How the formulation study split its data (cnn.json)."""
     r = _run(cnn, 3, cnn["best_on_validation"]["3"])
     return prose(
-        "`python -m benchmarks cnn --data fleming_d3.npz --json` (`docs/benchmarks/cnn.json`): every run on "
+        "`python -m benchmarks cnn --data fleming_d3.npz --json --figure docs/datasize.png` "
+        "(`docs/benchmarks/cnn.json`): every run on "
         "the "
         "depth-3 file, split by episode (seeded) into training, validation and test episodes "
         f"({r['train_beliefs']:,} "
