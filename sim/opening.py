@@ -305,6 +305,26 @@ def _grow(
     return tree, nodes
 
 
+def recorded_command(argv: Sequence[str]) -> str:
+    """The command line as the book records it: the options that define the book, with `--out` by its
+    file name and without `--results` (where the rollouts were kept), so no path of the machine that
+    built it travels with the book."""
+    kept: list[str] = []
+    words = iter(argv)
+    for word in words:
+        name, joined, value = word.partition("=")
+        if name == "--results":
+            if not joined:
+                next(words, None)
+            continue
+        if name == "--out":
+            path = value if joined else next(words, "")
+            kept += ["--out", Path(path).name]
+            continue
+        kept.append(word)
+    return " ".join(["python -m sim.opening", *kept])
+
+
 def _build(prog: str, args: argparse.Namespace, env: Episode, backend: Backend, out: PendingFile) -> int:
     folder = args.results or args.out.with_name(args.out.name + ".rollouts")
     started = time.perf_counter()
@@ -317,7 +337,7 @@ def _build(prog: str, args: argparse.Namespace, env: Episode, backend: Backend, 
             args.base,
             tree,
             built={
-                "command": " ".join(["python -m sim.opening", *args.argv]),
+                "command": recorded_command(args.argv),
                 "rollout_seeds": [args.first_seed, args.first_seed + args.seeds - 1],
                 "steps": args.steps,
                 "minutes": round((time.perf_counter() - started) / 60, 1),

@@ -15,7 +15,7 @@ from planning.questions.interface import Decision
 from planning.questions.opening import OpeningBook, OpeningScheduler, load_book, save_book
 from sim.environments.episode import Episode
 from sim.environments.settings import EpisodeSettings
-from sim.opening import censored_steps, distinct, main
+from sim.opening import censored_steps, distinct, main, recorded_command
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
@@ -177,7 +177,16 @@ def test_the_command_builds_a_book_whose_choices_are_its_rollouts_best(
     assert built.tree[""] == root["chosen"]
     children = [built.built["nodes"][k] for k in ("1", "0")]
     assert sum(c["seeds"] for c in children) <= 4  # the seeds part by their answer
-    assert built.built["rollout_seeds"] == [5000, 5003] and "python -m sim.opening" in built.built["command"]
+    assert built.built["rollout_seeds"] == [5000, 5003]
+    assert built.built["command"] == "python -m sim.opening " + " ".join([*args[:-1], "book.json"])
+    assert str(tmp_path) not in out.read_text()  # no path of this machine travels with the book
+
+
+def test_the_recorded_command_keeps_the_options_that_define_the_book() -> None:
+    argv = ["--depth", "3", "--results=/scratch/r", "--out", "/scratch/b.json"]
+    argv += ["--results", "/x", "--seeds", "9"]
+    assert recorded_command(argv) == "python -m sim.opening --depth 3 --out b.json --seeds 9"
+    assert recorded_command(["--out=/a/b/c.json"]) == "python -m sim.opening --out c.json"
 
 
 @pytest.mark.parametrize(
