@@ -102,7 +102,7 @@ def test_the_gain_three_blocks_confirm_with_even_odds_and_the_tail_share_match_h
     per = [(0, {"mean_difference_ci95": [-6.4, 2.4]}), (100, {"mean_difference_ci95": [-4.4, 4.4]})]
     # half-width 4.4, so se = 4.4 / 1.96; Phi(g / se - 1.96) ** 3 = 1/2 at g / se = 1.96 + 0.8193,
     # the normal quantile of 0.5 ** (1 / 3) = 0.7937
-    assert _even_odds_gain({"mean_difference": -2.0}, per) == pytest.approx(2.7793 * 4.4 / 1.96, abs=1e-3)
+    assert _even_odds_gain(per) == pytest.approx(2.7793 * 4.4 / 1.96, abs=1e-3)
     network, incumbent = "cnn-decision 68 swift", "decision 68"
     episodes = [_episode(network, s, 9 + 20 * (s == 19)) for s in range(20)]
     episodes += [_episode(incumbent, s, 9) for s in range(20)]

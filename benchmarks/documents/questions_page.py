@@ -5,6 +5,7 @@ seconds_saved.json, questions_networks.json) and the report seeds' confirmation 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy import stats
@@ -670,23 +671,35 @@ def _rooms_of(starts: dict) -> dict[int, str]:
     return {s["seed"]: s["room"] for s in starts["starts"]}
 
 
-def start_rooms_table(starts: dict, figures: dict) -> str:
-    """Per start room (its seeds in this run), each row's mean capture step on those seeds."""
-    room_of = _rooms_of(starts)
+def _grouped_table(
+    column: str, figures: dict, group: Callable[[list[int]], list[tuple[str, list[int]]]]
+) -> str:
+    """Each row of ROOM_ROWS that ran, its mean capture step on each group of seeds (`group` parts the
+    run's seeds into labelled groups, an empty group left out), then on all of them."""
     names = [n for n in ROOM_ROWS if n in figures["schedulers"]]
     steps = {n: steps_by_seed(figures["episodes"], n) for n in names}
     seeds_run = sorted(steps[names[0]]) if names else []
-    missing = [s for s in seeds_run if s not in room_of]
-    if missing:
-        raise ValueError(f"starts.json holds no start for seeds {missing[:3]}...; rerun it on more seeds")
-    rows = []
-    for room in (*ROOM_ORDER, *sorted({room_of[s] for s in seeds_run} - set(ROOM_ORDER))):
-        mine = [s for s in seeds_run if room_of[s] == room]
-        if not mine:
-            continue
-        rows.append([room, str(len(mine)), *(_mean_cell(steps[n], mine) for n in names)])
+    rows = [
+        [label, str(len(mine)), *(_mean_cell(steps[n], mine) for n in names)]
+        for label, mine in group(seeds_run)
+        if mine
+    ]
     rows.append(["all", str(len(seeds_run)), *(_mean_cell(steps[n], seeds_run) for n in names)])
-    return table(["start room", "seeds", *(f"`{n}`" for n in names)], rows)
+    return table([column, "seeds", *(f"`{n}`" for n in names)], rows)
+
+
+def start_rooms_table(starts: dict, figures: dict) -> str:
+    """Per start room (its seeds in this run), each row's mean capture step on those seeds."""
+    room_of = _rooms_of(starts)
+
+    def rooms(seeds_run: list[int]) -> list[tuple[str, list[int]]]:
+        missing = [s for s in seeds_run if s not in room_of]
+        if missing:
+            raise ValueError(f"starts.json holds no start for seeds {missing[:3]}...; rerun it on more seeds")
+        found = sorted({room_of[s] for s in seeds_run} - set(ROOM_ORDER))
+        return [(room, [s for s in seeds_run if room_of[s] == room]) for room in (*ROOM_ORDER, *found)]
+
+    return _grouped_table("start room", figures, rooms)
 
 
 OPENING_BOOK = "assets/models/fleming68_opening.json"
@@ -861,13 +874,13 @@ def _blocks(wide: dict) -> list[tuple[str, list[tuple[int, dict]]]]:
     if INCUMBENT not in steps:
         return []
     seeds_run = sorted(steps[INCUMBENT])
-    starts = seeds_run[::BLOCK][: len(seeds_run) // BLOCK]
+    firsts = seeds_run[::BLOCK][: len(seeds_run) // BLOCK]
     out = []
     for row in BLOCK_ROWS:
         if row not in steps:
             continue
         per = []
-        for first in starts:
+        for first in firsts:
             block = [s for s in seeds_run if first <= s < first + BLOCK]
             mine, theirs = [steps[row][s] for s in block], [steps[INCUMBENT][s] for s in block]
             per.append((first, paired_comparison(mine, theirs)))
@@ -893,7 +906,7 @@ def _tail_share(wide: dict, row: str) -> float | None:
     return float(squares[-top:].sum()) / total if total > 0 else None
 
 
-def _even_odds_gain(whole: dict, per: list[tuple[int, dict]]) -> float | None:
+def _even_odds_gain(per: list[tuple[int, dict]]) -> float | None:
     """The mean gain (steps) at which three blocks of BLOCK seeds would each have the whole 95 %
     interval of the paired mean below zero with joint probability 1/2, the interval's half-width taken
     as the blocks' mean half-width (a normal model; the sign test passes first at these sizes)."""
@@ -902,7 +915,7 @@ def _even_odds_gain(whole: dict, per: list[tuple[int, dict]]) -> float | None:
         for _, e in per
         if e["mean_difference_ci95"] is not None
     ]
-    if not widths or whole["mean_difference"] is None:
+    if not widths:
         return None
     half = float(np.mean(widths))
     # P(one block) = Phi(g / se - 1.96) with se = half / 1.96; three blocks: that cubed = 1/2.
@@ -982,7 +995,7 @@ def wide_blocks_reading(wide: dict) -> str:
                     f", and the {100 * TAIL:.0f} % of the seeds with the largest differences give "
                     f"{100 * tail:.0f} % of its paired variance"
                 )
-        needed = _even_odds_gain(whole, per)
+        needed = _even_odds_gain(per)
         if needed is not None:
             said += (
                 f". At this pair's spread, three blocks of {BLOCK} would all confirm a gain with even odds "
@@ -1019,18 +1032,16 @@ def start_distance_table(starts: dict, figures: dict) -> str:
     """Per band of the robber's start distance from the cop (its seeds in this run), each row's mean
     capture step on those seeds."""
     path_of = _paths_of(starts)
-    names = [n for n in ROOM_ROWS if n in figures["schedulers"]]
-    steps = {n: steps_by_seed(figures["episodes"], n) for n in names}
-    seeds_run = sorted(steps[names[0]]) if names else []
-    if any(s not in path_of for s in seeds_run):
-        raise ValueError("starts.json holds no start for some seeds of this run; rerun it on more seeds")
-    rows = []
-    for low, high in DISTANCE_BANDS:
-        mine = [s for s in seeds_run if low <= path_of[s] < high]
-        if mine:
-            rows.append([_band_name(low, high), str(len(mine)), *(_mean_cell(steps[n], mine) for n in names)])
-    rows.append(["all", str(len(seeds_run)), *(_mean_cell(steps[n], seeds_run) for n in names)])
-    return table(["start path from the cop", "seeds", *(f"`{n}`" for n in names)], rows)
+
+    def bands(seeds_run: list[int]) -> list[tuple[str, list[int]]]:
+        if any(s not in path_of for s in seeds_run):
+            raise ValueError("starts.json holds no start for some seeds of this run; rerun it on more seeds")
+        return [
+            (_band_name(low, high), [s for s in seeds_run if low <= path_of[s] < high])
+            for low, high in DISTANCE_BANDS
+        ]
+
+    return _grouped_table("start path from the cop", figures, bands)
 
 
 def start_distance_reading(starts: dict, search: dict, wide: dict) -> str:
