@@ -18,6 +18,7 @@ from sim.environments.settings import MAX_STEPS, STEPS_WHY
 from sim.sweeps.runner import add_backend_arguments, backend_from
 from sim.sweeps.stops import SWEEP_ERRORS, sweep_stopped
 from world.cli import Parser, UsageError, check_seeds, error
+from world.files import OutputError, PendingFile
 from world.stopping import command, until_stopped
 
 MAX_JOBS = 100_000  # episodes or seeds of a sweep: its jobs are listed up front
@@ -55,6 +56,16 @@ def build_parser(names: Sequence[str]) -> argparse.ArgumentParser:
     return parser
 
 
+def _check_figure(path: Path) -> None:
+    """Before any work: `--figure` names a PNG file this run can write (UsageError, one line)."""
+    if path.suffix.lower() != ".png":
+        raise UsageError(f"--figure must name a .png file, got {str(path)!r}")
+    try:
+        PendingFile(path).discard()  # the folder exists and takes a file, the path is no folder
+    except OutputError as err:
+        raise UsageError(f"--figure: {err}") from None
+
+
 def options_from(args: argparse.Namespace, module: object) -> dict:
     """The keyword arguments of the module's `run`; UsageError for an option it does not take."""
     takes = inspect.signature(module.run).parameters  # type: ignore[attr-defined]
@@ -76,8 +87,8 @@ def options_from(args: argparse.Namespace, module: object) -> dict:
         flag = name.replace("_", "-")
         if name not in takes:
             raise UsageError(f"benchmark {args.name!r} takes no --{flag}")
-        if name == "figure" and value.suffix.lower() != ".png":
-            raise UsageError(f"--figure must name a .png file, got {str(value)!r}")
+        if name == "figure":
+            _check_figure(value)
         if name in ("episodes", "seeds", "steps") and value < 2:
             raise UsageError(f"--{name} must be at least 2")
         if name in ("episodes", "seeds") and value > MAX_JOBS:
@@ -117,6 +128,9 @@ def _main(parser: argparse.ArgumentParser, argv: list[str]) -> int:
     except (UsageError, DatasetError) as err:
         error(parser.prog, err)
         return 2
+    except OutputError as err:  # the figure could not be written at the end (a full disk): no part left
+        error(parser.prog, err)
+        return 1
     except (*SWEEP_ERRORS, KeyboardInterrupt) as err:
         return sweep_stopped(parser.prog, err, None if args is None else args.results)
     if args.json:

@@ -16,6 +16,7 @@ from estimation.calibration import coverage, randomised_level, reliability, true
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
+from world.files import write_atomic
 
 SCHEDULERS = ("exact", "none")  # the default (exact VOI, depth 1) and the lone robot
 STEPS = 200
@@ -153,11 +154,10 @@ def plot(table: dict, path: Path) -> None:
     ax.legend(loc="upper left")
     ax.set_title("Belief reliability (Fleming)")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    finally:
+        plt.close(fig)
 
 
 def run(

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from world.cli import UsageError
+from world.files import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "cnn_study"
@@ -130,8 +131,10 @@ def plot(rows: list[dict], out: Path) -> None:
     axes[1].set(xlabel="fraction of the training data", ylabel="regret (test episodes)")
     axes[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        write_atomic(out, lambda f: fig.savefig(f, format="png", dpi=110))
+    finally:
+        plt.close(fig)
 
 
 def _quick_data() -> Path:

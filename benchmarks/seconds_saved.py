@@ -25,6 +25,7 @@ from benchmarks.search import parse_schedulers, row_settings
 from planning.questions.interface import Decision, Scheduler
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import bootstrap_interval, steps_to_capture
+from world.files import write_atomic
 
 ROWS = ("decision 68 swift", "lookahead 68 swift")
 SKIPPED = 3  # the first decisions of each episode left out, one at a time
@@ -167,8 +168,10 @@ def plot(figures: dict, path: Path) -> None:
     ax.set_title(f"Seeds {figures['seeds'][0]}-{figures['seeds'][1]}, the first {SKIPPED} questions")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=120))
+    finally:
+        plt.close(fig)
 
 
 def run(

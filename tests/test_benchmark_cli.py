@@ -26,15 +26,19 @@ from benchmarks.__main__ import main
         (["voi", "--first-seed", "3"], "takes no --first-seed"),
         (["voi", "--figure", "{tmp}/voi.png"], "takes no --figure"),
         (["belief", "--figure", "{tmp}/reliability.txt"], "--figure must name a .png file"),
+        (["belief", "--figure", "{tmp}/missing/reliability.png"], "--figure: "),
+        (["belief", "--figure", "{tmp}/folder.png"], "it is a folder"),
     ],
     ids=["cnn-without-data", "cnn-missing-data", "cnn-garbage-data", "decision-cnn-without-data",
          "decision-cnn-garbage-data", "negative-first-seed",
-         "unknown-row", "option-it-does-not-take", "figure-it-does-not-draw", "figure-not-png"],
+         "unknown-row", "option-it-does-not-take", "figure-it-does-not-draw", "figure-not-png",
+         "figure-in-a-missing-folder", "figure-a-folder"],
 )  # fmt: skip
 def test_bad_input_is_one_line_and_exit_2(
     args: list[str], expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     (tmp_path / "garbage.npz").write_text("not an archive\n")
+    (tmp_path / "folder.png").mkdir()
     assert main([a.format(tmp=tmp_path) for a in args]) == 2
     out, err = capsys.readouterr()
     lines = err.strip().splitlines()
