@@ -228,3 +228,38 @@ def test_workers_leave_quietly_when_the_sweep_is_killed(tmp_path: Path) -> None:
         time.sleep(0.2)
     assert _session_members(proc.pid) == []  # the workers noticed and left
     assert "Traceback" not in log.read_text() and "BrokenPipeError" not in log.read_text()
+
+
+SLOW_MAIN = """
+import multiprocessing as mp
+import os
+import signal
+import sys
+import time
+
+if __name__ == "__mp_main__":
+    time.sleep(2.0)  # a worker re-imports the main module as it starts: here a slow import
+elif __name__ == "__main__":
+    from sim.sweeps.runner import _Pool
+
+    pool = _Pool(1)
+    (process, _), = pool.workers.values()
+    time.sleep(0.5)
+    os.kill(process.pid, signal.SIGINT)  # a Ctrl-C that reaches the worker while it imports
+    pool.close(kill=False)
+    print(process.exitcode)
+"""
+
+
+def test_a_stop_signal_that_reaches_a_starting_worker_is_ignored(tmp_path: Path) -> None:
+    # The first worker of a fresh interpreter starts multiprocessing's resource tracker, which unblocked
+    # SIGINT and SIGTERM in the parent's held block: the worker started with them unblocked and died of
+    # a KeyboardInterrupt traceback in its imports (fuzz case 651).
+    (tmp_path / "slow_main.py").write_text(SLOW_MAIN)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run(
+        [sys.executable, "-m", "slow_main"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr, done.stderr
+    assert done.stdout.strip() == "0"  # the worker took its stop from the parent and left cleanly

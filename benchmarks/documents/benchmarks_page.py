@@ -117,7 +117,7 @@ def web_cell(w: dict) -> str:
     )
 
 
-def fuzz_cell(f: dict, first: dict, opening: dict) -> str:
+def fuzz_cell(f: dict, first: dict, opening: dict, runner: dict) -> str:
     by = ", ".join(f"{n} `{c}`" for c, n in sorted(f["by_command"].items(), key=lambda kv: -kv[1]))
     found = ", ".join(str(x["seed"]) for x in first["findings"])
     exits = ", ".join(f"{code} in {n}" for code, n in f["by_exit"].items())
@@ -146,7 +146,11 @@ def fuzz_cell(f: dict, first: dict, opening: dict) -> str:
         "a test; the first pass that fed `sim.opening` too (`docs/benchmarks/fuzz_opening_first_pass.json`, "
         f"commit `{opening['commit'][:10]}`) had {opening['tracebacks']} tracebacks (seeds "
         f"{', '.join(map(str, crashed))}: a dataset whose compressed stream zlib refuses) and "
-        f"{builds} stopped builds whose progress lines made more than one line, now tests"
+        f"{builds} stopped builds whose progress lines made more than one line, now tests; the first "
+        f"pass on commit `{runner['commit'][:10]}` (`docs/benchmarks/fuzz_runner_first_pass.json`) had "
+        f"{runner['tracebacks']} traceback (seed {', '.join(str(x['seed']) for x in runner['findings'])}: "
+        "a Ctrl-C to the whole group as a sweep's worker started, which multiprocessing's resource "
+        "tracker had let through), now a test"
     )
 
 
@@ -184,7 +188,13 @@ NAMES = (
 )
 BENCHMARK_SOURCES = tuple(
     f"docs/benchmarks/{name}.json"
-    for name in (*NAMES, "fuzz_first_pass", "signal_sites_before_fixes", "fuzz_opening_first_pass")
+    for name in (
+        *NAMES,
+        "fuzz_first_pass",
+        "signal_sites_before_fixes",
+        "fuzz_opening_first_pass",
+        "fuzz_runner_first_pass",
+    )
 )
 LINKED = (  # benchmarks whose figures live on another page: (name, what it measures, where)
     ("scaling", "exact and CNN decision time for 16, 32 and 68 questions", "[Exact VOI](voi_scaling.md)"),
@@ -224,11 +234,12 @@ LINKED = (  # benchmarks whose figures live on another page: (name, what it meas
 
 def benchmarks_table(*figures: dict) -> str:
     """The benchmarks and their figures, one row each (the JSON of `BENCHMARK_SOURCES`, in order)."""
-    world, est, voi, testbed, loop, env, close, soak, web, fuzz, sites, first, sites_before, opening = figures
+    world, est, voi, testbed, loop, env, close, soak, web, fuzz, sites, *passes = figures
+    first, sites_before, opening, runner = passes
     cells = [
         world_cell(world), estimation_cell(est), voi_cell(voi), voi_testbed_cell(testbed), loop_cell(loop),
         env_cell(env), close_range_cell(close), soak_cell(soak), web_cell(web),
-        fuzz_cell(fuzz, first, opening), signal_sites_cell(sites, sites_before),
+        fuzz_cell(fuzz, first, opening, runner), signal_sites_cell(sites, sites_before),
     ]  # fmt: skip
     names = [
         "world",

@@ -28,6 +28,7 @@ import traceback
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from multiprocessing import resource_tracker
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -195,6 +196,11 @@ class _Pool:
     def __init__(self, size: int) -> None:
         self.context = mp.get_context("spawn")
         self.workers: dict[Connection, tuple[BaseProcess, int | None]] = {}
+        # The first spawned process starts multiprocessing's resource tracker, which unblocks SIGINT
+        # and SIGTERM in the starting thread when it is up: inside `add`'s held block that would let a
+        # worker start with them unblocked, and a stop while it imports its modules (before it ignores
+        # them) would print a KeyboardInterrupt traceback from it. Started here, before any block.
+        resource_tracker.ensure_running()
         try:
             for _ in range(size):
                 self.add()
