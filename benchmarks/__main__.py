@@ -51,7 +51,7 @@ def build_parser(names: Sequence[str]) -> argparse.ArgumentParser:
         "--figure",
         type=Path,
         help="draw the benchmark's figure to this PNG file, e.g. the one docs/ shows (belief, cnn, "
-        "scaling, seconds_saved; without it none is drawn)",
+        "scaling, seconds_saved, web's screenshot; without it none is drawn)",
     )
     return parser
 

@@ -1,6 +1,7 @@
 """A person's page, driven by headless Chromium: from a click on an answer to the belief update and
 the next overhead frame on the page (median, p95), and the real-time pace of the decision steps
-while the answers come; writes the page's screenshot to docs/web_page.png."""
+while the answers come; with `--figure PATH`, the page's screenshot (docs/web_page.png is the one
+docs/person.md shows)."""
 
 from __future__ import annotations
 
@@ -9,18 +10,18 @@ import shutil
 import subprocess
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
 
 from benchmarks._web_run import start_web_run
+from world.files import write_atomic
 
 if TYPE_CHECKING:
     from playwright.sync_api import Page
 
-ROOT = Path(__file__).resolve().parent.parent
-SCREENSHOT = ROOT / "docs" / "web_page.png"
 LATENCY_TARGET_MS = 200.0
 PACE_TARGET = 0.05
 THINK_S = 0.4  # the person looks at the cameras this long before answering
@@ -34,8 +35,13 @@ def _start(metrics: Path, steps: int) -> tuple[subprocess.Popen, str]:
     )  # fmt: skip
 
 
-def _play(page: Page, answers: int) -> None:
-    """Answer `answers` questions as they come (yes, no in turn), a screenshot at the third."""
+def _write(data: bytes, f: BinaryIO) -> None:
+    f.write(data)
+
+
+def _play(page: Page, answers: int, screenshot: Path | None) -> None:
+    """Answer `answers` questions as they come (yes, no in turn); at the third, the page's screenshot
+    to `screenshot` (through a part file) when given."""
     seen = 0
     while seen < answers:
         asked = f"guard.state.question && guard.state.question.id > {seen}"
@@ -45,18 +51,17 @@ def _play(page: Page, answers: int) -> None:
             return
         seen = state["question"]["id"]
         time.sleep(THINK_S)
-        if seen == 3:
+        if seen == 3 and screenshot is not None:
             page.fill("#statement", "The robber is inside the kitchen")
             page.wait_for_function("() => guard.supervisorVersion >= guard.state.version")
-            SCREENSHOT.parent.mkdir(exist_ok=True)
-            page.screenshot(path=str(SCREENSHOT), full_page=True)
+            write_atomic(screenshot, partial(_write, page.screenshot(full_page=True)))
             page.fill("#statement", "")
         before = page.evaluate("() => guard.latencies.length")
         page.click("#yes" if seen % 2 else "#no")
         page.wait_for_function(f"() => guard.latencies.length > {before} || guard.pending === null")
 
 
-def run(quick: bool = False) -> dict:
+def run(quick: bool = False, figure: Path | None = None) -> dict:
     from playwright.sync_api import sync_playwright
 
     chromium = shutil.which("chromium") or "/usr/bin/chromium"
@@ -69,7 +74,7 @@ def run(quick: bool = False) -> dict:
                 browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
                 page = browser.new_page(viewport={"width": 1440, "height": 900})
                 page.goto(url)
-                _play(page, answers)
+                _play(page, answers, figure)
                 latencies = np.asarray(page.evaluate("() => guard.latencies"), dtype=float)
                 browser.close()
             proc.communicate(timeout=steps + 60)
@@ -95,5 +100,5 @@ def run(quick: bool = False) -> dict:
         "max_late_s": pace["max_late_s"],
         "pace_error": pace["pace_error"],
         "pace_target": PACE_TARGET,
-        "screenshot": str(SCREENSHOT.relative_to(ROOT)),
+        "screenshot": None if figure is None else str(figure),
     }

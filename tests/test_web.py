@@ -142,3 +142,16 @@ def test_a_person_plays_the_guard_in_a_real_browser(browser: Browser, tmp_path: 
     with Episode("fleming", settings) as episode:
         again = replay(episode, metrics)
     assert again["entropy"] == metrics["entropy"] and again["map_error_m"] == metrics["map_error_m"]
+
+
+@pytest.mark.slow
+def test_the_web_benchmark_takes_its_screenshot_only_where_told(tmp_path: Path) -> None:
+    from benchmarks import web
+
+    shown = Path(__file__).resolve().parent.parent / "docs" / "web_page.png"
+    before = shown.read_bytes()
+    figures = web.run(quick=True, figure=tmp_path / "page.png")
+    assert (tmp_path / "page.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert figures["screenshot"] == str(tmp_path / "page.png") and figures["answers"] == 5
+    assert shown.read_bytes() == before  # the page docs/ shows is another run's: left alone
+    assert [p.name for p in tmp_path.iterdir()] == ["page.png"]  # no part file left

@@ -112,7 +112,8 @@ def web_cell(w: dict) -> str:
         "run, "
         f"seed {w['seed']}): click to the next overhead frame median {w['click_to_frame_ms_median']:.0f} ms, "
         f"p95 {w['click_to_frame_ms_p95']:.0f} ms (target {w['latency_target_ms']:.0f} ms); mean step "
-        f"{w['mean_step_s']:.3f} s against {w['target_step_s']:g} s; writes `{w['screenshot']}` "
+        f"{w['mean_step_s']:.3f} s against {w['target_step_s']:g} s; its screenshot "
+        f"`{w['screenshot']}` (`--figure`) "
         "([Play the guard](person.md))"
     )
 

@@ -14,7 +14,8 @@ def screenshot(web: dict) -> str:
 def web(w: dict) -> str:
     """`python -m benchmarks web`: a person's answers in headless Chromium, and the pace of the steps."""
     return prose(
-        f"`python -m benchmarks web --json` (`docs/benchmarks/web.json`): a person's page in headless "
+        f"`python -m benchmarks web --json --figure {w['screenshot']}` (`docs/benchmarks/web.json`): a "
+        "person's page in headless "
         f"Chromium answers {w['answers']} questions of a {w['steps']}-step run (seed {w['seed']}, one step a "
         "second, a question every 2 steps). From the click to the belief's update to the next overhead frame "
         f"on the page: median {w['click_to_frame_ms_median']:.0f} ms, p95 {w['click_to_frame_ms_p95']:.0f} "
