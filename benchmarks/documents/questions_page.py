@@ -828,6 +828,34 @@ def _mean_cell(steps: dict[int, int | None], seeds_in: list[int]) -> str:
     return "-" if mean is None else f"{mean:.1f}"
 
 
+def _two_groups(
+    search: dict,
+    wide: dict,
+    first: Callable[[int], bool],
+    names: tuple[str, ...],
+    second: Callable[[int], bool] | None = None,
+) -> list[tuple[str, list[int], list[int], list[int], list[tuple[str, float, float]]]]:
+    """For the report seeds' run and the wide one (where the incumbent ran): the block's name, its
+    seeds, the seeds `first` picks and those `second` picks (default: the rest), and each of `names`
+    that ran with its mean capture step on both (a row that missed a capture in either left out)."""
+    out = []
+    for figures, block in ((search, "the report seeds"), (wide, "the 600 more seeds")):
+        steps = {n: steps_by_seed(figures["episodes"], n) for n in figures["schedulers"]}
+        if INCUMBENT not in steps:
+            continue
+        run = sorted(steps[INCUMBENT])
+        one = [s for s in run if first(s)]
+        other = [s for s in run if (second(s) if second is not None else not first(s))]
+        means = []
+        for name in names:
+            if name in steps:
+                a, b = _room_mean(steps[name], one), _room_mean(steps[name], other)
+                if a is not None and b is not None:
+                    means.append((name, a, b))
+        out.append((block, run, one, other, means))
+    return out
+
+
 def start_rooms_reading(starts: dict, search: dict, wide: dict) -> str:
     """Where the robber starts, and each row's mean on the starts east of the cop and elsewhere."""
     room_of = _rooms_of(starts)
@@ -839,24 +867,18 @@ def start_rooms_reading(starts: dict, search: dict, wide: dict) -> str:
         "the rest of the hallway. The first table joins it with the report seeds' search, the second "
         "with the 600 seeds of the section above."
     ]
-    items = []
-    for figures, block in ((search, "the report seeds"), (wide, "the 600 more seeds")):
-        steps = {n: steps_by_seed(figures["episodes"], n) for n in figures["schedulers"]}
-        if INCUMBENT not in steps:
-            continue
-        run = sorted(steps[INCUMBENT])
-        behind = [s for s in run if room_of.get(s) in BEHIND]
-        ahead = [s for s in run if room_of.get(s) not in BEHIND]
-        parts = []
-        for name in (INCUMBENT, LOCALIZE, NETWORK, "clairvoyant", "oracle"):
-            if name in steps:
-                b, a = _room_mean(steps[name], behind), _room_mean(steps[name], ahead)
-                if b is not None and a is not None:
-                    parts.append(f"`{name}` {b:.1f} steps there, {a:.1f} elsewhere")
-        items.append(
-            f"- On {block}, {len(behind)} of {len(run)} robbers start east of the cop, where its first "
-            f"moves lead away from ({' or '.join(BEHIND)}; 'there' below): " + "; ".join(parts) + "."
+    items = [
+        f"- On {block}, {len(behind)} of {len(run)} robbers start east of the cop, where its first "
+        f"moves lead away from ({' or '.join(BEHIND)}; 'there' below): "
+        + "; ".join(f"`{name}` {b:.1f} steps there, {a:.1f} elsewhere" for name, b, a in means)
+        + "."
+        for block, run, behind, _, means in _two_groups(
+            search,
+            wide,
+            lambda s: room_of.get(s) in BEHIND,
+            (INCUMBENT, LOCALIZE, NETWORK, "clairvoyant", "oracle"),
         )
+    ]
     return prose(*said, *items)
 
 
@@ -1050,24 +1072,19 @@ def start_distance_reading(starts: dict, search: dict, wide: dict) -> str:
     (near_low, near_high), (far_low, far_high) = DISTANCE_BANDS[0], DISTANCE_BANDS[-1]
     near_all = [s for s, p in path_of.items() if near_low <= p < near_high]
     far_all = [s for s, p in path_of.items() if far_low <= p < far_high]
-    items = []
-    for figures, block in ((search, "the report seeds"), (wide, "the 600 more seeds")):
-        steps = {n: steps_by_seed(figures["episodes"], n) for n in figures["schedulers"]}
-        if INCUMBENT not in steps:
-            continue
-        run = sorted(steps[INCUMBENT])
-        near = [s for s in run if near_low <= path_of[s] < near_high]
-        far = [s for s in run if far_low <= path_of[s] < far_high]
-        parts = []
-        for name in ("oracle", "clairvoyant", INCUMBENT, LOCALIZE, NETWORK):
-            if name in steps:
-                n, f = _room_mean(steps[name], near), _room_mean(steps[name], far)
-                if n is not None and f is not None:
-                    parts.append(f"`{name}` {n:.1f} against {f:.1f}")
-        items.append(
-            f"- On {block} ({len(near)} starts within {near_high:g} m, {len(far)} from {far_low:g} m "
-            "on), the mean capture step of the near starts against the far ones: " + "; ".join(parts) + "."
+    items = [
+        f"- On {block} ({len(near)} starts within {near_high:g} m, {len(far)} from {far_low:g} m on), the "
+        "mean capture step of the near starts against the far ones: "
+        + "; ".join(f"`{name}` {n:.1f} against {f:.1f}" for name, n, f in means)
+        + "."
+        for block, _, near, far, means in _two_groups(
+            search,
+            wide,
+            lambda s: near_low <= path_of[s] < near_high,
+            ("oracle", "clairvoyant", INCUMBENT, LOCALIZE, NETWORK),
+            lambda s: far_low <= path_of[s] < far_high,
         )
+    ]
     return prose(
         "`path_m` in `docs/benchmarks/starts.json` is the length of the shortest path over the grid's "
         "feasible cells from the cop's start to the robber's start cell (walls count, clearance does "
