@@ -84,6 +84,7 @@ def test_tables_is_the_documents_command_and_its_check_passes(capsys: pytest.Cap
     assert capsys.readouterr() == ("", "")
 
 
+@pytest.mark.slow
 def test_the_belief_benchmark_draws_its_figure_only_where_told(tmp_path: Path) -> None:
     from benchmarks import belief
 
