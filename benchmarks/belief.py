@@ -16,7 +16,6 @@ from estimation.calibration import coverage, randomised_level, reliability, true
 from sim.environments.settings import EpisodeSettings
 from sim.environments.task import StepRecord
 from sim.sweeps.runner import Backend, episode, run_sweep
-from world.files import write_atomic
 
 SCHEDULERS = ("exact", "none")  # the default (exact VOI, depth 1) and the lone robot
 STEPS = 200
@@ -143,6 +142,8 @@ def plot(table: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from sim.outputs.plots import save_figure
+
     fig, ax = plt.subplots(figsize=(4.5, 4.5))
     ax.plot([0, 1], [0, 1], color="0.6", linestyle="--", label="calibrated")
     for name, entry in table.items():
@@ -154,10 +155,7 @@ def plot(table: dict, path: Path) -> None:
     ax.legend(loc="upper left")
     ax.set_title("Belief reliability (Fleming)")
     fig.tight_layout()
-    try:
-        write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def run(

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from world.cli import UsageError
-from world.files import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "build" / "cnn_study"
@@ -115,6 +114,8 @@ def plot(rows: list[dict], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from sim.outputs.plots import save_figure
+
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for depth in sorted({r["depth"] for r in rows}):
         for name in sorted({r["run"] for r in rows if r["depth"] == depth}):
@@ -131,10 +132,7 @@ def plot(rows: list[dict], out: Path) -> None:
     axes[1].set(xlabel="fraction of the training data", ylabel="regret (test episodes)")
     axes[0].legend(fontsize=7)
     fig.tight_layout()
-    try:
-        write_atomic(out, lambda f: fig.savefig(f, format="png", dpi=110))
-    finally:
-        plt.close(fig)
+    save_figure(fig, out, dpi=110)
 
 
 def _quick_data() -> Path:

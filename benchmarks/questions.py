@@ -14,8 +14,7 @@ import numpy as np
 
 from estimation.grid import Grid
 from estimation.semantic import Dictionary
-from sim.outputs.plots import draw_layout
-from world.files import write_atomic
+from sim.outputs.plots import draw_layout, save_figure
 from world.scenes import load_scene
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
@@ -46,10 +45,7 @@ def _figure(path: Path, grid: Grid, layout, panels: list[tuple[str, np.ndarray]]
     fig.tight_layout()
     if image is not None:
         fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.6, pad=0.01)
-    try:
-        write_atomic(path, lambda f: fig.savefig(f, format="png"))
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)
 
 
 def run(quick: bool) -> dict:

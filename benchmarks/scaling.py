@@ -39,7 +39,7 @@ from planning.learned.model import CNNVOI, TrainedModel
 from planning.learned.network import NetConfig, VOINet
 from planning.voi.batched import BatchedVOI
 from planning.voi.exact import ExactVOI
-from world.files import write_atomic
+from sim.outputs.plots import save_figure
 
 SIZES = (16, 32, 68)
 DEPTHS = (1, 2, 3)
@@ -130,10 +130,7 @@ def _figure(figures: dict, path: Path) -> None:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
-    try:
-        write_atomic(path, lambda f: fig.savefig(f, format="png"))
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)
 
 
 def run(quick: bool, figure: Path | None = None) -> dict:

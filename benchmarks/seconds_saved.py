@@ -25,7 +25,6 @@ from benchmarks.search import parse_schedulers, row_settings
 from planning.questions.interface import Decision, Scheduler
 from sim.sweeps.runner import Backend, episode, run_sweep
 from sim.sweeps.statistics import bootstrap_interval, steps_to_capture
-from world.files import write_atomic
 
 ROWS = ("decision 68 swift", "lookahead 68 swift")
 SKIPPED = 3  # the first decisions of each episode left out, one at a time
@@ -149,6 +148,8 @@ def plot(figures: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from sim.outputs.plots import save_figure
+
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     top = 1.0
     for row, entry in figures["rows"].items():
@@ -168,10 +169,7 @@ def plot(figures: dict, path: Path) -> None:
     ax.set_title(f"Seeds {figures['seeds'][0]}-{figures['seeds'][1]}, the first {SKIPPED} questions")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    try:
-        write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=120))
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=120)
 
 
 def run(

@@ -36,12 +36,14 @@ def _mark_events(ax: plt.Axes, question_steps: Sequence[int], capture_step: int 
         ax.axvline(capture_step, color="tab:green", lw=1.5, label=f"capture (step {capture_step})")
 
 
-def _save(fig: Figure, target: Path | PendingFile) -> Path:
-    """Write the figure as PNG through a temporary file (a reserved one, or one made now)."""
+def save_figure(fig: Figure, target: Path | PendingFile, dpi: float | None = None) -> Path:
+    """Write the figure as PNG (at `dpi`, default the figure's) through a temporary file (a reserved
+    one, or one made now), and close it."""
+    options = {"format": "png"} if dpi is None else {"format": "png", "dpi": dpi}
     try:
         if isinstance(target, PendingFile):
-            return target.commit(lambda f: fig.savefig(f, format="png"))
-        return write_atomic(target, lambda f: fig.savefig(f, format="png"))
+            return target.commit(lambda f: fig.savefig(f, **options))
+        return write_atomic(target, lambda f: fig.savefig(f, **options))
     finally:
         plt.close(fig)
 
@@ -64,7 +66,7 @@ def save_series(
     if question_steps or capture_step is not None:
         ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def draw_layout(ax: plt.Axes, layout: Layout) -> None:
@@ -106,7 +108,7 @@ def save_snapshots(
         axes.ravel()[0].legend(loc="lower left", fontsize=7)
     fig.suptitle("belief over the robber's position (log10 probability)", fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 class PlotFolder:
