@@ -10,14 +10,13 @@ import shutil
 import subprocess
 import tempfile
 import time
-from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING, BinaryIO
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from benchmarks._web_run import start_web_run
-from world.files import write_atomic
+from world.files import bytes_writer, write_atomic
 
 if TYPE_CHECKING:
     from playwright.sync_api import Page
@@ -35,10 +34,6 @@ def _start(metrics: Path, steps: int) -> tuple[subprocess.Popen, str]:
     )  # fmt: skip
 
 
-def _write(data: bytes, f: BinaryIO) -> None:
-    f.write(data)
-
-
 def _play(page: Page, answers: int, screenshot: Path | None) -> None:
     """Answer `answers` questions as they come (yes, no in turn); at the third, the page's screenshot
     to `screenshot` (through a part file) when given."""
@@ -54,7 +49,7 @@ def _play(page: Page, answers: int, screenshot: Path | None) -> None:
         if seen == 3 and screenshot is not None:
             page.fill("#statement", "The robber is inside the kitchen")
             page.wait_for_function("() => guard.supervisorVersion >= guard.state.version")
-            write_atomic(screenshot, partial(_write, page.screenshot(full_page=True)))
+            write_atomic(screenshot, bytes_writer(page.screenshot(full_page=True)))
             page.fill("#statement", "")
         before = page.evaluate("() => guard.latencies.length")
         page.click("#yes" if seen % 2 else "#no")

@@ -200,9 +200,14 @@ def write_atomic(path: Path, write: Callable[[BinaryIO], object]) -> Path:
     return PendingFile(path).commit(write)
 
 
+def bytes_writer(data: bytes) -> Callable[[BinaryIO], object]:
+    """What writes `data` into a file (for `write_atomic` and `PendingFile.commit`)."""
+    return lambda f: f.write(data)
+
+
 def json_writer(payload: dict) -> Callable[[BinaryIO], object]:
     """What writes `payload` as JSON (one object, a newline after it) into a file."""
-    return lambda f: f.write((json.dumps(payload) + "\n").encode())
+    return bytes_writer((json.dumps(payload) + "\n").encode())
 
 
 def write_json_atomic(path: Path, payload: dict) -> Path:

@@ -29,7 +29,7 @@ import numpy as np
 from estimation.queries import QuerySet
 from planning.errors import ModelError
 from planning.questions.interface import Decision, Scheduler, SchedulerInputs
-from world.files import write_atomic
+from world.files import bytes_writer, write_atomic
 
 FORMAT = "opening-book/1"
 BASES = ("localize", "decision", "uncertain")  # the base rules a book may hand over to
@@ -105,8 +105,7 @@ def load_book(path: str | Path) -> OpeningBook:
 
 def book_writer(book: OpeningBook) -> Callable[[BinaryIO], object]:
     """What writes the book's JSON into a file."""
-    data = (json.dumps(book.to_json(), indent=1) + "\n").encode()
-    return lambda f: f.write(data)
+    return bytes_writer((json.dumps(book.to_json(), indent=1) + "\n").encode())
 
 
 def save_book(book: OpeningBook, path: str | Path) -> None:
