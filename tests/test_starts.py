@@ -97,7 +97,7 @@ def test_blocks_of_the_wide_run_are_each_judged_alone() -> None:
 
 
 def test_the_gain_three_blocks_confirm_with_even_odds_and_the_tail_share_match_hand_figures() -> None:
-    from benchmarks.documents.questions_page import _even_odds_gain, _tail_share
+    from benchmarks.documents.questions_page import _capture_steps, _even_odds_gain, _tail_share
 
     per = [(0, {"mean_difference_ci95": [-6.4, 2.4]}), (100, {"mean_difference_ci95": [-4.4, 4.4]})]
     # half-width 4.4, so se = 4.4 / 1.96; Phi(g / se - 1.96) ** 3 = 1/2 at g / se = 1.96 + 0.8193,
@@ -107,4 +107,4 @@ def test_the_gain_three_blocks_confirm_with_even_odds_and_the_tail_share_match_h
     episodes = [_episode(network, s, 9 + 20 * (s == 19)) for s in range(20)]
     episodes += [_episode(incumbent, s, 9) for s in range(20)]
     # differences 0 x 19 and 20: mean 1, squared deviations 19 x 1 and 361; the top 5 % (1 seed): 361 / 380
-    assert _tail_share({"episodes": episodes}, network) == pytest.approx(361 / 380)
+    assert _tail_share(_capture_steps({"episodes": episodes}), network) == pytest.approx(361 / 380)

@@ -479,13 +479,23 @@ def _capture_steps(*runs: dict) -> dict[str, dict[int, int | None]]:
     return {name: steps_by_seed(rows, name) for name in {row["scheduler"] for row in rows}}
 
 
-def _detectable(steps: dict[str, dict[int, int | None]], row: str, other: str) -> dict | None:
-    """`detectable` over the seeds both rows ran and caught on; None when a row did not run."""
+def _differences(steps: dict[str, dict[int, int | None]], row: str, other: str) -> list[float] | None:
+    """`row`'s capture step less `other`'s on each seed both ran and caught on, in seed order; None
+    when a row did not run."""
     if row not in steps or other not in steps:
         return None
     first, second = steps[row], steps[other]
-    both = sorted(s for s in first if s in second and first[s] is not None and second[s] is not None)
-    return detectable([first[s] - second[s] for s in both])  # type: ignore[operator]
+    return [
+        float(a - b)
+        for s in sorted(first)
+        if s in second and (a := first[s]) is not None and (b := second[s]) is not None
+    ]
+
+
+def _detectable(steps: dict[str, dict[int, int | None]], row: str, other: str) -> dict | None:
+    """`detectable` over the seeds both rows ran and caught on; None when a row did not run."""
+    differences = _differences(steps, row, other)
+    return None if differences is None else detectable(differences)
 
 
 def power_rows(search: dict, tuning: dict, localize: dict) -> list[tuple[str, str, dict | None, dict | None]]:
@@ -889,10 +899,10 @@ NO_WORSE = 1.0  # steps: the fallback's bound on the upper end of the paired int
 BLOCK_ROWS = (NETWORK, LOCALIZE, RULE)  # each against the incumbent
 
 
-def _blocks(wide: dict) -> list[tuple[str, list[tuple[int, dict]]]]:
-    """Per row of BLOCK_ROWS that ran: each whole block of BLOCK seeds of the wide run, with the row's
-    seed-paired comparison against the incumbent on that block alone."""
-    steps = _capture_steps(wide)
+def _blocks(steps: dict[str, dict[int, int | None]]) -> list[tuple[str, list[tuple[int, dict]]]]:
+    """Per row of BLOCK_ROWS that ran: each whole block of BLOCK seeds of the wide run (`steps`, its
+    capture steps by row and seed), with the row's seed-paired comparison against the incumbent on
+    that block alone."""
     if INCUMBENT not in steps:
         return []
     seeds_run = sorted(steps[INCUMBENT])
@@ -913,15 +923,13 @@ def _blocks(wide: dict) -> list[tuple[str, list[tuple[int, dict]]]]:
 TAIL = 0.05  # the share of seeds of the largest paired differences
 
 
-def _tail_share(wide: dict, row: str) -> float | None:
+def _tail_share(steps: dict[str, dict[int, int | None]], row: str) -> float | None:
     """The share of the paired differences' variance (row minus the incumbent, over the seeds both
     caught on) that the TAIL of seeds with the largest squared deviations give."""
-    steps = _capture_steps(wide)
-    first, second = steps[row], steps[INCUMBENT]
-    both = [s for s in first if s in second and first[s] is not None and second[s] is not None]
-    if len(both) < 2:
+    differences = _differences(steps, row, INCUMBENT)
+    if differences is None or len(differences) < 2:
         return None
-    d = np.array([float(first[s] or 0) - float(second[s] or 0) for s in both])  # both caught: no None
+    d = np.asarray(differences)
     squares = np.sort((d - d.mean()) ** 2)
     total = float(squares.sum())
     top = max(1, int(TAIL * len(d)))
@@ -957,7 +965,7 @@ def _no_worse(entry: dict) -> bool:
 def wide_blocks_table(wide: dict) -> str:
     """Each row against the incumbent on each block of 100 seeds of the wide run: the difference, and
     whether that block alone would confirm it (rule 5) or call it no worse (the fallback's bound)."""
-    made = _blocks(wide)
+    made = _blocks(_capture_steps(wide))
     if not made:
         return table(["seeds"], [])
     head = ["seeds", *(f"`{row}` vs `{INCUMBENT}`" for row, _ in made)]
@@ -984,7 +992,8 @@ def wide_blocks_table(wide: dict) -> str:
 
 def wide_blocks_reading(wide: dict) -> str:
     """How often a block of the protocol's size tells what the whole wide run tells."""
-    made = _blocks(wide)
+    steps = _capture_steps(wide)
+    made = _blocks(steps)
     items = []
     for row, per in made:
         whole = paired_with(wide, row, INCUMBENT)
@@ -1011,7 +1020,7 @@ def wide_blocks_reading(wide: dict) -> str:
                 f". Seed by seed it is sooner on every block (sign test p {max(signs):.2g} at most): the "
                 "blocks that fail, fail on the interval of the mean"
             )
-            tail = _tail_share(wide, row)
+            tail = _tail_share(steps, row)
             if tail is not None:
                 said += (
                     f", and the {100 * TAIL:.0f} % of the seeds with the largest differences give "
